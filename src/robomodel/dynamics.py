@@ -1,0 +1,268 @@
+"""Symbolic dynamics by the seed paper's matrix method: pseudo-inertias, T, P and Lagrange.
+
+For link i with transition ``A_0i(q)`` and 4x4 pseudo-inertia ``H_i``:
+
+* kinetic energy ``T_i = ½ tr(Ȧ_0i H_i Ȧ_0iᵀ)``;
+* potential energy ``P_i = -m_i Gᵀ A_0i R_i`` with ``G = [g_x g_y g_z 0]ᵀ`` and ``R_i`` the
+  centre of gravity in ``O_i``;
+* Lagrange's equations ``M(q) q̈ + C(q, q̇) q̇ + g(q) = Q``, where the inertia matrix comes
+  from the trace formula ``M_jk = Σ_i tr(U_ij H_i U_ikᵀ)``, ``U_ij = ∂A_0i/∂q_j`` (no huge T
+  is ever differentiated), ``C`` from the Christoffel symbols of M, and ``g = ∂P/∂q``.
+
+Every entry is kept in the canonical angle-sum form of :mod:`robomodel.fourier`.
+
+Examples
+--------
+>>> from robomodel.robotfile import load_robot
+>>> model = SymbolicModel(load_robot("mp5", symbolic=["a2", "a5", "m5"]))
+>>> model.M[2, 2]  # the lift carries links 3-5: (m3 + m4 + m5), with m5 symbolic
+m5 + 50.0
+>>> model.g[2]
+9.81*m5 + 490.5
+"""
+
+from __future__ import annotations
+
+from functools import cached_property
+
+import sympy as sp
+
+from robomodel.description import Link, Robot
+from robomodel.fourier import compact, readable
+from robomodel.kinematics import (
+    frames,
+    jacobian,
+    revolute_angles,
+    tool_point,
+    transition_matrices,
+)
+
+__all__ = ["pseudo_inertia", "SymbolicModel"]
+
+
+def pseudo_inertia(link: Link) -> sp.Matrix:
+    """The 4x4 pseudo-inertia matrix ``H = ∫ R Rᵀ dm`` of a link, in its frame ``O_i``.
+
+    ``H = [[J, m c], [m cᵀ, m]]`` with ``J = ∫ r rᵀ dm`` the second moments about the frame
+    origin. They relate to the moments of inertia as in the paper: ``J_yy + J_zz = J_x`` and
+    so on, i.e. ``J = ½ tr(I_O) E - I_O`` with ``I_O = I_c + m(|c|² E - c cᵀ)`` (parallel
+    axes). Units: kg·m² (J), kg·m (m c), kg (m).
+    """
+    m = sp.sympify(link.mass)
+    c = sp.Matrix(link.com)
+    i_origin = link.inertia_matrix + m * ((c.T * c)[0, 0] * sp.eye(3) - c * c.T)
+    j = i_origin.trace() / 2 * sp.eye(3) - i_origin
+    h = sp.zeros(4, 4)
+    h[:3, :3] = j
+    h[:3, 3] = m * c
+    h[3, :3] = m * c.T
+    h[3, 3] = m
+    return h
+
+
+class SymbolicModel:
+    """The symbolic model of a robot; every part is derived on first use and then kept.
+
+    Parameters
+    ----------
+    robot
+        The description; parameters with values are substituted, symbolic ones kept.
+    pretty
+        Pass the final M, C, g, T, P and frames through :func:`robomodel.fourier.readable`
+        (shorter products such as ``sin(q5)*sin(q1 + q2 + q4)``). Off, every entry stays in
+        the canonical angle-sum form, which is faster for large random robots.
+
+    Attributes
+    ----------
+    robot : Robot
+        The resolved description.
+    q, qd, qdd, Q : tuple of sympy.Symbol
+    """
+
+    def __init__(self, robot: Robot, *, pretty: bool = True) -> None:
+        self.robot = robot.resolved()
+        self.pretty = pretty
+        self.q = self.robot.q
+        self.qd = self.robot.qd
+        self.qdd = self.robot.qdd
+        self.Q = self.robot.forces
+        self.angles = revolute_angles(self.robot)
+
+    # -- helpers -----------------------------------------------------------------------
+    def _compact(self, expr: sp.Expr, display: bool = False) -> sp.Expr:
+        e = compact(expr, self.angles)
+        return readable(e) if (display and self.pretty) else e
+
+    def _matrix(self, m: sp.MatrixBase, display: bool = False) -> sp.Matrix:
+        return sp.Matrix(m.rows, m.cols, [self._compact(e, display) for e in m])
+
+    @property
+    def n(self) -> int:
+        return self.robot.dof
+
+    # -- kinematics --------------------------------------------------------------------
+    @cached_property
+    def transitions(self) -> list[sp.Matrix]:
+        """``[A_01, ..., A_{n-1,n}]``."""
+        return [self._matrix(a, True) for a in transition_matrices(self.robot)]
+
+    @cached_property
+    def _frames_canonical(self) -> list[sp.Matrix]:
+        return frames(self.robot, compact=True)
+
+    @cached_property
+    def frames(self) -> list[sp.Matrix]:
+        """``[A_01, A_02, ..., A_0n]``."""
+        return [self._matrix(a, True) for a in self._frames_canonical]
+
+    @cached_property
+    def tool(self) -> sp.Matrix:
+        """The gripper point in ``O_0`` (3x1, m)."""
+        return self._matrix(tool_point(self.robot), True)
+
+    @cached_property
+    def jacobian(self) -> sp.Matrix:
+        """Geometric Jacobian of the gripper point (6 x n): linear rows, then angular."""
+        return self._matrix(jacobian(self.robot), True)
+
+    # -- dynamics ----------------------------------------------------------------------
+    @cached_property
+    def pseudo_inertias(self) -> list[sp.Matrix]:
+        """``[H_1, ..., H_n]`` (4x4 each)."""
+        return [pseudo_inertia(link) for link in self.robot.links]
+
+    @cached_property
+    def U(self) -> list[list[sp.Matrix | None]]:
+        """``U[i][j] = ∂A_0,i+1/∂q_j+1`` (zero-based; ``None`` where ``j > i``)."""
+        a = transition_matrices(self.robot)
+        n = self.n
+        prefix = [sp.eye(4)]
+        for i in range(n):
+            prefix.append(self._matrix(prefix[-1] * a[i]))
+        out: list[list[sp.Matrix | None]] = []
+        for i in range(n):
+            row: list[sp.Matrix | None] = []
+            for j in range(n):
+                if j > i:
+                    row.append(None)
+                    continue
+                # ∂A_0i/∂q_j = A_0,j-1 · ∂A_{j-1,j}/∂q_j · A_{j,i}
+                tail = sp.eye(4)
+                for k in range(j + 1, i + 1):
+                    tail = tail * a[k]
+                u = prefix[j] * a[j].diff(self.q[j]) * tail
+                row.append(self._matrix(u))
+            out.append(row)
+        return out
+
+    @cached_property
+    def link_mass_matrices(self) -> list[sp.Matrix]:
+        """Each link's share of M: ``M^(i)_jk = tr(U_ij H_i U_ikᵀ)``, so ``T_i = ½ q̇ᵀ M^(i) q̇``."""
+        n = self.n
+        out = []
+        for i in range(n):
+            h = self.pseudo_inertias[i]
+            mi = sp.zeros(n, n)
+            uh = [None if u is None else u[:3, :] * h for u in self.U[i]]
+            for j in range(i + 1):
+                for k in range(j, i + 1):
+                    uk = self.U[i][k][:3, :]
+                    val = sum((uh[j][r, c] * uk[r, c] for r in range(3) for c in range(4)), 0)
+                    mi[j, k] = mi[k, j] = self._compact(val)
+            out.append(mi)
+        return out
+
+    @cached_property
+    def _M_canonical(self) -> sp.Matrix:
+        total = sp.zeros(self.n, self.n)
+        for mi in self.link_mass_matrices:
+            total += mi
+        return self._matrix(total)
+
+    @cached_property
+    def M(self) -> sp.Matrix:
+        """The inertia matrix M(q) (n x n; kg, kg·m, kg·m² by joint types)."""
+        return self._matrix(self._M_canonical, True)
+
+    @cached_property
+    def _dM(self) -> list[sp.Matrix]:
+        """``∂M/∂q_i`` for every i."""
+        return [self._M_canonical.diff(qi) for qi in self.q]
+
+    @cached_property
+    def christoffel(self) -> list[list[list[sp.Expr]]]:
+        """``Γ[k][j][i] = ½(∂M_kj/∂q_i + ∂M_ki/∂q_j - ∂M_ji/∂q_k)``."""
+        n, d = self.n, self._dM
+        return [
+            [
+                [self._compact((d[i][k, j] + d[j][k, i] - d[k][j, i]) / 2) for i in range(n)]
+                for j in range(n)
+            ]
+            for k in range(n)
+        ]
+
+    @cached_property
+    def _C_canonical(self) -> sp.Matrix:
+        n, gam = self.n, self.christoffel
+        c = sp.zeros(n, n)
+        for k in range(n):
+            for j in range(n):
+                c[k, j] = self._compact(sum((gam[k][j][i] * self.qd[i] for i in range(n)), 0))
+        return c
+
+    @cached_property
+    def C(self) -> sp.Matrix:
+        """The Coriolis/centrifugal matrix C(q, q̇) from Christoffel symbols (Ṁ - 2C skew)."""
+        return self._matrix(self._C_canonical, True)
+
+    @cached_property
+    def link_potential_energies(self) -> list[sp.Expr]:
+        """``[P_1, ..., P_n]``, ``P_i = -m_i Gᵀ A_0i R_i`` (J)."""
+        g = sp.Matrix([*self.robot.gravity, 0])
+        out = []
+        for link, a in zip(self.robot.links, self._frames_canonical, strict=True):
+            r = sp.Matrix([*link.com, 1])
+            out.append(self._compact(-sp.sympify(link.mass) * (g.T * a * r)[0, 0]))
+        return out
+
+    @cached_property
+    def _P_canonical(self) -> sp.Expr:
+        return self._compact(sp.Add(*self.link_potential_energies))
+
+    @cached_property
+    def P(self) -> sp.Expr:
+        """Total potential energy (J)."""
+        return self._compact(self._P_canonical, True)
+
+    @cached_property
+    def _g_canonical(self) -> sp.Matrix:
+        return sp.Matrix([self._compact(self._P_canonical.diff(qi)) for qi in self.q])
+
+    @cached_property
+    def g(self) -> sp.Matrix:
+        """Generalized gravity forces ``g = ∂P/∂q`` (n x 1)."""
+        return self._matrix(self._g_canonical, True)
+
+    @cached_property
+    def link_kinetic_energies(self) -> list[sp.Expr]:
+        """``[T_1, ..., T_n]``, ``T_i = ½ tr(Ȧ_0i H_i Ȧ_0iᵀ)`` (J)."""
+        qd = sp.Matrix(self.qd)
+        return [self._compact((qd.T * mi * qd)[0, 0] / 2, True) for mi in self.link_mass_matrices]
+
+    @cached_property
+    def T(self) -> sp.Expr:
+        """Total kinetic energy ``½ q̇ᵀ M q̇`` (J)."""
+        qd = sp.Matrix(self.qd)
+        return self._compact((qd.T * self._M_canonical * qd)[0, 0] / 2, True)
+
+    @cached_property
+    def h(self) -> sp.Matrix:
+        """Bias forces ``C(q, q̇) q̇ + g(q)`` (n x 1)."""
+        qd = sp.Matrix(self.qd)
+        return self._matrix(self._C_canonical * qd + self._g_canonical, True)
+
+    def equations(self) -> list[sp.Eq]:
+        """Lagrange's equations ``Σ_j M_ij q̈_j + (C q̇)_i + g_i = Q_i``, one per joint."""
+        qdd = sp.Matrix(self.qdd)
+        lhs = self._M_canonical * qdd + self._C_canonical * sp.Matrix(self.qd) + self._g_canonical
+        return [sp.Eq(self._compact(lhs[i], True), self.Q[i]) for i in range(self.n)]

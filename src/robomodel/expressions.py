@@ -1,0 +1,164 @@
+"""Safe parsing of the arithmetic expressions that robot files and the CLI accept.
+
+Values such as ``"-pi/2"``, ``"a2 + 0.05"`` or ``"m5*i^2/2"`` are parsed with Python's
+:mod:`ast` parser (which only builds a syntax tree, it never runs code) and then translated
+node by node into sympy, accepting only numbers, known names, ``+ - * / ^ **``, parentheses
+and a short list of functions. Anything else is rejected with a message that names it.
+
+Examples
+--------
+>>> import sympy as sp
+>>> a2 = sp.Symbol("a2")
+>>> parse_expression("a2 + 0.05", {"a2": a2})
+a2 + 0.05
+>>> parse_expression("-pi/2", {})
+-pi/2
+"""
+
+from __future__ import annotations
+
+import ast
+import difflib
+import math
+from collections.abc import Callable, Mapping
+
+import sympy as sp
+
+__all__ = ["ExpressionError", "parse_expression", "did_you_mean", "FUNCTIONS", "CONSTANTS"]
+
+FUNCTIONS: dict[str, Callable[..., sp.Expr]] = {
+    "sin": sp.sin,
+    "cos": sp.cos,
+    "tan": sp.tan,
+    "asin": sp.asin,
+    "acos": sp.acos,
+    "atan": sp.atan,
+    "atan2": sp.atan2,
+    "sinh": sp.sinh,
+    "cosh": sp.cosh,
+    "tanh": sp.tanh,
+    "exp": sp.exp,
+    "log": sp.log,
+    "sqrt": sp.sqrt,
+    "abs": sp.Abs,
+    "sign": sp.sign,
+}
+"""Functions an expression may call, by the name it is written with."""
+
+CONSTANTS: dict[str, sp.Expr] = {"pi": sp.pi}
+"""Names that always mean the same constant."""
+
+_BINARY = {
+    ast.Add: lambda a, b: a + b,
+    ast.Sub: lambda a, b: a - b,
+    ast.Mult: lambda a, b: a * b,
+    ast.Div: lambda a, b: a / b,
+    ast.Pow: lambda a, b: a**b,
+}
+
+
+class ExpressionError(ValueError):
+    """An expression could not be parsed; the message says what and where."""
+
+
+def did_you_mean(name: str, known: list[str] | tuple[str, ...] | set[str]) -> str:
+    """Return ``" (did you mean 'x'?)"`` for the closest known name, or ``""``."""
+    close = difflib.get_close_matches(name, sorted(known), n=1, cutoff=0.6)
+    return f" (did you mean '{close[0]}'?)" if close else ""
+
+
+def _number(value: float | int) -> sp.Expr:
+    if isinstance(value, bool):
+        raise ExpressionError("a boolean is not a number")
+    if isinstance(value, int):
+        return sp.Integer(value)
+    if not math.isfinite(value):
+        raise ExpressionError(f"{value!r} is not a finite number")
+    # A decimal written in a file is taken exactly (0.1 is 1/10), so that the symbolic model
+    # cancels exactly instead of keeping 1e-17 residues of binary rounding.
+    return sp.Rational(repr(value))
+
+
+def parse_expression(
+    text: str | float | int,
+    names: Mapping[str, sp.Expr],
+    *,
+    functions: bool = True,
+) -> sp.Expr:
+    """Parse ``text`` into a sympy expression.
+
+    Parameters
+    ----------
+    text
+        The expression, or a plain number (returned as a sympy number).
+    names
+        The names the expression may use, mapped to what they stand for (usually symbols).
+        ``pi`` is always known.
+    functions
+        Whether calls such as ``sin(t)`` are allowed.
+
+    Returns
+    -------
+    sympy.Expr
+
+    Raises
+    ------
+    ExpressionError
+        On a syntax error, an unknown name (with a "did you mean" hint), a disallowed
+        construct, or a non-finite number.
+    """
+    if isinstance(text, int | float) and not isinstance(text, bool):
+        return _number(text)
+    if not isinstance(text, str):
+        raise ExpressionError(f"expected a number or an expression string, got {text!r}")
+    source = text.strip()
+    if not source:
+        raise ExpressionError("empty expression")
+    try:
+        # "^" is power, as in Mathematica and most papers; replacing it in the text (not
+        # mapping BitXor) keeps power's precedence above * and /.
+        tree = ast.parse(source.replace("^", "**"), mode="eval")
+    except SyntaxError as exc:
+        raise ExpressionError(f"cannot parse {text!r}: {exc.msg}") from None
+
+    known = {**CONSTANTS, **names}
+
+    def visit(node: ast.AST) -> sp.Expr:
+        if isinstance(node, ast.Expression):
+            return visit(node.body)
+        if isinstance(node, ast.Constant):
+            if isinstance(node.value, int | float) and not isinstance(node.value, bool):
+                return _number(node.value)
+            raise ExpressionError(f"{node.value!r} is not a number in {text!r}")
+        if isinstance(node, ast.Name):
+            if node.id in known:
+                return known[node.id]
+            hint = did_you_mean(node.id, list(known))
+            raise ExpressionError(f"unknown name '{node.id}' in {text!r}{hint}")
+        if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub | ast.UAdd):
+            operand = visit(node.operand)
+            return -operand if isinstance(node.op, ast.USub) else operand
+        if isinstance(node, ast.BinOp) and type(node.op) in _BINARY:
+            left, right = visit(node.left), visit(node.right)
+            if isinstance(node.op, ast.Div) and right == 0:
+                raise ExpressionError(f"division by zero in {text!r}")
+            return _BINARY[type(node.op)](left, right)
+        if isinstance(node, ast.Call) and functions:
+            if not isinstance(node.func, ast.Name) or node.func.id not in FUNCTIONS:
+                name = getattr(node.func, "id", ast.unparse(node.func))
+                hint = did_you_mean(str(name), list(FUNCTIONS))
+                raise ExpressionError(f"unknown function '{name}' in {text!r}{hint}")
+            if node.keywords:
+                raise ExpressionError(f"keyword arguments are not allowed in {text!r}")
+            return FUNCTIONS[node.func.id](*[visit(arg) for arg in node.args])
+        raise ExpressionError(f"'{ast.unparse(node)}' is not allowed in {text!r}")
+
+    try:
+        result = visit(tree)
+    except RecursionError:
+        raise ExpressionError(f"expression too deeply nested: {text[:40]!r}...") from None
+    except TypeError as exc:  # wrong number of arguments to a function
+        raise ExpressionError(f"bad function call in {text!r}: {exc}") from None
+    if result.has(sp.zoo, sp.oo, -sp.oo, sp.nan):
+        raise ExpressionError(f"{text!r} is not finite")
+    return result
