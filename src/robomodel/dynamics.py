@@ -29,15 +29,14 @@ import sympy as sp
 
 from robomodel.description import Link, Robot
 from robomodel.fourier import compact, readable
-from robomodel.kinematics import (
-    frames,
-    jacobian,
-    revolute_angles,
-    tool_point,
-    transition_matrices,
-)
+from robomodel.kinematics import jacobian, revolute_angles, transition_matrices
 
 __all__ = ["pseudo_inertia", "SymbolicModel"]
+
+
+def _evaluate_constant_trig(expr: sp.Expr) -> sp.Expr:
+    consts = {x: x.evalf(15) for x in expr.atoms(sp.sin, sp.cos) if not x.free_symbols}
+    return expr.xreplace(consts) if consts else expr
 
 
 def pseudo_inertia(link: Link) -> sp.Matrix:
@@ -67,10 +66,16 @@ class SymbolicModel:
     ----------
     robot
         The description; parameters with values are substituted, symbolic ones kept.
+    simplify : {"fourier", "none"}
+        ``"fourier"`` (default) keeps every entry in the exact, canonical angle-sum form of
+        :mod:`robomodel.fourier` — the readable model. ``"none"`` skips all simplification
+        and evaluates sines and cosines of constant angles to 15-digit floats: the
+        expressions stay unexpanded trees, which is what a general 6- or 7-axis arm with
+        skew axes needs (its canonical form has thousands of terms); use it for numbers.
     pretty
-        Pass the final M, C, g, T, P and frames through :func:`robomodel.fourier.readable`
-        (shorter products such as ``sin(q5)*sin(q1 + q2 + q4)``). Off, every entry stays in
-        the canonical angle-sum form, which is faster for large random robots.
+        With ``"fourier"``, also pass the final M, C, g, T, P and frames through
+        :func:`robomodel.fourier.readable` (``sin(q5)*sin(q1 + q2 + q4)`` rather than a
+        half-sum of cosines).
 
     Attributes
     ----------
@@ -79,9 +84,12 @@ class SymbolicModel:
     q, qd, qdd, Q : tuple of sympy.Symbol
     """
 
-    def __init__(self, robot: Robot, *, pretty: bool = True) -> None:
+    def __init__(self, robot: Robot, *, simplify: str = "fourier", pretty: bool = True) -> None:
+        if simplify not in ("fourier", "none"):
+            raise ValueError(f"simplify must be 'fourier' or 'none', not {simplify!r}")
         self.robot = robot.resolved()
-        self.pretty = pretty
+        self.simplify = simplify
+        self.pretty = pretty and simplify == "fourier"
         self.q = self.robot.q
         self.qd = self.robot.qd
         self.qdd = self.robot.qdd
@@ -90,11 +98,23 @@ class SymbolicModel:
 
     # -- helpers -----------------------------------------------------------------------
     def _compact(self, expr: sp.Expr, display: bool = False) -> sp.Expr:
+        if self.simplify == "none":
+            return expr
         e = compact(expr, self.angles)
         return readable(e) if (display and self.pretty) else e
 
     def _matrix(self, m: sp.MatrixBase, display: bool = False) -> sp.Matrix:
+        if self.simplify == "none":
+            return sp.Matrix(m)
         return sp.Matrix(m.rows, m.cols, [self._compact(e, display) for e in m])
+
+    @cached_property
+    def _A(self) -> list[sp.Matrix]:
+        """The transition matrices as the derivation uses them."""
+        a = transition_matrices(self.robot)
+        if self.simplify == "none":
+            a = [m.applyfunc(_evaluate_constant_trig) for m in a]
+        return a
 
     @property
     def n(self) -> int:
@@ -104,11 +124,15 @@ class SymbolicModel:
     @cached_property
     def transitions(self) -> list[sp.Matrix]:
         """``[A_01, ..., A_{n-1,n}]``."""
-        return [self._matrix(a, True) for a in transition_matrices(self.robot)]
+        return [self._matrix(a, True) for a in self._A]
 
     @cached_property
     def _frames_canonical(self) -> list[sp.Matrix]:
-        return frames(self.robot, compact=True)
+        out, acc = [], sp.eye(4)
+        for a in self._A:
+            acc = self._matrix(acc * a)
+            out.append(acc)
+        return out
 
     @cached_property
     def frames(self) -> list[sp.Matrix]:
@@ -118,12 +142,13 @@ class SymbolicModel:
     @cached_property
     def tool(self) -> sp.Matrix:
         """The gripper point in ``O_0`` (3x1, m)."""
-        return self._matrix(tool_point(self.robot), True)
+        p = self._frames_canonical[-1] * sp.Matrix([*self.robot.tool, 1])
+        return self._matrix(p[:3, 0], True)
 
     @cached_property
     def jacobian(self) -> sp.Matrix:
         """Geometric Jacobian of the gripper point (6 x n): linear rows, then angular."""
-        return self._matrix(jacobian(self.robot), True)
+        return self._matrix(jacobian(self.robot, compact=self.simplify == "fourier"), True)
 
     # -- dynamics ----------------------------------------------------------------------
     @cached_property
@@ -134,11 +159,9 @@ class SymbolicModel:
     @cached_property
     def U(self) -> list[list[sp.Matrix | None]]:
         """``U[i][j] = ∂A_0,i+1/∂q_j+1`` (zero-based; ``None`` where ``j > i``)."""
-        a = transition_matrices(self.robot)
+        a = self._A
         n = self.n
-        prefix = [sp.eye(4)]
-        for i in range(n):
-            prefix.append(self._matrix(prefix[-1] * a[i]))
+        prefix = [sp.eye(4), *self._frames_canonical]
         out: list[list[sp.Matrix | None]] = []
         for i in range(n):
             row: list[sp.Matrix | None] = []
