@@ -16,9 +16,9 @@ Examples
 >>> from robomodel.robotfile import load_robot
 >>> model = SymbolicModel(load_robot("mp5", symbolic=["a2", "a5", "m5"]))
 >>> model.M[2, 2]  # the lift carries links 3-5: (m3 + m4 + m5), with m5 symbolic
-m5 + 50.0
+m5 + 50
 >>> model.g[2]
-9.81*m5 + 490.5
+981*m5/100 + 981/2
 """
 
 from __future__ import annotations
@@ -95,18 +95,52 @@ class SymbolicModel:
         self.qdd = self.robot.qdd
         self.Q = self.robot.forces
         self.angles = revolute_angles(self.robot)
+        self._definitions: list[tuple[sp.Symbol, sp.Expr]] = []
 
     # -- helpers -----------------------------------------------------------------------
     def _compact(self, expr: sp.Expr, display: bool = False) -> sp.Expr:
         if self.simplify == "none":
-            return expr
+            return self._expand(expr) if display else self._intern(expr)
         e = compact(expr, self.angles)
         return readable(e) if (display and self.pretty) else e
 
     def _matrix(self, m: sp.MatrixBase, display: bool = False) -> sp.Matrix:
-        if self.simplify == "none":
-            return sp.Matrix(m)
         return sp.Matrix(m.rows, m.cols, [self._compact(e, display) for e in m])
+
+    def _intern(self, expr: sp.Expr) -> sp.Expr:
+        """Name a non-trivial intermediate result (``simplify="none"``): products of the chain
+        then refer to it instead of copying its tree, which keeps derivation linear in size."""
+        expr = sp.sympify(expr)
+        if expr.is_Atom or (expr.is_Mul and len(expr.args) == 2 and expr.args[0] == -1):
+            return expr
+        name = sp.Symbol(f"_x{len(self._definitions)}", real=True)
+        self._definitions.append((name, expr))
+        return name
+
+    @property
+    def definitions(self) -> list[tuple[sp.Symbol, sp.Expr]]:
+        """Intermediate results ``(name, expression)`` in evaluation order (only with
+        ``simplify="none"``); the internal M, C, g refer to these names."""
+        return list(self._definitions)
+
+    def _expand(self, expr: sp.Expr) -> sp.Expr:
+        """Replace intermediate names by their full expressions."""
+        expr = sp.sympify(expr)
+        if not self._definitions or not expr.free_symbols & self._names:
+            return expr
+        return expr.xreplace(self._full)
+
+    @property
+    def _names(self) -> set[sp.Symbol]:
+        return {name for name, _ in self._definitions}
+
+    @property
+    def _full(self) -> dict[sp.Symbol, sp.Expr]:
+        full: dict[sp.Symbol, sp.Expr] = getattr(self, "_full_cache", {})
+        for name, value in self._definitions[len(full) :]:
+            full[name] = value.xreplace(full)
+        self._full_cache = full
+        return full
 
     @cached_property
     def _A(self) -> list[sp.Matrix]:
@@ -142,8 +176,7 @@ class SymbolicModel:
     @cached_property
     def tool(self) -> sp.Matrix:
         """The gripper point in ``O_0`` (3x1, m)."""
-        p = self._frames_canonical[-1] * sp.Matrix([*self.robot.tool, 1])
-        return self._matrix(p[:3, 0], True)
+        return self._matrix(self._tool_internal, True)
 
     @cached_property
     def jacobian(self) -> sp.Matrix:
@@ -171,9 +204,9 @@ class SymbolicModel:
                     continue
                 # ∂A_0i/∂q_j = A_0,j-1 · ∂A_{j-1,j}/∂q_j · A_{j,i}
                 tail = sp.eye(4)
-                for k in range(j + 1, i + 1):
-                    tail = tail * a[k]
-                u = prefix[j] * a[j].diff(self.q[j]) * tail
+                for k in range(i, j, -1):
+                    tail = self._matrix(a[k] * tail)
+                u = self._matrix(prefix[j] * a[j].diff(self.q[j])) * tail
                 row.append(self._matrix(u))
             out.append(row)
         return out
@@ -209,8 +242,38 @@ class SymbolicModel:
 
     @cached_property
     def _dM(self) -> list[sp.Matrix]:
-        """``∂M/∂q_i`` for every i."""
-        return [self._M_canonical.diff(qi) for qi in self.q]
+        """``∂M/∂q_l`` for every l.
+
+        In the canonical form a derivative is cheap and exact. For unexpanded trees it is
+        taken structurally instead, from the second derivatives of the frames:
+        ``∂M_jk/∂q_l = Σ_i tr(U_ijl H_i U_ikᵀ) + tr(U_ij H_i U_iklᵀ)`` with
+        ``U_ijl = ∂²A_0i/∂q_j∂q_l`` — differentiating large trees with sympy costs minutes.
+        """
+        if self.simplify == "fourier":
+            return [self._M_canonical.diff(qi) for qi in self.q]
+        n, a, q = self.n, self._A, self.q
+        d1 = [a[p].diff(q[p]) for p in range(n)]
+        d2 = [a[p].diff(q[p], 2) for p in range(n)]
+
+        def chain(i: int, j: int, l: int) -> sp.Matrix:
+            m = sp.eye(4)
+            for p in range(i + 1):
+                order = (p == j) + (p == l)
+                m = self._matrix(m * (a[p] if order == 0 else d1[p] if order == 1 else d2[p]))
+            return m[:3, :]
+
+        out = [sp.zeros(n, n) for _ in range(n)]
+        for i in range(n):
+            h = self.pseudo_inertias[i]
+            u = [self.U[i][k][:3, :] for k in range(i + 1)]
+            for l in range(i + 1):
+                for j in range(i + 1):
+                    ujl_h = chain(i, j, l) * h
+                    for k in range(i + 1):
+                        w = sum((ujl_h[r, c] * u[k][r, c] for r in range(3) for c in range(4)), 0)
+                        out[l][j, k] += w
+                        out[l][k, j] += w
+        return [self._matrix(d) for d in out]
 
     @cached_property
     def christoffel(self) -> list[list[list[sp.Expr]]]:
@@ -259,7 +322,17 @@ class SymbolicModel:
 
     @cached_property
     def _g_canonical(self) -> sp.Matrix:
-        return sp.Matrix([self._compact(self._P_canonical.diff(qi)) for qi in self.q])
+        # g_k = ∂P/∂q_k = -Σ_{i≥k} m_i Gᵀ U_ik R_i, from the frame derivatives already at hand.
+        grav = sp.Matrix([*self.robot.gravity, 0])
+        out = []
+        for k in range(self.n):
+            total = 0
+            for i in range(k, self.n):
+                link = self.robot.links[i]
+                r = sp.Matrix([*link.com, 1])
+                total += -sp.sympify(link.mass) * (grav.T * self.U[i][k] * r)[0, 0]
+            out.append(self._compact(total))
+        return sp.Matrix(out)
 
     @cached_property
     def g(self) -> sp.Matrix:
@@ -273,6 +346,16 @@ class SymbolicModel:
         return [self._compact((qd.T * mi * qd)[0, 0] / 2, True) for mi in self.link_mass_matrices]
 
     @cached_property
+    def _T_internal(self) -> sp.Expr:
+        qd = sp.Matrix(self.qd)
+        return self._compact((qd.T * self._M_canonical * qd)[0, 0] / 2)
+
+    @cached_property
+    def _tool_internal(self) -> sp.Matrix:
+        p = self._frames_canonical[-1] * sp.Matrix([*self.robot.tool, 1])
+        return self._matrix(p[:3, 0])
+
+    @cached_property
     def T(self) -> sp.Expr:
         """Total kinetic energy ``½ q̇ᵀ M q̇`` (J)."""
         qd = sp.Matrix(self.qd)
@@ -284,8 +367,13 @@ class SymbolicModel:
         qd = sp.Matrix(self.qd)
         return self._matrix(self._C_canonical * qd + self._g_canonical, True)
 
-    def equations(self) -> list[sp.Eq]:
+    @cached_property
+    def _equations(self) -> list[sp.Eq]:
         """Lagrange's equations ``Σ_j M_ij q̈_j + (C q̇)_i + g_i = Q_i``, one per joint."""
         qdd = sp.Matrix(self.qdd)
         lhs = self._M_canonical * qdd + self._C_canonical * sp.Matrix(self.qd) + self._g_canonical
         return [sp.Eq(self._compact(lhs[i], True), self.Q[i]) for i in range(self.n)]
+
+    def equations(self) -> list[sp.Eq]:
+        """Lagrange's equations ``Σ_j M_ij q̈_j + (C q̇)_i + g_i = Q_i``, one per joint."""
+        return list(self._equations)

@@ -36,7 +36,12 @@ class NumericModel:
     """
 
     def __init__(self, model: SymbolicModel) -> None:
-        free = sorted(str(s) for s in model.robot.symbolic_parameters)
+        r = model.robot
+        exprs = [*r.gravity, *r.tool]
+        for link in r.links:
+            exprs += [link.mass, *link.com, *link.inertia, *(f.value for f in link.transform)]
+        symbols = set().union(*(sp.sympify(e).free_symbols for e in exprs)) - set(r.q)
+        free = sorted(str(s) for s in symbols)
         if free:
             raise ValueError(f"give values for the symbolic parameters first: {', '.join(free)}")
         self.model = model
@@ -44,7 +49,22 @@ class NumericModel:
         self._args = (model.q, model.qd)
 
     def _lambdify(self, expr):
-        return sp.lambdify(self._args, expr, modules="numpy", cse=True)
+        definitions = self.model.definitions
+        if not definitions:
+            return sp.lambdify(self._args, expr, modules="numpy", cse=True)
+
+        def with_definitions(exprs):
+            # Evaluate the model's own named intermediates (only those the outputs need)
+            # instead of re-discovering common subexpressions in expanded trees.
+            needed = set().union(*(sp.sympify(e).free_symbols for e in exprs))
+            chosen = []
+            for name, value in reversed(definitions):
+                if name in needed:
+                    chosen.append((name, value))
+                    needed |= value.free_symbols
+            return chosen[::-1], exprs
+
+        return sp.lambdify(self._args, expr, modules="numpy", cse=with_definitions)
 
     @cached_property
     def _mass(self):
@@ -64,7 +84,7 @@ class NumericModel:
 
     @cached_property
     def _tool(self):
-        return self._lambdify(self.model.tool)
+        return self._lambdify(self.model._tool_internal)
 
     @cached_property
     def _jacobian(self):
@@ -72,7 +92,7 @@ class NumericModel:
 
     @cached_property
     def _energy(self):
-        return self._lambdify([self.model.T, self.model._P_canonical])
+        return self._lambdify([self.model._T_internal, self.model._P_canonical])
 
     def _state(self, q, qd=None):
         q = np.asarray(q, dtype=float).reshape(self.n)
