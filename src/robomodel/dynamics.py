@@ -104,6 +104,10 @@ class SymbolicModel:
         e = compact(expr, self.angles)
         return readable(e) if (display and self.pretty) else e
 
+    def _plain(self, expr: sp.Expr) -> sp.Expr:
+        """For display, without the Fu pass."""
+        return self._expand(expr) if self.simplify == "none" else compact(expr, self.angles)
+
     def _matrix(self, m: sp.MatrixBase, display: bool = False) -> sp.Matrix:
         return sp.Matrix(m.rows, m.cols, [self._compact(e, display) for e in m])
 
@@ -343,7 +347,8 @@ class SymbolicModel:
     def link_kinetic_energies(self) -> list[sp.Expr]:
         """``[T_1, ..., T_n]``, ``T_i = ½ tr(Ȧ_0i H_i Ȧ_0iᵀ)`` (J)."""
         qd = sp.Matrix(self.qd)
-        return [self._compact((qd.T * mi * qd)[0, 0] / 2, True) for mi in self.link_mass_matrices]
+        # No Fu pass here: the canonical polynomial in q̇ reads better than Fu's factoring.
+        return [self._plain((qd.T * mi * qd)[0, 0] / 2) for mi in self.link_mass_matrices]
 
     @cached_property
     def _T_internal(self) -> sp.Expr:
@@ -358,8 +363,7 @@ class SymbolicModel:
     @cached_property
     def T(self) -> sp.Expr:
         """Total kinetic energy ``½ q̇ᵀ M q̇`` (J)."""
-        qd = sp.Matrix(self.qd)
-        return self._compact((qd.T * self._M_canonical * qd)[0, 0] / 2, True)
+        return self._plain(self._T_internal)
 
     @cached_property
     def h(self) -> sp.Matrix:
