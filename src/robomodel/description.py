@@ -306,8 +306,15 @@ class Robot:
                 raise DescriptionError(f"{self.source}: no parameter '{name}'{hint}")
         for name in names:
             params[name] = None
+        symbols = {p: sp.Symbol(p, real=True) for p in params}
         for name, value in (values or {}).items():
-            params[name] = sp.sympify(value)
+            if isinstance(value, sp.Expr):
+                params[name] = value
+                continue
+            try:  # the same exact, eval-free reading as values in files (0.1 is 1/10)
+                params[name] = parse_expression(value, symbols)
+            except ExpressionError as exc:
+                raise DescriptionError(f"{self.source}: parameter '{name}': {exc}") from None
         return replace(self, parameters=params)
 
     def with_symbolic_inertia(self) -> Robot:

@@ -9,8 +9,8 @@ Examples
 --------
 >>> import sympy as sp
 >>> a2 = sp.Symbol("a2")
->>> parse_expression("a2 + 0.05", {"a2": a2})
-a2 + 0.05
+>>> parse_expression("a2 + 0.05", {"a2": a2})  # decimals are exact
+a2 + 1/20
 >>> parse_expression("-pi/2", {})
 -pi/2
 """
@@ -46,6 +46,9 @@ FUNCTIONS: dict[str, Callable[..., sp.Expr]] = {
 """Functions an expression may call, by the name it is written with."""
 
 CONSTANTS: dict[str, sp.Expr] = {"pi": sp.pi}
+
+MAX_EXPONENT = 64
+"""Largest power allowed: ``9^9^9`` would otherwise compute a number with 10^8 digits."""
 """Names that always mean the same constant."""
 
 _BINARY = {
@@ -120,6 +123,8 @@ def parse_expression(
         tree = ast.parse(source.replace("^", "**"), mode="eval")
     except SyntaxError as exc:
         raise ExpressionError(f"cannot parse {text!r}: {exc.msg}") from None
+    except (RecursionError, MemoryError):
+        raise ExpressionError(f"expression too deeply nested: {text[:40]!r}...") from None
 
     known = {**CONSTANTS, **names}
 
@@ -140,6 +145,8 @@ def parse_expression(
             return -operand if isinstance(node.op, ast.USub) else operand
         if isinstance(node, ast.BinOp) and type(node.op) in _BINARY:
             left, right = visit(node.left), visit(node.right)
+            if isinstance(node.op, ast.Pow) and right.is_number and abs(right) > MAX_EXPONENT:
+                raise ExpressionError(f"exponent {right} too large in {text!r}")
             if isinstance(node.op, ast.Div) and right == 0:
                 raise ExpressionError(f"division by zero in {text!r}")
             return _BINARY[type(node.op)](left, right)

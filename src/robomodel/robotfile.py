@@ -38,7 +38,7 @@ from robomodel.expressions import parse_expression as _parse
 
 __all__ = ["RobotFileError", "load_robot", "parse_robot", "catalog_names", "catalog_path"]
 
-TOP_KEYS = {"name", "description", "gravity", "parameters", "links", "tool", "source"}
+TOP_KEYS = {"name", "description", "gravity", "parameters", "links", "tool"}
 LINK_KEYS = {"name", "joint", "transform", "dh", "mdh", "mass", "com", "inertia", "limits"}
 DH_KEYS = {"theta", "d", "a", "alpha"}
 TOOL_KEYS = {"point"}
@@ -174,6 +174,17 @@ def parse_robot(data: Mapping[str, Any], *, source: str = "<robot>") -> Robot:
                 f"{source}: link {i}, field 'joint': '{jn}' is a parameter or a reserved name"
             )
         joint_names[jn] = i
+    derived = {}
+    for jn, index in joint_names.items():
+        probe = Joint(jn, "revolute", "z", 0)
+        for sym in (probe.velocity, probe.acceleration, probe.force):
+            derived[str(sym)] = index
+    for taken in [*joint_names, *param_symbols]:
+        if taken in derived:
+            raise RobotFileError(
+                f"{source}: name '{taken}' is taken by the velocity, acceleration or force "
+                f"symbol of joint {derived[taken]}; choose another name"
+            )
 
     links = [
         _parse_link(i, ld, param_symbols, joint_names, source)
@@ -215,6 +226,8 @@ def _parse_link(
     source: str,
 ) -> Link:
     name = ld.get("name", f"link{i}")
+    if not isinstance(name, str) or not name:
+        raise RobotFileError(f"{source}: link {i}, field 'name': must be a non-empty string")
     where = f"{source}: link {i} '{name}'"
     _check_keys(ld, LINK_KEYS, where)
     jn = ld["joint"]
