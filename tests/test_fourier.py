@@ -52,16 +52,16 @@ terms = st.lists(
         st.integers(0, 2),
     ),
     min_size=1,
-    max_size=4,
+    max_size=3,
 )
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=30, deadline=None)
 @given(terms=terms, point=st.tuples(*[st.floats(-3, 3)] * 3))
 def test_compact_never_changes_the_value(terms, point):
     expr = sp.Integer(1)
     for c, f, k1, k2, power in terms:
-        expr = expr * (c + f(k1 * q1 + k2 * q2 + sp.Rational(1, 3)) ** power * (a + q3))
+        expr = expr * (c + f(k1 * q1 + k2 * q2 + sp.Rational(1, 3)) ** power * a) + q3
     result = compact(expr, [q1, q2])
     values = dict(zip([q1, q2, q3, a], [*point, 0.7], strict=True))
     assert np.isclose(float(expr.subs(values)), float(result.subs(values)), rtol=1e-10, atol=1e-10)

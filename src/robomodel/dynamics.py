@@ -234,15 +234,35 @@ class SymbolicModel:
 
     @cached_property
     def _M_canonical(self) -> sp.Matrix:
-        total = sp.zeros(self.n, self.n)
-        for mi in self.link_mass_matrices:
-            total += mi
-        return self._matrix(total)
+        # Sum the raw traces over links and bring each entry to canonical form once: cheaper
+        # than compacting every link's share first (those are only needed for T_i).
+        n = self.n
+        total = sp.zeros(n, n)
+        for i in range(n):
+            h = self.pseudo_inertias[i]
+            uh = [u[:3, :] * h for u in self.U[i][: i + 1]]
+            for j in range(i + 1):
+                for k in range(j, i + 1):
+                    uk = self.U[i][k]
+                    total[j, k] += sum(
+                        (uh[j][r, c] * uk[r, c] for r in range(3) for c in range(4)), 0
+                    )
+        for j in range(n):
+            for k in range(j, n):
+                total[j, k] = total[k, j] = self._compact(total[j, k])
+        return total
 
     @cached_property
     def M(self) -> sp.Matrix:
         """The inertia matrix M(q) (n x n; kg, kg·m, kg·m² by joint types)."""
-        return self._matrix(self._M_canonical, True)
+        return self._plain_matrix(self._M_canonical)
+
+    def _plain_matrix(self, m: sp.MatrixBase) -> sp.Matrix:
+        # M, C, g are shown in the canonical form: the Fu pass costs half the derivation time
+        # on a symbolic robot and does not shorten these polynomial-like entries.
+        if self.simplify == "fourier":
+            return sp.Matrix(m)  # already canonical
+        return sp.Matrix(m.rows, m.cols, [self._plain(e) for e in m])
 
     @cached_property
     def _dM(self) -> list[sp.Matrix]:
@@ -303,7 +323,7 @@ class SymbolicModel:
     @cached_property
     def C(self) -> sp.Matrix:
         """The Coriolis/centrifugal matrix C(q, q̇) from Christoffel symbols (Ṁ - 2C skew)."""
-        return self._matrix(self._C_canonical, True)
+        return self._plain_matrix(self._C_canonical)
 
     @cached_property
     def link_potential_energies(self) -> list[sp.Expr]:
@@ -341,7 +361,7 @@ class SymbolicModel:
     @cached_property
     def g(self) -> sp.Matrix:
         """Generalized gravity forces ``g = ∂P/∂q`` (n x 1)."""
-        return self._matrix(self._g_canonical, True)
+        return self._plain_matrix(self._g_canonical)
 
     @cached_property
     def link_kinetic_energies(self) -> list[sp.Expr]:
