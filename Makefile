@@ -17,7 +17,7 @@ $(STAMP): pyproject.toml
 setup: $(STAMP)
 
 run: $(STAMP)
-	$(BIN)/robomodel derive mp5
+	$(BIN)/robomodel derive mp5 --forces 6000,1000,700,900,0.01
 
 lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks
