@@ -218,39 +218,37 @@ class SymbolicModel:
     @cached_property
     def link_mass_matrices(self) -> list[sp.Matrix]:
         """Each link's share of M: ``M^(i)_jk = tr(U_ij H_i U_ikᵀ)``, so ``T_i = ½ q̇ᵀ M^(i) q̇``."""
-        n = self.n
-        out = []
-        for i in range(n):
-            h = self.pseudo_inertias[i]
-            mi = sp.zeros(n, n)
-            uh = [None if u is None else u[:3, :] * h for u in self.U[i]]
-            for j in range(i + 1):
-                for k in range(j, i + 1):
-                    uk = self.U[i][k][:3, :]
-                    val = sum((uh[j][r, c] * uk[r, c] for r in range(3) for c in range(4)), 0)
-                    mi[j, k] = mi[k, j] = self._compact(val)
-            out.append(mi)
+        return [self._symmetric(self._link_traces(i)) for i in range(self.n)]
+
+    def _symmetric(self, m: sp.Matrix) -> sp.Matrix:
+        """Simplify the upper triangle of a symmetric matrix and mirror it."""
+        out = sp.zeros(m.rows, m.cols)
+        for j in range(m.rows):
+            for k in range(j, m.cols):
+                out[j, k] = out[k, j] = self._compact(m[j, k])
         return out
+
+    def _link_traces(self, i: int) -> sp.Matrix:
+        """Link i's raw share ``tr(U_ij H_i U_ikᵀ)`` (n x n, not yet simplified)."""
+        n = self.n
+        h = self.pseudo_inertias[i]
+        uh = [u[:3, :] * h for u in self.U[i][: i + 1]]
+        share = sp.zeros(n, n)
+        for j in range(i + 1):
+            for k in range(j, i + 1):
+                uk = self.U[i][k]
+                val = sum((uh[j][r, c] * uk[r, c] for r in range(3) for c in range(4)), 0)
+                share[j, k] = share[k, j] = val
+        return share
 
     @cached_property
     def _M_canonical(self) -> sp.Matrix:
         # Sum the raw traces over links and bring each entry to canonical form once: cheaper
-        # than compacting every link's share first (those are only needed for T_i).
-        n = self.n
-        total = sp.zeros(n, n)
-        for i in range(n):
-            h = self.pseudo_inertias[i]
-            uh = [u[:3, :] * h for u in self.U[i][: i + 1]]
-            for j in range(i + 1):
-                for k in range(j, i + 1):
-                    uk = self.U[i][k]
-                    total[j, k] += sum(
-                        (uh[j][r, c] * uk[r, c] for r in range(3) for c in range(4)), 0
-                    )
-        for j in range(n):
-            for k in range(j, n):
-                total[j, k] = total[k, j] = self._compact(total[j, k])
-        return total
+        # than simplifying every link's share first (those are only needed for T_i).
+        total = sp.zeros(self.n, self.n)
+        for i in range(self.n):
+            total += self._link_traces(i)
+        return self._symmetric(total)
 
     @cached_property
     def M(self) -> sp.Matrix:

@@ -55,14 +55,7 @@ def _power_expansion(a: int, b: int) -> dict[int, Gaussian]:
     # cos = (z + 1/z)/2, sin = -i (z - 1/z)/2
     out: dict[int, list[Fraction]] = {}
     scale = Fraction(1, 2 ** (a + b))
-    # (-i)^b
-    unit = [(Fraction(1), Fraction(0)), (Fraction(0), Fraction(-1))]
-    ib_re, ib_im = Fraction(1), Fraction(0)
-    for _ in range(b):
-        ib_re, ib_im = (
-            ib_re * unit[1][0] - ib_im * unit[1][1],
-            ib_re * unit[1][1] + ib_im * unit[1][0],
-        )
+    ib_re, ib_im = [(1, 0), (0, -1), (-1, 0), (0, 1)][b % 4]  # (-i)^b
     for r in range(a + 1):
         for s in range(b + 1):
             m = (a - 2 * r) + (b - 2 * s)

@@ -139,6 +139,16 @@ class Chain:
         axis = "xyz"[b.axis]
         return b.before @ elementary(b.kind, axis, b.sign * qi) @ b.after
 
+    def motion_transform(self, i: int, qi: float) -> np.ndarray:
+        """The 6x6 ``X`` that takes a spatial velocity from ``O_{i-1}`` to ``O_i`` coordinates:
+        ``ω_i = Rᵀ ω``, ``v_i = Rᵀ (v + ω × p)`` for ``A_{i-1,i} = [R p; 0 1]``."""
+        t = self.transition(i, qi)
+        rot, pos = t[:3, :3], t[:3, 3]
+        x = np.zeros((6, 6))
+        x[:3, :3] = x[3:, 3:] = rot.T
+        x[3:, :3] = -rot.T @ _skew(pos)
+        return x
+
     def frames(self, q: np.ndarray) -> list[np.ndarray]:
         """``[A_01, ..., A_0n]`` as arrays."""
         out, acc = [], np.eye(4)
@@ -169,19 +179,14 @@ class Chain:
         a = np.zeros(6)
         if gravity:
             a[3:] = -self.gravity
-        xs, vs, fs = [], [], []
+        xs, fs = [], []
         for i, b in enumerate(self.bodies):
-            t = self.transition(i, q[i])
-            rot, pos = t[:3, :3], t[:3, 3]
-            x = np.zeros((6, 6))
-            x[:3, :3] = x[3:, 3:] = rot.T
-            x[3:, :3] = -rot.T @ _skew(pos)
+            x = self.motion_transform(i, q[i])
             vj = b.motion * qd[i]
             v = x @ v + vj
             a = x @ a + b.motion * qdd[i] + _crm(v) @ vj
             fs.append(b.inertia @ a + _crf(v) @ b.inertia @ v)
             xs.append(x)
-            vs.append(v)
         tau = np.zeros(self.n)
         for i in range(self.n - 1, -1, -1):
             tau[i] = self.bodies[i].motion @ fs[i]
@@ -210,11 +215,6 @@ class Chain:
         q, qd = np.asarray(q, float), np.asarray(qd, float)
         v, total = np.zeros(6), 0.0
         for i, b in enumerate(self.bodies):
-            t = self.transition(i, q[i])
-            rot, pos = t[:3, :3], t[:3, 3]
-            x = np.zeros((6, 6))
-            x[:3, :3] = x[3:, 3:] = rot.T
-            x[3:, :3] = -rot.T @ _skew(pos)
-            v = x @ v + b.motion * qd[i]
+            v = self.motion_transform(i, q[i]) @ v + b.motion * qd[i]
             total += 0.5 * v @ b.inertia @ v
         return float(total)

@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import sympy as sp
 
 from robomodel.dynamics import SymbolicModel
-from robomodel.fourier import basis_coefficients
+from robomodel.fourier import basis_coefficients, compact
 
 __all__ = [
     "TIME",
@@ -118,8 +118,6 @@ def cyclic_directions(model: SymbolicModel) -> list[Momentum]:
     out = []
     for w in _nullspace(rows, n):
         momentum = sp.expand((w.T * model._M_canonical * qd)[0, 0])
-        from robomodel.fourier import compact
-
         out.append(Momentum(w, compact(momentum, model.angles), (w.T * sp.Matrix(model.Q))[0, 0]))
     return out
 
