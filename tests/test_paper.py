@@ -3,9 +3,10 @@
 Paper: S. Ivanov, T. Zudilova, I. Osetrova, I. Anantchenko, A. Mikalauskas, "Automated
 Robotic System with Five Degrees of Freedom" (ITMO University); the OCR text is
 ``../shared/seed/000_79844ad96fe7bbfb.txt`` (beside the repository). Its formulas are
-transcribed here by hand as sympy expressions (``q_i'`` is ``qd_i``, ``q_i''`` is ``qdd_i``, printed decimals are exact
-rationals: ``0.005`` is ``1/200``). Where the OCR is garbled the comment says so and the
-plausible intent is transcribed; the literal reading is kept too where it is testable.
+transcribed here by hand as sympy expressions (``q_i'`` is ``qd_i``, ``q_i''`` is
+``qdd_i``, printed decimals are exact rationals: ``0.005`` is ``1/200``). Where the OCR is
+garbled the comment says so and the plausible intent is transcribed; the literal reading
+is kept too where it is testable.
 
 Where the paper is wrong, the tests assert that ``derived - paper`` equals the specific
 missing terms, so they document the error and fail if the derivation changes.
