@@ -12,9 +12,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import sys
-import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -22,6 +20,7 @@ import numpy as np
 
 from robomodel.description import DescriptionError
 from robomodel.expressions import ExpressionError
+from robomodel.files import atomic_write_text
 from robomodel.robotfile import RobotFileError, catalog_names, catalog_path, load_robot
 
 __all__ = ["main"]
@@ -83,15 +82,7 @@ def _write(text: str, out: str | None) -> None:
     path = Path(out)
     if path.parent and not path.parent.exists():
         raise UsageError(f"--out: folder {path.parent} does not exist")
-    # Write next to the target and rename, so an interrupted run leaves no half-written file.
-    fd, tmp = tempfile.mkstemp(dir=path.parent or ".", prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    atomic_write_text(path, text)
     print(f"wrote {path}", file=sys.stderr)
 
 

@@ -1,0 +1,13 @@
+"""robomodel: mathematical models of serial industrial robots.
+
+The pipeline runs one way: a description (:mod:`robomodel.description`,
+:mod:`robomodel.robotfile`) → the symbolic model (:mod:`robomodel.dynamics`) → compiled
+numbers (:mod:`robomodel.compiled`) → studies (:mod:`robomodel.simulation`) → reports.
+"""
+
+from importlib.metadata import PackageNotFoundError, version
+
+try:
+    __version__ = version("robomodel")
+except PackageNotFoundError:  # running from a source tree that was never installed
+    __version__ = "0.0.0+unknown"

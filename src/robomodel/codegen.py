@@ -1,0 +1,261 @@
+"""C source for the numeric kernels of a symbolic model.
+
+Each kernel is straight-line C: the model's expressions (M, C, g, the bias h = C q̇ + g, the
+gripper point, the Jacobian, the frames, P) with common subexpressions eliminated by
+``sympy.cse``. Where the model names its intermediate results (``simplify="none"``) those
+names become C locals, so nothing is expanded. The kernels are pasted into the template
+``csrc/module.c``, which adds Cholesky forward dynamics, inverse dynamics, batch loops, the
+Python bindings and the DOP853 integrator (coefficients copied from scipy, not retyped).
+
+Examples
+--------
+>>> from robomodel.robotfile import load_robot
+>>> from robomodel.dynamics import SymbolicModel
+>>> code = kernel_source(SymbolicModel(load_robot("mp5")))
+>>> "static void k_mass(const double *q, double *out)" in code
+True
+"""
+
+from __future__ import annotations
+
+import graphlib
+from collections.abc import Sequence
+from importlib import resources
+
+import numpy as np
+import sympy as sp
+from sympy.printing.c import C99CodePrinter
+
+from robomodel.dynamics import SymbolicModel
+
+__all__ = [
+    "CODEGEN_VERSION",
+    "c_expression",
+    "force_source",
+    "kernel_source",
+    "module_source",
+    "template_digest",
+]
+
+# Bump when the generated code changes, so that cached builds are not reused.
+CODEGEN_VERSION = 1
+
+
+class _Printer(C99CodePrinter):
+    """C99 with named arrays for the joint variables and integer powers as products."""
+
+    def __init__(self, names: dict[sp.Symbol, str]) -> None:
+        super().__init__({"strict": False})
+        self._names = names
+
+    def _print_Symbol(self, expr: sp.Symbol) -> str:
+        return self._names.get(expr) or super()._print_Symbol(expr)
+
+    def _print_Pow(self, expr: sp.Pow) -> str:
+        base, exp = expr.args
+        if exp.is_Integer and 2 <= abs(int(exp)) <= 8:
+            b = self.parenthesize(base, 1000)  # any non-atom gets brackets
+            prod = "*".join([b] * abs(int(exp)))
+            return f"({prod})" if exp > 0 else f"(1.0/({prod}))"
+        return super()._print_Pow(expr)
+
+
+def _variable_names(model: SymbolicModel, t: sp.Symbol | None = None) -> dict[sp.Symbol, str]:
+    names = {s: f"q[{i}]" for i, s in enumerate(model.q)}
+    names.update({s: f"qd[{i}]" for i, s in enumerate(model.qd)})
+    if t is not None:
+        names[t] = "t"
+    return names
+
+
+def c_expression(expr: sp.Expr, names: dict[sp.Symbol, str] | None = None) -> str:
+    """One sympy expression as C99 text (symbols renamed by ``names``)."""
+    return _Printer(names or {}).doprint(sp.sympify(expr))
+
+
+def _statements(
+    outputs: Sequence[tuple[str, sp.Expr]],
+    definitions: Sequence[tuple[sp.Symbol, sp.Expr]],
+    names: dict[sp.Symbol, str],
+) -> list[str]:
+    """C statements computing ``target = expr`` for every output, sharing subexpressions."""
+    exprs = [sp.sympify(e) for _, e in outputs]
+    table = dict(definitions)
+    needed: set[sp.Symbol] = set()
+    stack = [s for e in exprs for s in e.free_symbols if s in table]
+    while stack:
+        s = stack.pop()
+        if s not in needed:
+            needed.add(s)
+            stack.extend(x for x in table[s].free_symbols if x in table)
+    used = [(s, v) for s, v in definitions if s in needed]
+    replacements, reduced = sp.cse(
+        [v for _, v in used] + exprs, symbols=sp.numbered_symbols("t_"), order="none"
+    )
+    assigned = dict(replacements)
+    assigned.update({s: reduced[k] for k, (s, _) in enumerate(used)})
+    graph = {s: {x for x in v.free_symbols if x in assigned} for s, v in assigned.items()}
+    printer = _Printer(names)
+    local_names = dict(names)
+    lines = []
+    for s in graphlib.TopologicalSorter(graph).static_order():
+        local = str(s).lstrip("_")
+        local_names[s] = local
+        printer = _Printer(local_names)
+        lines.append(f"const double {local} = {printer.doprint(assigned[s])};")
+    printer = _Printer(local_names)
+    for (target, _), e in zip(outputs, reduced[len(used) :], strict=True):
+        lines.append(f"{target} = {printer.doprint(e)};")
+    return lines
+
+
+def _function(signature: str, lines: Sequence[str], epilogue: Sequence[str] = ()) -> str:
+    body = "\n".join(f"    {line}" for line in [*lines, *epilogue])
+    return f"static void {signature}\n{{\n{body}\n}}\n"
+
+
+def _check_numeric(model: SymbolicModel) -> None:
+    r = model.robot
+    exprs = [*r.gravity, *r.tool]
+    for link in r.links:
+        exprs += [link.mass, *link.com, *link.inertia, *(f.value for f in link.transform)]
+    symbols = set().union(*(sp.sympify(e).free_symbols for e in exprs)) - set(r.q)
+    if symbols:
+        free = ", ".join(sorted(str(s) for s in symbols))
+        raise ValueError(f"give values for the symbolic parameters first: {free}")
+
+
+def kernel_source(model: SymbolicModel) -> str:
+    """The C kernels ``k_mass``, ``k_coriolis``, ``k_gravity``, ``k_bias``, ``k_dynamics``,
+    ``k_tool``, ``k_jacobian``, ``k_frames`` and ``k_potential`` of a numeric model.
+
+    Arrays are row-major: ``M[i*n + j]``, ``J[r*n + j]``, ``frames[(i*4 + r)*4 + c]``.
+    """
+    _check_numeric(model)
+    n = model.n
+    names = _variable_names(model)
+    mass = model._M_canonical
+    cor = model._C_canonical
+    grav = model._g_canonical
+    bias = cor * sp.Matrix(model.qd) + grav
+    tool, jac, frames = model._tool_internal, model.jacobian, model._frames_canonical
+    potential = model._P_canonical
+    defs = model.definitions  # complete only now that every output is derived
+    upper = [(j, k) for j in range(n) for k in range(j, n)]
+    mirror = [f"out[{k * n + j}] = out[{j * n + k}];" for j, k in upper if j != k]
+
+    def mass_outputs(array: str) -> list[tuple[str, sp.Expr]]:
+        return [(f"{array}[{j * n + k}]", mass[j, k]) for j, k in upper]
+
+    parts = [
+        _function(
+            "k_mass(const double *q, double *out)",
+            _statements(mass_outputs("out"), defs, names),
+            mirror,
+        ),
+        _function(
+            "k_coriolis(const double *q, const double *qd, double *out)",
+            _statements([(f"out[{k}]", e) for k, e in enumerate(cor)], defs, names),
+        ),
+        _function(
+            "k_gravity(const double *q, double *out)",
+            _statements([(f"out[{k}]", e) for k, e in enumerate(grav)], defs, names),
+        ),
+        _function(
+            "k_bias(const double *q, const double *qd, double *out)",
+            _statements([(f"out[{k}]", e) for k, e in enumerate(bias)], defs, names),
+        ),
+        _function(
+            "k_dynamics(const double *q, const double *qd, double *M, double *h)",
+            _statements(
+                mass_outputs("M") + [(f"h[{k}]", e) for k, e in enumerate(bias)], defs, names
+            ),
+            [f"M[{k * n + j}] = M[{j * n + k}];" for j, k in upper if j != k],
+        ),
+        _function(
+            "k_tool(const double *q, double *out)",
+            _statements([(f"out[{k}]", e) for k, e in enumerate(tool)], defs, names),
+        ),
+        _function(
+            "k_jacobian(const double *q, double *out)",
+            _statements([(f"out[{k}]", e) for k, e in enumerate(jac)], defs, names),
+        ),
+        _function(
+            "k_frames(const double *q, double *out)",
+            _statements(
+                [(f"out[{16 * i + k}]", e) for i, a in enumerate(frames) for k, e in enumerate(a)],
+                defs,
+                names,
+            ),
+        ),
+        _function(
+            "k_potential(const double *q, double *out)",
+            _statements([("out[0]", potential)], defs, names),
+        ),
+    ]
+    return "\n".join(parts)
+
+
+def _coefficients() -> str:
+    from scipy.integrate._ivp import dop853_coefficients as c
+
+    def array(name: str, values: np.ndarray) -> str:
+        values = np.asarray(values, dtype=float)
+        if values.ndim == 1:
+            body = ", ".join(repr(float(v)) for v in values)
+            return f"static const double {name}[{values.size}] = {{{body}}};"
+        rows = ",\n    ".join("{" + ", ".join(repr(float(v)) for v in row) + "}" for row in values)
+        return (
+            f"static const double {name}[{values.shape[0]}][{values.shape[1]}] = {{\n    {rows}}};"
+        )
+
+    return "\n".join(
+        [
+            f"#define N_STAGES {c.N_STAGES}",
+            f"#define N_STAGES_EXTENDED {c.N_STAGES_EXTENDED}",
+            array("DOP_A", c.A),
+            array("DOP_B", c.B),
+            array("DOP_C", c.C),
+            array("DOP_E3", c.E3),
+            array("DOP_E5", c.E5),
+            array("DOP_D", c.D),
+        ]
+    )
+
+
+def _template(name: str) -> str:
+    return resources.files("robomodel").joinpath("csrc", name).read_text(encoding="utf-8")
+
+
+def template_digest() -> str:
+    """A hash of the C templates, part of every cache key: editing them invalidates builds."""
+    import hashlib
+
+    h = hashlib.sha256()
+    for name in ("module.c", "force.c"):
+        h.update(_template(name).encode())
+    return h.hexdigest()[:16]
+
+
+def module_source(model: SymbolicModel, module: str) -> str:
+    """The complete C source of the extension module ``module`` for ``model``."""
+    return (
+        _template("module.c")
+        .replace("@NDOF@", str(model.n))
+        .replace("@KERNELS@", kernel_source(model))
+        .replace("@COEFFICIENTS@", _coefficients())
+        .replace("@MODULE@", module)
+    )
+
+
+def force_source(
+    exprs: Sequence[sp.Expr],
+    model: SymbolicModel,
+    t: sp.Symbol,
+    module: str,
+) -> str:
+    """C source of a small module exposing ``Q(t, q, q̇)`` as a capsule for the integrator."""
+    names = _variable_names(model, t)
+    lines = _statements([(f"Q[{k}]", e) for k, e in enumerate(exprs)], [], names)
+    body = "\n".join(f"    {line}" for line in lines)
+    return _template("force.c").replace("@FORCE@", body).replace("@MODULE@", module)

@@ -1,0 +1,819 @@
+/* robomodel compiled model: the generated kernels of one robot, their Python bindings, and
+ * the DOP853 / RK4 integrator of its equations of motion.
+ *
+ * This file is a template: robomodel.codegen fills in the markers `@NAME@` (a module name, the
+ * number of joints, the generated kernels and the DOP853 coefficients taken from scipy) and
+ * robomodel.build compiles the result. Arrays are row-major doubles in SI units.
+ */
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+#define NPY_NO_DEPRECATED_API NPY_1_7_API_VERSION
+#include <numpy/arrayobject.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define NDOF @NDOF@
+#define NY (2 * NDOF + 1) /* q, q', and the work of the drives W = integral of q'.Q dt */
+
+/* ---- generated kernels ------------------------------------------------------------- */
+@KERNELS@
+
+/* ---- DOP853 coefficients (scipy.integrate._ivp.dop853_coefficients) ---------------- */
+@COEFFICIENTS@
+
+/* ---- composite kernels --------------------------------------------------------------- */
+
+/* Solve M x = b in place (M overwritten by its Cholesky factor); 1 if M is not positive
+ * definite. */
+static int cholesky_solve(double *M, double *b)
+{
+    for (int j = 0; j < NDOF; j++) {
+        double d = M[j * NDOF + j];
+        for (int k = 0; k < j; k++)
+            d -= M[j * NDOF + k] * M[j * NDOF + k];
+        if (!(d > 0.0))
+            return 1;
+        d = sqrt(d);
+        M[j * NDOF + j] = d;
+        for (int i = j + 1; i < NDOF; i++) {
+            double s = M[i * NDOF + j];
+            for (int k = 0; k < j; k++)
+                s -= M[i * NDOF + k] * M[j * NDOF + k];
+            M[i * NDOF + j] = s / d;
+        }
+    }
+    for (int i = 0; i < NDOF; i++) {
+        double s = b[i];
+        for (int k = 0; k < i; k++)
+            s -= M[i * NDOF + k] * b[k];
+        b[i] = s / M[i * NDOF + i];
+    }
+    for (int i = NDOF - 1; i >= 0; i--) {
+        double s = b[i];
+        for (int k = i + 1; k < NDOF; k++)
+            s -= M[k * NDOF + i] * b[k];
+        b[i] = s / M[i * NDOF + i];
+    }
+    return 0;
+}
+
+static int forward_dynamics(const double *q, const double *qd, const double *tau, double *qdd)
+{
+    double M[NDOF * NDOF], h[NDOF];
+    k_dynamics(q, qd, M, h);
+    for (int i = 0; i < NDOF; i++)
+        qdd[i] = tau[i] - h[i];
+    return cholesky_solve(M, qdd);
+}
+
+typedef int (*kernel_fn)(const double *const *in, double *out);
+
+static int w_mass(const double *const *in, double *out) { k_mass(in[0], out); return 0; }
+static int w_coriolis(const double *const *in, double *out) { k_coriolis(in[0], in[1], out); return 0; }
+static int w_gravity(const double *const *in, double *out) { k_gravity(in[0], out); return 0; }
+static int w_bias(const double *const *in, double *out) { k_bias(in[0], in[1], out); return 0; }
+static int w_tool(const double *const *in, double *out) { k_tool(in[0], out); return 0; }
+static int w_jacobian(const double *const *in, double *out) { k_jacobian(in[0], out); return 0; }
+static int w_frames(const double *const *in, double *out) { k_frames(in[0], out); return 0; }
+
+static int w_forward(const double *const *in, double *out)
+{
+    return forward_dynamics(in[0], in[1], in[2], out);
+}
+
+static int w_inverse(const double *const *in, double *out)
+{
+    double M[NDOF * NDOF], h[NDOF];
+    k_dynamics(in[0], in[1], M, h);
+    for (int i = 0; i < NDOF; i++) {
+        double s = h[i];
+        for (int j = 0; j < NDOF; j++)
+            s += M[i * NDOF + j] * in[2][j];
+        out[i] = s;
+    }
+    return 0;
+}
+
+static int w_energy(const double *const *in, double *out)
+{
+    double M[NDOF * NDOF], t = 0.0;
+    k_mass(in[0], M);
+    for (int i = 0; i < NDOF; i++) {
+        double s = 0.0;
+        for (int j = 0; j < NDOF; j++)
+            s += M[i * NDOF + j] * in[1][j];
+        t += in[1][i] * s;
+    }
+    out[0] = 0.5 * t;
+    k_potential(in[0], out + 1);
+    return 0;
+}
+
+/* ---- bindings ------------------------------------------------------------------------ */
+
+typedef struct {
+    kernel_fn fn;
+    int nin;
+    const char *args[3];
+    int out_nd;
+    npy_intp out_dims[3];
+    const char *failure;
+} kernel_spec;
+
+static const kernel_spec SPECS[] = {
+    {w_mass, 1, {"q"}, 2, {NDOF, NDOF}, NULL},
+    {w_coriolis, 2, {"q", "qd"}, 2, {NDOF, NDOF}, NULL},
+    {w_gravity, 1, {"q"}, 1, {NDOF}, NULL},
+    {w_bias, 2, {"q", "qd"}, 1, {NDOF}, NULL},
+    {w_forward, 3, {"q", "qd", "tau"}, 1, {NDOF}, "the mass matrix is not positive definite"},
+    {w_inverse, 3, {"q", "qd", "qdd"}, 1, {NDOF}, NULL},
+    {w_tool, 1, {"q"}, 1, {3}, NULL},
+    {w_jacobian, 1, {"q"}, 2, {6, NDOF}, NULL},
+    {w_frames, 1, {"q"}, 3, {NDOF, 4, 4}, NULL},
+    {w_energy, 2, {"q", "qd"}, 1, {2}, NULL},
+};
+
+static const char *const NAMES[] = {
+    "mass_matrix", "coriolis_matrix", "gravity", "bias", "forward_dynamics",
+    "inverse_dynamics", "tool", "jacobian", "frames", "energy",
+};
+
+/* Call one kernel on one state (arrays of n) or a batch (arrays N x n). */
+static PyObject *call_kernel(int which, PyObject *const *args, Py_ssize_t nargs)
+{
+    const kernel_spec *s = &SPECS[which];
+    const char *name = NAMES[which];
+    PyArrayObject *arr[3] = {NULL, NULL, NULL};
+    const double *ptr[3];
+    PyArrayObject *out = NULL;
+    npy_intp batch = -1; /* -1: one state */
+    if (nargs != s->nin) {
+        PyErr_Format(PyExc_TypeError, "%s() takes %d arguments, got %zd", name, s->nin, nargs);
+        return NULL;
+    }
+    for (int k = 0; k < s->nin; k++) {
+        PyObject *a = args[k];
+        if (PyArray_CheckExact(a) && PyArray_TYPE((PyArrayObject *)a) == NPY_DOUBLE &&
+            PyArray_ISCARRAY_RO((PyArrayObject *)a)) {
+            Py_INCREF(a);
+            arr[k] = (PyArrayObject *)a;
+        } else {
+            arr[k] = (PyArrayObject *)PyArray_FROMANY(a, NPY_DOUBLE, 0, 0, NPY_ARRAY_IN_ARRAY);
+            if (arr[k] == NULL) {
+                PyErr_Clear();
+                PyErr_Format(PyExc_ValueError, "%s: %s must be an array of real numbers", name,
+                             s->args[k]);
+                goto fail;
+            }
+        }
+        int nd = PyArray_NDIM(arr[k]);
+        npy_intp *dims = PyArray_DIMS(arr[k]);
+        npy_intp len = nd == 1 ? dims[0] : nd == 2 ? dims[1] : -1;
+        npy_intp b = nd == 2 ? dims[0] : -1;
+        if (len != NDOF) {
+            if (nd == 1 || nd == 2)
+                PyErr_Format(PyExc_ValueError, "%s: %s must have %d entries per state, got %zd",
+                             name, s->args[k], NDOF, (Py_ssize_t)len);
+            else
+                PyErr_Format(PyExc_ValueError,
+                             "%s: %s must be one state (%d,) or a batch (N, %d), got %d dimensions",
+                             name, s->args[k], NDOF, NDOF, nd);
+            goto fail;
+        }
+        if (k == 0)
+            batch = b;
+        else if (b != batch) {
+            PyErr_Format(PyExc_ValueError, "%s: %s and %s must hold the same number of states",
+                         name, s->args[0], s->args[k]);
+            goto fail;
+        }
+        ptr[k] = (const double *)PyArray_DATA(arr[k]);
+    }
+    {
+        npy_intp dims[4];
+        int nd = s->out_nd;
+        npy_intp count = batch < 0 ? 1 : batch, size = 1;
+        for (int d = 0; d < nd; d++)
+            size *= s->out_dims[d];
+        if (batch < 0) {
+            memcpy(dims, s->out_dims, nd * sizeof(npy_intp));
+        } else {
+            dims[0] = batch;
+            memcpy(dims + 1, s->out_dims, nd * sizeof(npy_intp));
+            nd += 1;
+        }
+        out = (PyArrayObject *)PyArray_SimpleNew(nd, dims, NPY_DOUBLE);
+        if (out == NULL)
+            goto fail;
+        double *o = (double *)PyArray_DATA(out);
+        npy_intp bad = -1;
+        for (npy_intp i = 0; i < count; i++) {
+            const double *in[3] = {ptr[0] + i * NDOF, s->nin > 1 ? ptr[1] + i * NDOF : NULL,
+                                   s->nin > 2 ? ptr[2] + i * NDOF : NULL};
+            if (s->fn(in, o + i * size) && bad < 0)
+                bad = i;
+        }
+        if (bad >= 0) {
+            if (batch < 0)
+                PyErr_Format(PyExc_ValueError, "%s: %s at this state", name, s->failure);
+            else
+                PyErr_Format(PyExc_ValueError, "%s: %s at state %zd", name, s->failure,
+                             (Py_ssize_t)bad);
+            goto fail;
+        }
+    }
+    for (int k = 0; k < s->nin; k++)
+        Py_XDECREF(arr[k]);
+    return (PyObject *)out;
+fail:
+    for (int k = 0; k < 3; k++)
+        Py_XDECREF(arr[k]);
+    Py_XDECREF(out);
+    return NULL;
+}
+
+#define BINDING(i, fname)                                                                  \
+    static PyObject *py_##fname(PyObject *self, PyObject *const *args, Py_ssize_t nargs)   \
+    {                                                                                      \
+        (void)self;                                                                        \
+        return call_kernel(i, args, nargs);                                                \
+    }
+BINDING(0, mass_matrix)
+BINDING(1, coriolis_matrix)
+BINDING(2, gravity)
+BINDING(3, bias)
+BINDING(4, forward_dynamics)
+BINDING(5, inverse_dynamics)
+BINDING(6, tool)
+BINDING(7, jacobian)
+BINDING(8, frames)
+BINDING(9, energy)
+
+/* ---- integrator -------------------------------------------------------------------- */
+
+typedef void (*force_fn)(double t, const double *q, const double *qd, double *Q);
+
+enum { FORCE_CONSTANT = 0, FORCE_C = 1, FORCE_PYTHON = 2 };
+enum {
+    DONE = 0, STOP_LOWER = 1, STOP_UPPER = 2, STOP_VELOCITY = 3, STOP_FORCE = 4,
+    STOP_NONFINITE = 5, STOP_SINGULAR = 6, STOP_STEP = 7, STOP_FORCE_ERROR = 8,
+    STOP_INTERRUPTED = 9, STOP_PROGRESS_ERROR = 10,
+};
+
+typedef struct {
+    int mode;
+    const double *constant;
+    force_fn cfun;
+    PyObject *callable;
+    int hold;            /* zero-order hold: use `held` instead of evaluating */
+    double held[NDOF];
+    int status;          /* first failure seen in a right-hand side */
+    int nfev;
+    char message[512];
+} forces_t;
+
+static int evaluate_force(forces_t *F, double t, const double *y, double *Q)
+{
+    if (F->hold) {
+        memcpy(Q, F->held, sizeof F->held);
+        return 0;
+    }
+    if (F->mode == FORCE_CONSTANT) {
+        memcpy(Q, F->constant, NDOF * sizeof(double));
+        return 0;
+    }
+    if (F->mode == FORCE_C) {
+        F->cfun(t, y, y + NDOF, Q);
+        return 0;
+    }
+    npy_intp dims[1] = {NDOF};
+    PyObject *q = PyArray_SimpleNew(1, dims, NPY_DOUBLE);
+    PyObject *qd = PyArray_SimpleNew(1, dims, NPY_DOUBLE);
+    PyObject *r = NULL, *a = NULL;
+    if (q == NULL || qd == NULL)
+        goto error;
+    memcpy(PyArray_DATA((PyArrayObject *)q), y, NDOF * sizeof(double));
+    memcpy(PyArray_DATA((PyArrayObject *)qd), y + NDOF, NDOF * sizeof(double));
+    r = PyObject_CallFunction(F->callable, "dOO", t, q, qd);
+    if (r == NULL)
+        goto error;
+    a = PyArray_FROMANY(r, NPY_DOUBLE, 0, 1, NPY_ARRAY_IN_ARRAY);
+    if (a == NULL)
+        goto error;
+    if (PyArray_SIZE((PyArrayObject *)a) != NDOF) {
+        PyErr_Format(PyExc_ValueError, "the force function returned %zd values, expected %d",
+                     (Py_ssize_t)PyArray_SIZE((PyArrayObject *)a), NDOF);
+        goto error;
+    }
+    memcpy(Q, PyArray_DATA((PyArrayObject *)a), NDOF * sizeof(double));
+    Py_DECREF(q);
+    Py_DECREF(qd);
+    Py_DECREF(r);
+    Py_DECREF(a);
+    return 0;
+error:
+    if (F->status == DONE) {
+        PyObject *type, *value, *tb;
+        PyErr_Fetch(&type, &value, &tb);
+        PyErr_NormalizeException(&type, &value, &tb);
+        PyObject *text = value ? PyObject_Str(value) : NULL;
+        const char *tname = type ? ((PyTypeObject *)type)->tp_name : "error";
+        const char *msg = text ? PyUnicode_AsUTF8(text) : NULL;
+        snprintf(F->message, sizeof F->message, "%s: %s", tname, msg ? msg : "");
+        Py_XDECREF(text);
+        Py_XDECREF(type);
+        Py_XDECREF(value);
+        Py_XDECREF(tb);
+        F->status = STOP_FORCE_ERROR;
+    }
+    PyErr_Clear();
+    Py_XDECREF(q);
+    Py_XDECREF(qd);
+    Py_XDECREF(r);
+    Py_XDECREF(a);
+    for (int i = 0; i < NDOF; i++)
+        Q[i] = NAN;
+    return -1;
+}
+
+/* dy/dt for y = (q, q', W); Q receives the generalized forces used. */
+static void rhs(forces_t *F, double t, const double *y, double *dy, double *Q)
+{
+    F->nfev++;
+    if (evaluate_force(F, t, y, Q)) {
+        for (int i = 0; i < NY; i++)
+            dy[i] = NAN;
+        return;
+    }
+    const double *qd = y + NDOF;
+    memcpy(dy, qd, NDOF * sizeof(double));
+    if (forward_dynamics(y, qd, Q, dy + NDOF)) {
+        if (F->status == DONE)
+            F->status = STOP_SINGULAR;
+        for (int i = NDOF; i < NY; i++)
+            dy[i] = NAN;
+        return;
+    }
+    double w = 0.0;
+    for (int i = 0; i < NDOF; i++)
+        w += qd[i] * Q[i];
+    dy[2 * NDOF] = w;
+}
+
+/* Growable output: rows of t, y (NY), Q (NDOF), q'' (NDOF). */
+typedef struct {
+    double *data;
+    npy_intp rows, capacity;
+} output_t;
+
+#define ROW (1 + NY + 2 * NDOF)
+
+static int output_push(output_t *o, double t, const double *y, const double *Q,
+                       const double *ydot)
+{
+    if (o->rows == o->capacity) {
+        npy_intp cap = o->capacity ? 2 * o->capacity : 1024;
+        double *d = realloc(o->data, (size_t)cap * ROW * sizeof(double));
+        if (d == NULL)
+            return -1;
+        o->data = d;
+        o->capacity = cap;
+    }
+    double *r = o->data + o->rows * ROW;
+    r[0] = t;
+    memcpy(r + 1, y, NY * sizeof(double));
+    memcpy(r + 1 + NY, Q, NDOF * sizeof(double));
+    memcpy(r + 1 + NY + NDOF, ydot + NDOF, NDOF * sizeof(double));
+    o->rows++;
+    return 0;
+}
+
+/* Record an output point: forces and accelerations are evaluated at the state itself. */
+static int output_state(output_t *o, forces_t *F, double t, const double *y)
+{
+    double Q[NDOF], dy[NY];
+    int status = F->status;
+    rhs(F, t, y, dy, Q);
+    F->nfev--; /* not an integration stage */
+    F->status = status;
+    return output_push(o, t, y, Q, dy);
+}
+
+typedef struct {
+    const double *lower, *upper, *velocity, *force;
+    int joint;
+    double value, bound;
+} limits_t;
+
+static int check_state(limits_t *L, const double *y, const double *Q)
+{
+    for (int i = 0; i < NY; i++)
+        if (!isfinite(y[i])) {
+            L->joint = i < 2 * NDOF ? i % NDOF : -1;
+            L->value = y[i];
+            return STOP_NONFINITE;
+        }
+    for (int i = 0; i < NDOF; i++) {
+        L->joint = i;
+        if (y[i] < L->lower[i]) {
+            L->value = y[i];
+            L->bound = L->lower[i];
+            return STOP_LOWER;
+        }
+        if (y[i] > L->upper[i]) {
+            L->value = y[i];
+            L->bound = L->upper[i];
+            return STOP_UPPER;
+        }
+        if (fabs(y[NDOF + i]) > L->velocity[i]) {
+            L->value = y[NDOF + i];
+            L->bound = L->velocity[i];
+            return STOP_VELOCITY;
+        }
+        if (Q != NULL && fabs(Q[i]) > L->force[i]) {
+            L->value = Q[i];
+            L->bound = L->force[i];
+            return STOP_FORCE;
+        }
+    }
+    L->joint = -1;
+    return DONE;
+}
+
+static double rms_norm(const double *x, const double *scale)
+{
+    double s = 0.0;
+    for (int i = 0; i < NY; i++)
+        s += (x[i] / scale[i]) * (x[i] / scale[i]);
+    return sqrt(s / NY);
+}
+
+static PyObject *array_from(const double *data, npy_intp rows, npy_intp cols, npy_intp stride,
+                            npy_intp offset)
+{
+    npy_intp dims[2] = {rows, cols};
+    PyObject *a = PyArray_SimpleNew(cols == 1 ? 1 : 2, dims, NPY_DOUBLE);
+    if (a == NULL)
+        return NULL;
+    double *d = PyArray_DATA((PyArrayObject *)a);
+    for (npy_intp r = 0; r < rows; r++)
+        memcpy(d + r * cols, data + r * stride + offset, cols * sizeof(double));
+    return a;
+}
+
+static const double *as_vector(PyObject *obj, PyArrayObject **keep, npy_intp len,
+                               const char *what)
+{
+    *keep = (PyArrayObject *)PyArray_FROMANY(obj, NPY_DOUBLE, 1, 1, NPY_ARRAY_IN_ARRAY);
+    if (*keep == NULL)
+        return NULL;
+    if (PyArray_SIZE(*keep) != len) {
+        PyErr_Format(PyExc_ValueError, "%s must have %zd entries", what, (Py_ssize_t)len);
+        return NULL;
+    }
+    return PyArray_DATA(*keep);
+}
+
+static PyObject *py_integrate(PyObject *self, PyObject *args, PyObject *kwargs)
+{
+    (void)self;
+    static char *kw[] = {"y0", "t_eval", "t_end", "rtol", "atol", "max_step", "first_step",
+                         "dt", "every", "force", "force_kind", "lower", "upper", "velocity",
+                         "force_limit", "progress", "progress_steps", NULL};
+    PyObject *y0_obj, *te_obj, *force_obj, *lo_obj, *up_obj, *ve_obj, *fl_obj, *progress;
+    double t_end, rtol, atol, max_step, first_step, dt;
+    int force_kind, progress_steps, every;
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OOddddddiOiOOOOOi", kw, &y0_obj, &te_obj,
+                                     &t_end, &rtol, &atol, &max_step, &first_step, &dt, &every,
+                                     &force_obj, &force_kind, &lo_obj, &up_obj, &ve_obj,
+                                     &fl_obj, &progress, &progress_steps))
+        return NULL;
+    PyArrayObject *keep[7] = {NULL};
+    output_t out = {NULL, 0, 0};
+    PyObject *result = NULL;
+    const double *y0 = as_vector(y0_obj, &keep[0], NY, "y0");
+    if (y0 == NULL)
+        goto cleanup;
+    keep[1] = (PyArrayObject *)PyArray_FROMANY(te_obj, NPY_DOUBLE, 1, 1, NPY_ARRAY_IN_ARRAY);
+    if (keep[1] == NULL)
+        goto cleanup;
+    const double *t_eval = PyArray_DATA(keep[1]);
+    npy_intp n_eval = PyArray_SIZE(keep[1]);
+    limits_t L = {0};
+    L.lower = as_vector(lo_obj, &keep[2], NDOF, "lower");
+    L.upper = L.lower ? as_vector(up_obj, &keep[3], NDOF, "upper") : NULL;
+    L.velocity = L.upper ? as_vector(ve_obj, &keep[4], NDOF, "velocity") : NULL;
+    L.force = L.velocity ? as_vector(fl_obj, &keep[5], NDOF, "force_limit") : NULL;
+    if (L.force == NULL)
+        goto cleanup;
+
+    forces_t F;
+    memset(&F, 0, sizeof F);
+    F.mode = force_kind;
+    if (force_kind == FORCE_CONSTANT) {
+        F.constant = as_vector(force_obj, &keep[6], NDOF, "force");
+        if (F.constant == NULL)
+            goto cleanup;
+    } else if (force_kind == FORCE_C) {
+        F.cfun = (force_fn)PyCapsule_GetPointer(force_obj, "robomodel.force");
+        if (F.cfun == NULL)
+            goto cleanup;
+    } else {
+        F.callable = force_obj;
+    }
+
+    double t = t_eval[0], y[NY], f[NY], Q[NDOF], Qnew[NDOF];
+    double K[16][NY], ytmp[NY], ynew[NY], scale[NY], e3[NY], e5[NY];
+    double Fd[7][NY];
+    npy_intp next = 0, steps = 0, rejected = 0;
+    int status = DONE;
+    double t_stop = t;
+    memcpy(y, y0, sizeof y);
+
+    rhs(&F, t, y, f, Q);
+    status = F.status ? F.status : check_state(&L, y, Q);
+    if (output_push(&out, t, y, Q, f))
+        goto nomemory;
+    next = 1;
+    if (status != DONE)
+        goto finished;
+
+    if (dt > 0.0) {
+        /* Classical RK4 with the forces held over each step (a sampled controller). */
+        npy_intp k = 0, total = (npy_intp)ceil((t_end - t) / dt - 1e-9);
+        double t0 = t;
+        while (k < total) {
+            double tn = k + 1 == total ? t_end : t0 + (k + 1) * dt, hstep = tn - t;
+            double k2[NY], k3[NY], k4[NY], Qs[NDOF];
+            memcpy(F.held, Q, sizeof Q);
+            F.hold = 1;
+            for (int i = 0; i < NY; i++) ytmp[i] = y[i] + 0.5 * hstep * f[i];
+            rhs(&F, t + 0.5 * hstep, ytmp, k2, Qs);
+            for (int i = 0; i < NY; i++) ytmp[i] = y[i] + 0.5 * hstep * k2[i];
+            rhs(&F, t + 0.5 * hstep, ytmp, k3, Qs);
+            for (int i = 0; i < NY; i++) ytmp[i] = y[i] + hstep * k3[i];
+            rhs(&F, tn, ytmp, k4, Qs);
+            for (int i = 0; i < NY; i++)
+                y[i] += hstep / 6.0 * (f[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+            F.hold = 0;
+            t = tn;
+            k++;
+            steps++;
+            rhs(&F, t, y, f, Q);
+            status = F.status ? F.status : check_state(&L, y, Q);
+            if ((every <= 1 || k % every == 0 || k == total || status != DONE) &&
+                output_push(&out, t, y, Q, f))
+                goto nomemory;
+            if (status != DONE)
+                goto finished;
+            if (progress_steps > 0 && steps % progress_steps == 0) {
+                if (PyErr_CheckSignals()) {
+                    PyErr_Clear();
+                    status = STOP_INTERRUPTED;
+                    goto finished;
+                }
+                if (progress != Py_None) {
+                    PyObject *r = PyObject_CallFunction(progress, "d", t);
+                    if (r == NULL) {
+                        status = PyErr_ExceptionMatches(PyExc_KeyboardInterrupt)
+                                     ? STOP_INTERRUPTED : STOP_PROGRESS_ERROR;
+                        PyErr_Clear();
+                        goto finished;
+                    }
+                    Py_DECREF(r);
+                }
+            }
+        }
+        goto finished;
+    }
+
+    /* Adaptive DOP853, step control as in scipy.integrate.DOP853. */
+    double h_abs;
+    for (int i = 0; i < NY; i++)
+        scale[i] = atol + fabs(y[i]) * rtol;
+    if (first_step > 0.0) {
+        h_abs = first_step;
+    } else {
+        double d0 = rms_norm(y, scale), d1 = rms_norm(f, scale), h0, h1, d2;
+        double span = fabs(t_end - t);
+        h0 = (d0 < 1e-5 || d1 < 1e-5) ? 1e-6 : 0.01 * d0 / d1;
+        if (h0 > span) h0 = span;
+        for (int i = 0; i < NY; i++) ytmp[i] = y[i] + h0 * f[i];
+        rhs(&F, t + h0, ytmp, K[1], Qnew);
+        for (int i = 0; i < NY; i++) e5[i] = K[1][i] - f[i];
+        d2 = rms_norm(e5, scale) / h0;
+        double dm = d1 > d2 ? d1 : d2;
+        h1 = (d1 <= 1e-15 && d2 <= 1e-15) ? fmax(1e-6, h0 * 1e-3) : pow(0.01 / dm, 1.0 / 8.0);
+        h_abs = fmin(fmin(100 * h0, h1), fmin(span, max_step));
+        F.status = DONE; /* a failure in this trial step is found again by the real steps */
+    }
+    while (t < t_end) {
+        double min_step = 10.0 * fabs(nextafter(t, INFINITY) - t);
+        if (h_abs > max_step) h_abs = max_step;
+        if (h_abs < min_step) h_abs = min_step;
+        int accepted = 0, was_rejected = 0;
+        double t_new = t, h = 0.0;
+        while (!accepted) {
+            if (h_abs < min_step) {
+                status = STOP_STEP;
+                goto finished;
+            }
+            t_new = t + h_abs;
+            if (t_new > t_end) t_new = t_end;
+            h = t_new - t;
+            h_abs = fabs(h);
+            memcpy(K[0], f, sizeof f);
+            for (int s = 1; s < N_STAGES; s++) {
+                for (int i = 0; i < NY; i++) {
+                    double acc = 0.0;
+                    for (int j = 0; j < s; j++) acc += DOP_A[s][j] * K[j][i];
+                    ytmp[i] = y[i] + h * acc;
+                }
+                rhs(&F, t + DOP_C[s] * h, ytmp, K[s], Qnew);
+            }
+            for (int i = 0; i < NY; i++) {
+                double acc = 0.0;
+                for (int j = 0; j < N_STAGES; j++) acc += DOP_B[j] * K[j][i];
+                ynew[i] = y[i] + h * acc;
+            }
+            rhs(&F, t_new, ynew, K[N_STAGES], Qnew);
+            if (F.status == STOP_FORCE_ERROR) {
+                status = F.status;
+                goto finished;
+            }
+            double n5 = 0.0, n3 = 0.0;
+            for (int i = 0; i < NY; i++) {
+                double a5 = 0.0, a3 = 0.0;
+                for (int j = 0; j <= N_STAGES; j++) {
+                    a5 += DOP_E5[j] * K[j][i];
+                    a3 += DOP_E3[j] * K[j][i];
+                }
+                scale[i] = atol + fmax(fabs(y[i]), fabs(ynew[i])) * rtol;
+                e5[i] = a5 / scale[i];
+                e3[i] = a3 / scale[i];
+                n5 += e5[i] * e5[i];
+                n3 += e3[i] * e3[i];
+            }
+            double err = (n5 == 0.0 && n3 == 0.0) ? 0.0
+                         : fabs(h) * n5 / sqrt((n5 + 0.01 * n3) * NY);
+            if (!isfinite(err)) {
+                /* A failed stage (singular M, a non-finite force): shrink the step and
+                 * retry; if the state itself is bad, the step size runs out below. */
+                F.status = DONE;
+                h_abs *= 0.2;
+                was_rejected = 1;
+                rejected++;
+                continue;
+            }
+            if (err < 1.0) {
+                double factor = err == 0.0 ? 10.0 : fmin(10.0, 0.9 * pow(err, -1.0 / 8.0));
+                if (was_rejected && factor > 1.0) factor = 1.0;
+                h_abs *= factor;
+                accepted = 1;
+            } else {
+                h_abs *= fmax(0.2, 0.9 * pow(err, -1.0 / 8.0));
+                was_rejected = 1;
+                rejected++;
+            }
+        }
+        steps++;
+        status = F.status ? F.status : check_state(&L, ynew, Qnew);
+        F.status = DONE;
+        /* Dense output on (t, t_new]: DOP853's 7th-order interpolant. */
+        if (next < n_eval && t_eval[next] <= t_new) {
+            for (int s = N_STAGES + 1; s < N_STAGES_EXTENDED; s++) {
+                for (int i = 0; i < NY; i++) {
+                    double acc = 0.0;
+                    for (int j = 0; j < s; j++) acc += DOP_A[s][j] * K[j][i];
+                    ytmp[i] = y[i] + h * acc;
+                }
+                rhs(&F, t + DOP_C[s] * h, ytmp, K[s], Q);
+            }
+            F.status = DONE;
+            for (int i = 0; i < NY; i++) {
+                double dyv = ynew[i] - y[i];
+                Fd[0][i] = dyv;
+                Fd[1][i] = h * K[0][i] - dyv;
+                Fd[2][i] = 2.0 * dyv - h * (K[N_STAGES][i] + K[0][i]);
+                for (int r = 0; r < 4; r++) {
+                    double acc = 0.0;
+                    for (int j = 0; j < N_STAGES_EXTENDED; j++) acc += DOP_D[r][j] * K[j][i];
+                    Fd[3 + r][i] = h * acc;
+                }
+            }
+            while (next < n_eval && t_eval[next] <= t_new) {
+                double x = (t_eval[next] - t) / h, yi[NY];
+                for (int i = 0; i < NY; i++) {
+                    double v = 0.0;
+                    for (int r = 6; r >= 0; r--) {
+                        v += Fd[r][i];
+                        v *= ((6 - r) % 2 == 0) ? x : 1.0 - x;
+                    }
+                    yi[i] = y[i] + v;
+                }
+                if (t_eval[next] == t_new)
+                    memcpy(yi, ynew, sizeof yi);
+                if (output_state(&out, &F, t_eval[next], yi))
+                    goto nomemory;
+                next++;
+            }
+        }
+        t = t_new;
+        memcpy(y, ynew, sizeof y);
+        memcpy(f, K[N_STAGES], sizeof f);
+        if (status != DONE) {
+            if (out.rows == 0 || out.data[(out.rows - 1) * ROW] != t)
+                if (output_state(&out, &F, t, y))
+                    goto nomemory;
+            goto finished;
+        }
+        if (progress_steps > 0 && steps % progress_steps == 0) {
+            if (PyErr_CheckSignals()) {
+                PyErr_Clear();
+                status = STOP_INTERRUPTED;
+                goto finished;
+            }
+            if (progress != Py_None) {
+                PyObject *r = PyObject_CallFunction(progress, "d", t);
+                if (r == NULL) {
+                    status = PyErr_ExceptionMatches(PyExc_KeyboardInterrupt)
+                                 ? STOP_INTERRUPTED : STOP_PROGRESS_ERROR;
+                    PyErr_Clear();
+                    goto finished;
+                }
+                Py_DECREF(r);
+            }
+        }
+    }
+
+finished:
+    t_stop = t;
+    {
+        PyObject *ta = array_from(out.data, out.rows, 1, ROW, 0);
+        PyObject *ya = array_from(out.data, out.rows, NY, ROW, 1);
+        PyObject *qa = array_from(out.data, out.rows, NDOF, ROW, 1 + NY);
+        PyObject *aa = array_from(out.data, out.rows, NDOF, ROW, 1 + NY + NDOF);
+        if (ta && ya && qa && aa)
+            result = Py_BuildValue("{s:N,s:N,s:N,s:N,s:i,s:i,s:d,s:d,s:d,s:n,s:n,s:i,s:s}",
+                                   "t", ta, "y", ya, "Q", qa, "qdd", aa, "status", status,
+                                   "joint", L.joint, "value", L.value, "bound", L.bound,
+                                   "t_stop", t_stop, "steps", (Py_ssize_t)steps, "rejected",
+                                   (Py_ssize_t)rejected, "nfev", F.nfev, "message",
+                                   F.message);
+        else {
+            Py_XDECREF(ta);
+            Py_XDECREF(ya);
+            Py_XDECREF(qa);
+            Py_XDECREF(aa);
+        }
+    }
+    goto cleanup;
+nomemory:
+    PyErr_NoMemory();
+cleanup:
+    free(out.data);
+    for (int k = 0; k < 7; k++)
+        Py_XDECREF(keep[k]);
+    return result;
+}
+
+/* ---- module -------------------------------------------------------------------------- */
+
+static PyMethodDef METHODS[] = {
+    {"mass_matrix", (PyCFunction)(void (*)(void))py_mass_matrix, METH_FASTCALL,
+     "mass_matrix(q) -> M, (n, n) or (N, n, n)"},
+    {"coriolis_matrix", (PyCFunction)(void (*)(void))py_coriolis_matrix, METH_FASTCALL,
+     "coriolis_matrix(q, qd) -> C, (n, n) or (N, n, n)"},
+    {"gravity", (PyCFunction)(void (*)(void))py_gravity, METH_FASTCALL,
+     "gravity(q) -> g, (n,) or (N, n)"},
+    {"bias", (PyCFunction)(void (*)(void))py_bias, METH_FASTCALL,
+     "bias(q, qd) -> h = C qd + g, (n,) or (N, n)"},
+    {"forward_dynamics", (PyCFunction)(void (*)(void))py_forward_dynamics, METH_FASTCALL,
+     "forward_dynamics(q, qd, tau) -> qdd, (n,) or (N, n)"},
+    {"inverse_dynamics", (PyCFunction)(void (*)(void))py_inverse_dynamics, METH_FASTCALL,
+     "inverse_dynamics(q, qd, qdd) -> tau, (n,) or (N, n)"},
+    {"tool", (PyCFunction)(void (*)(void))py_tool, METH_FASTCALL,
+     "tool(q) -> gripper point in O_0, (3,) or (N, 3), m"},
+    {"jacobian", (PyCFunction)(void (*)(void))py_jacobian, METH_FASTCALL,
+     "jacobian(q) -> geometric Jacobian, (6, n) or (N, 6, n)"},
+    {"frames", (PyCFunction)(void (*)(void))py_frames, METH_FASTCALL,
+     "frames(q) -> A_0i, (n, 4, 4) or (N, n, 4, 4)"},
+    {"energy", (PyCFunction)(void (*)(void))py_energy, METH_FASTCALL,
+     "energy(q, qd) -> (T, P), (2,) or (N, 2), J"},
+    {"integrate", (PyCFunction)(void (*)(void))py_integrate, METH_VARARGS | METH_KEYWORDS,
+     "integrate(...) -> dict; see robomodel.simulation"},
+    {NULL, NULL, 0, NULL},
+};
+
+static struct PyModuleDef MODULE = {PyModuleDef_HEAD_INIT, "@MODULE@", NULL, -1, METHODS};
+
+PyMODINIT_FUNC PyInit_@MODULE@(void)
+{
+    import_array();
+    PyObject *m = PyModule_Create(&MODULE);
+    if (m == NULL)
+        return NULL;
+    PyModule_AddIntConstant(m, "NDOF", NDOF);
+    return m;
+}
