@@ -587,7 +587,7 @@ def _message(robot: Robot, raw: dict, status: str) -> str:
         return (f"stopped at t = {t:.6g} s: the step size fell below the floating-point "
                 "resolution (a singularity or a discontinuous force?)")  # fmt: skip
     if status == "force error":
-        return f"stopped at t = {t:.6g} s: the force function failed: {raw['message']}"
+        return f"stopped at t = {t:.6g} s: the forces could not be evaluated: {raw['message']}"
     if status == "interrupted":
         return f"interrupted at t = {t:.6g} s"
     return f"stopped at t = {t:.6g} s: {status}"
@@ -612,6 +612,9 @@ def _integrate_python(model, force, y0, times, t_end, rtol, atol, max_step, dt, 
                 raise ValueError(f"the force function returned {tau.size} values, expected {n}")
         except Exception as exc:  # a user's function: report, do not crash
             raise _ForceFailure(f"{type(exc).__name__}: {exc}") from exc
+        if not np.all(np.isfinite(tau)):
+            k = int(np.argmin(np.isfinite(tau)))
+            raise _ForceFailure(f"Q{k + 1} = {tau[k]} at t = {t:.9g} s")
         try:
             qdd = model.forward_dynamics(q, qd, tau)
         except ValueError:
@@ -686,20 +689,37 @@ def _integrate_python(model, force, y0, times, t_end, rtol, atol, max_step, dt, 
             solver = DOP853(rhs, t, y, t_end, rtol=rtol, atol=atol, max_step=max_step)
             nxt = 1
             while solver.status == "running":
-                message = solver.step()
+                try:
+                    message = solver.step()
+                except (_ForceFailure, _Singular):
+                    # As the compiled integrator: shrink the step to close in on the failure.
+                    solver.h_abs *= 0.2
+                    if solver.h_abs < 10 * np.spacing(solver.t):
+                        raise
+                    continue
                 if solver.status == "failed":
                     status = 7 if "step size" in str(message) else 5
                     break
                 steps += 1
-                t_new, y_new = solver.t, solver.y
-                if nxt < len(times) and times[nxt] <= t_new:
-                    dense = solver.dense_output()
-                    while nxt < len(times) and times[nxt] <= t_new:
-                        yi = y_new if times[nxt] == t_new else dense(times[nxt])
-                        record(float(times[nxt]), yi)
-                        nxt += 1
+                t_old, t_new, y_new = solver.t_old, solver.t, solver.y
                 tau, _ = evaluate(t_new, y_new)
                 status = check(y_new, tau)
+                t_last, dense = t_new, None
+                if status:
+                    dense = solver.dense_output()
+                    t_last, t_new = _first_violation(
+                        lambda s, d=dense: check(d(s), evaluate(s, d(s))[0]) != 0, t_old, t_new
+                    )
+                    y_new = dense(t_new)
+                    status = check(y_new, evaluate(t_new, y_new)[0]) or status
+                while nxt < len(times) and times[nxt] <= t_last:
+                    if times[nxt] == solver.t:
+                        yi = solver.y
+                    else:
+                        dense = dense or solver.dense_output()
+                        yi = dense(times[nxt])
+                    record(float(times[nxt]), yi)
+                    nxt += 1
                 t, y = t_new, y_new
                 if status:
                     if out_t[-1] != t:
@@ -725,6 +745,23 @@ def _integrate_python(model, force, y0, times, t_end, rtol, atol, max_step, dt, 
         "nfev": calls["nfev"],
         **{k: v for k, v in info.items()},
     } | {"status": status}
+
+
+def _first_violation(bad: Callable[[float], bool], t0: float, t1: float) -> tuple[float, float]:
+    """``(last good, first bad)`` instants of a step, by a scan and bisection (as in C)."""
+    lo, hi = t0, t1
+    for k in range(1, 33):
+        s = t0 + (t1 - t0) * k / 32
+        if bad(s):
+            hi = s
+            break
+        lo = s
+    for _ in range(60):
+        if (hi - lo) <= 1e-15 * (1 + abs(t0)):
+            break
+        mid = (lo + hi) / 2
+        lo, hi = (lo, mid) if bad(mid) else (mid, hi)
+    return lo, hi
 
 
 class _ForceFailure(Exception):

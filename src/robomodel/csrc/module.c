@@ -273,6 +273,20 @@ typedef struct {
     char message[512];
 } forces_t;
 
+/* A force that is not a finite number stops the run (it would only shrink the step). */
+static int check_force(forces_t *F, double t, const double *Q)
+{
+    for (int i = 0; i < NDOF; i++)
+        if (!isfinite(Q[i])) {
+            if (F->status == DONE) {
+                snprintf(F->message, sizeof F->message, "Q%d = %g at t = %.9g s", i + 1, Q[i], t);
+                F->status = STOP_FORCE_ERROR;
+            }
+            return -1;
+        }
+    return 0;
+}
+
 static int evaluate_force(forces_t *F, double t, const double *y, double *Q)
 {
     if (F->hold) {
@@ -285,7 +299,7 @@ static int evaluate_force(forces_t *F, double t, const double *y, double *Q)
     }
     if (F->mode == FORCE_C) {
         F->cfun(t, y, y + NDOF, Q);
-        return 0;
+        return check_force(F, t, Q);
     }
     npy_intp dims[1] = {NDOF};
     PyObject *q = PyArray_SimpleNew(1, dims, NPY_DOUBLE);
@@ -311,7 +325,7 @@ static int evaluate_force(forces_t *F, double t, const double *y, double *Q)
     Py_DECREF(qd);
     Py_DECREF(r);
     Py_DECREF(a);
-    return 0;
+    return check_force(F, t, Q);
 error:
     if (F->status == DONE) {
         PyObject *type, *value, *tb;
@@ -475,6 +489,58 @@ static const double *as_vector(PyObject *obj, PyArrayObject **keep, npy_intp len
     return PyArray_DATA(*keep);
 }
 
+/* The coefficients of DOP853's dense output over a step of size h from (t, y). */
+static void dense_prepare(forces_t *F, double t, double h, const double *y, const double *ynew,
+                          double K[16][NY], double Fd[7][NY])
+{
+    double ytmp[NY], Q[NDOF];
+    int status = F->status;
+    for (int s = N_STAGES + 1; s < N_STAGES_EXTENDED; s++) {
+        for (int i = 0; i < NY; i++) {
+            double acc = 0.0;
+            for (int j = 0; j < s; j++) acc += DOP_A[s][j] * K[j][i];
+            ytmp[i] = y[i] + h * acc;
+        }
+        rhs(F, t + DOP_C[s] * h, ytmp, K[s], Q);
+    }
+    F->status = status;
+    for (int i = 0; i < NY; i++) {
+        double dyv = ynew[i] - y[i];
+        Fd[0][i] = dyv;
+        Fd[1][i] = h * K[0][i] - dyv;
+        Fd[2][i] = 2.0 * dyv - h * (K[N_STAGES][i] + K[0][i]);
+        for (int r = 0; r < 4; r++) {
+            double acc = 0.0;
+            for (int j = 0; j < N_STAGES_EXTENDED; j++) acc += DOP_D[r][j] * K[j][i];
+            Fd[3 + r][i] = h * acc;
+        }
+    }
+}
+
+/* The state at the fraction x of the step (as scipy's Dop853DenseOutput). */
+static void dense_eval(double Fd[7][NY], const double *y, double x, double *yi)
+{
+    for (int i = 0; i < NY; i++) {
+        double v = 0.0;
+        for (int r = 6; r >= 0; r--) {
+            v += Fd[r][i];
+            v *= ((6 - r) % 2 == 0) ? x : 1.0 - x;
+        }
+        yi[i] = y[i] + v;
+    }
+}
+
+static int violates(forces_t *F, limits_t *L, double t, double h, const double *y,
+                    double Fd[7][NY], double x)
+{
+    double yi[NY], Q[NDOF];
+    int status = F->status;
+    dense_eval(Fd, y, x, yi);
+    evaluate_force(F, t + x * h, yi, Q);
+    F->status = status;
+    return check_state(L, yi, Q) != DONE;
+}
+
 static PyObject *py_integrate(PyObject *self, PyObject *args, PyObject *kwargs)
 {
     (void)self;
@@ -612,11 +678,11 @@ static PyObject *py_integrate(PyObject *self, PyObject *args, PyObject *kwargs)
         double min_step = 10.0 * fabs(nextafter(t, INFINITY) - t);
         if (h_abs > max_step) h_abs = max_step;
         if (h_abs < min_step) h_abs = min_step;
-        int accepted = 0, was_rejected = 0;
+        int accepted = 0, was_rejected = 0, pending = DONE;
         double t_new = t, h = 0.0;
         while (!accepted) {
             if (h_abs < min_step) {
-                status = STOP_STEP;
+                status = pending != DONE ? pending : STOP_STEP;
                 goto finished;
             }
             t_new = t + h_abs;
@@ -638,10 +704,6 @@ static PyObject *py_integrate(PyObject *self, PyObject *args, PyObject *kwargs)
                 ynew[i] = y[i] + h * acc;
             }
             rhs(&F, t_new, ynew, K[N_STAGES], Qnew);
-            if (F.status == STOP_FORCE_ERROR) {
-                status = F.status;
-                goto finished;
-            }
             double n5 = 0.0, n3 = 0.0;
             for (int i = 0; i < NY; i++) {
                 double a5 = 0.0, a3 = 0.0;
@@ -657,9 +719,12 @@ static PyObject *py_integrate(PyObject *self, PyObject *args, PyObject *kwargs)
             }
             double err = (n5 == 0.0 && n3 == 0.0) ? 0.0
                          : fabs(h) * n5 / sqrt((n5 + 0.01 * n3) * NY);
-            if (!isfinite(err)) {
-                /* A failed stage (singular M, a non-finite force): shrink the step and
-                 * retry; if the state itself is bad, the step size runs out below. */
+            if (!isfinite(err) || F.status != DONE) {
+                /* A failed stage (singular M, a force that cannot be evaluated): shrink the
+                 * step and retry, which brings the run up to the failure; the step size
+                 * then runs out above and the failure is reported. */
+                if (F.status != DONE)
+                    pending = F.status;
                 F.status = DONE;
                 h_abs *= 0.2;
                 was_rejected = 1;
@@ -678,56 +743,69 @@ static PyObject *py_integrate(PyObject *self, PyObject *args, PyObject *kwargs)
             }
         }
         steps++;
-        status = F.status ? F.status : check_state(&L, ynew, Qnew);
+        status = check_state(&L, ynew, Qnew);
         F.status = DONE;
-        /* Dense output on (t, t_new]: DOP853's 7th-order interpolant. */
-        if (next < n_eval && t_eval[next] <= t_new) {
-            for (int s = N_STAGES + 1; s < N_STAGES_EXTENDED; s++) {
-                for (int i = 0; i < NY; i++) {
-                    double acc = 0.0;
-                    for (int j = 0; j < s; j++) acc += DOP_A[s][j] * K[j][i];
-                    ytmp[i] = y[i] + h * acc;
+        int have_dense = 0;
+        double t_last = t_new, ystop[NY], tstop = t_new;
+        if (status != DONE) {
+            /* Locate the first instant in the step where a limit is crossed: scan the
+             * dense output, then bisect, so the history ends at the limit. */
+            dense_prepare(&F, t, h, y, ynew, K, Fd);
+            have_dense = 1;
+            double lo = 0.0, hi = 1.0;
+            for (int k = 1; k <= 32; k++) {
+                if (violates(&F, &L, t, h, y, Fd, k / 32.0)) {
+                    hi = k / 32.0;
+                    break;
                 }
-                rhs(&F, t + DOP_C[s] * h, ytmp, K[s], Q);
+                lo = k / 32.0;
             }
+            for (int k = 0; k < 60 && (hi - lo) * fabs(h) > 1e-15 * (1.0 + fabs(t)); k++) {
+                double mid = 0.5 * (lo + hi);
+                if (violates(&F, &L, t, h, y, Fd, mid))
+                    hi = mid;
+                else
+                    lo = mid;
+            }
+            if (hi < 1.0) {
+                dense_eval(Fd, y, hi, ystop);
+                tstop = t + hi * h;
+            } else {
+                memcpy(ystop, ynew, sizeof ystop);
+            }
+            double Qs[NDOF];
+            evaluate_force(&F, tstop, ystop, Qs);
             F.status = DONE;
-            for (int i = 0; i < NY; i++) {
-                double dyv = ynew[i] - y[i];
-                Fd[0][i] = dyv;
-                Fd[1][i] = h * K[0][i] - dyv;
-                Fd[2][i] = 2.0 * dyv - h * (K[N_STAGES][i] + K[0][i]);
-                for (int r = 0; r < 4; r++) {
-                    double acc = 0.0;
-                    for (int j = 0; j < N_STAGES_EXTENDED; j++) acc += DOP_D[r][j] * K[j][i];
-                    Fd[3 + r][i] = h * acc;
+            int again = check_state(&L, ystop, Qs); /* fills joint, value, bound */
+            if (again != DONE)
+                status = again;
+            t_last = t + lo * h;
+        }
+        /* Dense output on (t, t_last]: DOP853's 7th-order interpolant. */
+        while (next < n_eval && t_eval[next] <= t_last) {
+            double yi[NY];
+            if (t_eval[next] == t_new) {
+                memcpy(yi, ynew, sizeof yi);
+            } else {
+                if (!have_dense) {
+                    dense_prepare(&F, t, h, y, ynew, K, Fd);
+                    have_dense = 1;
                 }
+                dense_eval(Fd, y, (t_eval[next] - t) / h, yi);
             }
-            while (next < n_eval && t_eval[next] <= t_new) {
-                double x = (t_eval[next] - t) / h, yi[NY];
-                for (int i = 0; i < NY; i++) {
-                    double v = 0.0;
-                    for (int r = 6; r >= 0; r--) {
-                        v += Fd[r][i];
-                        v *= ((6 - r) % 2 == 0) ? x : 1.0 - x;
-                    }
-                    yi[i] = y[i] + v;
-                }
-                if (t_eval[next] == t_new)
-                    memcpy(yi, ynew, sizeof yi);
-                if (output_state(&out, &F, t_eval[next], yi))
-                    goto nomemory;
-                next++;
-            }
+            if (output_state(&out, &F, t_eval[next], yi))
+                goto nomemory;
+            next++;
+        }
+        if (status != DONE) {
+            t = tstop;
+            if (out.data[(out.rows - 1) * ROW] != t && output_state(&out, &F, t, ystop))
+                goto nomemory;
+            goto finished;
         }
         t = t_new;
         memcpy(y, ynew, sizeof y);
         memcpy(f, K[N_STAGES], sizeof f);
-        if (status != DONE) {
-            if (out.rows == 0 || out.data[(out.rows - 1) * ROW] != t)
-                if (output_state(&out, &F, t, y))
-                    goto nomemory;
-            goto finished;
-        }
         if (progress_steps > 0 && steps % progress_steps == 0) {
             if (PyErr_CheckSignals()) {
                 PyErr_Clear();
