@@ -385,9 +385,10 @@ def report(res: dict[str, Any]) -> str:
     ]
 
     def row(*cols):
-        return f"  {cols[0]:<34} {cols[1]:>10} {cols[2]:>10} {cols[3]:>17} {cols[4]:>16}  {cols[5]}"
+        line = f"  {cols[0]:<32} {cols[1]:>9} {cols[2]:>9}  {cols[3]:<16} {cols[4]:<17} {cols[5]}"
+        return line.rstrip()
 
-    lines.append(row("case", "ours", "peer", "ratio", "target", ""))
+    lines.append(row("case", "ours", "peer", "ratio", "target", "result"))
     for c in res["cases"]:
         lines.append(
             row(
@@ -411,10 +412,16 @@ def report(res: dict[str, Any]) -> str:
         )
     )
     ev_o, ev_p = sim["rhs_evaluations_ours"], sim["rhs_evaluations_peer"]
+    lines.append(row("  rhs evaluations", str(ev_o), str(ev_p), "", "", ""))
     lines.append(
-        row("  rhs evaluations", str(ev_o), str(ev_p), "", "", "")
-        + f"  per evaluation: ours {fmt_time(sim['ours_seconds'] / ev_o)}, "
-        f"peer {fmt_time(sim['peer_seconds'] / ev_p)}"
+        row(
+            "  run time / rhs evaluations",
+            fmt_time(sim["ours_seconds"] / ev_o),
+            fmt_time(sim["peer_seconds"] / ev_p),
+            "",
+            "",
+            "",
+        )
     )
     batch = res["cases"][2]
     states = batch["states"]
@@ -432,7 +439,8 @@ def report(res: dict[str, Any]) -> str:
     lines.append(
         f"  our batch of {states} (diagnostic): forward dynamics {fmt_time(s['forward'])} = "
         f"{fmt_time(s['forward'] / states)}/state; alone, M(q) {fmt_time(s['mass_matrix'])} "
-        f"(writes N*n*n numbers), h(q, qd) {fmt_time(s['bias'])}"
+        f"(writes N*n*n numbers) + h(q, qd) {fmt_time(s['bias'])} = "
+        f"{fmt_time(s['mass_matrix'] + s['bias'])}"
     )
     return "\n".join(lines)
 

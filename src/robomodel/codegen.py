@@ -21,6 +21,7 @@ from __future__ import annotations
 import graphlib
 from collections.abc import Sequence
 from importlib import resources
+from pathlib import Path
 
 import numpy as np
 import sympy as sp
@@ -111,7 +112,8 @@ def _statements(
 
 def _function(signature: str, lines: Sequence[str], epilogue: Sequence[str] = ()) -> str:
     body = "\n".join(f"    {line}" for line in [*lines, *epilogue])
-    return f"static void {signature}\n{{\n{body}\n}}\n"
+    # noinline: inlined into one huge caller, these compile to code twice as slow.
+    return f"static __attribute__((noinline)) void {signature}\n{{\n{body}\n}}\n"
 
 
 def _check_numeric(model: SymbolicModel) -> None:
@@ -126,8 +128,8 @@ def _check_numeric(model: SymbolicModel) -> None:
 
 
 def kernel_source(model: SymbolicModel) -> str:
-    """The C kernels ``k_mass``, ``k_coriolis``, ``k_gravity``, ``k_bias``, ``k_dynamics``,
-    ``k_tool``, ``k_jacobian``, ``k_frames`` and ``k_potential`` of a numeric model.
+    """The C kernels ``k_mass``, ``k_coriolis``, ``k_gravity``, ``k_bias``, ``k_tool``,
+    ``k_jacobian``, ``k_frames`` and ``k_potential`` of a numeric model.
 
     Arrays are row-major: ``M[i*n + j]``, ``J[r*n + j]``, ``frames[(i*4 + r)*4 + c]``.
     """
@@ -144,13 +146,12 @@ def kernel_source(model: SymbolicModel) -> str:
     upper = [(j, k) for j in range(n) for k in range(j, n)]
     mirror = [f"out[{k * n + j}] = out[{j * n + k}];" for j, k in upper if j != k]
 
-    def mass_outputs(array: str) -> list[tuple[str, sp.Expr]]:
-        return [(f"{array}[{j * n + k}]", mass[j, k]) for j, k in upper]
+    mass_outputs = [(f"out[{j * n + k}]", mass[j, k]) for j, k in upper]
 
     parts = [
         _function(
             "k_mass(const double *q, double *out)",
-            _statements(mass_outputs("out"), defs, names),
+            _statements(mass_outputs, defs, names),
             mirror,
         ),
         _function(
@@ -164,13 +165,6 @@ def kernel_source(model: SymbolicModel) -> str:
         _function(
             "k_bias(const double *q, const double *qd, double *out)",
             _statements([(f"out[{k}]", e) for k, e in enumerate(bias)], defs, names),
-        ),
-        _function(
-            "k_dynamics(const double *q, const double *qd, double *M, double *h)",
-            _statements(
-                mass_outputs("M") + [(f"h[{k}]", e) for k, e in enumerate(bias)], defs, names
-            ),
-            [f"M[{k * n + j}] = M[{j * n + k}];" for j, k in upper if j != k],
         ),
         _function(
             "k_tool(const double *q, double *out)",
@@ -228,10 +222,11 @@ def _template(name: str) -> str:
 
 
 def template_digest() -> str:
-    """A hash of the C templates, part of every cache key: editing them invalidates builds."""
+    """A hash of the generator and its C templates, part of every cache key: editing either
+    invalidates the cached builds."""
     import hashlib
 
-    h = hashlib.sha256()
+    h = hashlib.sha256(Path(__file__).read_bytes())  # this generator's own text, too
     for name in ("module.c", "force.c"):
         h.update(_template(name).encode())
     return h.hexdigest()[:16]

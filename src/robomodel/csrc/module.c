@@ -60,8 +60,10 @@ static int cholesky_solve(double *M, double *b)
 
 static int forward_dynamics(const double *q, const double *qd, const double *tau, double *qdd)
 {
+    /* M and h by separate kernels: one fused kernel compiles to much slower code. */
     double M[NDOF * NDOF], h[NDOF];
-    k_dynamics(q, qd, M, h);
+    k_mass(q, M);
+    k_bias(q, qd, h);
     for (int i = 0; i < NDOF; i++)
         qdd[i] = tau[i] - h[i];
     return cholesky_solve(M, qdd);
@@ -85,7 +87,8 @@ static int w_forward(const double *const *in, double *out)
 static int w_inverse(const double *const *in, double *out)
 {
     double M[NDOF * NDOF], h[NDOF];
-    k_dynamics(in[0], in[1], M, h);
+    k_mass(in[0], M);
+    k_bias(in[0], in[1], h);
     for (int i = 0; i < NDOF; i++) {
         double s = h[i];
         for (int j = 0; j < NDOF; j++)
