@@ -9,7 +9,7 @@ import pytest
 
 from robomodel.cli import main
 from robomodel.recursive import Chain
-from robomodel.robotfile import load_robot
+from robomodel.robotfile import catalog_path, load_robot
 
 
 def run(capsys, *args):
@@ -86,3 +86,99 @@ def test_bad_robot_file(capsys, tmp_path):
     path.write_text('[[links]]\njoint = "q1"\ntransform = "Rz(q1)"\nmass = -1\n')
     code, _, err = run(capsys, "derive", str(path))
     assert code == 2 and "bad.toml" in err and "mass" in err
+
+
+# -- simulate and run ----------------------------------------------------------------------
+COLUMNS = "t,q1,q2,q3,q4,q5,qd1,qd2,qd3,qd4,qd5,qdd1,qdd2,qdd3,qdd4,qdd5,Q1,Q2,Q3,Q4,Q5,x,y,z"
+
+
+def test_simulate_writes_the_trajectory_summary_and_plots(capsys, tmp_path):
+    out = tmp_path / "sim"
+    code, _, err = run(
+        capsys, "simulate", "mp5", "--forces", "10,5,700,2,0.01", "--t-end", "2",
+        "--samples", "21", "--q0", "-0.1,0,0,0,0", "--out", str(out),
+    )  # fmt: skip
+    assert code == 0, err
+    lines = (out / "trajectory.csv").read_text().splitlines()
+    assert lines[0] == COLUMNS and len(lines) == 22
+    data = np.loadtxt(out / "trajectory.csv", delimiter=",", skiprows=1)
+    assert data[0, 1] == -0.1 and data[-1, 0] == 2.0
+    assert np.allclose(data[:, 3], 0.095 * data[:, 0] ** 2, atol=1e-9)  # q3 closed form
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "completed" and summary["final"]["t"] == 2.0
+    assert summary["settings"]["forces"] == ["10", "5", "700", "2", "0.01"]
+    assert summary["energy"]["residual_relative"] < 1e-8
+    for name in ("q1", "qd3", "qdd5", "xy", "xz", "yz", "3d", "energy", "forces"):
+        assert (out / "figures" / f"{name}.png").stat().st_size > 1000
+        assert (out / "figures" / f"{name}.svg").exists()
+    assert not [p for p in out.rglob(".*")], "temporary files left behind"
+    assert "wrote" in err
+
+
+def test_simulate_with_expressions_and_fixed_step_prints_json(capsys):
+    code, out, _ = run(
+        capsys, "simulate", "mp5", "--forces", "6000*sin(t),1000,700,-10*qd4,0.01",
+        "--t-end", "0.5", "--dt", "0.01", "--no-progress",
+    )  # fmt: skip
+    assert code == 0
+    summary = json.loads(out)
+    assert summary["samples"] == 51 and summary["settings"]["dt"] == 0.01
+    assert summary["settings"]["forces"][0] == "6000*sin(t)"
+
+
+def test_simulate_stopped_by_a_limit_exits_1(capsys, tmp_path):
+    text = tmp_path / "r.toml"
+    toml = catalog_path("mp5").read_text(encoding="utf-8")
+    toml = toml.replace('name = "rack"', 'name = "rack"\nlimits = { velocity = 1.0 }', 1)
+    text.write_text(toml)
+    code, _, err = run(capsys, "simulate", str(text), "--forces", "10,5,700,2,0.01",
+                       "--t-end", "5", "--out", str(tmp_path / "o"))  # fmt: skip
+    assert code == 1
+    assert "velocity" in err and "q2" in err
+    assert (tmp_path / "o" / "trajectory.csv").exists()
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["simulate", "mp5", "--forces", "1,2,3"], "expected 5 comma-separated values, got 3"),
+        (["simulate", "mp5", "--forces", "1,2,3,4,x"], "unknown name 'x'"),
+        (["simulate", "mp5", "--forces", "1,2,3,4,5", "--q0", "a,b,c,d,e"], "not a number"),
+        (["simulate", "mp5", "--forces", "1,2,3,4,5", "--rtol", "0"], "--rtol"),
+        (["simulate", "nosuch", "--forces", "1"], "no such robot"),
+        (["run", "--robot", "mp5", "--forces", "1,2"], "expected 5"),
+        (["run", "--robot", "mp5", "--t-end", "-3"], "--t-end"),
+    ],
+)
+def test_simulate_and_run_mistakes_are_one_line(capsys, args, message):
+    code, _, err = run(capsys, *args)
+    assert code == 2
+    assert message in err and len(err.strip().splitlines()) == 1 and "Traceback" not in err
+
+
+def test_run_writes_the_paper_study(capsys, tmp_path):
+    out = tmp_path / "study"
+    code, stdout, err = run(
+        capsys, "run", "--t-end", "1", "--samples", "51", "--out", str(out), "--no-progress"
+    )
+    assert code == 0, err
+    assert stdout.strip().endswith("report.html")
+    names = ["equations.md", "model.tex", "model.m", "model.json", "trajectory.csv"]
+    names += ["energy.csv", "summary.json", "comparison.json", "report.md", "report.html"]
+    for name in names:
+        assert (out / name).stat().st_size > 100, name
+    comparison = json.loads((out / "comparison.json").read_text())
+    paper = comparison["paper"]
+    assert paper["closed_forms"]["q3 = 0.095 t^2"] < 1e-9
+    assert paper["closed_forms"]["q5 = 0.05 t^2"] < 1e-9
+    assert paper["printed_vs_simulated_max_abs"]["q1"] > 100  # the printed q1 is far off
+    residual = paper["residual_of_printed_solution"]["correct_equations_max_abs"]
+    assert residual[0] > 5000  # the printed motion would need about -Q1 more
+    assert all(c["max_abs_error"] < 1e-6 for c in comparison["closed_forms_vs_simulation"])
+    report = (out / "report.md").read_text()
+    assert "Comparison with the paper" in report and "Verdict" in report
+    assert "figures/q1.png" in report and "figures/paper_q1.png" in report
+    html = (out / "report.html").read_text()
+    assert "data:image/png;base64," in html
+    for fig in ("q1", "qd1", "qdd2", "xy", "xz", "yz", "3d", "paper_q4"):
+        assert (out / "figures" / f"{fig}.svg").exists(), fig

@@ -1,5 +1,6 @@
 """Command line: a thin shell over the library; every command is one library call.
 
+``robomodel run`` (the paper's study) · ``robomodel simulate ROBOT --forces ... --out DIR`` ·
 ``robomodel catalog`` · ``robomodel derive ROBOT`` · ``robomodel fk ROBOT --q ...`` ·
 ``robomodel dynamics ROBOT --q ... --qd ... [--tau ... | --qdd ...]``
 
@@ -22,6 +23,7 @@ from robomodel.description import DescriptionError
 from robomodel.expressions import ExpressionError
 from robomodel.files import atomic_write_text
 from robomodel.robotfile import RobotFileError, catalog_names, catalog_path, load_robot
+from robomodel.simulation import SimulationError
 
 __all__ = ["main"]
 
@@ -161,6 +163,133 @@ def _cmd_dynamics(args: argparse.Namespace) -> None:
         print(f"{key} = {value}")
 
 
+def _split_forces(text: str) -> list[str]:
+    """Split ``"6000*sin(t), 0, atan2(q1, 1)"`` at the commas outside brackets."""
+    parts, depth, current = [], 0, []
+    for ch in text:
+        if ch in "([":
+            depth += 1
+        elif ch in ")]":
+            depth -= 1
+        if ch == "," and depth == 0:
+            parts.append("".join(current).strip())
+            current = []
+        else:
+            current.append(ch)
+    parts.append("".join(current).strip())
+    return parts
+
+
+def _forces(text: str | None, robot) -> list[str] | None:
+    if text is None:
+        return None
+    parts = _split_forces(text)
+    if len(parts) != robot.dof:
+        raise UsageError(f"--forces: expected {robot.dof} comma-separated values, got {len(parts)}")
+    return parts
+
+
+def _positive(value: float | None, name: str) -> None:
+    if value is not None and not (math.isfinite(value) and value > 0):
+        raise UsageError(f"--{name}: must be a positive number, got {value}")
+
+
+def _simulation_options(args: argparse.Namespace, robot) -> dict:
+    for name in ("t_end", "rtol", "atol", "dt"):
+        _positive(getattr(args, name, None), name.replace("_", "-"))
+    if args.samples is not None and args.samples < 2:
+        raise UsageError(f"--samples: need at least 2, got {args.samples}")
+    return {
+        "q0": _vector(args.q0, robot.dof, "q0"),
+        "qd0": _vector(args.qd0, robot.dof, "qd0"),
+        "rtol": args.rtol,
+        "atol": args.atol,
+    }
+
+
+def _cmd_simulate(args: argparse.Namespace) -> int:
+    from robomodel import plots
+    from robomodel.simulation import simulate
+
+    robot = _robot(args)
+    forces = _forces(args.forces, robot)
+    options = _simulation_options(args, robot)
+    out = Path(args.out) if args.out else None
+    if out is not None and out.exists() and not out.is_dir():
+        raise UsageError(f"--out: {out} exists and is not a folder")
+    traj = simulate(
+        _compiled(robot),
+        forces,
+        (args.t0, args.t_end),
+        samples=args.samples,
+        dt=args.dt,
+        every=args.every,
+        limits=not args.no_limits,
+        progress=None if args.progress is None else args.progress,
+        **options,
+    )
+    if out is None:
+        print(json.dumps(traj.summary(), indent=2))
+    else:
+        out.mkdir(parents=True, exist_ok=True)
+        files = [
+            atomic_write_text(out / "trajectory.csv", traj.csv()),
+            atomic_write_text(out / "energy.csv", traj.energy_csv()),
+            atomic_write_text(out / "summary.json", json.dumps(traj.summary(), indent=2) + "\n"),
+        ]
+        if not args.no_plots and traj.t.size >= 2:
+            figs = plots.joint_figures(traj) | plots.tool_figures(traj)
+            figs["energy"] = plots.energy_figure(traj)
+            figs["forces"] = plots.forces_figure(traj)
+            files += plots.save_figures(figs, out / "figures")
+        if traj.completed:
+            print(f"robomodel: {traj.message}", file=sys.stderr)
+        print(f"wrote {len(files)} files to {out}", file=sys.stderr)
+    if not traj.completed:
+        print(f"robomodel: stopped early: {traj.message}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from robomodel import paper
+    from robomodel.study import DEFAULT_T_END, run_study
+
+    args.robot = args.robot or "mp5"
+    robot = _robot(args)
+    forces = _forces(args.forces, robot)
+    if forces is None:
+        if robot.name != "mp5" or robot.dof != 5:
+            raise UsageError("--forces: give the generalized forces for this robot")
+        forces = list(paper.PAPER_FORCES)
+    options = _simulation_options(args, robot)
+    _compiled(robot)  # a user mistake (symbolic parameters) is reported before any work
+    t_end = args.t_end if args.t_end is not None else DEFAULT_T_END
+    out = args.out
+    if out is None:
+        is_paper = robot.name == "mp5" and [float(f) for f in forces if _is_float(f)] == list(
+            paper.PAPER_FORCES
+        )
+        out = f"results/{robot.name}-paper" if is_paper else f"results/{robot.name}-study"
+    result = run_study(
+        robot, forces, t_end, out, samples=args.samples or 2001, progress=args.progress, **options
+    )
+    print(f"{result.folder / 'report.html'}")
+    if not result.trajectory.completed:
+        print(f"robomodel: stopped early: {result.trajectory.message}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _compiled(robot):
+    from robomodel.compiled import compile_model
+
+    try:
+        return compile_model(robot)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="robomodel",
@@ -196,12 +325,60 @@ def _parser() -> argparse.ArgumentParser:
     y.add_argument("--qdd", help="joint accelerations: gives tau")
     y.add_argument("--json", action="store_true", help="print JSON")
     y.set_defaults(func=_cmd_dynamics)
+
+    def simulation_args(p: argparse.ArgumentParser) -> None:
+        p.add_argument("--q0", help="initial joint values (rad | m); default zero")
+        p.add_argument("--qd0", help="initial joint velocities (rad/s | m/s); default zero")
+        p.add_argument("--rtol", type=float, default=1e-10, help="relative tolerance (1e-10)")
+        p.add_argument("--atol", type=float, default=1e-12, help="absolute tolerance (1e-12)")
+        p.add_argument("--samples", type=int, help="output samples over the run")
+        bar = p.add_mutually_exclusive_group()
+        bar.add_argument("--progress", dest="progress", action="store_true", default=None,
+                         help="show a progress bar (default: on a terminal)")  # fmt: skip
+        bar.add_argument("--no-progress", dest="progress", action="store_false")
+
+    s = sub.add_parser(
+        "simulate",
+        help="simulate the robot under given generalized forces",
+        description="Integrate M(q) qdd + C(q, qd) qd + g(q) = Q from (q0, qd0) and write "
+        "trajectory.csv (t,q1..,qd1..,qdd1..,Q1..,x,y,z), energy.csv, summary.json and plots.",
+    )
+    robot_args(s)
+    s.add_argument("--forces", required=True,
+                   help="Q1,...,Qn: numbers (N·m | N) or expressions of t, q1.., qd1.., "
+                        "e.g. '6000*sin(t),1000,700,-10*qd4,0.01'")  # fmt: skip
+    s.add_argument("--t-end", type=float, default=10.0, help="end time, s (10)")
+    s.add_argument("--t0", type=float, default=0.0, help="start time, s (0)")
+    s.add_argument("--dt", type=float, help="fixed-step RK4 with this step, s (forces held)")
+    s.add_argument("--every", type=int, default=1, help="with --dt: keep every k-th step")
+    s.add_argument("--no-limits", action="store_true", help="ignore the joint limits")
+    s.add_argument("--no-plots", action="store_true", help="write the data only")
+    s.add_argument("--out", help="folder to write; without it, print the summary as JSON")
+    simulation_args(s)
+    s.set_defaults(func=_cmd_simulate, samples=1001)
+
+    r = sub.add_parser(
+        "run",
+        help="the paper's study (default: mp5 with the paper's forces) or any robot's",
+        description="Derive, simulate, check the closed forms, compare with the paper, plot "
+        "and write report.md/report.html. With no arguments: the seed paper's robot and forces.",
+    )
+    r.add_argument("--robot", help="catalog name or robot file (default mp5)")
+    r.add_argument("--symbolic", help=argparse.SUPPRESS)
+    r.add_argument("--set", action="append", help="set parameters, e.g. a2=0.25,m5=10")
+    r.add_argument(
+        "--forces", help="Q1,...,Qn (default for mp5: the paper's 6000,1000,700,900,0.01)"
+    )
+    r.add_argument("--t-end", type=float, help="end time, s (10)")
+    r.add_argument("--out", help="folder (default results/<robot>-paper or -study)")
+    simulation_args(r)
+    r.set_defaults(func=_cmd_run)
     return parser
 
 
 def _normalise(argv: Sequence[str]) -> list[str]:
     """Let vectors start with a minus sign: ``--q -0.1,0.2`` as well as ``--q=-0.1,0.2``."""
-    vector_options = {"--q", "--qd", "--qdd", "--tau", "--forces"}
+    vector_options = {"--q", "--qd", "--qdd", "--tau", "--forces", "--q0", "--qd0"}
     out, items = [], list(argv)
     i = 0
     while i < len(items):
@@ -219,8 +396,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = _parser()
     args = parser.parse_args(_normalise(sys.argv[1:] if argv is None else argv))
     try:
-        args.func(args)
-    except (UsageError, RobotFileError, DescriptionError, ExpressionError) as exc:
+        status = args.func(args)
+    except (UsageError, RobotFileError, DescriptionError, ExpressionError, SimulationError) as exc:
         print(f"robomodel: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
@@ -228,7 +405,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 130
     except BrokenPipeError:
         return 0
-    return 0
+    return status or 0
 
 
 if __name__ == "__main__":

@@ -574,7 +574,7 @@ def _message(robot: Robot, raw: dict, status: str) -> str:
                 f"{bound:.6g} {unit}")  # fmt: skip
     if status == "velocity limit":
         return (f"stopped at t = {t:.6g} s: the speed of {name}, {abs(value):.6g} {unit}/s, "
-                f"exceeds its limit {bound:.6g} {unit}/s")  # fmt: skip
+                f"exceeds its velocity limit {bound:.6g} {unit}/s")  # fmt: skip
     if status == "force limit":
         fu = joint.force_unit if joint else ""
         return (f"stopped at t = {t:.6g} s: the drive of {name} would need {abs(value):.6g} "
