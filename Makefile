@@ -1,5 +1,5 @@
 # Two commands for a fresh machine:
-#   make run   - set up .venv and run the main job (the paper's robot, mp5)
+#   make run   - set up .venv and run the main job: the paper's study (results/mp5-paper/)
 #   make test  - set up .venv and run the lint and the whole test suite
 PYTHON ?= python3
 VENV := .venv
@@ -17,7 +17,7 @@ $(STAMP): pyproject.toml
 setup: $(STAMP)
 
 run: $(STAMP)
-	$(BIN)/robomodel derive mp5 --forces 6000,1000,700,900,0.01
+	$(BIN)/robomodel run
 
 lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks
@@ -27,6 +27,7 @@ test: $(STAMP) lint
 	$(BIN)/python -m pytest -q
 
 bench: $(STAMP)
+	$(BIN)/python benchmarks/bench_numeric.py
 	$(BIN)/python benchmarks/bench_derive.py
 
 clean:
