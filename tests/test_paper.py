@@ -755,3 +755,45 @@ def test_correct_motion_from_rest(correct_motion):
     assert q[[0, 1, 3]] == pytest.approx([335.894, -224.783, 224.892], abs=2e-3)
     printed = [float(x.subs(T_, 1)) for x in paper_solution()]
     assert printed[0] == pytest.approx(0.07285, abs=1e-4)
+
+
+# -- 7. robomodel.paper: the printed results as numbers, for the study ---------------------------
+def test_paper_module_printed_solution_is_the_transcription():
+    from robomodel import paper as printed
+
+    times = np.array([0.0, 0.7, 3.0, 10.0])
+    q, qd, qdd = printed.printed_solution(times)
+    for k, x in enumerate(paper_solution()):
+        f = [sp.lambdify(T_, e) for e in (x, x.diff(T_), x.diff(T_, 2))]
+        for got, fn in zip((q, qd, qdd), f, strict=True):
+            assert np.allclose(got[:, k], [float(fn(t)) for t in times], rtol=1e-13, atol=1e-13)
+
+
+def test_paper_module_equations_are_the_printed_equations(model):
+    from robomodel import paper as printed
+    from robomodel.compiled import compile_model
+
+    compiled = compile_model(load_robot("mp5"))
+    vals = values(model)
+    lhs = [e.xreplace(vals) for e in paper_equations(model)]
+    rng = np.random.default_rng(11)
+    for _ in range(4):
+        q, qd, qdd = rng.uniform(-2, 2, size=(3, 5))
+        sub = dict(zip(model.q, q, strict=True)) | dict(zip(model.qd, qd, strict=True))
+        sub |= dict(zip(model.qdd, qdd, strict=True))
+        expected = [float(e.xreplace(sub)) for e in lhs]
+        got = printed.paper_equations_forces(compiled, q, qd, qdd)
+        assert np.allclose(got, expected, rtol=1e-12, atol=1e-12)
+        # and the acceleration form inverts it
+        acc = printed.paper_equations_acceleration(compiled, q, qd, got)
+        assert np.allclose(acc, qdd, rtol=1e-10, atol=1e-10)
+
+
+def test_paper_case_is_recognised():
+    from robomodel import paper as printed
+    from robomodel.compiled import compile_model
+
+    compiled = compile_model(load_robot("mp5"))
+    assert printed.is_paper_case(compiled, printed.PAPER_FORCES, None, None)
+    assert not printed.is_paper_case(compiled, [1, 2, 3, 4, 5], None, None)
+    assert not printed.is_paper_case(compiled, printed.PAPER_FORCES, [0.1, 0, 0, 0, 0], None)

@@ -209,6 +209,7 @@ def run_study(
     rtol: float = 1e-10,
     atol: float = 1e-12,
     progress: bool | None = None,
+    formats: Sequence[str] = ("png", "svg"),
     log: Callable[[str], None] = _stderr,
 ) -> StudyResult:
     """Run the whole study of ``robot`` under ``forces`` and write it to ``out``.
@@ -225,6 +226,10 @@ def run_study(
         The folder to write (created; existing files of the same names are replaced).
     samples, rtol, atol
         Output samples and integrator tolerances.
+    formats
+        Picture formats of the figures (PNG is needed for the report).
+    log
+        Where progress messages go.
 
     Returns
     -------
@@ -277,7 +282,7 @@ def run_study(
     write("comparison.json", _json(public))
 
     log("[5/5] plotting and writing the report")
-    figure_files = _figures(traj, comparison, figures_dir)
+    figure_files = _figures(traj, comparison, figures_dir, formats)
     written += figure_files
     report = _report(robot, symbolic, traj, spec, forms, checks, comparison, figure_files,
                      folder, time.perf_counter() - start)  # fmt: skip
@@ -290,7 +295,7 @@ def run_study(
     return public_result
 
 
-def _figures(traj: Trajectory, comparison: dict, folder: Path) -> list[Path]:
+def _figures(traj: Trajectory, comparison: dict, folder: Path, formats) -> list[Path]:
     from robomodel import plots
 
     overlays: dict[str, list] = {}
@@ -315,7 +320,7 @@ def _figures(traj: Trajectory, comparison: dict, folder: Path) -> list[Path]:
             figs[f"paper_q{j + 1}"] = plots.comparison_figure(
                 traj.t, curves, f"q{j + 1}(t): simulation against the paper", f"q{j + 1} (rad)"
             )
-    return plots.save_figures(figs, folder)
+    return plots.save_figures(figs, folder, formats=tuple(formats))
 
 
 def _report(robot, symbolic, traj, spec, forms, checks, comparison, figure_files, folder,
