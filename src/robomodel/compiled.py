@@ -16,7 +16,7 @@ Examples
 >>> from robomodel.robotfile import load_robot
 >>> model = compile_model(load_robot("mp5"))
 >>> model.forward_dynamics(np.zeros(5), np.zeros(5), np.zeros(5)).round(3)  # m/s², rad/s²
-array([ 0.   ,  0.   , -9.81 ,  0.   ,  0.   ])
+array([ 0.  ,  0.  , -9.81,  0.  ,  0.  ])
 >>> model.forward_dynamics(np.zeros((1000, 5)), np.zeros((1000, 5)), np.zeros((1000, 5))).shape
 (1000, 5)
 """

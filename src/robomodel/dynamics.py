@@ -17,8 +17,8 @@ Examples
 >>> model = SymbolicModel(load_robot("mp5", symbolic=["a2", "a5", "m5"]))
 >>> model.M[2, 2]  # the lift carries links 3-5: (m3 + m4 + m5), with m5 symbolic
 m5 + 50
->>> model.g[2]
-981*m5/100 + 981/2
+>>> model.g[2]  # the lift's weight, N
+981*(m5 + 50)/100
 """
 
 from __future__ import annotations

@@ -11,7 +11,7 @@ Examples
 >>> from robomodel.dynamics import SymbolicModel
 >>> model = SymbolicModel(load_robot("mp5"))
 >>> print(format_expression(model.M[0, 1], "mathematica", model))
-1.45 + 0.8*Cos[q2 + q4]
+0.8*Cos[q2 + q4] + 1.45
 """
 
 from __future__ import annotations
