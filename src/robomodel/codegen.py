@@ -1,18 +1,23 @@
 """C source for the numeric kernels of a symbolic model.
 
-Each kernel is straight-line C: the model's expressions (M, C, g, the bias h = C q̇ + g, the
-gripper point, the Jacobian, the frames, P) with common subexpressions eliminated by
-``sympy.cse``. Where the model names its intermediate results (``simplify="none"``) those
-names become C locals, so nothing is expanded. The kernels are pasted into the template
-``csrc/module.c``, which adds Cholesky forward dynamics, inverse dynamics, batch loops, the
-Python bindings and the DOP853 integrator (coefficients copied from scipy, not retyped).
+Each kernel is straight-line C: the model's expressions (M, C, g, the gripper point, the
+Jacobian, the frames, P) with common subexpressions eliminated by ``sympy.cse``. Where the
+model names its intermediate results (``simplify="none"``) those names become C locals, so
+nothing is expanded. The bias ``h = C q̇ + g`` and the inverse dynamics come either from the
+same Lagrange expressions or from a symbolic recursive Newton–Euler pass
+(:mod:`robomodel.recursive_symbolic`), whichever is fewer operations: for a general arm with
+skew axes Newton–Euler is O(n) against the O(n³) of Christoffel symbols (about 750 against
+6 000 operations for the bias of a 7-link one), while a robot whose canonical form folds to
+a few terms (mp5) keeps the Lagrange ones. The kernels are pasted into the template
+``csrc/module.c``, which adds Cholesky forward dynamics, batch loops, the Python bindings
+and the DOP853 integrator (coefficients copied from scipy, not retyped).
 
 Examples
 --------
 >>> from robomodel.robotfile import load_robot
 >>> from robomodel.dynamics import SymbolicModel
 >>> code = kernel_source(SymbolicModel(load_robot("mp5")))
->>> "static void k_mass(const double *q, double *out)" in code
+>>> "static __attribute__((noinline)) void k_mass(const double *q, double *out)" in code
 True
 """
 
@@ -20,6 +25,7 @@ from __future__ import annotations
 
 import graphlib
 from collections.abc import Sequence
+from functools import cached_property
 from importlib import resources
 from pathlib import Path
 
@@ -27,6 +33,7 @@ import numpy as np
 import sympy as sp
 from sympy.printing.c import C99CodePrinter
 
+from robomodel import recursive_symbolic
 from robomodel.dynamics import SymbolicModel
 
 __all__ = [
@@ -35,6 +42,7 @@ __all__ = [
     "force_source",
     "kernel_source",
     "module_source",
+    "operation_count",
     "template_digest",
 ]
 
@@ -74,40 +82,95 @@ def c_expression(expr: sp.Expr, names: dict[sp.Symbol, str] | None = None) -> st
     return _Printer(names or {}).doprint(sp.sympify(expr))
 
 
+def _operations(expr: sp.Expr) -> int:
+    """The operations of ``expr`` as C evaluates it: one per addition, subtraction,
+    multiplication, division and function call; ``x**k`` is ``|k| - 1`` products.
+
+    Like ``sympy.count_ops`` on the result of ``sympy.cse`` (the trees hold no repeated
+    subtrees, so a plain walk is linear), but about a hundred times faster: counting a
+    7-link arm's Lagrange bias with ``count_ops`` takes 0.4 s of the build.
+    """
+    if expr.is_Atom:
+        return 0
+    args = expr.args
+    if expr.is_Pow and args[1].is_Integer:
+        k = int(args[1])
+        return abs(k) - 1 + (k < 0) + _operations(args[0])
+    if expr.is_Add:
+        # a - b is one operation: a negated term costs nothing extra.
+        terms = [-t if t.could_extract_minus_sign() else t for t in args]
+        return len(args) - 1 + sum(_operations(t) for t in terms)
+    own = len(args) - 1 if expr.is_Mul else 1
+    return own + sum(_operations(a) for a in args)
+
+
+class _Reduced:
+    """The outputs of one kernel after ``sympy.cse``: assignments in evaluation order (the
+    needed named intermediates and cse's own) and the reduced outputs. Made once per kernel,
+    then counted (to choose a formulation) and printed."""
+
+    def __init__(
+        self,
+        outputs: Sequence[tuple[str, sp.Expr]],
+        definitions: Sequence[tuple[sp.Symbol, sp.Expr]] = (),
+    ) -> None:
+        exprs = [sp.sympify(e) for _, e in outputs]
+        table = dict(definitions)
+        needed: set[sp.Symbol] = set()
+        stack = [s for e in exprs for s in e.free_symbols if s in table]
+        while stack:
+            s = stack.pop()
+            if s not in needed:
+                needed.add(s)
+                stack.extend(x for x in table[s].free_symbols if x in table)
+        used = [(s, v) for s, v in definitions if s in needed]
+        replacements, reduced = sp.cse(
+            [v for _, v in used] + exprs, symbols=sp.numbered_symbols("t_"), order="none"
+        )
+        assigned = dict(replacements)
+        assigned.update({s: reduced[k] for k, (s, _) in enumerate(used)})
+        graph = {s: {x for x in v.free_symbols if x in assigned} for s, v in assigned.items()}
+        order = graphlib.TopologicalSorter(graph).static_order()
+        self.targets = [target for target, _ in outputs]
+        self.assignments = [(s, assigned[s]) for s in order]
+        self.outputs = list(reduced[len(used) :])
+
+    @cached_property
+    def operations(self) -> int:
+        """Arithmetic operations and function calls of the C code (see :func:`_operations`)."""
+        return sum(_operations(v) for v in [*(v for _, v in self.assignments), *self.outputs])
+
+    def statements(self, names: dict[sp.Symbol, str]) -> list[str]:
+        """C statements computing ``target = expr`` for every output."""
+        local_names = dict(names)
+        lines = []
+        for s, value in self.assignments:
+            local = str(s).lstrip("_")
+            local_names[s] = local
+            lines.append(f"const double {local} = {_Printer(local_names).doprint(value)};")
+        printer = _Printer(local_names)
+        for target, e in zip(self.targets, self.outputs, strict=True):
+            lines.append(f"{target} = {printer.doprint(e)};")
+        return lines
+
+
+def operation_count(
+    outputs: Sequence[sp.Expr], definitions: Sequence[tuple[sp.Symbol, sp.Expr]] = ()
+) -> int:
+    """Arithmetic operations and function calls of a kernel computing ``outputs`` after
+    ``sympy.cse`` (additions, multiplications, divisions and calls, as ``sympy.count_ops``
+    counts them): the measure by which :func:`kernel_source` picks the formulation of the
+    bias and the inverse dynamics."""
+    return _Reduced([(str(k), e) for k, e in enumerate(outputs)], definitions).operations
+
+
 def _statements(
     outputs: Sequence[tuple[str, sp.Expr]],
     definitions: Sequence[tuple[sp.Symbol, sp.Expr]],
     names: dict[sp.Symbol, str],
 ) -> list[str]:
     """C statements computing ``target = expr`` for every output, sharing subexpressions."""
-    exprs = [sp.sympify(e) for _, e in outputs]
-    table = dict(definitions)
-    needed: set[sp.Symbol] = set()
-    stack = [s for e in exprs for s in e.free_symbols if s in table]
-    while stack:
-        s = stack.pop()
-        if s not in needed:
-            needed.add(s)
-            stack.extend(x for x in table[s].free_symbols if x in table)
-    used = [(s, v) for s, v in definitions if s in needed]
-    replacements, reduced = sp.cse(
-        [v for _, v in used] + exprs, symbols=sp.numbered_symbols("t_"), order="none"
-    )
-    assigned = dict(replacements)
-    assigned.update({s: reduced[k] for k, (s, _) in enumerate(used)})
-    graph = {s: {x for x in v.free_symbols if x in assigned} for s, v in assigned.items()}
-    printer = _Printer(names)
-    local_names = dict(names)
-    lines = []
-    for s in graphlib.TopologicalSorter(graph).static_order():
-        local = str(s).lstrip("_")
-        local_names[s] = local
-        printer = _Printer(local_names)
-        lines.append(f"const double {local} = {printer.doprint(assigned[s])};")
-    printer = _Printer(local_names)
-    for (target, _), e in zip(outputs, reduced[len(used) :], strict=True):
-        lines.append(f"{target} = {printer.doprint(e)};")
-    return lines
+    return _Reduced(outputs, definitions).statements(names)
 
 
 def _function(signature: str, lines: Sequence[str], epilogue: Sequence[str] = ()) -> str:
@@ -127,15 +190,36 @@ def _check_numeric(model: SymbolicModel) -> None:
         raise ValueError(f"give values for the symbolic parameters first: {free}")
 
 
-def kernel_source(model: SymbolicModel) -> str:
-    """The C kernels ``k_mass``, ``k_coriolis``, ``k_gravity``, ``k_bias``, ``k_tool``,
-    ``k_jacobian``, ``k_frames`` and ``k_potential`` of a numeric model.
+def kernel_source(model: SymbolicModel, *, recursive: bool | None = None) -> str:
+    """The C kernels ``k_mass``, ``k_coriolis``, ``k_gravity``, ``k_bias``, ``k_inverse``,
+    ``k_tool``, ``k_jacobian``, ``k_frames`` and ``k_potential`` of a numeric model.
 
-    Arrays are row-major: ``M[i*n + j]``, ``J[r*n + j]``, ``frames[(i*4 + r)*4 + c]``.
+    M, C, g and the kinematics come from the symbolic model. The bias ``h = C q̇ + g`` and
+    the inverse dynamics ``τ = M q̈ + h`` are each taken from whichever is fewer operations
+    (:func:`operation_count`): the Lagrange expressions, or the symbolic recursive
+    Newton–Euler pass of :mod:`robomodel.recursive_symbolic` (O(n) where Christoffel
+    symbols are O(n³): several times shorter for a general 6-7 axis arm, longer for a
+    robot whose canonical form folds to a handful of terms, such as mp5).
+
+    Parameters
+    ----------
+    model
+        A symbolic model with every parameter numeric.
+    recursive
+        ``True`` or ``False`` forces Newton–Euler or Lagrange for both kernels; ``None``
+        (default) chooses each by its operation count.
+
+    Returns
+    -------
+    str
+        C99 function definitions. Arrays are row-major: ``M[i*n + j]``, ``J[r*n + j]``,
+        ``frames[(i*4 + r)*4 + c]``; vectors such as ``q``, ``qd``, ``qdd``, ``out`` of h
+        and τ have n entries (SI units: rad | m, N·m | N).
     """
     _check_numeric(model)
     n = model.n
     names = _variable_names(model)
+    names.update({s: f"qdd[{i}]" for i, s in enumerate(model.qdd)})
     mass = model._M_canonical
     cor = model._C_canonical
     grav = model._g_canonical
@@ -146,14 +230,36 @@ def kernel_source(model: SymbolicModel) -> str:
     upper = [(j, k) for j in range(n) for k in range(j, n)]
     mirror = [f"out[{k * n + j}] = out[{j * n + k}];" for j, k in upper if j != k]
 
-    mass_outputs = [(f"out[{j * n + k}]", mass[j, k]) for j, k in upper]
+    vector = [f"out[{k}]" for k in range(n)]
+    mass_kernel = _Reduced([(f"out[{j * n + k}]", mass[j, k]) for j, k in upper], defs)
+    bias_kernel = _Reduced(list(zip(vector, bias, strict=True)), defs)
+    inverse_kernel: _Reduced | None = None
+    if recursive is not False:
+        # Newton–Euler with q̈ = 0 is the bias, gravity included.
+        rnea = recursive_symbolic.inverse_dynamics(model.robot, qdd=[0] * n, prefix="_h")
+        candidate = _Reduced(list(zip(vector, rnea.tau, strict=True)), rnea.definitions)
+        if recursive or candidate.operations < bias_kernel.operations:
+            bias_kernel = candidate
+        rnea = recursive_symbolic.inverse_dynamics(model.robot, prefix="_r")
+        candidate = _Reduced(list(zip(vector, rnea.tau, strict=True)), rnea.definitions)
+        # The alternative is M q̈ + h from the other two kernels (2 n² more operations).
+        composite = mass_kernel.operations + bias_kernel.operations + 2 * n * n
+        if recursive or candidate.operations < composite:
+            inverse_kernel = candidate
+    if inverse_kernel is None:
+        inverse_body = [
+            "double M[NDOF * NDOF];",
+            "k_mass(q, M);",
+            "k_bias(q, qd, out);",
+            "for (int i = 0; i < NDOF; i++)",
+            "    for (int j = 0; j < NDOF; j++)",
+            "        out[i] += M[i * NDOF + j] * qdd[j];",
+        ]
+    else:
+        inverse_body = inverse_kernel.statements(names)
 
     parts = [
-        _function(
-            "k_mass(const double *q, double *out)",
-            _statements(mass_outputs, defs, names),
-            mirror,
-        ),
+        _function("k_mass(const double *q, double *out)", mass_kernel.statements(names), mirror),
         _function(
             "k_coriolis(const double *q, const double *qd, double *out)",
             _statements([(f"out[{k}]", e) for k, e in enumerate(cor)], defs, names),
@@ -164,7 +270,11 @@ def kernel_source(model: SymbolicModel) -> str:
         ),
         _function(
             "k_bias(const double *q, const double *qd, double *out)",
-            _statements([(f"out[{k}]", e) for k, e in enumerate(bias)], defs, names),
+            bias_kernel.statements(names),
+        ),
+        _function(
+            "k_inverse(const double *q, const double *qd, const double *qdd, double *out)",
+            inverse_body,
         ),
         _function(
             "k_tool(const double *q, double *out)",
@@ -232,12 +342,13 @@ def template_digest() -> str:
     return h.hexdigest()[:16]
 
 
-def module_source(model: SymbolicModel, module: str) -> str:
-    """The complete C source of the extension module ``module`` for ``model``."""
+def module_source(model: SymbolicModel, module: str, *, recursive: bool | None = None) -> str:
+    """The complete C source of the extension module ``module`` for ``model``
+    (``recursive`` as in :func:`kernel_source`)."""
     return (
         _template("module.c")
         .replace("@NDOF@", str(model.n))
-        .replace("@KERNELS@", kernel_source(model))
+        .replace("@KERNELS@", kernel_source(model, recursive=recursive))
         .replace("@COEFFICIENTS@", _coefficients())
         .replace("@MODULE@", module)
     )

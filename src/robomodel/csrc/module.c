@@ -86,15 +86,7 @@ static int w_forward(const double *const *in, double *out)
 
 static int w_inverse(const double *const *in, double *out)
 {
-    double M[NDOF * NDOF], h[NDOF];
-    k_mass(in[0], M);
-    k_bias(in[0], in[1], h);
-    for (int i = 0; i < NDOF; i++) {
-        double s = h[i];
-        for (int j = 0; j < NDOF; j++)
-            s += M[i * NDOF + j] * in[2][j];
-        out[i] = s;
-    }
+    k_inverse(in[0], in[1], in[2], out);
     return 0;
 }
 
