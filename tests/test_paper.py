@@ -797,3 +797,21 @@ def test_paper_case_is_recognised():
     assert printed.is_paper_case(compiled, printed.PAPER_FORCES, None, None)
     assert not printed.is_paper_case(compiled, [1, 2, 3, 4, 5], None, None)
     assert not printed.is_paper_case(compiled, printed.PAPER_FORCES, [0.1, 0, 0, 0, 0], None)
+
+
+def test_paper_equations_as_forces_move_the_robot_as_the_paper_says():
+    from robomodel import paper as printed
+    from robomodel.compiled import compile_model
+
+    robot = load_robot("mp5")
+    compiled = compile_model(robot)
+    symbolic = SymbolicModel(robot)
+    forces = sp.lambdify(
+        (symbolic.q, symbolic.qd), printed.paper_equations_as_forces(compiled, symbolic)
+    )
+    rng = np.random.default_rng(5)
+    for _ in range(4):
+        q, qd = rng.uniform(-2, 2, size=(2, 5))
+        qdd = compiled.forward_dynamics(q, qd, np.array(forces(q, qd), dtype=float))
+        expected = printed.paper_equations_acceleration(compiled, q, qd, printed.PAPER_FORCES)
+        assert np.allclose(qdd, expected, rtol=1e-10, atol=1e-10)

@@ -247,3 +247,20 @@ def test_progress_bar_only_when_asked(capsys):
     assert capsys.readouterr().err == ""
     simulate(_mp5(), PAPER_FORCES, 1.0, progress=True)
     assert "simulating" in capsys.readouterr().err
+
+
+def test_sympy_expressions_are_accepted_and_checked():
+    robot = load_robot("mp5")
+    q1, qd4 = robot.q[0], robot.qd[3]
+    spec = forces_from([sp.sin(q1), 0, 700, -10 * qd4, 0], robot)
+    assert spec.kind == "expression"
+    with pytest.raises(SimulationError, match="unknown symbols z"):
+        forces_from([sp.Symbol("z"), 0, 0, 0, 0], robot)
+
+
+def test_python_backend_simulates_like_the_compiled_one():
+    robot = random_robot(5, 2)
+    fast = simulate(_random(5, 2), ["sin(t)", -0.5], 0.5, samples=6)
+    slow = simulate(compile_model(robot, backend="python"), ["sin(t)", -0.5], 0.5, samples=6)
+    assert slow.settings["engine"] == "python"
+    assert np.max(np.abs(slow.q - fast.q)) <= 1e-9 * max(1.0, np.max(np.abs(fast.q)))

@@ -23,8 +23,10 @@ array([-0.073976, -0.213098,  0.      , -0.173113,  0.      ])
 from __future__ import annotations
 
 import numpy as np
+import sympy as sp
 
 from robomodel.compiled import CompiledModel
+from robomodel.dynamics import SymbolicModel
 
 __all__ = [
     "PAPER_FORCES",
@@ -33,6 +35,7 @@ __all__ = [
     "printed_closed_forms",
     "paper_equations_forces",
     "paper_equations_acceleration",
+    "paper_equations_as_forces",
     "is_paper_case",
 ]
 
@@ -98,6 +101,24 @@ def paper_equations_acceleration(
     h = model.bias(q, qd).copy()
     h[0] += _missing_term(model, q, qd)
     return (np.asarray(tau, dtype=float) - h) / np.diagonal(m)
+
+
+def paper_equations_as_forces(model: CompiledModel, symbolic: SymbolicModel) -> list[sp.Expr]:
+    """Forces ``Q'(q, q̇)`` under which the true robot moves as the paper's equations (4) say.
+
+    With ``q̈_p = (Q - h_p) / diag(M)`` the paper's acceleration, ``Q' = M q̈_p + h`` makes
+    ``M q̈ + h = Q'`` give ``q̈ = q̈_p``. As expressions they compile like any force, so the
+    paper's equations integrate in the compiled integrator instead of a Python loop.
+    """
+    q, qd = symbolic.q, symbolic.qd
+    m = symbolic._M_canonical
+    h = symbolic._C_canonical * sp.Matrix(qd) + symbolic._g_canonical
+    missing = [0] * 5
+    missing[0] = sp.Float(_coupling(model)) * sp.sin(q[1] + q[3]) * (qd[1] + qd[3]) ** 2
+    qdd_paper = sp.Matrix(
+        [(sp.nsimplify(PAPER_FORCES[i]) - h[i] - missing[i]) / m[i, i] for i in range(5)]
+    )
+    return list(m * qdd_paper + h)
 
 
 def is_paper_case(model: CompiledModel, forces, q0, qd0) -> bool:

@@ -138,7 +138,13 @@ def forces_from(spec: Any, robot: Robot) -> Forces:
         try:
             if isinstance(item, np.generic):
                 item = item.item()
-            e = parse_expression(item, names)
+            if isinstance(item, sp.Basic):
+                e = sp.sympify(item)
+                unknown = sorted(str(x) for x in e.free_symbols - set(names.values()))
+                if unknown:
+                    raise ExpressionError(f"unknown symbols {', '.join(unknown)} in {e}")
+            else:
+                e = parse_expression(item, names)
         except ExpressionError as exc:
             raise SimulationError(f"forces: Q{k}: {exc}") from None
         exprs.append(e)

@@ -129,21 +129,18 @@ def _check_closed_forms(
     return out
 
 
-def _integrate_paper_equations(model: CompiledModel, t: np.ndarray) -> dict[str, Any]:
+def _integrate_paper_equations(
+    model: CompiledModel, symbolic: SymbolicModel, t: np.ndarray
+) -> dict[str, Any]:
     """The paper's own equations (4), integrated from rest: what they would have given."""
-    from scipy.integrate import solve_ivp
-
-    tau = np.array(paper.PAPER_FORCES)
-
-    def rhs(_, y):
-        return np.concatenate([y[5:], paper.paper_equations_acceleration(model, y[:5], y[5:], tau)])
-
-    sol = solve_ivp(rhs, (t[0], t[-1]), np.zeros(10), method="DOP853", rtol=1e-10, atol=1e-12,
-                    t_eval=t)  # fmt: skip
-    return {"success": bool(sol.success), "q": sol.y[:5].T if sol.success else None}
+    forces = paper.paper_equations_as_forces(model, symbolic)
+    traj = simulate(model, forces, (t[0], t[-1]), t_eval=t, limits=False, progress=False)
+    return {"success": traj.completed, "q": traj.q if traj.completed else None}
 
 
-def _paper_comparison(model: CompiledModel, traj: Trajectory) -> dict[str, Any]:
+def _paper_comparison(
+    model: CompiledModel, symbolic: SymbolicModel, traj: Trajectory
+) -> dict[str, Any]:
     t = traj.t
     pq, pqd, pqdd = paper.printed_solution(t)
     q3, q5 = paper.printed_closed_forms(t)
@@ -152,7 +149,7 @@ def _paper_comparison(model: CompiledModel, traj: Trajectory) -> dict[str, Any]:
     tau = np.array(paper.PAPER_FORCES)
     needed = model.inverse_dynamics(pq, pqd, pqdd)
     needed_printed = paper.paper_equations_forces(model, pq, pqd, pqdd)
-    own = _integrate_paper_equations(model, t)
+    own = _integrate_paper_equations(model, symbolic, t)
     rows = []
     for i in idx:
         row = {"t": float(t[i])}
@@ -275,7 +272,7 @@ def run_study(
     comparison: dict[str, Any] = {"closed_forms_vs_simulation": checks}
     is_paper = paper.is_paper_case(model, spec.value if constant else None, q0, qd0)
     if is_paper:
-        comparison["paper"] = _paper_comparison(model, traj)
+        comparison["paper"] = _paper_comparison(model, symbolic, traj)
     public = {k: v for k, v in comparison.items() if k != "paper"}
     if is_paper:
         public["paper"] = {k: v for k, v in comparison["paper"].items() if not k.startswith("_")}
