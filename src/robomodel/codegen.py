@@ -8,9 +8,26 @@ same Lagrange expressions or from a symbolic recursive Newton–Euler pass
 (:mod:`robomodel.recursive_symbolic`), whichever is fewer operations: for a general arm with
 skew axes Newton–Euler is O(n) against the O(n³) of Christoffel symbols (about 750 against
 6 000 operations for the bias of a 7-link one), while a robot whose canonical form folds to
-a few terms (mp5) keeps the Lagrange ones. The kernels are pasted into the template
-``csrc/module.c``, which adds Cholesky forward dynamics, batch loops, the Python bindings
-and the DOP853 integrator (coefficients copied from scipy, not retyped).
+a few terms (mp5) keeps the Lagrange ones.
+
+Forward dynamics ``q̈ = M⁻¹ (τ - h)`` (the integrator's right-hand side and the binding) takes
+the same rule: either ``k_mass`` and ``k_bias`` with a Cholesky solve in the template, or
+``k_forward``, the articulated-body algorithm of :mod:`robomodel.recursive_symbolic`
+(O(n): no n² entries of M, no factorization, one division per joint), whichever is fewer
+operations, counting ~n³/3 + 2 n² for the solve. For the skew 7-link test arm that is 1 270
+against 2 550 operations, and 0.23 against 0.43 µs per state measured in a batch. mp5 keeps
+the Cholesky route (112 against 202), although there the articulated-body kernel measures
+71 against 86 ns: the solve is a chain of divisions and square roots (93 ns alone for
+n = 5) that its plain count does not weigh. A zero or negative pivot ``D_i`` (M not
+positive definite) is reported like a failed Cholesky factorization. With the
+articulated-body kernel comes ``k_forward_pair``, the same code on two states at once for
+batches (``pair_t``: two doubles in one SSE2 register, lane by lane, so results are
+identical): the scalar kernel is limited by the number of arithmetic instructions, and
+pairs halve it, ~1.6x faster per state on the 7-link arm.
+
+The kernels are pasted into the template ``csrc/module.c``, which adds the Cholesky solve,
+batch loops, the Python bindings and the DOP853 integrator (coefficients copied from scipy,
+not retyped).
 
 Examples
 --------
@@ -47,7 +64,7 @@ __all__ = [
 ]
 
 # Bump when the generated code changes, so that cached builds are not reused.
-CODEGEN_VERSION = 1
+CODEGEN_VERSION = 2
 
 
 class _Printer(C99CodePrinter):
@@ -67,6 +84,27 @@ class _Printer(C99CodePrinter):
             prod = "*".join([b] * abs(int(exp)))
             return f"({prod})" if exp > 0 else f"(1.0/({prod}))"
         return super()._print_Pow(expr)
+
+
+class _PairPrinter(_Printer):
+    """C for ``pair_t``, two doubles that the compiler keeps in one SSE2 (or NEON)
+    register: each operation then does two states at once, lane by lane with IEEE
+    results identical to the scalar code. Numbers are printed as doubles (a scalar operand
+    is applied to both lanes); ``cos`` and ``sin`` go lane by lane (``pair_cos`` in
+    ``csrc/module.c``)."""
+
+    def _print_Integer(self, expr: sp.Integer) -> str:
+        return f"{int(expr)}.0"
+
+    def _print_lanewise(self, expr: sp.Expr) -> str:
+        return f"pair_{type(expr).__name__}({self._print(expr.args[0])})"
+
+    _print_cos = _print_sin = _print_lanewise
+
+    def _print_Function(self, expr: sp.Expr) -> str:
+        if isinstance(expr, sp.Function):  # (powers come here too, and print as usual)
+            raise NotImplementedError(f"no pair version of {type(expr).__name__}()")
+        return super()._print_Function(expr)
 
 
 def _variable_names(model: SymbolicModel, t: sp.Symbol | None = None) -> dict[sp.Symbol, str]:
@@ -140,17 +178,22 @@ class _Reduced:
         """Arithmetic operations and function calls of the C code (see :func:`_operations`)."""
         return sum(_operations(v) for v in [*(v for _, v in self.assignments), *self.outputs])
 
-    def statements(self, names: dict[sp.Symbol, str]) -> list[str]:
-        """C statements computing ``target = expr`` for every output."""
+    def statements(self, names: dict[sp.Symbol, str], *, pair: bool = False) -> list[str]:
+        """C statements computing ``target = expr`` for every output; with ``pair``, on
+        ``pair_t`` values (two states at once, see :class:`_PairPrinter`)."""
         local_names = dict(names)
+        kind, printer_class = ("pair_t", _PairPrinter) if pair else ("double", _Printer)
+        printer = printer_class(local_names)
         lines = []
         for s, value in self.assignments:
             local = str(s).lstrip("_")
+            lines.append(f"const {kind} {local} = {printer.doprint(value)};")
             local_names[s] = local
-            lines.append(f"const double {local} = {_Printer(local_names).doprint(value)};")
-        printer = _Printer(local_names)
         for target, e in zip(self.targets, self.outputs, strict=True):
-            lines.append(f"{target} = {printer.doprint(e)};")
+            text = printer.doprint(e)
+            if pair and sp.sympify(e).is_Number:
+                text = f"(pair_t){{{text}, {text}}}"  # a vector is not made from a scalar
+            lines.append(f"{target} = {text};")
         return lines
 
 
@@ -173,10 +216,71 @@ def _statements(
     return _Reduced(outputs, definitions).statements(names)
 
 
-def _function(signature: str, lines: Sequence[str], epilogue: Sequence[str] = ()) -> str:
+def _function(
+    signature: str, lines: Sequence[str], epilogue: Sequence[str] = (), returns: str = "void"
+) -> str:
     body = "\n".join(f"    {line}" for line in [*lines, *epilogue])
     # noinline: inlined into one huge caller, these compile to code twice as slow.
-    return f"static __attribute__((noinline)) void {signature}\n{{\n{body}\n}}\n"
+    return f"static __attribute__((noinline)) {returns} {signature}\n{{\n{body}\n}}\n"
+
+
+def _cholesky_operations(n: int) -> int:
+    """Operations of ``cholesky_solve`` in ``csrc/module.c`` for n joints: the factorization
+    (n³/6 multiply-adds, n square roots, n²/2 divisions) and two triangular solves (n² each),
+    about ``n³/3 + 2 n²``, each division and square root counted as one (which makes the
+    solve look cheaper than it runs: see the module notes)."""
+    return n**3 // 3 + 2 * n * n
+
+
+def _forward_functions(kernel: _Reduced | None, names: dict[sp.Symbol, str]) -> list[str]:
+    """``k_forward`` (q̈ by the articulated-body algorithm; 1 where a pivot is not positive),
+    ``k_forward_pair`` (the same for two states at once, for batches: bit 0 or 1 set where
+    the first or the second fails) and the macro that makes the template use them; or
+    nothing, where forward dynamics stays with M, h and a Cholesky solve."""
+    if kernel is None:
+        return []
+    lines = ["double pivot[NDOF];", *kernel.statements(names)]
+    epilogue = [
+        "/* The pivots are those of M = Lᵀ D L: all positive exactly when M is positive",
+        "   definite, the condition the Cholesky route reports. */",
+        "for (int i = 0; i < NDOF; i++)",
+        "    if (!(pivot[i] > 0.0))",
+        "        return 1;",
+        "return 0;",
+    ]
+    signature = "k_forward(const double *q, const double *qd, const double *tau, double *qdd)"
+    # The kernel is bound by the number of arithmetic instructions, not by their latency:
+    # two states per instruction make a batch ~1.5x faster, with identical results.
+    pair_lines = [
+        "pair_t q[NDOF], qd[NDOF], tau[NDOF], qdd[NDOF], pivot[NDOF];",
+        "for (int i = 0; i < NDOF; i++) {",
+        "    q[i] = (pair_t){qa[i], qb[i]};",
+        "    qd[i] = (pair_t){qda[i], qdb[i]};",
+        "    tau[i] = (pair_t){taua[i], taub[i]};",
+        "}",
+        *kernel.statements(names, pair=True),
+    ]
+    pair_epilogue = [
+        "int bad = 0;",
+        "for (int i = 0; i < NDOF; i++) {",
+        "    qdda[i] = qdd[i][0];",
+        "    qddb[i] = qdd[i][1];",
+        "    if (!(pivot[i][0] > 0.0))",
+        "        bad |= 1;",
+        "    if (!(pivot[i][1] > 0.0))",
+        "        bad |= 2;",
+        "}",
+        "return bad;",
+    ]
+    pair_signature = (
+        "k_forward_pair(const double *qa, const double *qda, const double *taua, double *qdda,"
+        " const double *qb, const double *qdb, const double *taub, double *qddb)"
+    )
+    return [
+        "#define ROBOMODEL_ABA 1",
+        _function(signature, lines, epilogue, returns="int"),
+        _function(pair_signature, pair_lines, pair_epilogue, returns="int"),
+    ]
 
 
 def _check_numeric(model: SymbolicModel) -> None:
@@ -192,34 +296,41 @@ def _check_numeric(model: SymbolicModel) -> None:
 
 def kernel_source(model: SymbolicModel, *, recursive: bool | None = None) -> str:
     """The C kernels ``k_mass``, ``k_coriolis``, ``k_gravity``, ``k_bias``, ``k_inverse``,
-    ``k_tool``, ``k_jacobian``, ``k_frames`` and ``k_potential`` of a numeric model.
+    ``k_tool``, ``k_jacobian``, ``k_frames`` and ``k_potential`` of a numeric model, and
+    ``k_forward`` and ``k_forward_pair`` where forward dynamics goes by the articulated-body
+    algorithm (with ``#define ROBOMODEL_ABA 1`` for the template).
 
     M, C, g and the kinematics come from the symbolic model. The bias ``h = C q̇ + g`` and
     the inverse dynamics ``τ = M q̈ + h`` are each taken from whichever is fewer operations
     (:func:`operation_count`): the Lagrange expressions, or the symbolic recursive
     Newton–Euler pass of :mod:`robomodel.recursive_symbolic` (O(n) where Christoffel
     symbols are O(n³): several times shorter for a general 6-7 axis arm, longer for a
-    robot whose canonical form folds to a handful of terms, such as mp5).
+    robot whose canonical form folds to a handful of terms, such as mp5). Forward dynamics
+    likewise: the articulated-body algorithm where it is fewer operations than ``k_mass``,
+    ``k_bias`` and the template's Cholesky solve together (about n³/3 + 2 n²); not where a
+    pivot is a constant that is not positive (a massless tip: M singular everywhere).
 
     Parameters
     ----------
     model
         A symbolic model with every parameter numeric.
     recursive
-        ``True`` or ``False`` forces Newton–Euler or Lagrange for both kernels; ``None``
-        (default) chooses each by its operation count.
+        ``True`` or ``False`` forces the recursive algorithms (Newton–Euler, and the
+        articulated-body one where it exists) or Lagrange with Cholesky for all three;
+        ``None`` (default) chooses each by its operation count.
 
     Returns
     -------
     str
         C99 function definitions. Arrays are row-major: ``M[i*n + j]``, ``J[r*n + j]``,
-        ``frames[(i*4 + r)*4 + c]``; vectors such as ``q``, ``qd``, ``qdd``, ``out`` of h
-        and τ have n entries (SI units: rad | m, N·m | N).
+        ``frames[(i*4 + r)*4 + c]``; vectors such as ``q``, ``qd``, ``qdd``, ``tau``,
+        ``out`` of h and τ have n entries (SI units: rad | m, N·m | N).
     """
     _check_numeric(model)
     n = model.n
     names = _variable_names(model)
     names.update({s: f"qdd[{i}]" for i, s in enumerate(model.qdd)})
+    names.update({s: f"tau[{i}]" for i, s in enumerate(model.robot.forces)})
     mass = model._M_canonical
     cor = model._C_canonical
     grav = model._g_canonical
@@ -246,6 +357,21 @@ def kernel_source(model: SymbolicModel, *, recursive: bool | None = None) -> str
         composite = mass_kernel.operations + bias_kernel.operations + 2 * n * n
         if recursive or candidate.operations < composite:
             inverse_kernel = candidate
+    # Forward dynamics: the articulated-body algorithm where it is fewer operations than
+    # M and h with a Cholesky factorization and two triangular solves (~n³/3 + 2 n²).
+    forward_kernel: _Reduced | None = None
+    if recursive is not False:
+        try:
+            aba = recursive_symbolic.forward_dynamics(model.robot, prefix="_f")
+        except recursive_symbolic.SingularChainError:
+            aba = None  # M is singular everywhere: Cholesky reports it at every state
+        if aba is not None:
+            outputs = [(f"qdd[{k}]", e) for k, e in enumerate(aba.qdd)]
+            outputs += [(f"pivot[{k}]", e) for k, e in enumerate(aba.pivots)]
+            candidate = _Reduced(outputs, aba.definitions)
+            composite = mass_kernel.operations + bias_kernel.operations + _cholesky_operations(n)
+            if recursive or candidate.operations < composite:
+                forward_kernel = candidate
     if inverse_kernel is None:
         inverse_body = [
             "double M[NDOF * NDOF];",
@@ -276,6 +402,7 @@ def kernel_source(model: SymbolicModel, *, recursive: bool | None = None) -> str
             "k_inverse(const double *q, const double *qd, const double *qdd, double *out)",
             inverse_body,
         ),
+        *_forward_functions(forward_kernel, names),
         _function(
             "k_tool(const double *q, double *out)",
             _statements([(f"out[{k}]", e) for k, e in enumerate(tool)], defs, names),
@@ -337,6 +464,7 @@ def template_digest() -> str:
     import hashlib
 
     h = hashlib.sha256(Path(__file__).read_bytes())  # this generator's own text, too
+    h.update(Path(recursive_symbolic.__file__).read_bytes())  # and the recursive passes
     for name in ("module.c", "force.c"):
         h.update(_template(name).encode())
     return h.hexdigest()[:16]

@@ -16,6 +16,13 @@
 #define NDOF @NDOF@
 #define NY (2 * NDOF + 1) /* q, q', and the work of the drives W = integral of q'.Q dt */
 
+/* Two doubles in one vector register (SSE2 on x86-64, NEON on arm64): the batch kernel
+ * k_forward_pair computes two states per instruction, lane by lane, so that its results are
+ * the scalar kernel's exactly. Trigonometric functions go lane by lane. */
+typedef double pair_t __attribute__((vector_size(2 * sizeof(double))));
+static inline pair_t pair_cos(pair_t x) { return (pair_t){cos(x[0]), cos(x[1])}; }
+static inline pair_t pair_sin(pair_t x) { return (pair_t){sin(x[0]), sin(x[1])}; }
+
 /* ---- generated kernels ------------------------------------------------------------- */
 @KERNELS@
 
@@ -24,6 +31,7 @@
 
 /* ---- composite kernels --------------------------------------------------------------- */
 
+#ifndef ROBOMODEL_ABA
 /* Solve M x = b in place (M overwritten by its Cholesky factor); 1 if M is not positive
  * definite. */
 static int cholesky_solve(double *M, double *b)
@@ -57,9 +65,15 @@ static int cholesky_solve(double *M, double *b)
     }
     return 0;
 }
+#endif
 
+/* q'' = M^-1 (tau - h); 1 where M is not positive definite. */
 static int forward_dynamics(const double *q, const double *qd, const double *tau, double *qdd)
 {
+#ifdef ROBOMODEL_ABA
+    /* The articulated-body algorithm, generated where it is fewer operations. */
+    return k_forward(q, qd, tau, qdd);
+#else
     /* M and h by separate kernels: one fused kernel compiles to much slower code. */
     double M[NDOF * NDOF], h[NDOF];
     k_mass(q, M);
@@ -67,9 +81,13 @@ static int forward_dynamics(const double *q, const double *qd, const double *tau
     for (int i = 0; i < NDOF; i++)
         qdd[i] = tau[i] - h[i];
     return cholesky_solve(M, qdd);
+#endif
 }
 
 typedef int (*kernel_fn)(const double *const *in, double *out);
+/* Two states at once: bit 0 or bit 1 set where the first or the second fails. */
+typedef int (*pair_fn)(const double *const *a, const double *const *b, double *out_a,
+                       double *out_b);
 
 static int w_mass(const double *const *in, double *out) { k_mass(in[0], out); return 0; }
 static int w_coriolis(const double *const *in, double *out) { k_coriolis(in[0], in[1], out); return 0; }
@@ -83,6 +101,17 @@ static int w_forward(const double *const *in, double *out)
 {
     return forward_dynamics(in[0], in[1], in[2], out);
 }
+
+#ifdef ROBOMODEL_ABA
+static int w_forward_pair(const double *const *a, const double *const *b, double *out_a,
+                          double *out_b)
+{
+    return k_forward_pair(a[0], a[1], a[2], out_a, b[0], b[1], b[2], out_b);
+}
+#define FORWARD_PAIR w_forward_pair
+#else
+#define FORWARD_PAIR NULL
+#endif
 
 static int w_inverse(const double *const *in, double *out)
 {
@@ -109,6 +138,7 @@ static int w_energy(const double *const *in, double *out)
 
 typedef struct {
     kernel_fn fn;
+    pair_fn pair; /* for batches, where there is one (NULL: state by state) */
     int nin;
     const char *args[3];
     int out_nd;
@@ -117,16 +147,17 @@ typedef struct {
 } kernel_spec;
 
 static const kernel_spec SPECS[] = {
-    {w_mass, 1, {"q"}, 2, {NDOF, NDOF}, NULL},
-    {w_coriolis, 2, {"q", "qd"}, 2, {NDOF, NDOF}, NULL},
-    {w_gravity, 1, {"q"}, 1, {NDOF}, NULL},
-    {w_bias, 2, {"q", "qd"}, 1, {NDOF}, NULL},
-    {w_forward, 3, {"q", "qd", "tau"}, 1, {NDOF}, "the mass matrix is not positive definite"},
-    {w_inverse, 3, {"q", "qd", "qdd"}, 1, {NDOF}, NULL},
-    {w_tool, 1, {"q"}, 1, {3}, NULL},
-    {w_jacobian, 1, {"q"}, 2, {6, NDOF}, NULL},
-    {w_frames, 1, {"q"}, 3, {NDOF, 4, 4}, NULL},
-    {w_energy, 2, {"q", "qd"}, 1, {2}, NULL},
+    {w_mass, NULL, 1, {"q"}, 2, {NDOF, NDOF}, NULL},
+    {w_coriolis, NULL, 2, {"q", "qd"}, 2, {NDOF, NDOF}, NULL},
+    {w_gravity, NULL, 1, {"q"}, 1, {NDOF}, NULL},
+    {w_bias, NULL, 2, {"q", "qd"}, 1, {NDOF}, NULL},
+    {w_forward, FORWARD_PAIR, 3, {"q", "qd", "tau"}, 1, {NDOF},
+     "the mass matrix is not positive definite"},
+    {w_inverse, NULL, 3, {"q", "qd", "qdd"}, 1, {NDOF}, NULL},
+    {w_tool, NULL, 1, {"q"}, 1, {3}, NULL},
+    {w_jacobian, NULL, 1, {"q"}, 2, {6, NDOF}, NULL},
+    {w_frames, NULL, 1, {"q"}, 3, {NDOF, 4, 4}, NULL},
+    {w_energy, NULL, 2, {"q", "qd"}, 1, {2}, NULL},
 };
 
 static const char *const NAMES[] = {
@@ -202,8 +233,20 @@ static PyObject *call_kernel(int which, PyObject *const *args, Py_ssize_t nargs)
         if (out == NULL)
             goto fail;
         double *o = (double *)PyArray_DATA(out);
-        npy_intp bad = -1;
-        for (npy_intp i = 0; i < count; i++) {
+        npy_intp bad = -1, i = 0;
+        if (s->pair != NULL) {
+            for (; i + 1 < count; i += 2) {
+                const double *a[3], *b[3];
+                for (int k = 0; k < s->nin; k++) {
+                    a[k] = ptr[k] + i * NDOF;
+                    b[k] = ptr[k] + (i + 1) * NDOF;
+                }
+                int failed = s->pair(a, b, o + i * size, o + (i + 1) * size);
+                if (failed && bad < 0)
+                    bad = failed & 1 ? i : i + 1;
+            }
+        }
+        for (; i < count; i++) {
             const double *in[3] = {ptr[0] + i * NDOF, s->nin > 1 ? ptr[1] + i * NDOF : NULL,
                                    s->nin > 2 ? ptr[2] + i * NDOF : NULL};
             if (s->fn(in, o + i * size) && bad < 0)
