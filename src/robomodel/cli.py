@@ -263,13 +263,11 @@ def _cmd_run(args: argparse.Namespace) -> int:
             raise UsageError("--forces: give the generalized forces for this robot")
         forces = list(paper.PAPER_FORCES)
     options = _simulation_options(args, robot)
-    _compiled(robot)  # a user mistake (symbolic parameters) is reported before any work
+    model = _compiled(robot)  # a user mistake (symbolic parameters) is reported before any work
     t_end = args.t_end if args.t_end is not None else DEFAULT_T_END
     out = args.out
     if out is None:
-        is_paper = robot.name == "mp5" and [float(f) for f in forces if _is_float(f)] == list(
-            paper.PAPER_FORCES
-        )
+        is_paper = paper.is_paper_case(model, forces, options["q0"], options["qd0"])
         out = f"results/{robot.name}-paper" if is_paper else f"results/{robot.name}-study"
     result = run_study(
         robot, forces, t_end, out, samples=args.samples or 2001, progress=args.progress, **options

@@ -23,6 +23,7 @@ array([ 0.  ,  0.  , -9.81,  0.  ,  0.  ])
 
 from __future__ import annotations
 
+import time
 import warnings
 from dataclasses import dataclass
 from types import ModuleType
@@ -202,8 +203,6 @@ def compile_model(
         found = build.cached_module(module_name)
         if found is not None:
             return CompiledModel(resolved, found, BuildInfo("c", module_name, True, 0.0, mode))
-    import time
-
     start = time.perf_counter()
     symbolic = SymbolicModel(resolved, simplify=mode)
     try:

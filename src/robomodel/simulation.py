@@ -91,19 +91,6 @@ class Forces:
     value: Any
     text: tuple[str, ...]
 
-    def evaluate(self, t: float, q: np.ndarray, qd: np.ndarray, names) -> np.ndarray:
-        """Q at one instant (for reports; the integrator evaluates its own copy)."""
-        if self.kind == "constant":
-            return np.asarray(self.value, dtype=float)
-        if self.kind == "callable":
-            return np.asarray(self.value(t, q, qd), dtype=float)
-        subs = {
-            TIME: t,
-            **dict(zip(names[0], q, strict=True)),
-            **dict(zip(names[1], qd, strict=True)),
-        }
-        return np.array([float(sp.sympify(e).xreplace(subs)) for e in self.value])
-
 
 def forces_from(spec: Any, robot: Robot) -> Forces:
     """Interpret ``spec`` as generalized forces for ``robot`` (see :func:`simulate`).
@@ -608,7 +595,7 @@ def _integrate_python(model, force, y0, times, t_end, rtol, atol, max_step, dt, 
     lower, upper, velocity, force_limit = limits
     calls = {"nfev": 0}
     out_t, out_y, out_q, out_a = [], [], [], []
-    info = {"status": 0, "joint": -1, "value": 0.0, "bound": 0.0, "message": ""}
+    info = {"joint": -1, "value": 0.0, "bound": 0.0, "message": ""}
 
     def evaluate(t, y):
         q, qd = y[:n], y[n : 2 * n]
@@ -659,7 +646,7 @@ def _integrate_python(model, force, y0, times, t_end, rtol, atol, max_step, dt, 
         return 0
 
     t, y = float(times[0]), np.array(y0, dtype=float)
-    steps = rejected = 0
+    steps = 0
     status = 0
     try:
         tau = record(t, y)
@@ -732,7 +719,6 @@ def _integrate_python(model, force, y0, times, t_end, rtol, atol, max_step, dt, 
                         record(t, y)
                     break
                 bar(t)
-            rejected = 0  # scipy does not report rejected steps
     except _ForceFailure as exc:
         status, info["message"] = 8, str(exc)
     except _Singular:
@@ -747,10 +733,10 @@ def _integrate_python(model, force, y0, times, t_end, rtol, atol, max_step, dt, 
         "status": status,
         "t_stop": t,
         "steps": steps,
-        "rejected": rejected,
+        "rejected": 0,  # scipy's solver does not count its rejected steps
         "nfev": calls["nfev"],
-        **{k: v for k, v in info.items()},
-    } | {"status": status}
+        **info,
+    }
 
 
 def _first_violation(bad: Callable[[float], bool], t0: float, t1: float) -> tuple[float, float]:

@@ -579,6 +579,26 @@ static int violates(forces_t *F, limits_t *L, double t, double h, const double *
     return check_state(L, yi, Q) != DONE;
 }
 
+/* Every so many steps: honour Ctrl-C and tell the progress callback (if any) the time. */
+static int report_progress(PyObject *progress, double t)
+{
+    if (PyErr_CheckSignals()) {
+        PyErr_Clear();
+        return STOP_INTERRUPTED;
+    }
+    if (progress == Py_None)
+        return DONE;
+    PyObject *r = PyObject_CallFunction(progress, "d", t);
+    if (r == NULL) {
+        int status = PyErr_ExceptionMatches(PyExc_KeyboardInterrupt) ? STOP_INTERRUPTED
+                                                                      : STOP_PROGRESS_ERROR;
+        PyErr_Clear();
+        return status;
+    }
+    Py_DECREF(r);
+    return DONE;
+}
+
 static PyObject *py_integrate(PyObject *self, PyObject *args, PyObject *kwargs)
 {
     (void)self;
@@ -671,23 +691,9 @@ static PyObject *py_integrate(PyObject *self, PyObject *args, PyObject *kwargs)
                 goto nomemory;
             if (status != DONE)
                 goto finished;
-            if (progress_steps > 0 && steps % progress_steps == 0) {
-                if (PyErr_CheckSignals()) {
-                    PyErr_Clear();
-                    status = STOP_INTERRUPTED;
-                    goto finished;
-                }
-                if (progress != Py_None) {
-                    PyObject *r = PyObject_CallFunction(progress, "d", t);
-                    if (r == NULL) {
-                        status = PyErr_ExceptionMatches(PyExc_KeyboardInterrupt)
-                                     ? STOP_INTERRUPTED : STOP_PROGRESS_ERROR;
-                        PyErr_Clear();
-                        goto finished;
-                    }
-                    Py_DECREF(r);
-                }
-            }
+            if (progress_steps > 0 && steps % progress_steps == 0 &&
+                (status = report_progress(progress, t)) != DONE)
+                goto finished;
         }
         goto finished;
     }
@@ -844,23 +850,9 @@ static PyObject *py_integrate(PyObject *self, PyObject *args, PyObject *kwargs)
         t = t_new;
         memcpy(y, ynew, sizeof y);
         memcpy(f, K[N_STAGES], sizeof f);
-        if (progress_steps > 0 && steps % progress_steps == 0) {
-            if (PyErr_CheckSignals()) {
-                PyErr_Clear();
-                status = STOP_INTERRUPTED;
-                goto finished;
-            }
-            if (progress != Py_None) {
-                PyObject *r = PyObject_CallFunction(progress, "d", t);
-                if (r == NULL) {
-                    status = PyErr_ExceptionMatches(PyExc_KeyboardInterrupt)
-                                 ? STOP_INTERRUPTED : STOP_PROGRESS_ERROR;
-                    PyErr_Clear();
-                    goto finished;
-                }
-                Py_DECREF(r);
-            }
-        }
+        if (progress_steps > 0 && steps % progress_steps == 0 &&
+            (status = report_progress(progress, t)) != DONE)
+            goto finished;
     }
 
 finished:
