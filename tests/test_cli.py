@@ -182,3 +182,17 @@ def test_run_writes_the_paper_study(capsys, tmp_path):
     assert "data:image/png;base64," in html
     for fig in ("q1", "qd1", "qdd2", "xy", "xz", "yz", "3d", "paper_q4"):
         assert (out / "figures" / f"{fig}.svg").exists(), fig
+
+
+def test_cache_lists_and_clears(capsys, tmp_path, monkeypatch):
+    monkeypatch.setenv("ROBOMODEL_CACHE_DIR", str(tmp_path))
+    code, _, _ = run(capsys, "dynamics", "mp5", "--q", "0,0,0,0,0", "--json")
+    assert code == 0
+    from robomodel.compiled import compile_model
+
+    compile_model(load_robot("mp5"))
+    code, out, _ = run(capsys, "cache")
+    assert code == 0 and "1 compiled models" in out and "mp5" in out
+    code, out, _ = run(capsys, "cache", "--clear")
+    assert code == 0 and "removed 1" in out
+    assert not list(tmp_path.glob("_robomodel_*"))

@@ -36,6 +36,8 @@ __all__ = [
     "content_key",
     "cached_module",
     "build_module",
+    "cache_entries",
+    "clear_cache",
     "FLAGS",
 ]
 
@@ -151,3 +153,28 @@ def build_module(
     meta.update(info or {})
     atomic_write_bytes(directory / f"{module}.json", json.dumps(meta, indent=2).encode())
     return _load(module, final)
+
+
+def cache_entries(directory: Path | None = None) -> list[dict]:
+    """What the cache holds: one dict per build (module, robot or forces, bytes, seconds)."""
+    directory = directory or cache_dir()
+    out = []
+    for meta in sorted(directory.glob("_robomodel_*.json")):
+        try:
+            info = json.loads(meta.read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            info = {}
+        files = [p for p in directory.glob(f"{meta.stem}*") if p.is_file()]
+        info.update(module=meta.stem, bytes=sum(p.stat().st_size for p in files))
+        out.append(info)
+    return out
+
+
+def clear_cache(directory: Path | None = None) -> int:
+    """Delete every cached build; returns how many there were."""
+    directory = directory or cache_dir()
+    entries = cache_entries(directory)
+    for entry in entries:
+        for p in directory.glob(f"{entry['module']}*"):
+            p.unlink(missing_ok=True)
+    return len(entries)

@@ -94,6 +94,22 @@ def _cmd_catalog(args: argparse.Namespace) -> None:
         print(f"{name:<10} {robot.dof} joints  {robot.description}  ({catalog_path(name).name})")
 
 
+def _cmd_cache(args: argparse.Namespace) -> None:
+    from robomodel import build
+
+    folder = build.cache_dir()
+    if args.clear:
+        count = build.clear_cache() if folder.exists() else 0
+        print(f"removed {count} compiled models from {folder}")
+        return
+    entries = build.cache_entries() if folder.exists() else []
+    print(f"{folder}: {len(entries)} compiled models")
+    for e in entries:
+        what = e.get("robot") or ("forces " + ", ".join(e.get("forces", [])))
+        print(f"  {e['module']}  {what:<20} {e['bytes'] / 1024:8.0f} KiB  "
+              f"built in {e.get('seconds', 0.0):.1f} s")  # fmt: skip
+
+
 def _cmd_derive(args: argparse.Namespace) -> None:
     from robomodel.dynamics import SymbolicModel
     from robomodel.printing import render
@@ -296,6 +312,10 @@ def _parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
 
     sub.add_parser("catalog", help="list the built-in robots").set_defaults(func=_cmd_catalog)
+
+    c = sub.add_parser("cache", help="list (or --clear) the compiled models on disk")
+    c.add_argument("--clear", action="store_true", help="delete every cached build")
+    c.set_defaults(func=_cmd_cache)
 
     def robot_args(p: argparse.ArgumentParser) -> None:
         p.add_argument("robot", help="catalog name (e.g. mp5) or path to a robot file (TOML)")
