@@ -1,6 +1,7 @@
 """Command line: a thin shell over the library; every command is one library call.
 
 ``robomodel run`` (the paper's study) · ``robomodel simulate ROBOT --forces ... --out DIR`` ·
+``robomodel reach ROBOT --to x,y,z --out DIR`` ·
 ``robomodel catalog`` · ``robomodel derive ROBOT`` · ``robomodel fk ROBOT --q ...`` ·
 ``robomodel dynamics ROBOT --q ... --qd ... [--tau ... | --qdd ...]``
 
@@ -295,6 +296,42 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_reach(args: argparse.Namespace) -> int:
+    from robomodel.reach import run_reach
+
+    robot = _robot(args)
+    target = _vector(args.to, 3, "to")
+    q_start = _vector(args.from_, robot.dof, "from")
+    _positive(args.duration, "duration")
+    _positive(args.omega, "omega")
+    if not (math.isfinite(args.mismatch) and args.mismatch > -100):
+        raise UsageError(f"--mismatch: must be a percentage above -100, got {args.mismatch}")
+    _compiled(robot)
+    try:
+        result = run_reach(
+            robot, target, args.out, q_start=q_start, duration=args.duration,
+            fastest=args.fastest, profile=args.profile, controller=args.control,
+            natural_frequency=args.omega, mismatch=args.mismatch,
+            log=lambda m: print(m, file=sys.stderr),
+        )  # fmt: skip
+    except ValueError as exc:  # an impossible plan: a singular line, limits never met
+        raise UsageError(f"cannot plan this motion: {exc}") from None
+    s = result.summary
+    if not result.ik.reached:
+        print(f"robomodel: unreachable: {result.ik.message}", file=sys.stderr)
+        return 1
+    limits = "within" if s["within_limits"] else "NOT within"
+    print(f"reached {s['reached']} m (error {s['error']:.1e} m) in {s['duration']:.6g} s; "
+          f"drives {limits} their limits; wrote {len(result.files)} files to {args.out}",
+          file=sys.stderr)  # fmt: skip
+    loop = s.get("closed_loop")
+    if loop is not None:
+        worst = loop["tracking"]["max_overall"]
+        print(f"closed loop ({loop['controller']}): {loop['message']}; max tracking error "
+              f"{worst:.3g}", file=sys.stderr)  # fmt: skip
+    return 0
+
+
 def _compiled(robot):
     from robomodel.compiled import compile_model
 
@@ -391,12 +428,37 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--out", help="folder (default results/<robot>-paper or -study)")
     simulation_args(r)
     r.set_defaults(func=_cmd_run)
+
+    h = sub.add_parser(
+        "reach",
+        help="move the gripper to a point: IK, planned motion, drive forces, closed loop",
+        description="Solve the inverse kinematics, plan the motion, compute the forces each "
+        "drive must create (checked against the robot file's limits) and optionally simulate "
+        "a controller following it. Writes reach.json, trajectory.csv and figures.",
+    )
+    robot_args(h)
+    h.add_argument("--to", required=True, help="target gripper point x,y,z in O0, m")
+    h.add_argument("--from", dest="from_", help="start configuration q1,...,qn (default zero)")
+    when = h.add_mutually_exclusive_group()
+    when.add_argument("--duration", type=float, default=2.0, help="motion time, s (2)")
+    when.add_argument(
+        "--fastest", action="store_true", help="the shortest time within the drives' limits"
+    )
+    h.add_argument("--profile", choices=["quintic", "trapezoid", "line"], default="quintic")
+    h.add_argument("--control", choices=["none", "computed-torque", "pd"], default="none")
+    h.add_argument("--omega", type=float, default=20.0, help="controller bandwidth, rad/s (20)")
+    h.add_argument(
+        "--mismatch", type=float, default=0.0, help="simulated link masses off the model, %%"
+    )
+    h.add_argument("--out", required=True, help="folder to write")
+    h.set_defaults(func=_cmd_reach)
     return parser
 
 
 def _normalise(argv: Sequence[str]) -> list[str]:
     """Let vectors start with a minus sign: ``--q -0.1,0.2`` as well as ``--q=-0.1,0.2``."""
-    vector_options = {"--q", "--qd", "--qdd", "--tau", "--forces", "--q0", "--qd0"}
+    vector_options = {"--q", "--qd", "--qdd", "--tau", "--forces", "--q0", "--qd0", "--to"}
+    vector_options |= {"--from"}
     out, items = [], list(argv)
     i = 0
     while i < len(items):

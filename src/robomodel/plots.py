@@ -246,6 +246,47 @@ def tool_figures(traj: Trajectory, target: Sequence[float] | None = None) -> dic
     return figures
 
 
+def workspace_figures(
+    points: np.ndarray, target: Sequence[float] | None = None
+) -> dict[str, Figure]:
+    """Sampled reachable tool points (shape (N, 3), m) in the planes and in space.
+
+    Returns
+    -------
+    dict of str to Figure
+        ``workspace_xy``, ``workspace_xz``, ``workspace_yz`` and ``workspace_3d``, with the
+        target (if given) marked by an x.
+    """
+    pts = np.asarray(points, dtype=float).reshape(-1, 3)
+    goal = None if target is None else np.asarray(target, dtype=float).reshape(3)
+    figures: dict[str, Figure] = {}
+    for key, (a, b) in _PLANES.items():
+        fig = _figure(5.0, 5.0)
+        ax = fig.add_subplot()
+        ax.scatter(pts[:, a], pts[:, b], s=2, alpha=0.3, label="reachable (sampled)")
+        if goal is not None:
+            ax.plot([goal[a]], [goal[b]], "x", color="red", markersize=10, label="target")
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_xlabel(f"{'xyz'[a]} (m)")
+        ax.set_ylabel(f"{'xyz'[b]} (m)")
+        ax.set_title(f"workspace, {key} plane")
+        ax.grid(True)
+        ax.legend()
+        figures[f"workspace_{key}"] = fig
+    fig = _figure(6.0, 6.0)
+    ax = fig.add_subplot(projection="3d")
+    ax.scatter(pts[:, 0], pts[:, 1], pts[:, 2], s=1, alpha=0.2, label="reachable (sampled)")
+    if goal is not None:
+        ax.plot([goal[0]], [goal[1]], [goal[2]], "x", color="red", markersize=10, label="target")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_zlabel("z (m)")
+    ax.set_title("workspace")
+    ax.legend()
+    figures["workspace_3d"] = fig
+    return figures
+
+
 def energy_figure(traj: Trajectory) -> Figure:
     """Energies and the energy balance over time.
 
