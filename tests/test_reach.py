@@ -59,6 +59,9 @@ def test_computed_torque_tracks_under_a_ten_percent_mass_mismatch(tmp_path):
     e_heavy = heavy.summary["closed_loop"]["tracking"]["max_overall"]
     assert e_exact < 1e-8 < e_heavy < 1e-2  # bounded, and reported
     assert heavy.summary["closed_loop"]["final_error"] < 1e-2
+    error = heavy.closed_loop.tracking_error  # part of the Trajectory
+    assert error.shape == heavy.closed_loop.q.shape
+    assert np.isclose(np.max(np.abs(error)), e_heavy, rtol=1e-9)
 
 
 def test_reach_command_writes_the_files(capsys, tmp_path):

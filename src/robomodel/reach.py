@@ -216,8 +216,9 @@ def run_reach(
             w = natural_frequency
             ctl = control.PDGravity(model, reference, w**2 * diag, 2 * w * diag, saturation="robot")
         closed = simulate(actual, ctl, plan.duration, q0, t_eval=plan.t, progress=False)
+        closed.reference = np.array([reference(t)[0] for t in closed.t])
         tracking = ctl.tracking_summary(closed)
-        error = control.tracking_error(closed, reference)
+        error = closed.tracking_error
         summary["closed_loop"] = {
             "controller": controller,
             "natural_frequency": natural_frequency,

@@ -169,6 +169,9 @@ class Trajectory:
         Integrator, tolerances, forces as given.
     stats : dict
         Steps, rejected steps, right-hand-side evaluations, wall time (s).
+    reference : ndarray, shape (m, n), optional
+        The reference ``q_d(t)`` a controller followed (set by whoever ran it), so that
+        :attr:`tracking_error` is part of the result.
     """
 
     robot: Robot
@@ -185,10 +188,16 @@ class Trajectory:
     message: str
     settings: dict = field(default_factory=dict)
     stats: dict = field(default_factory=dict)
+    reference: np.ndarray | None = None
 
     @property
     def completed(self) -> bool:
         return self.status == "completed"
+
+    @property
+    def tracking_error(self) -> np.ndarray | None:
+        """``q_d - q`` (m, n) where a controller's reference ``q_d`` was attached, else None."""
+        return None if self.reference is None else self.reference - self.q
 
     @property
     def energy(self) -> np.ndarray:
