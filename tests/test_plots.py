@@ -190,3 +190,18 @@ def test_comparison_nan_inf_and_near_curves(traj):
 def test_no_pyplot():
     code = "import sys, robomodel.plots; sys.exit('matplotlib.pyplot' in sys.modules)"
     assert subprocess.run([sys.executable, "-c", code], check=False).returncode == 0
+
+
+def test_tracking_figure_plots_the_reference_error(traj):
+    from dataclasses import replace
+
+    from robomodel import plots
+
+    with pytest.raises(ValueError, match="reference"):
+        plots.tracking_figure(traj)
+    ref = traj.q + 1e-3
+    fig = plots.tracking_figure(replace(traj, reference=ref))
+    axes = fig.axes
+    assert len(axes) == traj.robot.dof
+    assert np.allclose(axes[0].lines[0].get_ydata(), 1e-3, rtol=0, atol=1e-15)
+    assert axes[2].get_ylabel() == "e3 (m)"

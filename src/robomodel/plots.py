@@ -341,6 +341,30 @@ def forces_figure(traj: Trajectory) -> Figure:
     return fig
 
 
+def tracking_figure(traj: Trajectory) -> Figure:
+    """The tracking error ``q_d - q`` of every joint (rad or m), one subplot each, stacked and
+    sharing the t axis (s); ``traj.reference`` must be set.
+
+    Raises
+    ------
+    ValueError
+        The trajectory carries no reference.
+    """
+    error = traj.tracking_error
+    if error is None:
+        raise ValueError("traj.reference is not set: no tracking error to plot")
+    n = traj.robot.dof
+    fig = _figure(6.4, max(2.0, 1.6 * n + 0.8))
+    axes = np.atleast_1d(fig.subplots(n, 1, sharex=True, squeeze=False)[:, 0])
+    for i, (ax, joint) in enumerate(zip(axes, traj.robot.joints, strict=True)):
+        ax.plot(traj.t, error[:, i])
+        ax.set_ylabel(f"e{i + 1} ({_units(joint.kind)[0]})")
+        ax.grid(True)
+    axes[0].set_title("tracking error q_d - q")
+    axes[-1].set_xlabel("t (s)")
+    return fig
+
+
 def comparison_figure(
     t: np.ndarray,
     curves: Sequence[tuple[str, np.ndarray]],

@@ -238,10 +238,7 @@ def run_reach(
             if key.startswith("q") and not key.startswith("qd"):
                 figs[f"closed_loop_{key}"] = fig
         figs["closed_loop_forces"] = plots.forces_figure(closed)
-        figs["tracking_error"] = plots.comparison_figure(
-            closed.t, [(f"e{i + 1}", error[:, i]) for i in range(n)],
-            "tracking error q_d - q", "error (rad | m)",
-        )  # fmt: skip
+        figs["tracking_error"] = plots.tracking_figure(closed)
     files.append(
         atomic_write_text(folder / "reach.json", json.dumps(summary, indent=2, default=float))
     )
