@@ -31,8 +31,6 @@ import argparse
 import cProfile
 import io
 import json
-import os
-import platform
 import pstats
 import random
 import signal
@@ -42,6 +40,7 @@ import time
 from typing import Any
 
 import sympy as sp
+from machine_info import machine  # beside this script
 from sympy.core.cache import clear_cache
 from sympy.physics import mechanics as me
 
@@ -207,20 +206,6 @@ def trigsimp_ops(matrix: sp.Matrix, timeout: float) -> dict[str, Any]:
     return {"ops": sp.count_ops(simplified), "seconds": time.perf_counter() - t0, "status": "ok"}
 
 
-def machine() -> dict[str, Any]:
-    info = {
-        "platform": platform.platform(),
-        "machine": platform.machine(),
-        "processor": platform.processor() or platform.machine(),
-        "cpu_count": os.cpu_count(),
-        "python": platform.python_version(),
-        "sympy": sp.__version__,
-    }
-    if hasattr(os, "getloadavg"):
-        info["load_average"] = [round(x, 2) for x in os.getloadavg()]
-    return info
-
-
 def profile_ours(robot, top: int) -> str:
     """cProfile of one of our derivations: the ``top`` functions by cumulative time."""
     clear_cache()
@@ -266,7 +251,7 @@ def main(argv: list[str] | None = None) -> int:
         parser.error("--rounds must be at least 1")
 
     robot = symbolic_robot()
-    info = machine()
+    info = machine(sympy=sp.__version__)
     print(f"robot {ROBOT}, all parameters symbolic; {args.rounds} interleaved rounds per side")
     load = f", load {info['load_average']}" if "load_average" in info else ""
     print(

@@ -41,8 +41,6 @@ from __future__ import annotations
 import argparse
 import gc
 import json
-import os
-import platform
 import statistics
 import sys
 import time
@@ -57,6 +55,7 @@ from scipy.integrate import solve_ivp
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
 
+from machine_info import machine  # noqa: E402  (beside this script)
 from pinocchio_builder import pinocchio_model  # noqa: E402
 from robots import random_robot  # noqa: E402
 
@@ -356,20 +355,6 @@ def bench_robot(label, make, forces, args, rng) -> dict[str, Any]:
 
 
 # -- output --------------------------------------------------------------------------------
-def machine() -> dict[str, Any]:
-    info = {
-        "platform": platform.platform(),
-        "machine": platform.machine(),
-        "processor": platform.processor() or platform.machine(),
-        "cpu_count": os.cpu_count(),
-        "python": platform.python_version(),
-        "numpy": np.__version__,
-        "scipy": scipy.__version__,
-        "pinocchio": pin.__version__,
-    }
-    if hasattr(os, "getloadavg"):
-        info["load_average"] = [round(x, 2) for x in os.getloadavg()]
-    return info
 
 
 def report(res: dict[str, Any]) -> str:
@@ -460,7 +445,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.rounds < 1 or args.states < 1:
         parser.error("--rounds and --states must be at least 1")
 
-    info = machine()
+    info = machine(numpy=np.__version__, scipy=scipy.__version__, pinocchio=pin.__version__)
     load = f", load {info['load_average']}" if "load_average" in info else ""
     print(
         f"machine: {info['processor']} ({info['machine']}), {info['cpu_count']} CPUs{load}; "
