@@ -2,6 +2,7 @@
 
 ``robomodel run`` (the paper's study) · ``robomodel simulate ROBOT --forces ... --out DIR`` ·
 ``robomodel reach ROBOT --to x,y,z --out DIR`` ·
+``robomodel analytic ROBOT [--controller pd --kp ... --kd ...] [--order N] --out DIR`` ·
 ``robomodel catalog`` · ``robomodel derive ROBOT`` · ``robomodel fk ROBOT --q ...`` ·
 ``robomodel dynamics ROBOT --q ... --qd ... [--tau ... | --qdd ...]``
 
@@ -332,6 +333,59 @@ def _cmd_reach(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_analytic(args: argparse.Namespace) -> int:
+    from robomodel.analytic import analyse
+    from robomodel.analytic_report import write_analytic
+
+    robot = _robot(args)
+    n = robot.dof
+    if args.order < 2:
+        raise UsageError(f"--order: must be at least 2, got {args.order}")
+    _positive(args.t_end, "t-end")
+    forces = _vector(args.forces, n, "forces")
+    kp = kd = None
+    if args.controller == "pd":
+        if args.kp is None:
+            raise UsageError("--controller pd needs --kp (stiffness per joint, N·m/rad | N/m)")
+        kp = _gains_arg(args.kp, n, "kp")
+        kd = _gains_arg(args.kd, n, "kd") if args.kd is not None else np.zeros(n)
+    elif args.kp is not None or args.kd is not None:
+        raise UsageError("--kp/--kd need --controller pd")
+    out = Path(args.out or f"results/{robot.name}-analytic")
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"--out: {out} exists and is not a folder")
+    compiled = _compiled(robot)
+    log = lambda m: print(m, file=sys.stderr)  # noqa: E731
+    analysis = analyse(
+        robot, forces=forces, kp=kp, kd=kd, reference=_vector(args.reference, n, "reference"),
+        gravity_compensation=not args.no_gravity_compensation,
+        q0=_vector(args.q0, n, "q0"), qd0=_vector(args.qd0, n, "qd0"), order=args.order,
+        t_end=args.t_end, compiled=compiled, log=log,
+    )  # fmt: skip
+    files = write_analytic(analysis, out, log=log)
+    for g in analysis.groups:
+        verdict = "the method applies" if g.applicable else f"not applicable: {g.reason}"
+        freqs = ""
+        if g.solution is not None and g.solution.frequencies:
+            freqs = " (frequencies " + ", ".join(f"{w:.6g}" for w in g.solution.frequencies)
+            freqs += " rad/s)"
+        print(f"{', '.join(g.names)}: {verdict}{freqs}", file=sys.stderr)
+    print(f"wrote {len(files)} files to {out}", file=sys.stderr)
+    return 0 if analysis.applicable else 1
+
+
+def _gains_arg(text: str, n: int, name: str) -> np.ndarray:
+    parts = [p for p in text.split(",") if p.strip()]
+    values = _vector(text, len(parts), name)
+    if values.size == 1:
+        values = np.full(n, values[0])
+    elif values.size != n:
+        raise UsageError(f"--{name}: expected 1 or {n} comma-separated values, got {values.size}")
+    if np.any(values < 0):
+        raise UsageError(f"--{name}: gains must not be negative")
+    return values
+
+
 def _compiled(robot):
     from robomodel.compiled import compile_model
 
@@ -452,13 +506,39 @@ def _parser() -> argparse.ArgumentParser:
     )
     h.add_argument("--out", required=True, help="folder to write")
     h.set_defaults(func=_cmd_reach)
+
+    a = sub.add_parser(
+        "analytic",
+        help="approximate analytic solutions by the method of polynomial transformations",
+        description="Apply the method of polynomial transformations (Poincaré–Dulac normal "
+        "form) to each group of coupled joints: says whether it applies and why; gives the "
+        "frequencies, their amplitude dependence and q(t) as a sum of harmonics where it "
+        "does, a Taylor series in t with its radius of validity where it does not, all "
+        "compared with integration. Writes analytic.json, normal_form.*, comparison.csv, "
+        "figures and a report. Exit status 1 when the method applies to no group.",
+    )
+    robot_args(a)
+    a.add_argument("--forces", help="constant generalized forces Q1,...,Qn, N·m | N (default 0)")
+    a.add_argument("--controller", choices=["none", "pd"], default="none")
+    a.add_argument("--kp", help="PD stiffness, one value or n values, N·m/rad | N/m")
+    a.add_argument("--kd", help="PD damping, one value or n values, N·m·s/rad | N·s/m (0)")
+    a.add_argument("--reference", help="PD set point q1,...,qn, rad | m (default 0)")
+    a.add_argument("--no-gravity-compensation", action="store_true",
+                   help="PD without the + g(q) term")  # fmt: skip
+    a.add_argument("--q0", help="initial positions (default rest at 0; with PD 0.1 off the "
+                   "set point)")  # fmt: skip
+    a.add_argument("--qd0", help="initial velocities (default 0)")
+    a.add_argument("--order", type=int, default=5, help="truncation degree N (5)")
+    a.add_argument("--t-end", type=float, default=10.0, help="comparison span, s (10)")
+    a.add_argument("--out", help="folder to write (default results/ROBOT-analytic)")
+    a.set_defaults(func=_cmd_analytic)
     return parser
 
 
 def _normalise(argv: Sequence[str]) -> list[str]:
     """Let vectors start with a minus sign: ``--q -0.1,0.2`` as well as ``--q=-0.1,0.2``."""
     vector_options = {"--q", "--qd", "--qdd", "--tau", "--forces", "--q0", "--qd0", "--to"}
-    vector_options |= {"--from"}
+    vector_options |= {"--from", "--reference", "--kp", "--kd"}
     out, items = [], list(argv)
     i = 0
     while i < len(items):

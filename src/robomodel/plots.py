@@ -37,7 +37,9 @@ from robomodel.simulation import Trajectory
 
 __all__ = [
     "OFF_SCALE",
+    "backbone_figure",
     "comparison_figure",
+    "error_figure",
     "energy_figure",
     "forces_figure",
     "joint_figures",
@@ -452,3 +454,54 @@ def save_figures(
             fig.savefig(buf, format=fmt, dpi=120, bbox_inches="tight")
             written.append(atomic_write_bytes(folder / f"{prefix}{key}.{fmt}", buf.getvalue()))
     return written
+
+
+def error_figure(
+    t: np.ndarray, curves: Sequence[tuple[str, np.ndarray]], title: str, ylabel: str
+) -> Figure:
+    """Absolute errors over time on a logarithmic axis (zeros and non-finite values leave
+    gaps), e.g. an approximation against the integrated motion.
+
+    Parameters
+    ----------
+    t : (m,) s
+    curves : ``(label, |error|)`` pairs, each of shape (m,), in the unit of ``ylabel``
+    """
+    fig = _figure()
+    ax = fig.add_subplot()
+    for label, values in curves:
+        v = np.abs(np.asarray(values, dtype=float).reshape(-1))
+        v = np.where(np.isfinite(v) & (v > 0), v, np.nan)
+        ax.semilogy(t, v, label=label)
+    ax.set_title(title)
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel(ylabel)
+    ax.grid(True, which="both", alpha=0.4)
+    ax.legend()
+    return fig
+
+
+def backbone_figure(
+    curves: Sequence[tuple[str, np.ndarray, np.ndarray]], linear: Sequence[float], xlabel: str
+) -> Figure:
+    """Amplitude–frequency (backbone) curves of nonlinear oscillation modes.
+
+    Parameters
+    ----------
+    curves : ``(label, amplitudes, frequencies)``; amplitudes in the unit of ``xlabel``,
+        frequencies in rad/s
+    linear : the linear (small-amplitude) frequencies, rad/s, drawn as dotted lines
+    """
+    fig = _figure()
+    ax = fig.add_subplot()
+    for label, amp, freq in curves:
+        ax.plot(amp, freq, "o-", label=label)
+    for w in linear:
+        ax.axhline(w, linestyle=":", color="grey")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel("frequency (rad/s)")
+    ax.set_title("amplitude–frequency relation (normal form)")
+    ax.grid(True)
+    if curves:
+        ax.legend()
+    return fig

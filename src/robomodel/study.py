@@ -186,6 +186,42 @@ def _paper_comparison(
     }
 
 
+def _paper_method(robot, symbolic, model, spec, t_end) -> dict[str, Any]:
+    """What the method of polynomial transformations gives for the paper's own case."""
+    from robomodel.analytic import analyse
+
+    analysis = analyse(robot, forces=list(spec.value), order=5, t_end=t_end, samples=2001,
+                       model=symbolic, compiled=model)  # fmt: skip
+    coupled = next(g for g in analysis.groups if len(g.joints) > 1)
+    v3 = coupled.comparison.get("valid_until_1e-3", {}).get("t_valid", 0.1)
+    t_short = np.linspace(0.0, max(3 * v3, 1e-3), 401)
+    short = simulate(model, spec, (0.0, float(t_short[-1])), t_eval=t_short, rtol=1e-12,
+                     atol=1e-12, limits=False, progress=False)  # fmt: skip
+    printed_short, _, _ = paper.printed_solution(t_short)
+    times = np.array([t for t in COMPARISON_TIMES if t <= t_end])
+    printed, _, _ = paper.printed_solution(times)
+    summary = {
+        g_summary["joints"][0] if len(g_summary["joints"]) == 1 else ", ".join(
+            g_summary["joints"]): {k: g_summary[k] for k in ("method_applies", "reason")}
+        | ({"taylor_series": g_summary["taylor_series"]} if "taylor_series" in g_summary else {})
+        for g_summary in (g.summary() for g in analysis.groups)
+    }  # fmt: skip
+    for g in analysis.groups:
+        key = ", ".join(g.names)
+        if g.taylor is not None and "valid_until_1e-3" in g.comparison:
+            summary[key]["taylor_valid_until_s"] = {
+                tol: g.comparison[f"valid_until_{tol}"]["t_valid"] for tol in ("1e-6", "1e-3")
+            }
+    return {
+        "method_of_polynomial_transformations": summary,
+        "_analysis": analysis,
+        "_printed_at": {"t": times} | {f"q{j + 1}": printed[:, j] for j in (0, 1, 3)},
+        "_method_series": {"t": t_short, "simulated": short.q[:, 0],
+                           "taylor": coupled.taylor(t_short)[:, 0] if coupled.taylor else None,
+                           "printed": printed_short[:, 0]},
+    }  # fmt: skip
+
+
 def _fmt(x: float) -> str:
     if x == 0:
         return "0"
@@ -273,6 +309,8 @@ def run_study(
     is_paper = paper.is_paper_case(model, spec.value if constant else None, q0, qd0)
     if is_paper:
         comparison["paper"] = _paper_comparison(model, symbolic, traj)
+        log("      applying the paper's method (polynomial transformations) to its case")
+        comparison["paper"] |= _paper_method(robot, symbolic, model, spec, t_end)
     public = {k: v for k, v in comparison.items() if k != "paper"}
     if is_paper:
         public["paper"] = {k: v for k, v in comparison["paper"].items() if not k.startswith("_")}
@@ -317,6 +355,12 @@ def _figures(traj: Trajectory, comparison: dict, folder: Path, formats) -> list[
             figs[f"paper_q{j + 1}"] = plots.comparison_figure(
                 traj.t, curves, f"q{j + 1}(t): simulation against the paper", f"q{j + 1} (rad)"
             )
+        m = p.get("_method_series")
+        if m is not None and m["taylor"] is not None:
+            figs["paper_method_taylor"] = plots.comparison_figure(
+                m["t"], [("integration", m["simulated"]), ("Taylor series in t", m["taylor"]),
+                         ("paper, printed", m["printed"])],
+                "q1(t) at the start: the Taylor series and its radius", "q1 (rad)")  # fmt: skip
     return plots.save_figures(figs, folder, formats=tuple(formats))
 
 
@@ -360,6 +404,14 @@ def _report(robot, symbolic, traj, spec, forms, checks, comparison, figure_files
             "solutions of the correct equations, nor of the paper's own equations (4) "
             "(details below).",
         ]
+        method = p.get("method_of_polynomial_transformations", {})
+        coupled = next((v for k, v in method.items() if "," in k), None)
+        if coupled is not None:
+            lines.append(
+                "* The paper's own method (polynomial transformations) **does not apply** to "
+                f"its case: {coupled['reason']}. The exact reductions and integration are the "
+                "answer (see *The paper's method, applied honestly*)."
+            )
     lines += ["", "## The robot", "", "```", str(robot), "```", ""]
     lines += [
         "## Equations of motion",
@@ -428,6 +480,10 @@ def _report(robot, symbolic, traj, spec, forms, checks, comparison, figure_files
     lines += fig("energy", "energies, the drives' work and the energy balance")
     if p is not None:
         lines += _paper_section(p, fig)
+        if "_analysis" in p:
+            from robomodel.analytic_report import paper_section
+
+            lines += paper_section(p["_analysis"], p["_printed_at"], fig)
     lines += ["## Files", ""]
     for f in sorted(folder.glob("*")):
         if f.is_file() and not f.name.startswith("."):
