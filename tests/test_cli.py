@@ -180,8 +180,13 @@ def test_run_writes_the_paper_study(capsys, tmp_path):
     assert "figures/q1.png" in report and "figures/paper_q1.png" in report
     html = (out / "report.html").read_text()
     assert "data:image/png;base64," in html
-    for fig in ("q1", "qd1", "qdd2", "xy", "xz", "yz", "3d", "paper_q4"):
+    for fig in ("q1", "qd1", "qdd2", "xy", "xz", "yz", "3d", "paper_q4", "paper_method_taylor"):
         assert (out / "figures" / f"{fig}.svg").exists(), fig
+    method = paper["method_of_polynomial_transformations"]
+    assert method["q1, q2, q4"]["method_applies"] is False
+    assert "no equilibrium" in method["q1, q2, q4"]["reason"]
+    assert 0 < method["q1, q2, q4"]["taylor_valid_until_s"]["1e-6"] < 0.2
+    assert "The paper's method, applied honestly" in report
 
 
 def test_cache_lists_and_clears(capsys, tmp_path, monkeypatch):
@@ -196,3 +201,50 @@ def test_cache_lists_and_clears(capsys, tmp_path, monkeypatch):
     code, out, _ = run(capsys, "cache", "--clear")
     assert code == 0 and "removed 1" in out
     assert not list(tmp_path.glob("_robomodel_*"))
+
+
+def test_analytic_writes_the_normal_form_and_the_comparison(capsys, tmp_path):
+    out = tmp_path / "pend"
+    code, _, err = run(capsys, "analytic", "pendulum2", "--q0", "0.2,0.1", "--order", "5",
+                       "--t-end", "3", "--out", str(out))  # fmt: skip
+    assert code == 0, err
+    assert "q1, q2: the method applies (frequencies" in err
+    for name in ("analytic.json", "normal_form.md", "normal_form.tex", "normal_form.m",
+                 "comparison.csv", "report.md", "report.html"):  # fmt: skip
+        assert (out / name).stat().st_size > 100, name
+    data = json.loads((out / "analytic.json").read_text())
+    (group,) = data["groups"]
+    assert group["method_applies"] and len(group["solution"]["frequencies_rad_s"]) == 2
+    assert max(group["comparison_with_integration"]["max_abs_error"][:2]) < 1e-5
+    header = (out / "comparison.csv").read_text().splitlines()[0].split(",")
+    assert header[:3] == ["t", "q1_approx", "q1_integrated"]
+    assert "D[z1, t] ==" in (out / "normal_form.m").read_text()
+    assert (out / "figures" / "analytic_q1.png").exists()
+    assert (out / "figures" / "backbone_q1_q2.svg").exists()
+
+
+def test_analytic_paper_case_is_not_applicable_and_exits_1(capsys, tmp_path):
+    out = tmp_path / "paper"
+    code, _, err = run(capsys, "analytic", "mp5", "--forces", "6000,1000,700,900,0.01",
+                       "--order", "3", "--t-end", "1", "--out", str(out))  # fmt: skip
+    assert code == 1
+    assert "q1, q2, q4: not applicable: no equilibrium" in err
+    report = (out / "report.md").read_text()
+    assert "Taylor series in t" in report and "Exact reductions" in report
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--controller", "pd"], "--controller pd needs --kp"),
+        (["--kp", "100"], "--kp/--kd need --controller pd"),
+        (["--controller", "pd", "--kp", "1,2,3"], "--kp: expected 1 or 5"),
+        (["--controller", "pd", "--kp", "-5"], "must not be negative"),
+        (["--order", "1"], "--order: must be at least 2"),
+        (["--forces", "1,2"], "--forces: expected 5"),
+    ],
+)
+def test_analytic_mistakes_are_one_line(capsys, tmp_path, args, message):
+    code, _, err = run(capsys, "analytic", "mp5", *args, "--out", str(tmp_path / "x"))
+    assert code == 2
+    assert message in err and err.count("\n") == 1

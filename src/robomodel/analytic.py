@@ -35,7 +35,14 @@ import sympy as sp
 from robomodel.compiled import CompiledModel, choose_simplify, compile_model
 from robomodel.description import Robot
 from robomodel.dynamics import SymbolicModel
-from robomodel.normal_form import AnalyticSolution, NormalForm, NotApplicable, System, normal_form
+from robomodel.normal_form import (
+    AnalyticSolution,
+    NormalForm,
+    NotApplicable,
+    System,
+    find_equilibrium,
+    normal_form,
+)
 from robomodel.power_series import NAMESPACE, solve_linear
 from robomodel.reductions import closed_forms
 from robomodel.simulation import Trajectory, simulate
@@ -345,7 +352,8 @@ def analyse(
     reference
         The PD set point q_ref (rad | m), default 0.
     q0, qd0
-        Initial state (default: rest at 0; with PD, 0.1 rad | m from the set point).
+        Initial state (default: rest at 0; with PD, 0.1 rad | m off the equilibrium the
+        controller holds, which is the set point when gravity is compensated).
     order
         Truncation degree N of the polynomial transformations.
     t_end, samples
@@ -361,12 +369,19 @@ def analyse(
     n = robot.dof
     model = model or SymbolicModel(robot, simplify=choose_simplify(robot))
     ref = np.zeros(n) if reference is None else np.asarray(reference, float).reshape(n)
-    if q0 is None:
-        q0 = ref + (0.1 if kp is not None else 0.0)
-    q0 = np.asarray(q0, dtype=float).reshape(n)
-    qd0 = np.zeros(n) if qd0 is None else np.asarray(qd0, dtype=float).reshape(n)
     Q = force_expressions(model, forces, kp=kp, kd=kd, reference=ref,
                           gravity_compensation=gravity_compensation)  # fmt: skip
+    if q0 is None:
+        q0 = ref.copy()
+        if kp is not None:  # 0.1 rad | m off the equilibrium the controller holds
+            for joints in coupled_groups(model):
+                system = robot_system(model, joints, Q, fixed=ref).system
+                x_eq, res = find_equilibrium(system)
+                if res <= 1e-8:
+                    q0[list(joints)] = x_eq[: len(joints)]
+            q0 = q0 + 0.1
+    q0 = np.asarray(q0, dtype=float).reshape(n)
+    qd0 = np.zeros(n) if qd0 is None else np.asarray(qd0, dtype=float).reshape(n)
     say(f"integrating the full model for the comparison (0..{t_end:g} s)")
     compiled = compiled or compile_model(robot)
     t_eval = np.linspace(0.0, t_end, samples)
@@ -447,7 +462,8 @@ def _taylor_validity(compiled, Q, q0, qd0, taylor: TimeSeries, idx, t_end) -> di
     ref = simulate(compiled, Q, (0.0, span), q0, qd0, t_eval=t, rtol=1e-12, atol=1e-12,
                    limits=False, progress=False)  # fmt: skip
     states = np.concatenate([ref.q, ref.qd], axis=1)[:, idx]
-    return {f"valid_until_{tol:g}": taylor.valid_until(t, states, tol) for tol in (1e-6, 1e-3)}
+    return {f"valid_until_{tol}": taylor.valid_until(t, states, float(tol))
+            for tol in ("1e-6", "1e-3")}  # fmt: skip
 
 
 def _compare(t, approx, reference, names, taylor: TimeSeries | None) -> dict[str, Any]:
