@@ -546,8 +546,13 @@ class NormalForm:
         return self.rates(z0).real
 
     # -- solving -----------------------------------------------------------------------
-    def solve(self, x0: Sequence[float]) -> AnalyticSolution:
+    def solve(self, x0: Sequence[float], max_truncation_ratio: float = 0.1) -> AnalyticSolution:
         """``x(t)`` from the real initial state ``x0`` as a finite sum of harmonics.
+
+        ``x0`` must lie where the truncated transformation can be trusted: where its
+        top-degree terms at ``z(0)`` exceed ``max_truncation_ratio`` times its linear terms
+        (outside the series' region of convergence, where Newton may even land on a
+        spurious root), the solution is refused.
 
         Raises
         ------
@@ -573,6 +578,15 @@ class NormalForm:
                 {},
             )
         z0 = self.to_normal(x0)
+        ratio = self._truncation_ratio(z0)
+        if not ratio <= max_truncation_ratio:
+            raise NotApplicable(
+                f"the initial state is outside the region where the degree-{self.order} "
+                f"series can be trusted: its top-degree terms are {ratio:.2g} of its linear "
+                f"terms there (limit {max_truncation_ratio:g}); start closer to the "
+                "equilibrium or raise the order",
+                {"truncation_ratio": ratio, "initial_state": list(map(float, x0))},
+            )
         rates = self.rates(z0)
         return AnalyticSolution.build(self, z0, rates)
 

@@ -213,6 +213,7 @@ class Series:
     """
 
     __array_priority__ = 100.0  # numpy scalars defer to Series' operators
+    __array_ufunc__ = None  # and so do numpy arrays (a 0-d array acts as a number)
 
     def __init__(self, algebra: Algebra, coeffs: np.ndarray, order: int) -> None:
         self.algebra = algebra
@@ -258,6 +259,8 @@ class Series:
 
     # -- arithmetic -------------------------------------------------------------------
     def _coerce(self, other: Any) -> Series | None:
+        if isinstance(other, np.ndarray) and other.ndim == 0:
+            other = other.item()
         if isinstance(other, Series):
             if other.algebra is not self.algebra:
                 raise ValueError("series from different algebras")
@@ -267,6 +270,7 @@ class Series:
         return NotImplemented  # type: ignore[return-value]
 
     def _binary_add(self, other: Any, sign: float) -> Series:
+        other = _scalar(other)
         o = self._coerce(other)
         if o is NotImplemented:
             return NotImplemented
@@ -296,6 +300,7 @@ class Series:
         return self
 
     def __mul__(self, other: Any) -> Series:
+        other = _scalar(other)
         o = self._coerce(other)
         if o is NotImplemented:
             return NotImplemented
@@ -314,6 +319,7 @@ class Series:
     __rmul__ = __mul__
 
     def __truediv__(self, other: Any) -> Series:
+        other = _scalar(other)
         o = self._coerce(other)
         if o is NotImplemented:
             return NotImplemented
@@ -331,11 +337,26 @@ class Series:
             return _integer_power(self, int(p))
         if float(p).is_integer():
             return reciprocal(_integer_power(self, -int(p)))
-        return _apply(self, _power_coefficients(complex(self.value), float(p), self.order))
+        _real_domain(self, f"power {p}")
+        t = _power_coefficients(complex(self.value), float(p), self.order)
+        return _apply(self, [_real_if(c, self.coeffs) for c in t])
 
     def __repr__(self) -> str:
         nz = np.count_nonzero(self.coeffs)
         return f"Series(value={self.value!r}, order={self.order}, nonzero={nz})"
+
+
+def _scalar(x: Any) -> Any:
+    return x.item() if isinstance(x, np.ndarray) and x.ndim == 0 else x
+
+
+def _real_domain(s: Series, what: str) -> None:
+    """A real series with a negative constant term has no real sqrt/log/fractional power."""
+    if not np.iscomplexobj(s.coeffs) and s.coeffs[0] < 0:
+        raise ValueError(
+            f"{what} of a real series with negative constant term {s.coeffs[0]:g}; "
+            "use complex coefficients for the complex branch"
+        )
 
 
 def _integer_power(s: Series, p: int) -> Series:
@@ -411,6 +432,7 @@ def _exp(s: Series) -> Series:
 
 
 def _log(s: Series) -> Series:
+    _real_domain(s, "log")
     a0 = complex(s.value)
     if a0 == 0:
         raise ZeroDivisionError("log of a series with zero constant term")
@@ -419,6 +441,7 @@ def _log(s: Series) -> Series:
 
 
 def _sqrt(s: Series) -> Series:
+    _real_domain(s, "sqrt")
     t = _power_coefficients(complex(s.value), 0.5, s.order)
     return _apply(s, [_real_if(c, s.coeffs) for c in t])
 
