@@ -78,8 +78,9 @@ def _eigen_rows(g: GroupAnalysis) -> list[str]:
 
 
 def group_markdown(g: GroupAnalysis, fig: Callable[[str, str], list[str]] | None = None,
-                   level: int = 2) -> list[str]:  # fmt: skip
-    """The report section of one group of joints (Markdown lines)."""
+                   level: int = 2, transformation: bool = False) -> list[str]:  # fmt: skip
+    """The report section of one group of joints (Markdown lines); with
+    ``transformation``, also the near-identity change of variables x(z)."""
     h = "#" * level
     names = ", ".join(g.names)
     lines = [f"{h} Joints {names}", ""]
@@ -109,6 +110,11 @@ def group_markdown(g: GroupAnalysis, fig: Callable[[str, str], list[str]] | None
         for z, f in zip(ex["coordinates"], ex["field"], strict=True):
             lines.append(f"d{z}/dt = {sp.sstr(f)}")
         lines += ["```", ""]
+        if transformation:
+            lines += ["The polynomial transformation x = x* + V ψ(z):", "", "```text"]
+            for name, e in zip(nf.system.names, ex["transformation"], strict=True):
+                lines.append(f"{name} = {sp.sstr(e)}")
+            lines += ["```", ""]
         polar = nf.polar_form(digits=6)
         if polar:
             lines += ["Amplitude–phase form ($z_k = r_k e^{i\\theta_k}$; the "
@@ -299,7 +305,8 @@ def write_analytic(
     files += plots.save_figures(figs, folder / "figures", formats)
     md = _markdown(analysis, set(figs))
     files.append(atomic_write_text(folder / "normal_form.md", "\n".join(
-        line for g in analysis.groups for line in group_markdown(g)) + "\n"))  # fmt: skip
+        line for g in analysis.groups for line in group_markdown(g, transformation=True))
+        + "\n"))  # fmt: skip
     report = atomic_write_text(folder / "report.md", md)
     files.append(report)
     files.append(

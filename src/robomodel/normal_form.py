@@ -793,6 +793,8 @@ class NormalForm:
                                                                     ex["field"], strict=True)],
             "polar_form": [{k: v for k, v in p.items() if not k.endswith("_expr")}
                            for p in self.polar_form()],
+            "transformation": [f"{name} = {sp.sstr(e)}" for name, e in zip(
+                self.system.names, ex["transformation"], strict=True)],
             "notes": list(self.notes),
         }  # fmt: skip
 
