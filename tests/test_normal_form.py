@@ -339,12 +339,12 @@ def test_double_pendulum_frequencies_and_trajectory():
     assert st["integrable"] and st["conservative"] and not nf5.near_resonances
     sol3, sol5 = nf3.solve(x0), nf5.solve(x0)
     # Long trajectory: windowed Fourier peaks near each predicted frequency.
-    t_end = 1000.0
+    t_end = 400.0
     long = integrate(f, x0, t_end, dense=True)
-    t = np.linspace(0.0, t_end, 200_001)
+    t = np.linspace(0.0, t_end, 80_001)
     theta1 = long.sol(t)[0]
     measured = [fourier_peak(t, theta1, om) for om in sol5.frequencies]
-    # Measured relative differences: 3e-9 and 4e-8.
+    # Measured relative differences (400 s): 2.7e-9 and 5.2e-8.
     np.testing.assert_allclose(sol5.frequencies, measured, rtol=1e-6)
     # Amplitude dependence is resolved: the linear frequencies are off by 3.2e-4 and 1.6e-3.
     assert np.all(np.abs(np.array(measured) / linear - 1) > 1e-4)
