@@ -56,9 +56,18 @@ __all__ = [
     "RobotAnalysis",
     "analyse",
     "COMPARISON_TIMES",
+    "series_cost",
 ]
 
 COMPARISON_TIMES = (0.0, 0.5, 1.0, 2.0, 5.0, 10.0)
+MAX_SERIES_PAIRS = 1e7
+"""The largest product table accepted (about 0.5 GB of index arrays and temporaries)."""
+
+
+def series_cost(states: int, order: int) -> int:
+    """Index pairs of one product of series in ``states`` variables to degree ``order``:
+    ``C(2·states + order, order)``."""
+    return math.comb(2 * states + order, order)
 
 
 def coupled_groups(model: SymbolicModel) -> list[list[int]]:
@@ -263,7 +272,7 @@ class RobotAnalysis:
 
     @property
     def applicable(self) -> bool:
-        """True where the method applies to at least one group with a moving joint."""
+        """True where the method applies to at least one group of joints."""
         return any(g.applicable for g in self.groups)
 
     def summary(self) -> dict[str, Any]:
@@ -368,6 +377,14 @@ def analyse(
     say = log or (lambda _m: None)
     n = robot.dof
     model = model or SymbolicModel(robot, simplify=choose_simplify(robot))
+    for joints in coupled_groups(model):
+        cost = series_cost(2 * len(joints), order)
+        if cost > MAX_SERIES_PAIRS:
+            raise ValueError(
+                f"order {order} is too high for a group of {len(joints)} coupled joints: one "
+                f"series product would take {cost:.3g} coefficient pairs (at most "
+                f"{MAX_SERIES_PAIRS:.0e}); lower --order"
+            )
     ref = np.zeros(n) if reference is None else np.asarray(reference, float).reshape(n)
     Q = force_expressions(model, forces, kp=kp, kd=kd, reference=ref,
                           gravity_compensation=gravity_compensation)  # fmt: skip

@@ -351,17 +351,24 @@ def _cmd_analytic(args: argparse.Namespace) -> int:
         kd = _gains_arg(args.kd, n, "kd") if args.kd is not None else np.zeros(n)
     elif args.kp is not None or args.kd is not None:
         raise UsageError("--kp/--kd need --controller pd")
+    elif args.reference is not None or args.no_gravity_compensation:
+        raise UsageError("--reference/--no-gravity-compensation need --controller pd")
     out = Path(args.out or f"results/{robot.name}-analytic")
-    if out.exists() and not out.is_dir():
-        raise UsageError(f"--out: {out} exists and is not a folder")
+    for folder in (out, out / "figures"):
+        if folder.exists() and not folder.is_dir():
+            raise UsageError(f"--out: {folder} exists and is not a folder")
     compiled = _compiled(robot)
     log = lambda m: print(m, file=sys.stderr)  # noqa: E731
-    analysis = analyse(
-        robot, forces=forces, kp=kp, kd=kd, reference=_vector(args.reference, n, "reference"),
-        gravity_compensation=not args.no_gravity_compensation,
-        q0=_vector(args.q0, n, "q0"), qd0=_vector(args.qd0, n, "qd0"), order=args.order,
-        t_end=args.t_end, compiled=compiled, log=log,
-    )  # fmt: skip
+    try:
+        analysis = analyse(
+            robot, forces=forces, kp=kp, kd=kd,
+            reference=_vector(args.reference, n, "reference"),
+            gravity_compensation=not args.no_gravity_compensation,
+            q0=_vector(args.q0, n, "q0"), qd0=_vector(args.qd0, n, "qd0"), order=args.order,
+            t_end=args.t_end, compiled=compiled, log=log,
+        )  # fmt: skip
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
     files = write_analytic(analysis, out, log=log)
     for g in analysis.groups:
         verdict = "the method applies" if g.applicable else f"not applicable: {g.reason}"
@@ -375,8 +382,7 @@ def _cmd_analytic(args: argparse.Namespace) -> int:
 
 
 def _gains_arg(text: str, n: int, name: str) -> np.ndarray:
-    parts = [p for p in text.split(",") if p.strip()]
-    values = _vector(text, len(parts), name)
+    values = _vector(text, len(text.split(",")), name)
     if values.size == 1:
         values = np.full(n, values[0])
     elif values.size != n:
@@ -528,7 +534,8 @@ def _parser() -> argparse.ArgumentParser:
     a.add_argument("--q0", help="initial positions (default rest at 0; with PD 0.1 off the "
                    "set point)")  # fmt: skip
     a.add_argument("--qd0", help="initial velocities (default 0)")
-    a.add_argument("--order", type=int, default=5, help="truncation degree N (5)")
+    a.add_argument("--order", type=int, default=5, help="truncation degree N (5); the cost "
+                   "grows as C(2k+N, N) coefficients for a group of k joints")  # fmt: skip
     a.add_argument("--t-end", type=float, default=10.0, help="comparison span, s (10)")
     a.add_argument("--out", help="folder to write (default results/ROBOT-analytic)")
     a.set_defaults(func=_cmd_analytic)
