@@ -499,3 +499,21 @@ def test_solve_refuses_a_start_outside_the_series_region():
     with pytest.raises(NotApplicable, match="outside the region"):
         nf.solve([1.0, 0.0])
     assert nf.solve([0.5, 0.0]).frequencies[0] == pytest.approx(1.0892, abs=1e-3)
+
+
+def test_close_but_distinct_frequencies_are_not_a_jordan_block():
+    """Two uncoupled Duffing oscillators with ω₂ = 1 + 1e-5: the eigenvalues fall into one
+    loose cluster but have independent eigenvectors; each frequency must be that of its own
+    oscillator alone (this used to be refused as 'eigenvalues too close to call')."""
+    x, v, y, w = sp.symbols("x v y w")
+    omega = 1 + 1e-5
+    pair = System.from_sympy([x, v, y, w], [v, -x - 0.1 * x**3, w, -(omega**2) * y - 0.1 * y**3])
+    nf = normal_form(pair, 5)
+    assert not np.any(nf.N)
+    freqs = nf.solve([0.1, 0.0, 0.2, 0.0]).frequencies
+    single = [
+        normal_form(System.from_sympy([x, v], [v, -(om**2) * x - 0.1 * x**3]), 5)
+        .solve([a, 0.0]).frequencies[0]
+        for om, a in ((1.0, 0.1), (omega, 0.2))
+    ]  # fmt: skip
+    np.testing.assert_allclose(sorted(freqs), sorted(single), rtol=1e-12)

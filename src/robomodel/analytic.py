@@ -377,7 +377,8 @@ def analyse(
     say = log or (lambda _m: None)
     n = robot.dof
     model = model or SymbolicModel(robot, simplify=choose_simplify(robot))
-    for joints in coupled_groups(model):
+    groups_of_joints = coupled_groups(model)
+    for joints in groups_of_joints:
         cost = series_cost(2 * len(joints), order)
         if cost > MAX_SERIES_PAIRS:
             raise ValueError(
@@ -391,7 +392,7 @@ def analyse(
     if q0 is None:
         q0 = ref.copy()
         if kp is not None:  # 0.1 rad | m off the equilibrium the controller holds
-            for joints in coupled_groups(model):
+            for joints in groups_of_joints:
                 system = robot_system(model, joints, Q, fixed=ref).system
                 x_eq, res = find_equilibrium(system)
                 if res <= 1e-8:
@@ -416,7 +417,7 @@ def analyse(
         except (ValueError, TypeError, NotImplementedError):  # fmt: skip
             reductions = []
     groups = []
-    for joints in coupled_groups(model):
+    for joints in groups_of_joints:
         names = tuple(robot.joints[j].name for j in joints)
         say(f"group {', '.join(names)}: normal form to degree {order}")
         rs = robot_system(model, joints, Q, fixed=q0)

@@ -202,7 +202,6 @@ def _figures(analysis: RobotAnalysis) -> dict[str, Any]:
     traj = analysis.trajectory
     t = traj.t
     figs: dict[str, Any] = {}
-    n = analysis.robot.dof
     for g in analysis.groups:
         approx = g.approximation(t)
         if approx is None:
@@ -229,7 +228,6 @@ def _figures(analysis: RobotAnalysis) -> dict[str, Any]:
             figs[f"backbone_{'_'.join(g.names)}"] = plots.backbone_figure(
                 curves, g.linear_frequencies, "amplitude of the dominant joint (rad | m)"
             )
-    del n
     return figs
 
 

@@ -219,17 +219,14 @@ def find_equilibrium(
         return np.real(system(z))[free]
 
     if free:
-        jac = None
 
         def jacobian(y: np.ndarray) -> np.ndarray:
             z = x.copy()
             z[free] = y
-            A = linear_part(system, z).real
-            return A[np.ix_(free, free)]
+            return linear_part(system, z).real[np.ix_(free, free)]
 
-        jac = jacobian
-        sol = scipy.optimize.least_squares(residual, x[free], jac=jac, xtol=1e-15, ftol=1e-15,
-                                           gtol=1e-15, method="lm")  # fmt: skip
+        sol = scipy.optimize.least_squares(residual, x[free], jac=jacobian, xtol=1e-15,
+                                           ftol=1e-15, gtol=1e-15, method="lm")  # fmt: skip
         x[free] = sol.x
     return x, float(np.max(np.abs(np.real(system(x))))) if n else 0.0
 
@@ -264,9 +261,10 @@ def jordan_basis(A: np.ndarray, tol: float = 1e-7) -> tuple[np.ndarray, np.ndarr
     n = A.shape[0]
     if n == 0:
         return np.zeros((0, 0), complex), np.zeros(0, complex), np.zeros((0, 0))
-    ev = np.linalg.eigvals(A)
+    ev, W = np.linalg.eig(A)
     scale = max(1.0, float(np.max(np.abs(ev))))
     ctol = tol * scale
+    # Loose clusters: a Jordan block of size k splits numerically by about eps^(1/k).
     clusters: list[list[int]] = []
     for i, e in enumerate(ev):
         for c in clusters:
@@ -277,11 +275,10 @@ def jordan_basis(A: np.ndarray, tol: float = 1e-7) -> tuple[np.ndarray, np.ndarr
                 break
         else:
             clusters.append([i])
-    # Split clusters that are really distinct (loose grouping above, tight check below).
     cols: list[np.ndarray] = []
     lams: list[complex] = []
     sup: list[bool] = []  # True where column k is the next vector of the chain of k-1
-    done: dict[int, tuple[list[np.ndarray], complex, list[bool]]] = {}
+    done: dict[int, tuple[list[np.ndarray], list[complex], list[bool]]] = {}
     for ci, c in enumerate(clusters):
         lam = complex(ev[c].mean())
         if abs(lam.imag) <= ctol:
@@ -291,15 +288,19 @@ def jordan_basis(A: np.ndarray, tol: float = 1e-7) -> tuple[np.ndarray, np.ndarr
             None,
         ) if lam.imag < 0 else None  # fmt: skip
         if partner is not None:
-            pc, plam, psup = done.pop(partner)
-            vecs, flags = [v.conj() for v in pc], psup
-            lam = plam.conjugate()
+            pc, plams, psup = done.pop(partner)
+            vecs, vlams, flags = [v.conj() for v in pc], [x.conjugate() for x in plams], psup
+        elif np.abs(ev[c] - ev[c[0]]).max() > ctol and _independent(W[:, c]):
+            # Close but distinct eigenvalues with independent eigenvectors: no Jordan block.
+            vecs = [W[:, i] / np.linalg.norm(W[:, i]) for i in c]
+            vlams, flags = [complex(ev[i]) for i in c], [False] * len(c)
         else:
             vecs, flags = _cluster_chains(A, lam, len(c), tol * scale)
+            vlams = [lam] * len(vecs)
         if lam.imag > 0:
-            done[ci] = (vecs, lam, flags)
+            done[ci] = (vecs, vlams, flags)
         cols += vecs
-        lams += [lam] * len(vecs)
+        lams += vlams
         sup += flags
     V = np.array(cols).T
     lam_arr = np.array(lams)
@@ -313,6 +314,12 @@ def jordan_basis(A: np.ndarray, tol: float = 1e-7) -> tuple[np.ndarray, np.ndarr
             {"eigenvalues": ev.tolist()},
         )
     return V, lam_arr, N
+
+
+def _independent(vectors: np.ndarray) -> bool:
+    """Unit-normalised columns far from linear dependence (smallest singular value)."""
+    unit = vectors / np.linalg.norm(vectors, axis=0)
+    return bool(np.linalg.svd(unit, compute_uv=False).min() > 1e-6)
 
 
 def _cluster_chains(A: np.ndarray, lam: complex, mult: int, tol: float):
@@ -344,7 +351,7 @@ def _cluster_chains(A: np.ndarray, lam: complex, mult: int, tol: float):
     for s in range(top, 0, -1):
         existing = [kernels[s - 1]]
         for ch in chains:
-            if len(ch) > s - 1 + 0 and len(ch) >= s:
+            if len(ch) >= s:
                 existing.append(ch[s - 1][:, None])
         S = np.concatenate(existing, axis=1)
         if S.shape[1]:
@@ -885,18 +892,15 @@ def normal_form(
     nz = [(k - 1, k) for k in range(1, n) if N[k - 1, k]]
     for k in range(2, order + 1):
         lo, hi = int(alg.sizes[k - 1]), int(alg.sizes[k])
+        # psi and field have no degree-k terms yet: these are psi_{<k} and F_{<k}.
         ps = [Series(alg, psi[i, :hi].copy(), k) for i in range(n)]
-        for s in ps:
-            s.coeffs[lo:] = 0
         Y = [x0[i] + sum(V[i, j] * ps[j] for j in range(n) if V[i, j] != 0) for i in range(n)]
         Y = [y if isinstance(y, Series) else alg.constant(complex(y), k) for y in Y]
         fY = _as_series(system.rhs(Y), alg, k)
         fk = np.array([s.coeffs[lo:hi] for s in fY])
         G = Vinv @ fk
         P = np.zeros_like(G)
-        Fs = [Series(alg, field_c[j, :hi].copy(), k) for j in range(n)]
-        for j in range(n):
-            Fs[j].coeffs[lo:] = 0
+        Fs = [field_c[j, :hi] for j in range(n)]
         for i in range(n):
             for j in range(n):
                 d = alg.derivative(psi[i], j, order)  # exact: psi is a polynomial
@@ -905,7 +909,7 @@ def normal_form(
                 dser = np.zeros(hi, dtype=complex)
                 dser[: min(hi, d.size)] = d[: min(hi, d.size)]
                 dser[0] = 0  # the identity part pairs with F_k, which is still unknown
-                P[i] += alg.multiply(dser, Fs[j].coeffs, k)[lo:hi]
+                P[i] += alg.multiply(dser, Fs[j], k)[lo:hi]
         r = G - P
         exps = alg.exponents[lo:hi]
         div = (exps @ lam)[None, :] - lam[:, None]

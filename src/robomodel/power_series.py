@@ -259,8 +259,6 @@ class Series:
 
     # -- arithmetic -------------------------------------------------------------------
     def _coerce(self, other: Any) -> Series | None:
-        if isinstance(other, np.ndarray) and other.ndim == 0:
-            other = other.item()
         if isinstance(other, Series):
             if other.algebra is not self.algebra:
                 raise ValueError("series from different algebras")
@@ -412,18 +410,21 @@ def _series_or(fn_series, fn_number):
     return fn
 
 
-def _sin(s: Series) -> Series:
+def _sine(s: Series, shift: int) -> Series:
+    """sin (shift 0) or cos (shift 1): the derivatives of sin cycle through
+    sin, cos, −sin, −cos, and those of cos are the same cycle one step on."""
     a0 = complex(s.value)
     cyc = (cmath.sin(a0), cmath.cos(a0), -cmath.sin(a0), -cmath.cos(a0))
-    t = [_real_if(cyc[k % 4] / math.factorial(k), s.coeffs) for k in range(s.order + 1)]
+    t = [_real_if(cyc[(k + shift) % 4] / math.factorial(k), s.coeffs) for k in range(s.order + 1)]
     return _apply(s, t)
+
+
+def _sin(s: Series) -> Series:
+    return _sine(s, 0)
 
 
 def _cos(s: Series) -> Series:
-    a0 = complex(s.value)
-    cyc = (cmath.cos(a0), -cmath.sin(a0), -cmath.cos(a0), cmath.sin(a0))
-    t = [_real_if(cyc[k % 4] / math.factorial(k), s.coeffs) for k in range(s.order + 1)]
-    return _apply(s, t)
+    return _sine(s, 1)
 
 
 def _exp(s: Series) -> Series:

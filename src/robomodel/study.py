@@ -200,18 +200,16 @@ def _paper_method(robot, symbolic, model, spec, t_end) -> dict[str, Any]:
     printed_short, _, _ = paper.printed_solution(t_short)
     times = np.array([t for t in COMPARISON_TIMES if t <= t_end])
     printed, _, _ = paper.printed_solution(times)
-    summary = {
-        g_summary["joints"][0] if len(g_summary["joints"]) == 1 else ", ".join(
-            g_summary["joints"]): {k: g_summary[k] for k in ("method_applies", "reason")}
-        | ({"taylor_series": g_summary["taylor_series"]} if "taylor_series" in g_summary else {})
-        for g_summary in (g.summary() for g in analysis.groups)
-    }  # fmt: skip
+    summary: dict[str, dict] = {}
     for g in analysis.groups:
-        key = ", ".join(g.names)
-        if g.taylor is not None and "valid_until_1e-3" in g.comparison:
-            summary[key]["taylor_valid_until_s"] = {
+        full = g.summary()
+        entry = {"method_applies": full["method_applies"], "reason": full["reason"]}
+        if g.taylor is not None:
+            entry["taylor_series"] = full["taylor_series"]
+            entry["taylor_valid_until_s"] = {
                 tol: g.comparison[f"valid_until_{tol}"]["t_valid"] for tol in ("1e-6", "1e-3")
             }
+        summary[", ".join(g.names)] = entry
     return {
         "method_of_polynomial_transformations": summary,
         "_analysis": analysis,
