@@ -17,7 +17,7 @@ import sympy as sp
 from scipy.integrate import solve_ivp
 from scipy.special import ellipk
 
-from robomodel.normal_form import System, normal_form
+from robomodel.analytic.normal_form import System, normal_form
 
 ORDERS = (3, 5, 7, 9, 11)
 x, v, mu = sp.symbols("x v mu")
@@ -77,8 +77,8 @@ def van_der_pol():
 
 
 def double_pendulum():
-    from robomodel.analytic import analyse
-    from robomodel.robotfile import load_robot
+    from robomodel.analytic.robot import analyse
+    from robomodel.description.robot_file import load_robot
 
     robot = load_robot("pendulum2")
     print(

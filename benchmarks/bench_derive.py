@@ -44,8 +44,8 @@ from machine_info import machine  # beside this script
 from sympy.core.cache import clear_cache
 from sympy.physics import mechanics as me
 
-from robomodel.dynamics import SymbolicModel
-from robomodel.robotfile import load_robot
+from robomodel.description.robot_file import load_robot
+from robomodel.symbolic.lagrange import SymbolicModel
 
 ROBOT = "mp5"
 GRAVITY = sp.Rational(981, 100)  # the robot file's 9.81, as robomodel reads it (exactly)
@@ -222,8 +222,9 @@ def profile_ours(robot, top: int) -> str:
 
 def _clear_all_caches() -> None:
     clear_cache()
-    # robomodel.fourier keeps a small cache of power expansions; clear it too if present.
-    from robomodel import fourier
+    # robomodel.symbolic.trigonometric keeps a small cache of power expansions; clear it too if
+    # present.
+    from robomodel.symbolic import trigonometric as fourier
 
     expansion = getattr(fourier, "_power_expansion", None)
     if hasattr(expansion, "cache_clear"):

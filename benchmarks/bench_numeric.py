@@ -59,10 +59,10 @@ from machine_info import machine  # noqa: E402  (beside this script)
 from pinocchio_builder import pinocchio_model  # noqa: E402
 from robots import random_robot  # noqa: E402
 
-from robomodel.compiled import CompiledModel, compile_model  # noqa: E402
-from robomodel.files import atomic_write_text  # noqa: E402
-from robomodel.robotfile import load_robot  # noqa: E402
-from robomodel.simulation import simulate  # noqa: E402
+from robomodel.compiled.model import CompiledModel, compile_model  # noqa: E402
+from robomodel.core.files import atomic_write_text  # noqa: E402
+from robomodel.description.robot_file import load_robot  # noqa: E402
+from robomodel.studies.simulation import simulate  # noqa: E402
 
 RTOL = 1e-9  # ours against Pinocchio, relative to max(1, |Pinocchio's value|)
 SIM_AGREEMENT = 1e-8  # final states of the two simulations, absolute

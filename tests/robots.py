@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from robomodel.robotfile import parse_robot
+from robomodel.description.robot_file import parse_robot
 
 
 def _inertia(rng: np.random.Generator) -> list[float]:
@@ -72,5 +72,5 @@ def random_robot_data(seed: int, n: int | None = None) -> dict:
 
 
 def random_robot(seed: int, n: int | None = None):
-    """A random, valid :class:`robomodel.description.Robot`."""
+    """A random, valid :class:`robomodel.description.robot.Robot`."""
     return parse_robot(random_robot_data(seed, n), source=f"random{seed}.toml")

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from robomodel.cli import main
-from robomodel.recursive import Chain
-from robomodel.robotfile import catalog_path, load_robot
+from robomodel.compiled.newton_euler import Chain
+from robomodel.description.robot_file import catalog_path, load_robot
 
 
 def run(capsys, *args):
@@ -193,7 +193,7 @@ def test_cache_lists_and_clears(capsys, tmp_path, monkeypatch):
     monkeypatch.setenv("ROBOMODEL_CACHE_DIR", str(tmp_path))
     code, _, _ = run(capsys, "dynamics", "mp5", "--q", "0,0,0,0,0", "--json")
     assert code == 0
-    from robomodel.compiled import compile_model
+    from robomodel.compiled.model import compile_model
 
     compile_model(load_robot("mp5"))
     code, out, _ = run(capsys, "cache")

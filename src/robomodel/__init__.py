@@ -1,8 +1,9 @@
 """robomodel: mathematical models of serial industrial robots.
 
-The pipeline runs one way: a description (:mod:`robomodel.description`,
-:mod:`robomodel.robotfile`) → the symbolic model (:mod:`robomodel.dynamics`) → compiled
-numbers (:mod:`robomodel.compiled`) → studies (:mod:`robomodel.simulation`) → reports.
+The pipeline runs one way: a description (:mod:`robomodel.description.robot`,
+:mod:`robomodel.description.robot_file`) → the symbolic model (:mod:`robomodel.symbolic.lagrange`)
+→ compiled
+numbers (:mod:`robomodel.compiled.model`) → studies (:mod:`robomodel.studies.simulation`) → reports.
 """
 
 from importlib.metadata import PackageNotFoundError, version

@@ -13,7 +13,6 @@ to stderr and exits with status 2; it never shows a traceback.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 from collections.abc import Sequence
@@ -21,11 +20,12 @@ from pathlib import Path
 
 import numpy as np
 
-from robomodel.description import DescriptionError
-from robomodel.expressions import ExpressionError
-from robomodel.files import atomic_write_text
-from robomodel.robotfile import RobotFileError, catalog_names, catalog_path, load_robot
-from robomodel.simulation import SimulationError
+from robomodel.core.files import atomic_write_text
+from robomodel.core.formatting import to_json
+from robomodel.description.expressions import ExpressionError
+from robomodel.description.robot import DescriptionError
+from robomodel.description.robot_file import RobotFileError, catalog_names, catalog_path, load_robot
+from robomodel.studies.simulation import SimulationError
 
 __all__ = ["main"]
 
@@ -97,7 +97,7 @@ def _cmd_catalog(args: argparse.Namespace) -> None:
 
 
 def _cmd_cache(args: argparse.Namespace) -> None:
-    from robomodel import build
+    from robomodel.compiled import kernel_cache as build
 
     folder = build.cache_dir()
     if args.clear:
@@ -113,8 +113,8 @@ def _cmd_cache(args: argparse.Namespace) -> None:
 
 
 def _cmd_derive(args: argparse.Namespace) -> None:
-    from robomodel.dynamics import SymbolicModel
-    from robomodel.printing import render
+    from robomodel.symbolic.lagrange import SymbolicModel
+    from robomodel.symbolic.printing import render
 
     robot = _robot(args)
     forces = _vector(args.forces, robot.dof, "forces")
@@ -123,8 +123,8 @@ def _cmd_derive(args: argparse.Namespace) -> None:
 
 
 def _numeric(robot):
-    from robomodel.dynamics import SymbolicModel
-    from robomodel.numeric import NumericModel
+    from robomodel.compiled.fallback import NumericModel
+    from robomodel.symbolic.lagrange import SymbolicModel
 
     try:
         return NumericModel(SymbolicModel(robot))
@@ -139,7 +139,10 @@ def _cmd_fk(args: argparse.Namespace) -> None:
     frames = [a.tolist() for a in num.frames(q)]
     tool = num.tool(q).tolist()
     if args.json:
-        print(json.dumps({"robot": robot.name, "q": q.tolist(), "frames": frames, "tool": tool}))
+        print(
+            to_json({"robot": robot.name, "q": q, "frames": frames, "tool": tool}, indent=None),
+            end="",
+        )
         return
     for i, a in enumerate(frames, start=1):
         print(f"A_0{i} =")
@@ -175,7 +178,7 @@ def _cmd_dynamics(args: argparse.Namespace) -> None:
     if qdd is not None:
         result["tau"] = num.inverse_dynamics(q, qd, qdd).tolist()
     if args.json:
-        print(json.dumps(result))
+        print(to_json(result, indent=None), end="")
         return
     for key, value in result.items():
         print(f"{key} = {value}")
@@ -226,8 +229,8 @@ def _simulation_options(args: argparse.Namespace, robot) -> dict:
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
-    from robomodel import plots
-    from robomodel.simulation import simulate
+    from robomodel.reports.simulate import write_simulation
+    from robomodel.studies.simulation import simulate
 
     robot = _robot(args)
     forces = _forces(args.forces, robot)
@@ -247,19 +250,9 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         **options,
     )
     if out is None:
-        print(json.dumps(traj.summary(), indent=2))
+        print(to_json(traj.summary()), end="")
     else:
-        out.mkdir(parents=True, exist_ok=True)
-        files = [
-            atomic_write_text(out / "trajectory.csv", traj.csv()),
-            atomic_write_text(out / "energy.csv", traj.energy_csv()),
-            atomic_write_text(out / "summary.json", json.dumps(traj.summary(), indent=2) + "\n"),
-        ]
-        if not args.no_plots and traj.t.size >= 2:
-            figs = plots.joint_figures(traj) | plots.tool_figures(traj)
-            figs["energy"] = plots.energy_figure(traj)
-            figs["forces"] = plots.forces_figure(traj)
-            files += plots.save_figures(figs, out / "figures")
+        files = write_simulation(traj, out, figures=not args.no_plots)
         if traj.completed:
             print(f"robomodel: {traj.message}", file=sys.stderr)
         print(f"wrote {len(files)} files to {out}", file=sys.stderr)
@@ -270,8 +263,8 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from robomodel import paper
-    from robomodel.study import DEFAULT_T_END, run_study
+    from robomodel.paper import printed as paper
+    from robomodel.paper.study import DEFAULT_T_END, run_study
 
     args.robot = args.robot or "mp5"
     robot = _robot(args)
@@ -298,7 +291,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_reach(args: argparse.Namespace) -> int:
-    from robomodel.reach import run_reach
+    from robomodel.reports.reach import run_reach
 
     robot = _robot(args)
     target = _vector(args.to, 3, "to")
@@ -334,8 +327,8 @@ def _cmd_reach(args: argparse.Namespace) -> int:
 
 
 def _cmd_analytic(args: argparse.Namespace) -> int:
-    from robomodel.analytic import analyse
-    from robomodel.analytic_report import write_analytic
+    from robomodel.analytic.robot import analyse
+    from robomodel.reports.analytic import write_analytic
 
     robot = _robot(args)
     n = robot.dof
@@ -393,7 +386,7 @@ def _gains_arg(text: str, n: int, name: str) -> np.ndarray:
 
 
 def _compiled(robot):
-    from robomodel.compiled import compile_model
+    from robomodel.compiled.model import compile_model
 
     try:
         return compile_model(robot)

@@ -1,0 +1,506 @@
+"""Approximate analytic solutions of a robot's motion, and where they are valid.
+
+This is the robot side of the method of polynomial transformations
+(:mod:`robomodel.analytic.normal_form`):
+
+* :func:`coupled_groups` splits the joints into groups whose equations of motion do not
+  involve each other (for mp5: {q1, q2, q4}, {q3}, {q5}); each group is its own system.
+* :func:`robot_system` puts a group in first-order form ``ẋ = f(x)``,
+  ``x = (q, q̇)``, ``q̈ = M(q)⁻¹ (Q(q, q̇) − C(q, q̇) q̇ − g(q))``, with constant forces
+  and/or PD position control ``Q = Kp (q_ref − q) − Kd q̇ [+ g(q)]``.
+* :func:`analyse` decides, per group, whether the method applies (an equilibrium? the
+  spectrum of the linear part? resonances?), and gives: the normal form, the frequencies
+  and their amplitude dependence and ``q(t)`` as a finite sum of harmonics where it does;
+  the exact reductions of the model and a Taylor series in t with its radius of validity
+  where it does not; and everything compared with integration of the full model.
+
+Examples
+--------
+>>> from robomodel.description.robot_file import load_robot
+>>> from robomodel.symbolic.lagrange import SymbolicModel
+>>> [[j + 1 for j in g] for g in coupled_groups(SymbolicModel(load_robot("mp5")))]
+[[1, 2, 4], [3], [5]]
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import sympy as sp
+
+from robomodel.analytic.normal_form import (
+    AnalyticSolution,
+    NormalForm,
+    NotApplicable,
+    System,
+    find_equilibrium,
+    normal_form,
+)
+from robomodel.analytic.power_series import NAMESPACE, solve_linear
+from robomodel.analytic.time_series import TimeSeries, taylor_in_time
+from robomodel.compiled.model import CompiledModel, choose_simplify, compile_model
+from robomodel.description.robot import Robot
+from robomodel.studies.simulation import Trajectory, simulate
+from robomodel.symbolic.lagrange import SymbolicModel
+from robomodel.symbolic.reductions import closed_forms
+
+__all__ = [
+    "coupled_groups",
+    "RobotSystem",
+    "robot_system",
+    "GroupAnalysis",
+    "RobotAnalysis",
+    "analyse",
+    "COMPARISON_TIMES",
+    "series_cost",
+]
+
+COMPARISON_TIMES = (0.0, 0.5, 1.0, 2.0, 5.0, 10.0)
+MAX_SERIES_PAIRS = 1e7
+"""The largest product table accepted (about 0.5 GB of index arrays and temporaries)."""
+
+
+def series_cost(states: int, order: int) -> int:
+    """Index pairs of one product of series in ``states`` variables to degree ``order``:
+    ``C(2·states + order, order)``."""
+    return math.comb(2 * states + order, order)
+
+
+def coupled_groups(model: SymbolicModel) -> list[list[int]]:
+    """Joints whose equations of motion involve each other, as sorted index groups.
+
+    Joints i and j are in one group when ``M_ij ≠ 0`` or the i-th equation (its row of M,
+    its bias force ``h_i = (C q̇ + g)_i``) contains ``q_j`` or ``q̇_j``.
+    """
+    n = model.n
+    parent = list(range(n))
+
+    def find(i: int) -> int:
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    index = {s: k for k, s in enumerate(model.q)} | {s: k for k, s in enumerate(model.qd)}
+    M, h = model.M, model.h
+    for i in range(n):
+        used = set(h[i].free_symbols)
+        for j in range(n):
+            if j != i and sp.simplify(M[i, j]) != 0:
+                used.add(model.q[j])
+            used |= M[i, j].free_symbols
+        for s in used:
+            if s in index:
+                parent[find(index[s])] = find(i)
+    groups: dict[int, list[int]] = {}
+    for i in range(n):
+        groups.setdefault(find(i), []).append(i)
+    return sorted((sorted(g) for g in groups.values()), key=lambda g: g[0])
+
+
+@dataclass
+class RobotSystem:
+    """One group of a robot's joints in first-order form.
+
+    Attributes
+    ----------
+    system : System
+        States ``(q_j..., qd_j...)`` of the group's joints ``joints``.
+    joints : tuple of int
+        Robot joint indices (0-based).
+    forces : list of sympy.Expr
+        The generalized forces of the whole robot as expressions of q, q̇ (N·m | N),
+        exactly what the simulation uses.
+    """
+
+    system: System
+    joints: tuple[int, ...]
+    forces: list[sp.Expr]
+    robot: Robot
+
+
+def _gains(value: Any, n: int, what: str) -> np.ndarray:
+    arr = np.broadcast_to(np.asarray(0.0 if value is None else value, dtype=float), (n,))
+    if not np.all(np.isfinite(arr)) or np.any(arr < 0):
+        raise ValueError(f"{what}: gains must be finite and non-negative")
+    return np.array(arr)
+
+
+def force_expressions(
+    model: SymbolicModel,
+    forces: Sequence[float] | None = None,
+    *,
+    kp: Any = None,
+    kd: Any = None,
+    reference: Sequence[float] | None = None,
+    gravity_compensation: bool = True,
+) -> list[sp.Expr]:
+    """``Q = Q0 + Kp (q_ref − q) − Kd q̇ [+ g(q)]`` as expressions (N·m | N).
+
+    Gravity compensation is only added where ``kp`` is given (PD position control).
+    """
+    n = model.n
+    Q0 = np.zeros(n) if forces is None else np.asarray(forces, dtype=float).reshape(n)
+    out = [sp.Float(v) for v in Q0]
+    if kp is not None:
+        Kp, Kd = _gains(kp, n, "kp"), _gains(kd, n, "kd")
+        ref = np.zeros(n) if reference is None else np.asarray(reference, float).reshape(n)
+        for i in range(n):
+            out[i] += sp.Float(Kp[i]) * (sp.Float(ref[i]) - model.q[i]) - sp.Float(
+                Kd[i]) * model.qd[i]  # fmt: skip
+            if gravity_compensation:
+                out[i] += model.g[i]
+    return [sp.sympify(e) for e in out]
+
+
+def robot_system(
+    model: SymbolicModel,
+    joints: Sequence[int],
+    forces: Sequence[sp.Expr],
+    fixed: Sequence[float] | None = None,
+) -> RobotSystem:
+    """The group ``joints`` of ``model`` under ``forces`` as a :class:`System`.
+
+    Parameters
+    ----------
+    model : SymbolicModel
+    joints : indices of a group of :func:`coupled_groups` (or all joints)
+    forces : n expressions of q, q̇ (see :func:`force_expressions`)
+    fixed : n floats, optional
+        Positions of the joints outside the group (they do not enter the group's
+        equations when the group is decoupled; default 0).
+    """
+    n = model.n
+    joints = tuple(joints)
+    fixed_q = np.zeros(n) if fixed is None else np.asarray(fixed, dtype=float)
+    others = {model.q[j]: sp.Float(fixed_q[j]) for j in range(n) if j not in joints}
+    others |= {model.qd[j]: sp.Integer(0) for j in range(n) if j not in joints}
+    q = [model.q[j] for j in joints]
+    qd = [model.qd[j] for j in joints]
+    M = [[model.M[i, j].xreplace(others) for j in joints] for i in joints]
+    rest = [(forces[i] - model.h[i]).xreplace(others) for i in joints]
+    flat = [e for row in M for e in row] + rest
+    fn = sp.lambdify(q + qd, flat, modules=[NAMESPACE], cse=True)
+    k = len(joints)
+
+    def rhs(x: Sequence[Any]) -> list[Any]:
+        values = fn(*x)
+        mm = [values[r * k : (r + 1) * k] for r in range(k)]
+        acc = solve_linear(mm, values[k * k :])
+        return list(x[k:]) + list(acc)
+
+    names = tuple(str(s) for s in q + qd)
+    point = np.concatenate([fixed_q[list(joints)], np.zeros(k)])
+    system = System(names=names, rhs=rhs, point=point, symbols=tuple(q + qd))
+    return RobotSystem(system, joints, list(forces), model.robot)
+
+
+@dataclass
+class GroupAnalysis:
+    """What the method gives for one group of joints."""
+
+    joints: tuple[int, ...]
+    names: tuple[str, ...]
+    applicable: bool
+    reason: str = ""
+    details: dict = field(default_factory=dict)
+    normal_form: NormalForm | None = None
+    solution: AnalyticSolution | None = None
+    taylor: TimeSeries | None = None
+    comparison: dict = field(default_factory=dict)
+    backbone: list[dict] = field(default_factory=list)
+    linear_frequencies: list[float] = field(default_factory=list)
+
+    def approximation(self, t: np.ndarray) -> np.ndarray | None:
+        """The group's (q, q̇) from the analytic solution or the Taylor series, (len(t), 2k)."""
+        if self.solution is not None:
+            return self.solution(t)[:, : 2 * len(self.joints)]
+        if self.taylor is not None:
+            return self.taylor(t)
+        return None
+
+    def summary(self) -> dict[str, Any]:
+        out: dict[str, Any] = {
+            "joints": list(self.names),
+            "method_applies": self.applicable,
+            "reason": self.reason,
+            "details": _plain(self.details),
+        }
+        if self.linear_frequencies:
+            out["linear_frequencies_rad_s"] = self.linear_frequencies
+        if self.normal_form is not None:
+            out["normal_form"] = _plain(self.normal_form.summary())
+        if self.solution is not None:
+            sol = self.solution
+            out["solution"] = {
+                "frequencies_rad_s": sol.frequencies,
+                "q(t)": {name: sp.sstr(sol.expression(i))
+                         for i, name in enumerate(self.names)},
+                "harmonics": {name: sol.harmonics(i)[:12] for i, name in enumerate(self.names)},
+            }  # fmt: skip
+        if self.backbone:
+            out["backbone"] = self.backbone
+        if self.taylor is not None:
+            out["taylor_series"] = {
+                "degree": self.taylor.degree,
+                "radius_estimate_s": self.taylor.radius()["overall"],
+                "radius_per_state_s": self.taylor.radius()["states"],
+            }
+        if self.comparison:
+            out["comparison_with_integration"] = self.comparison
+        return _plain(out)
+
+
+@dataclass
+class RobotAnalysis:
+    """:func:`analyse`'s result: one :class:`GroupAnalysis` per group, the reductions,
+    and the reference trajectory."""
+
+    robot: Robot
+    groups: list[GroupAnalysis]
+    forces: list[sp.Expr]
+    q0: np.ndarray
+    qd0: np.ndarray
+    order: int
+    trajectory: Trajectory
+    reductions: list[str] = field(default_factory=list)
+    controller: dict = field(default_factory=dict)
+
+    @property
+    def applicable(self) -> bool:
+        """True where the method applies to at least one group of joints."""
+        return any(g.applicable for g in self.groups)
+
+    def summary(self) -> dict[str, Any]:
+        return {
+            "robot": self.robot.name,
+            "forces": [sp.sstr(f) for f in self.forces],
+            "controller": self.controller,
+            "order": self.order,
+            "q0": self.q0.tolist(),
+            "qd0": self.qd0.tolist(),
+            "exact_reductions": self.reductions,
+            "groups": [g.summary() for g in self.groups],
+            "simulation": {"message": self.trajectory.message,
+                           "samples": int(self.trajectory.t.size)},
+        }  # fmt: skip
+
+
+def _plain(x: Any) -> Any:
+    if isinstance(x, dict):
+        return {str(k): _plain(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_plain(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return _plain(x.tolist())
+    if isinstance(x, (np.floating, np.integer, np.bool_)):
+        return x.item()
+    if isinstance(x, complex):
+        return [x.real, x.imag]
+    if isinstance(x, float) and not math.isfinite(x):
+        return str(x)
+    return x
+
+
+def _why_no_equilibrium(model: SymbolicModel, joints, forces, exc: NotApplicable) -> str:
+    """Name the joints whose equations cannot balance: no q-dependence in ``g − Q``."""
+    rates = exc.details.get("rates_there")
+    k = len(joints)
+    parts = []
+    if rates is not None:
+        for a, j in enumerate(joints):
+            acc = rates[k + a]
+            if abs(acc) <= 1e-9:
+                continue
+            balance = sp.simplify(model.g[j] - forces[j].subs({s: 0 for s in model.qd}))
+            name = model.robot.joints[j].name
+            if not any(s in balance.free_symbols for s in model.q):
+                parts.append(f"{name}: g − Q = {float(balance):.6g} whatever the position")
+            else:
+                parts.append(f"{name}: q̈ = {acc:.6g} at the closest state found")
+    if not parts:
+        return exc.reason
+    return "no equilibrium — " + "; ".join(parts)
+
+
+def analyse(
+    robot: Robot,
+    *,
+    forces: Sequence[float] | None = None,
+    kp: Any = None,
+    kd: Any = None,
+    reference: Sequence[float] | None = None,
+    gravity_compensation: bool = True,
+    q0: Sequence[float] | None = None,
+    qd0: Sequence[float] | None = None,
+    order: int = 5,
+    t_end: float = 10.0,
+    samples: int = 1001,
+    taylor_degree: int = 30,
+    near_resonance: float = 1e-3,
+    model: SymbolicModel | None = None,
+    compiled: CompiledModel | None = None,
+    log: Callable[[str], None] | None = None,
+) -> RobotAnalysis:
+    """Apply the method of polynomial transformations to ``robot``, group by group.
+
+    Parameters
+    ----------
+    robot
+        A numeric robot description.
+    forces
+        Constant generalized forces (N·m | N), default 0.
+    kp, kd
+        PD position control gains per joint (N·m/rad | N/m; N·m·s/rad | N·s/m), scalar or
+        n values; with ``kp`` the forces gain ``Kp (q_ref − q) − Kd q̇`` and, with
+        ``gravity_compensation``, ``+ g(q)``.
+    reference
+        The PD set point q_ref (rad | m), default 0.
+    q0, qd0
+        Initial state (default: rest at 0; with PD, 0.1 rad | m off the equilibrium the
+        controller holds, which is the set point when gravity is compensated).
+    order
+        Truncation degree N of the polynomial transformations.
+    t_end, samples
+        The comparison with integration runs over ``0..t_end`` s.
+    taylor_degree
+        Degree of the Taylor series in t used where the method does not apply.
+
+    Returns
+    -------
+    RobotAnalysis
+    """
+    say = log or (lambda _m: None)
+    n = robot.dof
+    model = model or SymbolicModel(robot, simplify=choose_simplify(robot))
+    groups_of_joints = coupled_groups(model)
+    for joints in groups_of_joints:
+        cost = series_cost(2 * len(joints), order)
+        if cost > MAX_SERIES_PAIRS:
+            raise ValueError(
+                f"order {order} is too high for a group of {len(joints)} coupled joints: one "
+                f"series product would take {cost:.3g} coefficient pairs (at most "
+                f"{MAX_SERIES_PAIRS:.0e}); lower --order"
+            )
+    ref = np.zeros(n) if reference is None else np.asarray(reference, float).reshape(n)
+    Q = force_expressions(model, forces, kp=kp, kd=kd, reference=ref,
+                          gravity_compensation=gravity_compensation)  # fmt: skip
+    if q0 is None:
+        q0 = ref.copy()
+        if kp is not None:  # 0.1 rad | m off the equilibrium the controller holds
+            for joints in groups_of_joints:
+                system = robot_system(model, joints, Q, fixed=ref).system
+                x_eq, res = find_equilibrium(system)
+                if res <= 1e-8:
+                    q0[list(joints)] = x_eq[: len(joints)]
+            q0 = q0 + 0.1
+    q0 = np.asarray(q0, dtype=float).reshape(n)
+    qd0 = np.zeros(n) if qd0 is None else np.asarray(qd0, dtype=float).reshape(n)
+    say(f"integrating the full model for the comparison (0..{t_end:g} s)")
+    compiled = compiled or compile_model(robot)
+    t_eval = np.linspace(0.0, t_end, samples)
+    traj = simulate(compiled, Q, (0.0, t_end), q0, qd0, t_eval=t_eval, rtol=1e-12, atol=1e-12,
+                    limits=False, progress=False)  # fmt: skip
+    reductions: list[str] = []
+    if kp is None and model.simplify == "fourier":
+        try:
+            reductions = [
+                sp.sstr(eq)
+                for eq in closed_forms(
+                    model, list(np.zeros(n) if forces is None else forces), q0, qd0
+                )
+            ]
+        except (ValueError, TypeError, NotImplementedError):  # fmt: skip
+            reductions = []
+    groups = []
+    for joints in groups_of_joints:
+        names = tuple(robot.joints[j].name for j in joints)
+        say(f"group {', '.join(names)}: normal form to degree {order}")
+        rs = robot_system(model, joints, Q, fixed=q0)
+        idx = list(joints) + [n + j for j in joints]
+        x0 = np.concatenate([q0, qd0])[idx]
+        ref_states = np.concatenate([traj.q, traj.qd], axis=1)[:, idx]
+        ga = GroupAnalysis(tuple(joints), names, True)
+        try:
+            nf = normal_form(rs.system, order, point=np.concatenate([ref[list(joints)],
+                             np.zeros(len(joints))]), near_resonance=near_resonance)  # fmt: skip
+            ga.normal_form = nf
+            lam = nf.eigenvalues
+            ga.linear_frequencies = sorted({round(float(abs(v.imag)), 12) for v in lam
+                                            if abs(v.imag) > 1e-12})  # fmt: skip
+            try:
+                ga.solution = nf.solve(x0)
+            except NotApplicable as exc:
+                ga.applicable = False
+                ga.reason = "the normal form exists but has no closed-form solution: " + exc.reason
+                ga.details = exc.details
+            st = nf.structure()
+            if st["conservative"] and not st["linear"]:
+                modes = [i for i in st["pairs"] if lam[i].imag > 0]
+                for i in modes:
+                    if ga.solution is not None:
+                        inv0 = float(abs(ga.solution.z0[i]) ** 2)
+                        grid = np.linspace(0, 1.5 * max(inv0, 1e-12), 7)[1:]
+                        for row in nf.backbone(i, grid):
+                            row["mode"] = int(i)
+                            ga.backbone.append(row)
+        except NotApplicable as exc:
+            ga.applicable = False
+            ga.reason = exc.reason
+            ga.details = exc.details
+            if "no equilibrium" in exc.reason:
+                ga.reason = _why_no_equilibrium(model, joints, Q, exc)
+        if ga.solution is None:
+            say(f"group {', '.join(names)}: Taylor series in t to degree {taylor_degree}")
+            ga.taylor = taylor_in_time(rs.system.rhs, x0, taylor_degree, names=rs.system.names)
+        approx = ga.approximation(traj.t)
+        if approx is not None:
+            ga.comparison = _compare(traj.t, approx, ref_states, rs.system.names, ga.taylor)
+        if ga.taylor is not None:
+            ga.comparison |= _taylor_validity(compiled, Q, q0, qd0, ga.taylor, idx, t_end)
+        groups.append(ga)
+    controller = {}
+    if kp is not None:
+        controller = {"type": "pd", "kp": _gains(kp, n, "kp").tolist(),
+                      "kd": _gains(kd, n, "kd").tolist(), "reference": ref.tolist(),
+                      "gravity_compensation": gravity_compensation}  # fmt: skip
+    return RobotAnalysis(robot, groups, Q, q0, qd0, order, traj, reductions, controller)
+
+
+def _taylor_validity(compiled, Q, q0, qd0, taylor: TimeSeries, idx, t_end) -> dict[str, Any]:
+    """How long the Taylor series stays within 1e-6 and 1e-3 of integration, on a grid
+    fine enough to resolve its radius (2001 points over three radii, at most ``t_end``)."""
+    radius = taylor.radius()["overall"]
+    span = t_end if not math.isfinite(radius) else min(t_end, 3 * radius)
+    t = np.linspace(0.0, span, 2001)
+    ref = simulate(compiled, Q, (0.0, span), q0, qd0, t_eval=t, rtol=1e-12, atol=1e-12,
+                   limits=False, progress=False)  # fmt: skip
+    states = np.concatenate([ref.q, ref.qd], axis=1)[:, idx]
+    return {f"valid_until_{tol}": taylor.valid_until(t, states, float(tol))
+            for tol in ("1e-6", "1e-3")}  # fmt: skip
+
+
+def _compare(t, approx, reference, names, taylor: TimeSeries | None) -> dict[str, Any]:
+    err = np.abs(approx - reference)
+    rows = []
+    for tc in COMPARISON_TIMES:
+        if tc > t[-1] + 1e-12:
+            continue
+        i = int(np.argmin(np.abs(t - tc)))
+        rows.append(
+            {
+                "t": float(t[i]),
+                "approximation": approx[i].tolist(),
+                "integration": reference[i].tolist(),
+            }
+        )
+    out: dict[str, Any] = {
+        "states": list(names),
+        "max_abs_error": err.max(axis=0).tolist(),
+        "table": rows,
+    }  # fmt: skip
+    return out

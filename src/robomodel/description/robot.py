@@ -1,0 +1,427 @@
+"""The description of a serial robot: links joined by products of elementary transforms.
+
+A robot is a chain of links ``1..n``. Link ``i`` carries frame ``O_i`` and is joined to link
+``i-1`` by the transition matrix ``A_{i-1,i}``, a product of elementary 4x4 transforms
+``Rx Ry Rz`` (rotations, rad) and ``Tx Ty Tz`` (shifts, m). Exactly one factor of each product
+holds the link's joint variable: in a rotation the joint is revolute, in a shift it is
+prismatic. ``A_{i-1,i}`` maps coordinates in ``O_i`` to ``O_{i-1}``: ``R_{i-1} = A_{i-1,i} R_i``.
+
+The classes here are immutable values; :mod:`robomodel.description.robot_file` builds them from
+TOML files.
+
+Examples
+--------
+>>> import sympy as sp
+>>> q1, a1 = sp.symbols("q1 a1")
+>>> factors = parse_transform("Rz(q1) Tz(a1) Rx(-pi/2)", {"q1": q1, "a1": a1})
+>>> [str(f) for f in factors]
+['Rz(q1)', 'Tz(a1)', 'Rx(-pi/2)']
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
+from typing import Literal
+
+import sympy as sp
+
+from robomodel.description.expressions import ExpressionError, parse_expression
+
+__all__ = [
+    "Elementary",
+    "Joint",
+    "Limits",
+    "Link",
+    "Robot",
+    "DescriptionError",
+    "parse_transform",
+    "dh_transform",
+    "mdh_transform",
+    "joint_symbols",
+]
+
+Axis = Literal["x", "y", "z"]
+Kind = Literal["R", "T"]
+
+
+class DescriptionError(ValueError):
+    """A robot description is inconsistent; the message names the place and the reason."""
+
+
+@dataclass(frozen=True)
+class Elementary:
+    """One elementary transform: a rotation ``R`` (rad) or a shift ``T`` (m) along an axis.
+
+    Attributes
+    ----------
+    kind : {"R", "T"}
+    axis : {"x", "y", "z"}
+    value : sympy.Expr
+        The angle (rad) or the distance (m); may hold a joint variable and parameters.
+    """
+
+    kind: Kind
+    axis: Axis
+    value: sp.Expr
+
+    def __str__(self) -> str:
+        return f"{self.kind}{self.axis}({sp.sstr(self.value)})"
+
+    def subs(self, values: Mapping[sp.Symbol, sp.Expr]) -> Elementary:
+        """Return the factor with ``values`` substituted into its value."""
+        return replace(self, value=sp.sympify(self.value).xreplace(dict(values)))
+
+
+@dataclass(frozen=True)
+class Joint:
+    """The joint that moves a link: its variable, type and where it sits in the transform.
+
+    The factor at ``position`` of the link's transform is ``kind+axis(sign*q + offset)``.
+    """
+
+    name: str
+    kind: Literal["revolute", "prismatic"]
+    axis: Axis
+    position: int
+    sign: int = 1
+    offset: sp.Expr = sp.Integer(0)
+
+    @property
+    def symbol(self) -> sp.Symbol:
+        """The joint variable q (rad or m)."""
+        return sp.Symbol(self.name, real=True)
+
+    @property
+    def velocity(self) -> sp.Symbol:
+        """The joint velocity symbol q̇ (rad/s or m/s)."""
+        return sp.Symbol(_derived_name(self.name, "d"), real=True)
+
+    @property
+    def acceleration(self) -> sp.Symbol:
+        """The joint acceleration symbol q̈ (rad/s² or m/s²)."""
+        return sp.Symbol(_derived_name(self.name, "dd"), real=True)
+
+    @property
+    def force(self) -> sp.Symbol:
+        """The generalized force symbol Q (N·m for a revolute joint, N for a prismatic one)."""
+        match = re.fullmatch(r"q(\w*)", self.name)
+        return sp.Symbol(f"Q{match.group(1)}" if match else f"Q_{self.name}", real=True)
+
+    @property
+    def unit(self) -> str:
+        """The SI unit of the joint variable."""
+        return "rad" if self.kind == "revolute" else "m"
+
+    @property
+    def force_unit(self) -> str:
+        """The SI unit of the generalized force."""
+        return "N·m" if self.kind == "revolute" else "N"
+
+
+def _derived_name(name: str, suffix: str) -> str:
+    match = re.fullmatch(r"q(\w*)", name)
+    return f"q{suffix}{match.group(1)}" if match else f"{name}_{suffix}"
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Optional joint limits; ``None`` means unlimited. SI units of the joint."""
+
+    lower: float | None = None
+    upper: float | None = None
+    velocity: float | None = None
+    force: float | None = None
+
+
+@dataclass(frozen=True)
+class Link:
+    """One link of the chain.
+
+    Attributes
+    ----------
+    name : str
+    joint : Joint
+    transform : tuple of Elementary
+        The factors of ``A_{i-1,i}``, left to right.
+    mass : sympy.Expr
+        kg.
+    com : tuple of 3 sympy.Expr
+        Centre of mass in ``O_i``, m.
+    inertia : tuple of 6 sympy.Expr
+        ``Ixx Iyy Izz Ixy Ixz Iyz`` about the centre of mass, in the axes of ``O_i``, kg·m².
+        Products are the tensor's off-diagonal entries (``Ixy = -∫xy dm``).
+    limits : Limits
+    """
+
+    name: str
+    joint: Joint
+    transform: tuple[Elementary, ...]
+    mass: sp.Expr
+    com: tuple[sp.Expr, sp.Expr, sp.Expr]
+    inertia: tuple[sp.Expr, sp.Expr, sp.Expr, sp.Expr, sp.Expr, sp.Expr]
+    limits: Limits = field(default_factory=Limits)
+
+    @property
+    def inertia_matrix(self) -> sp.Matrix:
+        """The 3x3 inertia tensor about the centre of mass, kg·m²."""
+        ixx, iyy, izz, ixy, ixz, iyz = self.inertia
+        return sp.Matrix([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+
+    def subs(self, values: Mapping[sp.Symbol, sp.Expr]) -> Link:
+        """Return the link with ``values`` substituted into every expression."""
+        values = dict(values)
+        return replace(
+            self,
+            transform=tuple(f.subs(values) for f in self.transform),
+            mass=sp.sympify(self.mass).xreplace(values),
+            com=tuple(sp.sympify(c).xreplace(values) for c in self.com),
+            inertia=tuple(sp.sympify(c).xreplace(values) for c in self.inertia),
+            joint=replace(self.joint, offset=sp.sympify(self.joint.offset).xreplace(values)),
+        )
+
+
+@dataclass(frozen=True)
+class Robot:
+    """An immutable robot description.
+
+    Attributes
+    ----------
+    name, description : str
+    links : tuple of Link
+    gravity : tuple of 3 sympy.Expr
+        Gravitational acceleration in ``O_0``, m/s².
+    tool : tuple of 3 sympy.Expr
+        The gripper point in the last frame ``O_n``, m.
+    parameters : dict
+        Named constants: name -> value (a sympy number or expression), or ``None`` where the
+        parameter is left symbolic. Link fields refer to parameters by symbol.
+    source : str
+        Where the description came from (a file name), for messages.
+    """
+
+    name: str
+    links: tuple[Link, ...]
+    gravity: tuple[sp.Expr, sp.Expr, sp.Expr] = (sp.Integer(0), sp.Integer(0), sp.Float(-9.81))
+    tool: tuple[sp.Expr, sp.Expr, sp.Expr] = (sp.Integer(0), sp.Integer(0), sp.Integer(0))
+    parameters: Mapping[str, sp.Expr | None] = field(default_factory=dict)
+    description: str = ""
+    source: str = "<robot>"
+
+    @property
+    def dof(self) -> int:
+        """Number of joints n."""
+        return len(self.links)
+
+    @property
+    def joints(self) -> tuple[Joint, ...]:
+        return tuple(link.joint for link in self.links)
+
+    @property
+    def q(self) -> tuple[sp.Symbol, ...]:
+        """Joint variables (q_1..q_n)."""
+        return tuple(j.symbol for j in self.joints)
+
+    @property
+    def qd(self) -> tuple[sp.Symbol, ...]:
+        """Joint velocity symbols."""
+        return tuple(j.velocity for j in self.joints)
+
+    @property
+    def qdd(self) -> tuple[sp.Symbol, ...]:
+        """Joint acceleration symbols."""
+        return tuple(j.acceleration for j in self.joints)
+
+    @property
+    def forces(self) -> tuple[sp.Symbol, ...]:
+        """Generalized force symbols Q_1..Q_n."""
+        return tuple(j.force for j in self.joints)
+
+    @property
+    def symbolic_parameters(self) -> tuple[sp.Symbol, ...]:
+        """The parameters left symbolic, as symbols."""
+        return tuple(sp.Symbol(n, real=True) for n, v in self.parameters.items() if v is None)
+
+    def parameter_values(self) -> dict[sp.Symbol, sp.Expr]:
+        """Values of the non-symbolic parameters, each resolved to the symbolic ones only.
+
+        Raises
+        ------
+        DescriptionError
+            If the parameters refer to each other in a cycle.
+        """
+        raw = {sp.Symbol(n, real=True): v for n, v in self.parameters.items() if v is not None}
+        resolved: dict[sp.Symbol, sp.Expr] = {}
+        for _ in range(len(raw) + 1):
+            pending = {s: v.xreplace(resolved) for s, v in raw.items() if s not in resolved}
+            done = {s: v for s, v in pending.items() if not (v.free_symbols & set(raw))}
+            if not pending:
+                return resolved
+            if not done:
+                names = ", ".join(sorted(str(s) for s in pending))
+                raise DescriptionError(f"{self.source}: parameters refer to each other: {names}")
+            resolved.update(done)
+        return resolved
+
+    def resolved(self) -> Robot:
+        """The same robot with every non-symbolic parameter replaced by its value."""
+        values = self.parameter_values()
+        if not values:
+            return self
+        return replace(
+            self,
+            links=tuple(link.subs(values) for link in self.links),
+            gravity=tuple(sp.sympify(g).xreplace(values) for g in self.gravity),
+            tool=tuple(sp.sympify(t).xreplace(values) for t in self.tool),
+            parameters={n: v for n, v in self.parameters.items() if v is None},
+        )
+
+    def with_parameters(
+        self,
+        *,
+        symbolic: tuple[str, ...] | list[str] = (),
+        values: Mapping[str, float | sp.Expr] | None = None,
+    ) -> Robot:
+        """Return a copy with some parameters made symbolic and others set.
+
+        Parameters
+        ----------
+        symbolic
+            Parameter names to leave symbolic; ``["all"]`` makes every parameter symbolic.
+        values
+            Parameter name -> new value.
+
+        Raises
+        ------
+        DescriptionError
+            For a name that is not a parameter of this robot.
+        """
+        params = dict(self.parameters)
+        names = list(params) if list(symbolic) == ["all"] else list(symbolic)
+        for name in [*names, *(values or {})]:
+            if name not in params:
+                from robomodel.description.expressions import did_you_mean
+
+                hint = did_you_mean(name, list(params))
+                raise DescriptionError(f"{self.source}: no parameter '{name}'{hint}")
+        for name in names:
+            params[name] = None
+        symbols = {p: sp.Symbol(p, real=True) for p in params}
+        for name, value in (values or {}).items():
+            if isinstance(value, sp.Expr):
+                params[name] = value
+                continue
+            try:  # the same exact, eval-free reading as values in files (0.1 is 1/10)
+                params[name] = parse_expression(value, symbols)
+            except ExpressionError as exc:
+                raise DescriptionError(f"{self.source}: parameter '{name}': {exc}") from None
+        return replace(self, parameters=params)
+
+    def with_symbolic_inertia(self) -> Robot:
+        """Return a copy whose masses, centres of mass and inertias are all symbols.
+
+        Link ``i`` gets ``m_i``, ``x_i, y_i, z_i`` and ``Ixx_i .. Iyz_i``; useful to see the
+        full structure of the equations, as in the paper.
+        """
+        links = []
+        for i, link in enumerate(self.links, start=1):
+            sym = lambda s, i=i: sp.Symbol(f"{s}{i}", real=True)  # noqa: E731
+            links.append(
+                replace(
+                    link,
+                    mass=sp.Symbol(f"m{i}", positive=True),
+                    com=(sym("x"), sym("y"), sym("z")),
+                    inertia=tuple(sym(n) for n in ("Ixx", "Iyy", "Izz", "Ixy", "Ixz", "Iyz")),
+                )
+            )
+        return replace(self, links=tuple(links))
+
+    def __str__(self) -> str:
+        rows = [f"{self.name}: {self.description}" if self.description else self.name]
+        rows.append(f"{'i':>2}  {'link':<12} {'joint':<6} {'type':<10} transform A_(i-1,i)")
+        for i, link in enumerate(self.links, start=1):
+            factors = " ".join(str(f) for f in link.transform)
+            j = link.joint
+            rows.append(f"{i:>2}  {link.name:<12} {j.name:<6} {j.kind:<10} {factors}")
+        return "\n".join(rows)
+
+
+_FACTOR = re.compile(r"\s*([RT])([xyz])\s*\(")
+
+
+def parse_transform(text: str, names: Mapping[str, sp.Expr]) -> list[Elementary]:
+    """Parse a product of elementary transforms such as ``"Rz(q1) Tz(a1) Rx(-pi/2)"``.
+
+    Factors may be separated by spaces or ``*``. Each argument is an expression of ``names``.
+
+    Raises
+    ------
+    DescriptionError
+        For an unknown factor, unbalanced parentheses or a bad argument.
+    """
+    factors: list[Elementary] = []
+    pos = 0
+    text = text.strip()
+    if not text:
+        raise DescriptionError("empty transform")
+    while pos < len(text):
+        while pos < len(text) and text[pos] in " \t*·":
+            pos += 1
+        if pos >= len(text):
+            break
+        match = _FACTOR.match(text, pos)
+        if not match:
+            word = re.match(r"[^\s(*]*", text[pos:]).group(0) or text[pos]
+            raise DescriptionError(
+                f"unknown transform '{word}' in {text!r}: use Rx Ry Rz Tx Ty Tz, e.g. 'Rz(q1)'"
+            )
+        depth, end = 1, match.end()
+        while end < len(text) and depth:
+            depth += {"(": 1, ")": -1}.get(text[end], 0)
+            end += 1
+        if depth:
+            raise DescriptionError(f"unbalanced parentheses in {text!r}")
+        argument = text[match.end() : end - 1]
+        try:
+            value = parse_expression(argument, names)
+        except ExpressionError as exc:
+            raise DescriptionError(str(exc)) from None
+        factors.append(Elementary(match.group(1), match.group(2), value))  # type: ignore[arg-type]
+        pos = end
+    return factors
+
+
+def dh_transform(theta: sp.Expr, d: sp.Expr, a: sp.Expr, alpha: sp.Expr) -> list[Elementary]:
+    """Standard Denavit–Hartenberg: ``Rz(theta) Tz(d) Tx(a) Rx(alpha)``; zero factors dropped
+    unless they hold a symbol."""
+    return _nonzero(
+        [
+            Elementary("R", "z", theta),
+            Elementary("T", "z", d),
+            Elementary("T", "x", a),
+            Elementary("R", "x", alpha),
+        ]
+    )
+
+
+def mdh_transform(theta: sp.Expr, d: sp.Expr, a: sp.Expr, alpha: sp.Expr) -> list[Elementary]:
+    """Modified (Craig) Denavit–Hartenberg: ``Rx(alpha) Tx(a) Rz(theta) Tz(d)``."""
+    return _nonzero(
+        [
+            Elementary("R", "x", alpha),
+            Elementary("T", "x", a),
+            Elementary("R", "z", theta),
+            Elementary("T", "z", d),
+        ]
+    )
+
+
+def _nonzero(factors: list[Elementary]) -> list[Elementary]:
+    kept = [f for f in factors if sp.sympify(f.value) != 0]
+    return kept or [factors[0]]
+
+
+def joint_symbols(robot: Robot) -> dict[str, sp.Symbol]:
+    """Joint name -> joint variable symbol."""
+    return {j.name: j.symbol for j in robot.joints}

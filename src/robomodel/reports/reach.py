@@ -1,0 +1,71 @@
+"""The files of ``robomodel reach``: :func:`run_reach` computes a reach with
+:func:`robomodel.studies.reach.reach` and writes it with :func:`write_reach`.
+
+The folder holds ``reach.json`` (the summary, SI units), ``trajectory.csv`` (the planned
+motion with the required forces, in the columns of ``robomodel simulate``), with a controller
+``closed_loop.csv`` and ``tracking.csv`` (``t, e1..en``, the error ``q_d − q``), and
+``figures/``: the reachable workspace with the target, joint histories, forces, the tool path
+and the closed loop against the plan.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from robomodel.description.robot import Robot
+from robomodel.reports import figures as plots
+from robomodel.reports.results_folder import ResultsFolder
+from robomodel.studies.reach import ReachResult, reach
+
+__all__ = ["run_reach", "write_reach"]
+
+
+def write_reach(
+    result: ReachResult, out: str | Path, *, formats: Sequence[str] = ("png", "svg")
+) -> list[Path]:
+    """Write ``result`` into the folder ``out`` (created); returns the paths, also kept in
+    ``result.files``."""
+    folder = ResultsFolder(out)
+    figs = plots.workspace_figures(result.workspace, result.target)
+    planned, closed, plan = result.planned, result.closed_loop, result.plan
+    if planned is not None:
+        folder.text("trajectory.csv", planned.csv())
+        figs |= plots.joint_figures(planned) | plots.tool_figures(planned, target=result.target)
+        figs["forces"] = plots.forces_figure(planned)
+    if closed is not None and plan is not None:
+        n = closed.q.shape[1]
+        folder.text("closed_loop.csv", closed.csv())
+        head = ",".join(["t", *(f"e{i + 1}" for i in range(n))])
+        data = np.column_stack([closed.t, closed.tracking_error])
+        rows = [",".join(repr(float(v)) for v in r) for r in data]
+        folder.text("tracking.csv", "\n".join([head, *rows]) + "\n")
+        overlays = {f"q{i + 1}": [("plan", plan.t, plan.q[:, i])] for i in range(n)}
+        for key, fig in plots.joint_figures(closed, overlays=overlays).items():
+            if key.startswith("q") and not key.startswith("qd"):
+                figs[f"closed_loop_{key}"] = fig
+        figs["closed_loop_forces"] = plots.forces_figure(closed)
+        figs["tracking_error"] = plots.tracking_figure(closed)
+    folder.json("reach.json", result.summary)
+    folder.figures(figs, formats=formats)
+    result.files = folder.files
+    return folder.files
+
+
+def run_reach(
+    robot: Robot,
+    target: Sequence[float],
+    out: str | Path,
+    *,
+    formats: Sequence[str] = ("png", "svg"),
+    log: Callable[[str], None] = lambda m: None,
+    **options: Any,
+) -> ReachResult:
+    """:func:`robomodel.studies.reach.reach` (``options`` are its keywords), written to
+    ``out`` by :func:`write_reach`: what ``robomodel reach`` does."""
+    result = reach(robot, target, log=log, **options)
+    write_reach(result, out, formats=formats)
+    return result

@@ -1,0 +1,38 @@
+"""The files of ``robomodel simulate``: a :class:`~robomodel.studies.simulation.Trajectory`
+as ``trajectory.csv`` (``t, q1..qn, qd1..qdn, qdd1..qddn, Q1..Qn, x, y, z``, SI units),
+``energy.csv``, ``summary.json`` and ``figures/`` (joint histories, the tool path, the
+energy balance and the forces)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+from robomodel.reports import figures as plots
+from robomodel.reports.results_folder import ResultsFolder
+from robomodel.studies.simulation import Trajectory
+
+__all__ = ["write_simulation"]
+
+
+def write_simulation(
+    traj: Trajectory,
+    out: str | Path,
+    *,
+    figures: bool = True,
+    formats: Sequence[str] = ("png", "svg"),
+) -> list[Path]:
+    """Write ``traj`` into the folder ``out`` (created); returns the paths written.
+
+    Figures need at least two samples; ``figures=False`` leaves them out.
+    """
+    folder = ResultsFolder(out)
+    folder.text("trajectory.csv", traj.csv())
+    folder.text("energy.csv", traj.energy_csv())
+    folder.json("summary.json", traj.summary())
+    if figures and traj.t.size >= 2:
+        figs = plots.joint_figures(traj) | plots.tool_figures(traj)
+        figs["energy"] = plots.energy_figure(traj)
+        figs["forces"] = plots.forces_figure(traj)
+        folder.figures(figs, formats=formats)
+    return folder.files

@@ -1,0 +1,234 @@
+"""Move the gripper to a chosen point: inverse kinematics, a planned motion, the forces each
+drive must create along it, and optionally the closed-loop motion under a controller.
+
+:func:`reach` computes it all and returns a :class:`ReachResult`;
+:func:`robomodel.reports.reach.run_reach` (what ``robomodel reach`` does) also writes it into
+one folder:
+
+* ``reach.json`` — ``target``, ``q_goal``, ``reached``, ``error`` (m), ``duration`` (s),
+  ``peak_force``, ``rms_force`` (N·m | N per drive), ``within_limits``, plus the IK solutions,
+  the drive report (peak velocity and power per drive, each limit checked) and, with a
+  controller, its tracking summary;
+* ``trajectory.csv`` — the planned motion with the required forces, in the columns of
+  ``robomodel simulate`` (``t, q1..qn, qd1..qdn, qdd1..qddn, Q1..Qn, x, y, z``);
+* ``closed_loop.csv`` — with a controller, the simulated motion (same columns) and
+  ``tracking.csv`` (``t, e1..en``, the error ``q_d − q``);
+* ``figures/`` — joint histories, forces, the tool path in the xy, xz, yz planes and in 3D
+  with the target marked, the reachable workspace, and the closed loop against the plan.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from robomodel.compiled.model import CompiledModel, compile_model
+from robomodel.description.robot import Robot
+from robomodel.studies import control, planning
+from robomodel.studies.inverse_kinematics import IKResult, solve_ik, workspace
+from robomodel.studies.simulation import Trajectory, simulate
+
+__all__ = ["ReachResult", "planned_trajectory", "reach", "PROFILES", "CONTROLS"]
+
+PROFILES = ("quintic", "trapezoid", "line")
+CONTROLS = ("none", "computed-torque", "pd")
+
+
+@dataclass
+class ReachResult:
+    """What :func:`reach` found.
+
+    Attributes
+    ----------
+    ik : IKResult
+    summary : dict
+        What ``reach.json`` holds (SI units).
+    target : numpy.ndarray, shape (3,)
+        The gripper point asked for, m.
+    workspace : numpy.ndarray, shape (k, 3)
+        Sampled reachable gripper points, m.
+    plan, planned, closed_loop
+        The planned joint motion, as a :class:`Trajectory` with the required forces, and the
+        simulated closed loop (``None`` where not computed).
+    files : list of Path
+        What the report writer wrote (empty until then).
+    """
+
+    ik: IKResult
+    summary: dict
+    target: np.ndarray
+    workspace: np.ndarray
+    plan: planning.JointTrajectory | None = None
+    planned: Trajectory | None = None
+    closed_loop: Trajectory | None = None
+    files: list[Path] = field(default_factory=list)
+
+
+def planned_trajectory(
+    model: CompiledModel, plan: planning.JointTrajectory, Q: np.ndarray
+) -> Trajectory:
+    """The plan as a :class:`Trajectory` (for the same CSV columns and figures as a
+    simulation): the tool point, energies and the drives' work ``∫ q̇·Q dt`` along it."""
+    energy = model.energy(plan.q, plan.qd)
+    power = np.sum(plan.qd * Q, axis=1)
+    work = np.concatenate([[0.0], np.cumsum(np.diff(plan.t) * (power[1:] + power[:-1]) / 2)])
+    return Trajectory(
+        robot=model.robot, t=plan.t, q=plan.q, qd=plan.qd, qdd=plan.qdd, Q=Q,
+        tool=model.tool(plan.q), T=energy[:, 0], P=energy[:, 1], work=work,
+        status="completed", message=f"planned ({plan.kind}), {plan.duration:.6g} s",
+        settings={"planner": plan.kind},
+    )  # fmt: skip
+
+
+def _plan_fn(model, profile, q_start, q_goal, p_start, target, v_max, a_max, samples):
+    if profile == "quintic":
+        return lambda T: planning.quintic(q_start, q_goal, T, samples=samples)
+    if profile == "trapezoid":
+        return lambda T: planning.trapezoid(
+            q_start, q_goal, v_max=v_max, a_max=a_max, duration=T, samples=samples
+        )
+
+    def ik(m, p, q0):
+        return solve_ik(m, p, q0=q0, starts=1).q
+
+    return lambda T: planning.cartesian_line(
+        model, ik, p_start, target, T, q_start=q_start, samples=samples
+    )
+
+
+def _default_limits(robot: Robot, value, name: str, fallback: float) -> np.ndarray:
+    if value is not None:
+        return np.broadcast_to(np.asarray(value, dtype=float), (robot.dof,)).copy()
+    own = [getattr(link.limits, name, None) for link in robot.links] if name else []
+    return np.array([fallback if v is None else v for v in own] or [fallback] * robot.dof)
+
+
+def reach(
+    robot: Robot,
+    target: Sequence[float],
+    *,
+    q_start: Sequence[float] | None = None,
+    duration: float | None = 2.0,
+    fastest: bool = False,
+    profile: str = "quintic",
+    controller: str = "none",
+    natural_frequency: float = 20.0,
+    mismatch: float = 0.0,
+    v_max: float | Sequence[float] | None = None,
+    a_max: float | Sequence[float] | None = None,
+    samples: int = 501,
+    log: Callable[[str], None] = lambda m: None,
+) -> ReachResult:
+    """Plan and check the motion of the gripper from ``q_start`` to ``target``.
+
+    Parameters
+    ----------
+    robot
+        A numeric robot.
+    target
+        The gripper point in ``O_0``, m, shape (3,).
+    q_start
+        The start configuration (rad | m); default zero.
+    duration, fastest
+        The motion's duration (s), or the shortest one within the robot file's force and
+        velocity limits (bisection between 0.05 s and 60 s).
+    profile : {"quintic", "trapezoid", "line"}
+        Joint-space quintic, synchronised trapezoidal velocity (``v_max``, ``a_max``; default
+        the file's velocity limits or 1, and 2), or a straight line of the gripper.
+    controller : {"none", "computed-torque", "pd"}
+        Also simulate the closed loop following the plan; the simulated robot's link masses
+        are ``1 + mismatch/100`` times the controller's model.
+    natural_frequency
+        ω of the error dynamics (rad/s); PD gains are ``ω² diag M`` and ``2ω diag M``.
+
+    Returns
+    -------
+    ReachResult
+    """
+    if profile not in PROFILES:
+        raise ValueError(f"profile must be one of {', '.join(PROFILES)}, not {profile!r}")
+    if controller not in CONTROLS:
+        raise ValueError(f"control must be one of {', '.join(CONTROLS)}, not {controller!r}")
+    model = compile_model(robot)
+    n = model.n
+    target = np.asarray(target, dtype=float).reshape(3)
+    q0 = np.zeros(n) if q_start is None else np.asarray(q_start, dtype=float).reshape(n)
+    log(f"inverse kinematics for the target {target.tolist()} m")
+    ik = solve_ik(model, target, q0=q0)
+    summary: dict[str, Any] = {
+        "robot": robot.name,
+        "target": target.tolist(),
+        "q_start": q0.tolist(),
+        "q_goal": ik.q.tolist(),
+        "reached": [float(x) for x in model.tool(ik.q)],
+        "error": ik.error,
+        "ik": {
+            "reachable": ik.reached,
+            "message": ik.message,
+            "solutions": [s.tolist() for s in ik.solutions],
+            "manipulability": ik.manipulability,
+            "singular": ik.singular,
+            "closest_point": ik.closest_point.tolist(),
+        },
+    }
+    cloud = workspace(model, samples=4000)
+    if not ik.reached:
+        summary |= {"duration": None, "peak_force": None, "rms_force": None,
+                    "within_limits": False}  # fmt: skip
+        return ReachResult(ik, summary, target, cloud)
+
+    p_start = model.tool(q0)
+    v = _default_limits(robot, v_max, "velocity", 1.0)
+    a = _default_limits(robot, a_max, "", 2.0)
+    plan_fn = _plan_fn(model, profile, q0, ik.q, p_start, target, v, a, samples)
+    if fastest:
+        log("searching the shortest duration within the drives' limits")
+        duration = planning.fastest_duration(model, plan_fn, lo=0.05, hi=60.0)
+    elif profile == "trapezoid" and duration is None:
+        duration = planning.synchronized_min_duration(q0, ik.q, v, a)
+    log(f"planning a {profile} motion of {duration:.6g} s")
+    plan = plan_fn(float(duration))
+    Q = planning.required_forces(model, plan)
+    report = planning.drive_report(model, plan, Q)
+    planned = planned_trajectory(model, plan, Q)
+    summary |= {
+        "profile": profile,
+        "duration": plan.duration,
+        "peak_force": report["peak_force"],
+        "rms_force": report["rms_force"],
+        "within_limits": report["within_limits"],
+        "drives": report,
+    }
+    closed = None
+    if controller != "none":
+        log(f"simulating the closed loop ({controller}, mass mismatch {mismatch:g} %)")
+        actual = compile_model(control.perturbed_robot(robot, 1 + mismatch / 100))
+
+        def reference(t: float):
+            return plan.at(min(max(t, 0.0), plan.duration))
+
+        if controller == "computed-torque":
+            ctl = control.ComputedTorque(model, reference, natural_frequency=natural_frequency,
+                                         saturation="robot")  # fmt: skip
+        else:
+            diag = np.diagonal(model.mass_matrix(ik.q))
+            w = natural_frequency
+            ctl = control.PDGravity(model, reference, w**2 * diag, 2 * w * diag, saturation="robot")
+        closed = simulate(actual, ctl, plan.duration, q0, t_eval=plan.t, progress=False)
+        closed.reference = np.array([reference(t)[0] for t in closed.t])
+        tracking = ctl.tracking_summary(closed)
+        summary["closed_loop"] = {
+            "controller": controller,
+            "natural_frequency": natural_frequency,
+            "mass_mismatch_percent": mismatch,
+            "status": closed.status,
+            "message": closed.message,
+            "tracking": tracking,
+            "final_tool": closed.tool[-1].tolist(),
+            "final_error": float(np.linalg.norm(closed.tool[-1] - target)),
+        }
+    return ReachResult(ik, summary, target, cloud, plan, planned, closed)

@@ -1,0 +1,64 @@
+"""The generated C: expression printing, the integrator's coefficients taken from scipy, and
+the kernels' shape."""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+import sympy as sp
+from scipy.integrate._ivp import dop853_coefficients as dop
+
+from robomodel.compiled.codegen import c_expression, kernel_source, module_source, template_digest
+from robomodel.description.robot_file import load_robot
+from robomodel.symbolic.lagrange import SymbolicModel
+
+x, y = sp.symbols("x y", real=True)
+
+
+def _value(expr: sp.Expr) -> float:
+    text = c_expression(expr)
+    assert "pow(" not in text, text
+    return eval(text, {"x": 1.7, "y": -0.3})
+
+
+def test_integer_powers_are_products():
+    for expr in (x**2, x**-3, (x + y) ** 2, x**8 * y):
+        assert np.isclose(_value(expr), float(expr.subs({x: 1.7, y: -0.3})), rtol=1e-15)
+    assert "sqrt" in c_expression(sp.sqrt(x))
+    assert c_expression(sp.cos(x), {x: "q[0]"}) == "cos(q[0])"
+
+
+def test_rationals_keep_full_precision():
+    value = eval(c_expression(sp.Rational(1, 3)).replace("L", ""))  # "1.0/3.0"
+    assert value == 1 / 3
+
+
+def _array(source: str, name: str) -> np.ndarray:
+    m = re.search(rf"static const double {name}\[[^=]*= \{{(.*?)\}};", source, re.S)
+    assert m, name
+    return np.array([float(v) for v in re.findall(r"[-+0-9.e]+", m.group(1))])
+
+
+def test_dop853_coefficients_are_scipys_exactly():
+    source = module_source(SymbolicModel(load_robot("mp5")), "_robomodel_probe")
+    for name, ref in (("DOP_A", dop.A), ("DOP_B", dop.B), ("DOP_C", dop.C), ("DOP_E3", dop.E3),
+                      ("DOP_E5", dop.E5), ("DOP_D", dop.D)):  # fmt: skip
+        assert np.array_equal(_array(source, name), np.asarray(ref, dtype=float).ravel()), name
+    for marker in ("@NDOF@", "@KERNELS@", "@COEFFICIENTS@", "@MODULE@"):
+        assert marker not in source
+    assert "PyInit__robomodel_probe" in source
+
+
+def test_kernels_of_mp5_are_small_and_read_only_the_joint_arrays():
+    code = kernel_source(SymbolicModel(load_robot("mp5")))
+    for name in ("k_mass", "k_coriolis", "k_gravity", "k_bias", "k_tool", "k_jacobian",
+                 "k_frames", "k_potential"):  # fmt: skip
+        assert f"void {name}(" in code
+    assert "pow(" not in code
+    assert not re.search(r"\bq[1-9]\b|\bqd[1-9]\b", code)  # symbols became q[i], qd[i]
+    assert code.count(";") < 400  # the canonical form folds mp5 to a few hundred statements
+
+
+def test_template_digest_is_stable():
+    assert template_digest() == template_digest() and len(template_digest()) == 16

@@ -1,0 +1,198 @@
+"""The compiled C model against Pinocchio, against the lambdify model, against itself (batch vs
+single, cached vs fresh), and its error paths."""
+
+from __future__ import annotations
+
+import warnings
+from functools import cache
+
+import numpy as np
+import pytest
+from robots import random_robot, random_robot_data
+
+from robomodel.compiled import kernel_cache as build
+from robomodel.compiled import model as compiled
+from robomodel.compiled.model import choose_simplify, compile_model, robot_fingerprint
+from robomodel.description.robot_file import load_robot, parse_robot
+
+pin = pytest.importorskip("pinocchio")
+from pinocchio_builder import pinocchio_model  # noqa: E402
+
+# Robots whose derivation is cheap (see test_pinocchio_oracle), spread over 2..7 links.
+ROBOTS = ["mp5", (5, 2), (6, 5), (0, 7)]
+RTOL = 1e-9
+
+
+def _robot(key):
+    return load_robot("mp5") if key == "mp5" else random_robot(*key)
+
+
+@cache
+def _model(key):
+    return compile_model(_robot(key))
+
+
+@cache
+def _peer(key):
+    model, frame = pinocchio_model(_robot(key))
+    return model, model.createData(), frame
+
+
+def _states(n: int, count: int, seed: int = 0):
+    rng = np.random.default_rng(seed)
+    return (rng.uniform(-2, 2, size=(count, n)) for _ in range(3))
+
+
+def _close(actual, expected, what):
+    scale = max(1.0, float(np.max(np.abs(expected))))
+    err = float(np.max(np.abs(np.asarray(actual) - expected)))
+    assert err <= RTOL * scale, f"{what}: error {err:.3g} (scale {scale:.3g})"
+
+
+@pytest.mark.parametrize("key", ROBOTS, ids=str)
+def test_compiled_dynamics_match_pinocchio(key):
+    m = _model(key)
+    assert m.backend == "c"
+    pm, pd, _ = _peer(key)
+    qs, vs, ts = _states(m.n, 5, seed=1)
+    for q, v, t in zip(qs, vs, ts, strict=True):
+        _close(m.mass_matrix(q), pin.crba(pm, pd, q), f"{key} M")
+        pd.M[:] = 0
+        _close(m.bias(q, v), pin.nonLinearEffects(pm, pd, q, v), f"{key} h")
+        _close(m.gravity(q), pin.computeGeneralizedGravity(pm, pd, q), f"{key} g")
+        _close(m.forward_dynamics(q, v, t), pin.aba(pm, pd, q, v, t), f"{key} aba")
+        _close(m.inverse_dynamics(q, v, t), pin.rnea(pm, pd, q, v, t), f"{key} rnea")
+        _close(m.coriolis_matrix(q, v) @ v + m.gravity(q), m.bias(q, v), f"{key} C qd + g")
+
+
+@pytest.mark.parametrize("key", ROBOTS, ids=str)
+def test_compiled_kinematics_match_pinocchio(key):
+    m = _model(key)
+    pm, pd, frame = _peer(key)
+    for q in _states(m.n, 3, seed=2):
+        q = q[0]
+        pin.forwardKinematics(pm, pd, q)
+        pin.updateFramePlacements(pm, pd)
+        _close(m.tool(q), pd.oMf[frame].translation, f"{key} tool")
+        jac = pin.computeFrameJacobian(pm, pd, q, frame, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        _close(m.jacobian(q), jac, f"{key} Jacobian")
+        last = m.frames(q)[-1]
+        _close(last[:3, :3], pd.oMf[frame].rotation, f"{key} last frame")
+
+
+@pytest.mark.parametrize("key", ROBOTS, ids=str)
+def test_batch_matches_single_state(key):
+    m = _model(key)
+    qs, vs, ts = _states(m.n, 50, seed=3)
+    checks = {
+        "forward_dynamics": (m.forward_dynamics, (qs, vs, ts)),
+        "inverse_dynamics": (m.inverse_dynamics, (qs, vs, ts)),
+        "mass_matrix": (m.mass_matrix, (qs,)),
+        "bias": (m.bias, (qs, vs)),
+        "tool": (m.tool, (qs,)),
+        "jacobian": (m.jacobian, (qs,)),
+        "energy": (m.energy, (qs, vs)),
+    }
+    for name, (fn, args) in checks.items():
+        batch = fn(*args)
+        assert batch.shape[0] == 50, name
+        for i in range(50):
+            one = fn(*(a[i] for a in args))
+            scale = max(1.0, float(np.max(np.abs(one))))
+            assert np.max(np.abs(batch[i] - one)) <= 1e-12 * scale, f"{name} state {i}"
+
+
+def test_python_fallback_agrees_with_c():
+    m = _model((5, 2))
+    py = compile_model(_robot((5, 2)), backend="python")
+    assert py.backend == "python"
+    qs, vs, ts = _states(m.n, 4, seed=4)
+    _close(py.forward_dynamics(qs, vs, ts), m.forward_dynamics(qs, vs, ts), "fallback aba")
+    _close(py.inverse_dynamics(qs[0], vs[0], ts[0]), m.inverse_dynamics(qs[0], vs[0], ts[0]), "id")
+    _close(py.energy(qs, vs), m.energy(qs, vs), "fallback energy")
+
+
+def test_no_compiler_falls_back_and_says_so_once(monkeypatch, tmp_path):
+    monkeypatch.setenv(build.CACHE_ENV, str(tmp_path))
+    monkeypatch.setattr(build, "compiler", lambda: None)
+    monkeypatch.setattr(compiled, "_warned", False)
+    robot = _robot((5, 2))
+    with pytest.warns(RuntimeWarning, match="no C compiler"):
+        first = compile_model(robot, cache=False)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        second = compile_model(robot, cache=False)
+    assert first.backend == second.backend == "python"
+    q = np.array([0.3, -0.2])
+    _close(first.mass_matrix(q), _model((5, 2)).mass_matrix(q), "fallback M")
+    with pytest.raises(build.BuildError, match="no C compiler"):
+        compile_model(robot, cache=False, backend="c")
+
+
+def test_cached_and_fresh_kernels_agree_exactly(monkeypatch, tmp_path):
+    monkeypatch.setenv(build.CACHE_ENV, str(tmp_path))
+    robot = _robot((5, 2))
+    fresh = compile_model(robot)
+    assert not fresh.info.from_cache
+    files = sorted(p.name for p in tmp_path.iterdir())
+    assert any(f.endswith(".so") for f in files) and any(f.endswith(".json") for f in files)
+    assert not any(f.startswith(".") for f in files), f"temporary files left: {files}"
+    cached = compile_model(robot)
+    assert cached.info.from_cache and cached.info.module == fresh.info.module
+    qs, vs, ts = _states(2, 20, seed=5)
+    assert np.array_equal(cached.forward_dynamics(qs, vs, ts), fresh.forward_dynamics(qs, vs, ts))
+    assert np.array_equal(cached.jacobian(qs), fresh.jacobian(qs))
+
+
+def test_cache_key_follows_the_robot_content():
+    data = random_robot_data(5, 2)
+    a = parse_robot(data, source="a.toml")
+    data["links"][1]["mass"] = float(data["links"][1]["mass"]) + 0.5
+    b = parse_robot(data, source="b.toml")
+    assert robot_fingerprint(a) != robot_fingerprint(b)
+    assert robot_fingerprint(a) == robot_fingerprint(parse_robot(random_robot_data(5, 2)))
+
+
+def test_simplify_choice():
+    assert choose_simplify(load_robot("mp5")) == "fourier"
+    assert choose_simplify(random_robot(0, 7)) == "none"
+
+
+@pytest.mark.parametrize(
+    ("call", "message"),
+    [
+        (lambda m: m.forward_dynamics(np.zeros(4), np.zeros(5), np.zeros(5)), "5 entries"),
+        (
+            lambda m: m.forward_dynamics(np.zeros((3, 5)), np.zeros((2, 5)), np.zeros((3, 5))),
+            "same",
+        ),
+        (lambda m: m.mass_matrix(np.zeros((2, 2, 5))), "3 dimensions"),
+        (lambda m: m.mass_matrix(["a"] * 5), "real numbers"),
+        (lambda m: m.mass_matrix(np.zeros(6)), "got 6"),
+    ],
+)
+def test_bad_arrays_give_clear_errors(call, message):
+    with pytest.raises(ValueError, match=message):
+        call(_model("mp5"))
+
+
+def test_lists_are_accepted():
+    m = _model("mp5")
+    assert np.allclose(m.gravity([0, 0, 0, 0, 0]), m.gravity(np.zeros(5)))
+
+
+def test_singular_mass_matrix_is_reported(monkeypatch, tmp_path):
+    monkeypatch.setenv(build.CACHE_ENV, str(tmp_path))
+    data = random_robot_data(5, 2)
+    data["links"][1]["mass"] = 0.0
+    data["links"][1]["inertia"] = [0.0] * 6
+    m = compile_model(parse_robot(data))
+    with pytest.raises(ValueError, match="not positive definite at this state"):
+        m.forward_dynamics(np.zeros(2), np.zeros(2), np.ones(2))
+    with pytest.raises(ValueError, match="at state 0"):
+        m.forward_dynamics(np.zeros((3, 2)), np.zeros((3, 2)), np.ones((3, 2)))
+
+
+def test_symbolic_parameters_are_refused():
+    with pytest.raises(ValueError, match="a2"):
+        compile_model(load_robot("mp5", symbolic=["a2"]))

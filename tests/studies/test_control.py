@@ -1,0 +1,282 @@
+"""Closed-loop control: computed torque and PD + gravity in `simulate`, on the exact model and
+under a model mismatch; saturation; references; the perturbed robot."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from functools import cache
+
+import numpy as np
+import pytest
+import sympy as sp
+from robots import random_robot
+
+from robomodel.compiled.model import compile_model
+from robomodel.description.robot import Limits
+from robomodel.description.robot_file import load_robot
+from robomodel.studies.control import (
+    ComputedTorque,
+    PDGravity,
+    constant_reference,
+    from_samples,
+    perturbed_robot,
+    saturation_limits,
+    tracking_error,
+    tracking_summary,
+)
+from robomodel.studies.simulation import simulate
+
+# A smooth reference on mp5: small sinusoids about a working configuration (rad, m).
+CENTRE = np.array([0.3, -0.4, 0.1, 0.5, 0.02])
+AMPLITUDE = np.array([0.2, 0.15, 0.05, 0.3, 0.01])
+OMEGA = np.array([1.0, 1.5, 2.0, 2.5, 3.0])  # rad/s
+
+
+def sinusoid(t: float):
+    s, c = np.sin(OMEGA * t), np.cos(OMEGA * t)
+    return CENTRE + AMPLITUDE * s, AMPLITUDE * OMEGA * c, -AMPLITUDE * OMEGA**2 * s
+
+
+@cache
+def _robot():
+    return load_robot("mp5")
+
+
+@cache
+def _mp5():
+    return compile_model(_robot())
+
+
+@cache
+def _heavier():
+    return compile_model(perturbed_robot(_robot(), 1.1))
+
+
+@cache
+def _random(seed: int, n: int):
+    return compile_model(random_robot(seed, n))
+
+
+def _start(reference):
+    q0, qd0, _ = reference(0.0)
+    return q0, qd0
+
+
+def test_computed_torque_on_the_exact_model_tracks_to_1e_6():
+    ctl = ComputedTorque(_mp5(), sinusoid, natural_frequency=20.0)
+    traj = simulate(_mp5(), ctl, 3.0, *_start(sinusoid), samples=301)
+    assert traj.completed
+    e = ctl.tracking_error(traj)
+    assert e.shape == traj.q.shape
+    assert np.max(np.abs(e)) < 1e-6
+
+
+def test_computed_torque_tracks_under_a_10_percent_mass_mismatch():
+    ctl = ComputedTorque(_mp5(), sinusoid, natural_frequency=20.0)  # nominal model
+    exact = simulate(_mp5(), ctl, 3.0, *_start(sinusoid), samples=301)
+    off = simulate(_heavier(), ctl, 3.0, *_start(sinusoid), samples=301)  # robot 10 % heavier
+    assert off.completed
+    e_exact = np.max(np.abs(ctl.tracking_error(exact)))
+    summary = ctl.tracking_summary(off)
+    e_off = summary["max_overall"]
+    # The robot is 1.1 × the model, so ë + 2ωė + ω²e = (0.1/1.1)(M⁻¹h + v)-ish: the lift's
+    # weight alone (g/ω² · 0.1/1.1 ≈ 2.2 mm) dominates; bounded well below 1e-2.
+    assert 1e-4 < e_off < 1e-2
+    assert e_off > 100 * e_exact
+    assert summary["joints"] == ["q1", "q2", "q3", "q4", "q5"]
+    assert summary["units"][2] == "m"
+    assert all(r <= m + 1e-15 for r, m in zip(summary["rms"], summary["max"], strict=True))
+    # twice the natural frequency, a quarter of the error: it scales as 1/ω²
+    stiff = ComputedTorque(_mp5(), sinusoid, natural_frequency=40.0)
+    stiff_traj = simulate(_heavier(), stiff, 3.0, *_start(sinusoid), samples=301)
+    e_stiff = np.max(np.abs(stiff.tracking_error(stiff_traj)))
+    assert 0.15 < e_stiff / e_off < 0.35
+
+
+def test_computed_torque_with_fixed_step_sampled_control_tracks():
+    ctl = ComputedTorque(_mp5(), sinusoid, natural_frequency=20.0)
+    traj = simulate(_mp5(), ctl, 2.0, *_start(sinusoid), dt=0.001, every=10)
+    assert traj.completed
+    assert traj.settings["dt"] == 0.001
+    # zero-order hold at 1 kHz: errors of a few µrad (about 6e-6 on q4), far below the motion
+    assert np.max(np.abs(ctl.tracking_error(traj))) < 2e-5
+
+
+def test_pd_with_gravity_compensation_holds_a_set_point():
+    model = _mp5()
+    goal = np.array([0.4, -0.3, 0.15, 0.6, 0.03])
+    m_diag = np.diag(model.mass_matrix(goal))
+    w = 10.0
+    ctl = PDGravity(model, goal, kp=w**2 * m_diag, kd=2 * w * m_diag)
+    traj = simulate(model, ctl, 6.0, samples=601)
+    assert traj.completed
+    e = ctl.tracking_error(traj)
+    assert np.max(np.abs(e[0])) > 0.1  # it did move
+    assert np.max(np.abs(e[traj.t >= 5.0])) < 1e-6  # and settled with no steady-state error
+    # without gravity compensation the same gains leave the lift sagging by m g / kp
+    sag = simulate(model, lambda t, q, qd: ctl.force(t, q, qd) - model.gravity(q), 6.0,
+                   samples=61)  # fmt: skip
+    assert abs(tracking_error(sag, goal)[-1, 2]) > 1e-3
+
+
+def test_pd_gravity_on_a_random_robot_settles():
+    model = _random(3, 3)
+    goal = np.array([0.3, -0.2, 0.1])
+    ctl = PDGravity(model, constant_reference(goal), kp=200.0, kd=40.0)
+    traj = simulate(model, ctl, 8.0, samples=81)
+    assert traj.completed
+    assert np.max(np.abs(ctl.tracking_error(traj)[-1])) < 1e-6
+
+
+def test_saturation_clips_the_command():
+    model = _mp5()
+    limit = np.array([20.0, 20.0, 900.0, 10.0, 1.0])
+    goal = np.array([1.0, -1.0, 0.2, 1.0, 0.05])  # a far goal: the raw command is large
+    ctl = ComputedTorque(model, goal, natural_frequency=10.0, saturation=limit)
+    traj = simulate(model, ctl, 1.0, samples=201)
+    assert traj.completed
+    assert np.all(np.abs(traj.Q) <= limit)
+    assert np.any(np.isclose(np.abs(traj.Q[:, 0]), limit[0]))  # it did saturate
+    free = ComputedTorque(model, goal, natural_frequency=10.0)
+    assert np.abs(free.force(0.0, np.zeros(5), np.zeros(5)))[0] > limit[0]
+
+
+def test_saturation_from_the_robot_file_keeps_the_run_inside_its_force_limits():
+    robot = _robot()
+    forces = [30.0, 30.0, 1000.0, 15.0, 2.0]
+    limited = replace(
+        robot,
+        links=tuple(
+            replace(link, limits=Limits(force=f))
+            for link, f in zip(robot.links, forces, strict=True)
+        ),
+    )
+    model = compile_model(limited)
+    assert np.array_equal(saturation_limits(limited, "robot"), forces)
+    goal = np.array([1.0, -1.0, 0.2, 1.0, 0.05])
+    raw = simulate(model, ComputedTorque(model, goal, natural_frequency=10.0), 1.0)
+    assert raw.status == "force limit"  # unsaturated, the drives would be overloaded
+    ctl = PDGravity(model, goal, kp=[100, 100, 5000, 50, 10], kd=[20, 20, 1000, 10, 2],
+                    saturation="robot")  # fmt: skip
+    traj = simulate(model, ctl, 1.0, samples=101)
+    assert traj.completed
+    assert np.all(np.abs(traj.Q) <= forces)
+    assert saturation_limits(robot, "robot") is not None  # no limits: all inf
+    assert np.all(np.isinf(saturation_limits(robot, "robot")))
+
+
+def test_perturbed_robot_scales_the_total_mass_exactly():
+    robot = _robot()
+    nominal = sum(link.mass for link in robot.resolved().links)
+    heavy = perturbed_robot(robot, 1.1).resolved()
+    assert sum(link.mass for link in heavy.links) == sp.Rational(11, 10) * nominal
+    for a, b in zip(robot.resolved().links, heavy.links, strict=True):
+        assert b.com == a.com
+        assert all(
+            bi == sp.Rational(11, 10) * ai for ai, bi in zip(a.inertia, b.inertia, strict=True)
+        )
+    # per link factors; the model (M, g) of a uniformly scaled robot is the scaled model
+    per = perturbed_robot(robot, [1, 2, 1, 1, sp.Rational(1, 2)]).resolved()
+    assert [link.mass for link in per.links] == [200, 120, 30, 20, 10]
+    q, qd = np.array([0.1, 0.2, 0.3, 0.4, 0.5]), np.array([0.5, -0.2, 0.1, 0.3, 0.0])
+    assert np.allclose(_heavier().mass_matrix(q), 1.1 * _mp5().mass_matrix(q), rtol=1e-13)
+    assert np.allclose(_heavier().bias(q, qd), 1.1 * _mp5().bias(q, qd), rtol=1e-13)
+    with pytest.raises(ValueError, match="positive"):
+        perturbed_robot(robot, 0.0)
+    with pytest.raises(ValueError, match="one factor or 5"):
+        perturbed_robot(robot, [1.0, 1.0])
+    with pytest.raises(ValueError, match="negative"):
+        perturbed_robot(robot, payload=-1.0)
+
+
+def test_payload_follows_the_parallel_axis_theorem():
+    robot = random_robot(3, 3).resolved()
+    last = robot.links[-1]
+    m, c, inertia = last.mass, sp.Matrix(last.com), last.inertia_matrix
+    mp = sp.Rational(5, 2)
+    loaded = perturbed_robot(robot, payload=2.5).links[-1]
+    assert loaded.mass == m + mp
+    c_new = sp.Matrix(loaded.com)
+    assert c_new == m * c / (m + mp)  # the payload sits at the frame origin
+
+    # Inertia about the frame origin is additive: I_O = I_c + m(|c|²E − ccᵀ) (+ 0 for the
+    # point mass at O), and the loaded link's I_O must equal the nominal one.
+    def about_origin(mass, com, tensor):
+        return tensor + mass * ((com.T * com)[0, 0] * sp.eye(3) - com * com.T)
+
+    assert sp.simplify(about_origin(m + mp, c_new, loaded.inertia_matrix)
+                       - about_origin(m, c, inertia)) == sp.zeros(3, 3)  # fmt: skip
+    assert robot.links[:-1] == perturbed_robot(robot, payload=2.5).links[:-1]
+    # elsewhere: a payload at p adds mp(|p|²E − ppᵀ) about the origin
+    p = sp.Matrix([sp.Rational(1, 10), 0, sp.Rational(-1, 5)])
+    off = perturbed_robot(robot, payload=2.5, payload_at=[0.1, 0, -0.2]).links[-1]
+    assert sp.Matrix(off.com) == (m * c + mp * p) / (m + mp)
+    diff = about_origin(m + mp, sp.Matrix(off.com), off.inertia_matrix) - about_origin(
+        m, c, inertia
+    )
+    assert sp.simplify(diff - mp * ((p.T * p)[0, 0] * sp.eye(3) - p * p.T)) == sp.zeros(3, 3)
+    # and the mp5 gripper with 2 kg: the lift's gravity load grows by 2 kg · 9.81 m/s²
+    loaded_mp5 = compile_model(perturbed_robot(_robot(), payload=2.0))
+    q = np.array([0.1, 0.2, 0.3, 0.4, 0.5])
+    assert np.isclose(loaded_mp5.gravity(q)[2] - _mp5().gravity(q)[2], 2.0 * 9.81, rtol=1e-12)
+
+
+def test_from_samples_reproduces_a_quintic_and_clamps_at_the_ends():
+    rng = np.random.default_rng(1)
+    coef = rng.normal(size=(6, 2))  # a quintic per joint
+
+    def exact(t):
+        powers = np.array([t**k for k in range(6)])
+        d1 = np.array([k * t ** (k - 1) if k else 0.0 for k in range(6)])
+        d2 = np.array([k * (k - 1) * t ** (k - 2) if k > 1 else 0.0 for k in range(6)])
+        return powers @ coef, d1 @ coef, d2 @ coef
+
+    t = np.array([0.0, 0.3, 0.5, 1.1, 1.5])
+    samples = [np.array([exact(s)[i] for s in t]) for i in range(3)]
+    ref = from_samples(t, *samples)
+    for s in np.linspace(0, 1.5, 37):
+        for got, want in zip(ref(s), exact(s), strict=True):
+            assert np.allclose(got, want, rtol=1e-10, atol=1e-10)
+    # clamped outside the samples: the end positions, held at rest
+    for when, at in ((7.0, 1.5), (-1.0, 0.0)):
+        q_d, qd_d, qdd_d = ref(when)
+        assert np.allclose(q_d, exact(at)[0], rtol=1e-12)
+        assert not np.any(qd_d) and not np.any(qdd_d)
+    # velocities and accelerations from a spline when not given
+    fine = np.linspace(0, 2, 201)
+    spline = from_samples(fine, np.sin(fine)[:, None])
+    assert np.allclose(spline(1.234)[1], np.cos(1.234), atol=1e-5)
+    with pytest.raises(ValueError, match="increasing"):
+        from_samples([0.0, 0.0], [[0.0], [1.0]])
+
+
+def test_computed_torque_follows_a_sampled_reference_then_holds_its_end():
+    t = np.linspace(0.0, 2.0, 401)
+    samples = [np.array([sinusoid(s)[i] for s in t]) for i in range(3)]
+    ref = from_samples(t, *samples)
+    ctl = ComputedTorque(_mp5(), ref, natural_frequency=[20, 20, 30, 20, 20], damping=1.0)
+    traj = simulate(_mp5(), ctl, 3.5, *_start(sinusoid), samples=351)
+    assert traj.completed
+    during = traj.t <= 2.0
+    assert np.max(np.abs(ctl.tracking_error(traj)[during])) < 1e-6
+    # against the analytic reference over the motion: the interpolation is that good
+    assert np.max(np.abs(tracking_error(traj, sinusoid)[during])) < 1e-6
+    # after the last sample the end point is held at rest, and reached
+    assert np.max(np.abs(traj.q[-1] - samples[0][-1])) < 1e-6
+    assert np.max(np.abs(traj.qd[-1])) < 1e-5
+    summary = tracking_summary(traj, ref)
+    assert len(summary["max"]) == 5 and summary["max_overall"] > 1e-3  # the stop at t = 2 s
+
+
+def test_bad_gains_and_references_are_reported():
+    with pytest.raises(ValueError, match="kp"):
+        PDGravity(_mp5(), np.zeros(5), kp=[1, 2], kd=1.0)
+    with pytest.raises(ValueError, match="negative"):
+        ComputedTorque(_mp5(), np.zeros(5), natural_frequency=-1.0)
+    with pytest.raises(ValueError, match="saturation"):
+        PDGravity(_mp5(), np.zeros(5), kp=1, kd=1, saturation="motor")
+    ctl = PDGravity(_mp5(), lambda t: (np.zeros(3), np.zeros(3), np.zeros(3)), kp=1, kd=1)
+    with pytest.raises(ValueError, match="expected 5"):
+        ctl.force(0.0, np.zeros(5), np.zeros(5))
+    traj = simulate(_mp5(), ctl, 0.1, samples=3)
+    assert traj.status == "force error"

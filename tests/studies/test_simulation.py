@@ -1,0 +1,266 @@
+"""Simulation: against an independent integration (scipy with Pinocchio's ABA), the paper's
+closed forms, energy conservation and balance, the fixed-step integrator, force forms,
+guardrails and input errors."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from functools import cache
+
+import numpy as np
+import pytest
+import sympy as sp
+from robots import random_robot, random_robot_data
+from scipy.integrate import solve_ivp
+
+from robomodel.compiled.model import compile_model
+from robomodel.description.robot_file import load_robot, parse_robot
+from robomodel.studies.simulation import SimulationError, Trajectory, forces_from, simulate
+
+pin = pytest.importorskip("pinocchio")
+from pinocchio_builder import pinocchio_model  # noqa: E402
+
+PAPER_FORCES = [6000, 1000, 700, 900, 0.01]
+
+
+@cache
+def _mp5():
+    return compile_model(load_robot("mp5"))
+
+
+@cache
+def _random(seed, n):
+    return compile_model(random_robot(seed, n))
+
+
+def _reference(model, forces, t_end, t_eval, q0, qd0):
+    """scipy's DOP853 with Pinocchio's ABA as the right-hand side: nothing of ours."""
+    pm, _ = pinocchio_model(model.robot)
+    pd = pm.createData()
+    n = model.n
+    tau = np.asarray(forces, dtype=float)
+
+    def rhs(t, y):
+        return np.concatenate([y[n:], pin.aba(pm, pd, y[:n], y[n:], tau)])
+
+    y0 = np.concatenate([q0, qd0])
+    sol = solve_ivp(rhs, (0, t_end), y0, method="DOP853", rtol=1e-12, atol=1e-12, t_eval=t_eval)
+    assert sol.success
+    return sol.y.T
+
+
+@pytest.mark.parametrize(
+    ("which", "forces", "t_end"),
+    [("mp5", [10, 5, 700, 2, 0.01], 2.0), ((6, 5), [0.5, -0.3, 0.2, 0.1, 0.0], 1.0),
+     ((0, 7), [0.2] * 7, 1.0), ((5, 2), [1.0, -2.0], 2.0)],
+    ids=str,
+)  # fmt: skip
+def test_trajectory_matches_scipy_with_pinocchio(which, forces, t_end):
+    model = _mp5() if which == "mp5" else _random(*which)
+    rng = np.random.default_rng(7)
+    q0, qd0 = rng.uniform(-0.5, 0.5, size=(2, model.n))
+    traj = simulate(model, forces, t_end, q0, qd0, samples=21, rtol=1e-12, atol=1e-12)
+    assert traj.completed, traj.message
+    ref = _reference(model, forces, t_end, traj.t, q0, qd0)
+    ours = np.hstack([traj.q, traj.qd])
+    scale = max(1.0, float(np.max(np.abs(ref))))
+    assert np.max(np.abs(ours - ref)) <= 1e-8 * scale
+
+
+def test_paper_closed_forms_hold_in_simulation():
+    traj = simulate(_mp5(), PAPER_FORCES, 1.0, samples=51)
+    t = traj.t
+    assert np.max(np.abs(traj.q[:, 2] - 0.095 * t**2)) < 1e-9  # q3 = (Q3 - m g)/(2 m) t²
+    assert np.max(np.abs(traj.q[:, 4] - 0.05 * t**2)) < 1e-9  # q5 = Q5/(2 J5) t²
+    # First integral found by the reductions: 0.45 (q1 + q2) = 50 t² (from equations 2 - 4).
+    assert np.max(np.abs(0.45 * (traj.q[:, 0] + traj.q[:, 1]) - 50 * t**2)) < 1e-6
+
+
+def test_energy_is_conserved_without_forces_or_gravity():
+    robot = replace(random_robot(6, 5), gravity=(0, 0, 0))
+    model = compile_model(robot)
+    rng = np.random.default_rng(3)
+    traj = simulate(model, [0] * 5, 10.0, rng.uniform(-1, 1, 5), rng.uniform(-1, 1, 5))
+    assert traj.completed
+    e = traj.energy
+    assert np.max(np.abs(e - e[0])) <= 1e-9 * abs(e[0])
+    assert np.max(np.abs(traj.work)) == 0.0
+
+
+def test_energy_balance_holds_under_forces():
+    traj = simulate(_random(0, 7), ["0.3*sin(t)", 0.1, 0, "-0.2*qd4", 0, 0.05, 0], 3.0)
+    assert traj.completed
+    assert traj.relative_energy_residual < 1e-8
+    rough = simulate(_random(0, 7), ["0.3*sin(t)", 0.1, 0, "-0.2*qd4", 0, 0.05, 0], 3.0, rtol=1e-5)
+    assert traj.relative_energy_residual < rough.relative_energy_residual
+
+
+def test_compiled_integrator_matches_scipy_dop853_stepping():
+    model = _mp5()
+    a = simulate(model, PAPER_FORCES, 1.0, samples=11)
+    b = simulate(model, PAPER_FORCES, 1.0, samples=11, engine="python")
+    assert a.stats["rhs_evaluations"] == b.stats["rhs_evaluations"]  # the same algorithm
+    assert np.max(np.abs(a.q - b.q)) <= 1e-9 * np.max(np.abs(b.q))
+
+
+def test_force_forms_agree():
+    model = _mp5()
+    exprs = simulate(model, ["6000*sin(t)", 1000, 700, "-10*qd4", 0.01], 1.0, samples=11)
+
+    def fn(t, q, qd):
+        return np.array([6000 * np.sin(t), 1000, 700, -10 * qd[3], 0.01])
+
+    class Damper:
+        def force(self, t, q, qd):
+            return fn(t, q, qd)
+
+    call = simulate(model, fn, 1.0, samples=11)
+    ctrl = simulate(model, Damper(), 1.0, samples=11)
+    py = simulate(model, ["6000*sin(t)", 1000, 700, "-10*qd4", 0.01], 1.0, samples=11,
+                  engine="python")  # fmt: skip
+    for other in (call, ctrl, py):
+        assert np.max(np.abs(other.q - exprs.q)) <= 1e-9 * np.max(np.abs(exprs.q))
+    assert np.allclose(exprs.Q[:, 0], 6000 * np.sin(exprs.t), rtol=0, atol=1e-9)
+
+
+def test_fixed_step_rk4_is_fourth_order():
+    model = _mp5()
+    ref = simulate(model, [10, 5, 700, 2, 0.01], 1.0, samples=2, rtol=1e-13, atol=1e-13)
+    errors = []
+    for dt in (0.02, 0.01):
+        fixed = simulate(model, [10, 5, 700, 2, 0.01], 1.0, dt=dt)
+        assert fixed.t.size == round(1.0 / dt) + 1
+        errors.append(np.max(np.abs(fixed.q[-1] - ref.q[-1])))
+    assert 12 < errors[0] / errors[1] < 20  # 2⁴ = 16
+
+
+def test_fixed_step_holds_the_controller_output_over_each_step():
+    calls = []
+
+    def sampled(t, q, qd):
+        calls.append(t)
+        return np.array([np.floor(t * 10) / 10, 0, 0, 0, 0])
+
+    traj = simulate(_mp5(), sampled, 0.5, dt=0.1)
+    assert np.allclose(calls, np.arange(6) * 0.1)  # once per step: a 10 Hz controller
+    assert np.allclose(traj.Q[:, 0], np.floor(traj.t * 10 + 1e-9) / 10)
+
+
+def _limited(limits: dict, link: int = 0):
+    data = random_robot_data(5, 2)
+    data["gravity"] = [0.0, 0.0, 0.0]
+    data["links"][link]["limits"] = limits
+    return compile_model(parse_robot(data, source="limited.toml"))
+
+
+@pytest.mark.parametrize("engine", ["c", "python"])
+def test_velocity_limit_stops_the_run_and_keeps_the_history(engine):
+    model = _limited({"velocity": 0.5})
+    traj = simulate(model, [5.0, 0.0], 5.0, engine=engine)
+    assert traj.status == "velocity limit"
+    assert "q1" in traj.message and "0.5 rad/s" in traj.message
+    assert traj.t[-1] < 5.0 and traj.t.size > 2
+    assert np.all(np.abs(traj.qd[:-1, 0]) <= 0.5)
+    assert 0.5 < abs(traj.qd[-1, 0]) < 0.5 * (1 + 1e-9)  # located at the limit
+    assert simulate(model, [5.0, 0.0], 5.0, limits=False).completed
+
+
+def test_position_limits_stop_the_run():
+    upper = simulate(_limited({"lower": -0.1, "upper": 0.2}), [5.0, 0.0], 5.0)
+    assert upper.status == "upper limit" and "upper limit 0.2 rad" in upper.message
+    lower = simulate(_limited({"lower": -0.1, "upper": 0.2}), [-5.0, 0.0], 5.0)
+    assert lower.status == "lower limit"
+
+
+def test_force_limit_stops_at_the_start():
+    traj = simulate(_limited({"force": 2.0}), [5.0, 0.0], 1.0)
+    assert traj.status == "force limit" and traj.t.size == 1
+    assert "5 N*m" in traj.message.replace("·", "*") or "5 N" in traj.message
+
+
+@pytest.mark.parametrize("engine", ["c", "python"])
+def test_a_failing_force_function_is_reported(engine):
+    def bad(t, q, qd):
+        if t > 0.3:
+            raise RuntimeError("sensor lost")
+        return np.zeros(5)
+
+    traj = simulate(_mp5(), bad, 1.0, engine=engine)
+    assert traj.status == "force error"
+    assert "sensor lost" in traj.message
+    assert 0.3 - 1e-6 < traj.stats["t_stop"] <= 0.3 + 1e-9  # closed in on the failure
+    assert traj.t[-1] <= 0.3
+
+
+@pytest.mark.parametrize("engine", ["c", "python"])
+def test_a_non_finite_force_is_reported(engine):
+    traj = simulate(_mp5(), lambda t, q, qd: np.full(5, np.nan if t > 0.5 else 0.0), 1.0,
+                    engine=engine)  # fmt: skip
+    assert traj.status == "force error" and "nan" in traj.message.lower()
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"forces": [1, 2, 3]}, "expected 5 values"),
+        ({"forces": ["6000*sin(t", 0, 0, 0, 0]}, "Q1"),
+        ({"forces": ["qq1", 0, 0, 0, 0]}, "did you mean"),
+        ({"q0": [0, 0]}, "q0: expected 5 values"),
+        ({"t_span": -1.0}, "end time"),
+        ({"rtol": 0.0}, "rtol"),
+        ({"dt": -0.1}, "dt"),
+        ({"t_eval": [0.5, 0.2]}, "t_eval"),
+    ],
+)
+def test_bad_input_gives_a_clear_error(kwargs, message):
+    args = {"forces": PAPER_FORCES, "t_span": 1.0} | kwargs
+    with pytest.raises(SimulationError, match=message):
+        simulate(_mp5(), args.pop("forces"), args.pop("t_span"), **args)
+
+
+def test_forces_from_reads_constants_and_expressions():
+    robot = load_robot("mp5")
+    assert forces_from("1,2,3,4,5", robot).kind == "constant"
+    spec = forces_from([1, "2*t", 3, "qd1", 5], robot)
+    assert spec.kind == "expression"
+    assert spec.value[1] == 2 * sp.Symbol("t", real=True)
+
+
+def test_trajectory_csv_columns_and_summary():
+    traj = simulate(_mp5(), PAPER_FORCES, 0.5, samples=6)
+    assert isinstance(traj, Trajectory)
+    lines = traj.csv().splitlines()
+    header = "t,q1,q2,q3,q4,q5,qd1,qd2,qd3,qd4,qd5,qdd1,qdd2,qdd3,qdd4,qdd5,Q1,Q2,Q3,Q4,Q5,x,y,z"
+    assert lines[0] == header
+    assert len(lines) == 7
+    row = np.array([float(v) for v in lines[-1].split(",")])
+    assert row[0] == 0.5 and np.allclose(row[1:6], traj.q[-1], rtol=0, atol=0)
+    assert np.allclose(row[21:24], _mp5().tool(traj.q[-1]))
+    s = traj.summary()
+    assert s["status"] == "completed" and s["final"]["q"] == traj.q[-1].tolist()
+    assert s["units"]["q3"] == "m" and s["units"]["Q1"] == "N*m"
+    assert s["energy"]["residual_relative"] < 1e-8
+
+
+def test_progress_bar_only_when_asked(capsys):
+    simulate(_mp5(), PAPER_FORCES, 1.0, progress=False)
+    assert capsys.readouterr().err == ""
+    simulate(_mp5(), PAPER_FORCES, 1.0, progress=True)
+    assert "simulating" in capsys.readouterr().err
+
+
+def test_sympy_expressions_are_accepted_and_checked():
+    robot = load_robot("mp5")
+    q1, qd4 = robot.q[0], robot.qd[3]
+    spec = forces_from([sp.sin(q1), 0, 700, -10 * qd4, 0], robot)
+    assert spec.kind == "expression"
+    with pytest.raises(SimulationError, match="unknown symbols z"):
+        forces_from([sp.Symbol("z"), 0, 0, 0, 0], robot)
+
+
+def test_python_backend_simulates_like_the_compiled_one():
+    robot = random_robot(5, 2)
+    fast = simulate(_random(5, 2), ["sin(t)", -0.5], 0.5, samples=6)
+    slow = simulate(compile_model(robot, backend="python"), ["sin(t)", -0.5], 0.5, samples=6)
+    assert slow.settings["engine"] == "python"
+    assert np.max(np.abs(slow.q - fast.q)) <= 1e-9 * max(1.0, np.max(np.abs(fast.q)))
