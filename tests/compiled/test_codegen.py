@@ -9,7 +9,7 @@ import numpy as np
 import sympy as sp
 from scipy.integrate._ivp import dop853_coefficients as dop
 
-from robomodel.compiled.codegen import c_expression, kernel_source, module_source, template_digest
+from robomodel.compiled.codegen import c_expression, kernel_source, module_source
 from robomodel.description.robot_file import load_robot
 from robomodel.symbolic.lagrange import SymbolicModel
 
@@ -58,7 +58,3 @@ def test_kernels_of_mp5_are_small_and_read_only_the_joint_arrays():
     assert "pow(" not in code
     assert not re.search(r"\bq[1-9]\b|\bqd[1-9]\b", code)  # symbols became q[i], qd[i]
     assert code.count(";") < 400  # the canonical form folds mp5 to a few hundred statements
-
-
-def test_template_digest_is_stable():
-    assert template_digest() == template_digest() and len(template_digest()) == 16

@@ -3,6 +3,12 @@ and clear failures."""
 
 from __future__ import annotations
 
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
 import pytest
 
 from robomodel.compiled import kernel_cache as build
@@ -20,6 +26,55 @@ def test_content_key_is_stable_and_sensitive():
     assert build.content_key("a", "b") == build.content_key("a", "b")
     assert build.content_key("a", "b") != build.content_key("ab")
     assert build.content_key("a", "b") != build.content_key("a", "c")
+
+
+def test_editing_any_kernel_source_changes_the_source_digest(tmp_path):
+    # A copy of the package: every file the kernels are built from is edited in turn, and
+    # each edit must give another digest (so a stale cached kernel can never be reused).
+    package = Path(build.__file__).resolve().parents[1]
+    copy = tmp_path / "robomodel"
+    for name in build.KERNEL_PACKAGES:
+        shutil.copytree(package / name, copy / name, ignore=shutil.ignore_patterns("__pycache__"))
+    original = build.source_digest(copy)
+    assert original == build.source_digest(package)
+    files = build.source_files(copy)
+    assert {f.relative_to(copy).parts[0] for f in files} == set(build.KERNEL_PACKAGES)
+    assert any(f.suffix == ".c" for f in files)  # the C templates count too
+    for path in files:
+        text = path.read_bytes()
+        path.write_bytes(text + b"\n")
+        assert build.source_digest(copy) != original, path.relative_to(copy)
+        path.write_bytes(text)
+    assert build.source_digest(copy) == original
+
+
+def test_the_source_digest_is_part_of_every_key(monkeypatch):
+    key = build.content_key("kernels", "x")
+    monkeypatch.setattr(build, "_digest", "another source")
+    assert build.content_key("kernels", "x") != key
+
+
+def test_every_module_loaded_to_build_a_model_is_hashed(tmp_path):
+    # Build a model and simulate with compiled force expressions in a fresh interpreter; every
+    # robomodel module it loaded must be among the hashed sources.
+    script = (
+        "import json, sys\n"
+        "from robomodel.compiled.model import compile_model\n"
+        "from robomodel.description.robot_file import load_robot\n"
+        "model = compile_model(load_robot('pendulum2'), cache=False)\n"
+        "print(json.dumps(sorted(m.__file__ for n, m in sys.modules.items()\n"
+        "                        if n.startswith('robomodel') and getattr(m, '__file__', None))))\n"
+    )
+    env = {"ROBOMODEL_CACHE_DIR": str(tmp_path), "PATH": "/usr/bin:/bin"}
+    done = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, env=env, check=True
+    )
+    loaded = {Path(f).resolve() for f in json.loads(done.stdout)}
+    hashed = set(build.source_files())
+    package = Path(build.__file__).resolve().parents[1]
+    unhashed = {f for f in loaded - hashed if f.parent != package}  # robomodel/__init__.py
+    assert not unhashed, sorted(str(f.relative_to(package)) for f in unhashed)
+    assert len(loaded & hashed) >= 10
 
 
 def test_compiler_prefers_cc_and_skips_missing_ones(monkeypatch):

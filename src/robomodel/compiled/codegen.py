@@ -54,18 +54,12 @@ from robomodel.symbolic import recursive as recursive_symbolic
 from robomodel.symbolic.lagrange import SymbolicModel
 
 __all__ = [
-    "CODEGEN_VERSION",
     "c_expression",
     "force_source",
     "kernel_source",
     "module_source",
     "operation_count",
-    "template_digest",
 ]
-
-# Bump when the generated code changes, so that cached builds are not reused.
-CODEGEN_VERSION = 2
-
 
 class _Printer(C99CodePrinter):
     """C99 with named arrays for the joint variables and integer powers as products."""
@@ -456,18 +450,6 @@ def _coefficients() -> str:
 
 def _template(name: str) -> str:
     return resources.files("robomodel.compiled").joinpath("csrc", name).read_text(encoding="utf-8")
-
-
-def template_digest() -> str:
-    """A hash of the generator and its C templates, part of every cache key: editing either
-    invalidates the cached builds."""
-    import hashlib
-
-    h = hashlib.sha256(Path(__file__).read_bytes())  # this generator's own text, too
-    h.update(Path(recursive_symbolic.__file__).read_bytes())  # and the recursive passes
-    for name in ("module.c", "force.c"):
-        h.update(_template(name).encode())
-    return h.hexdigest()[:16]
 
 
 def module_source(model: SymbolicModel, module: str, *, recursive: bool | None = None) -> str:

@@ -30,6 +30,9 @@ import numpy as np
 from robomodel.core.files import atomic_write_bytes
 
 __all__ = [
+    "KERNEL_PACKAGES",
+    "source_files",
+    "source_digest",
     "BuildError",
     "cache_dir",
     "compiler",
@@ -45,6 +48,50 @@ CACHE_ENV = "ROBOMODEL_CACHE_DIR"
 # -fno-math-errno lets the compiler inline sqrt and fuse sin/cos of one angle into sincos;
 # no -ffast-math: results must stay IEEE-exact and reproducible.
 FLAGS = ["-O2", "-fPIC", "-shared", "-fno-math-errno"]
+
+
+# The subpackages whose source a compiled model is built from: everything that reads the
+# description, derives the model and generates the C (layers at or below ``compiled``). The
+# layers above import none of them into a build, so their edits cannot change a kernel.
+KERNEL_PACKAGES = ("core", "description", "symbolic", "compiled")
+_PACKAGE_ROOT = Path(__file__).resolve().parents[1]
+_digest: str | None = None
+
+
+def source_files(root: Path | None = None) -> list[Path]:
+    """Every source file (``.py``, ``.c``) of :data:`KERNEL_PACKAGES` below ``root`` (default
+    the installed ``robomodel`` package), sorted."""
+    root = _PACKAGE_ROOT if root is None else Path(root)
+    return sorted(
+        p
+        for package in KERNEL_PACKAGES
+        for p in (root / package).rglob("*")
+        if p.suffix in (".py", ".c") and "__pycache__" not in p.parts and p.is_file()
+    )
+
+
+def source_digest(root: Path | None = None) -> str:
+    """A hash of the text of :func:`source_files`, part of every cache key.
+
+    Editing any module that a compiled model is built from (the description's reader, the
+    derivation, the generator, the C templates) changes it, so a cache never hands back
+    kernels that the current code would not generate. Computed once per process for the
+    installed package (about 1 ms).
+    """
+    global _digest
+    if root is None and _digest is not None:
+        return _digest
+    base = _PACKAGE_ROOT if root is None else Path(root)
+    h = hashlib.sha256()
+    for path in source_files(base):
+        h.update(path.relative_to(base).as_posix().encode())
+        h.update(b"\0")
+        h.update(path.read_bytes())
+        h.update(b"\0")
+    digest = h.hexdigest()[:20]
+    if root is None:
+        _digest = digest
+    return digest
 
 
 class BuildError(RuntimeError):
@@ -75,12 +122,14 @@ def compiler() -> list[str] | None:
 
 
 def content_key(*parts: str) -> str:
-    """A hash of everything a build depends on, with this Python's ABI and numpy."""
+    """A hash of everything a build depends on: ``parts`` (what is being built), the package
+    version, :func:`source_digest`, this Python's ABI, numpy and the compiler flags."""
     from robomodel import __version__
 
     h = hashlib.sha256()
     for p in (
         __version__,
+        source_digest(),
         sys.implementation.cache_tag or "",
         sysconfig.get_config_var("EXT_SUFFIX") or "",
         np.__version__,

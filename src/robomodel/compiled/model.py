@@ -33,7 +33,7 @@ import numpy as np
 import sympy as sp
 
 from robomodel.compiled import kernel_cache as build
-from robomodel.compiled.codegen import CODEGEN_VERSION, module_source, template_digest
+from robomodel.compiled.codegen import module_source
 from robomodel.compiled.fallback import NumericModel
 from robomodel.description.robot import Robot
 from robomodel.symbolic.lagrange import SymbolicModel
@@ -203,9 +203,7 @@ def compile_model(
     if backend == "python":
         info = BuildInfo("python", None, False, 0.0, mode, "asked for")
         return CompiledModel(resolved, None, info)
-    key = build.content_key(
-        str(CODEGEN_VERSION), template_digest(), mode, robot_fingerprint(resolved)
-    )
+    key = build.content_key("kernels", mode, robot_fingerprint(resolved))
     module_name = f"_robomodel_{key}"
     if cache:
         found = build.cached_module(module_name)

@@ -362,10 +362,10 @@ _force_modules: dict[str, Any] = {}
 
 def _compiled_force(model: CompiledModel, exprs: Sequence[sp.Expr]):
     """A capsule with the C function Q(t, q, q̇) for the integrator (built once, cached)."""
-    from robomodel.compiled.codegen import CODEGEN_VERSION, force_source, template_digest
+    from robomodel.compiled.codegen import force_source
 
     text = "\n".join(sp.srepr(e) for e in exprs)
-    key = build.content_key("force", str(CODEGEN_VERSION), template_digest(), str(model.n), text)
+    key = build.content_key("force", str(model.n), text)
     name = f"_robomodel_force_{key}"
     if name not in _force_modules:
         module = build.cached_module(name)
