@@ -63,16 +63,17 @@ def robot_fingerprint(robot: Robot) -> str:
 
 
 def choose_simplify(robot: Robot) -> str:
-    """``"fourier"`` when every constant rotation is a multiple of π/2 (the canonical form
-    then stays small and folds to few operations), else ``"none"`` (skew axes)."""
+    """``"fourier"`` when every constant rotation is an exact multiple of π/2 (the canonical
+    form then stays small and folds to few operations), else ``"none"`` (skew axes).
+
+    Decided exactly: a decimal such as ``1.57079632679`` is the rational it denotes, not π/2.
+    """
     for link in robot.resolved().links:
         for f in link.transform:
             if f.kind != "R":
                 continue
-            value = sp.sympify(f.value)
-            const = value.subs({s: 0 for s in robot.q})
-            ratio = sp.nsimplify(const / (sp.pi / 2)) if const.free_symbols == set() else None
-            if ratio is None or not ratio.is_Integer:
+            const = sp.sympify(f.value).subs({s: 0 for s in robot.q})
+            if const.free_symbols or not (const / (sp.pi / 2)).is_Integer:
                 return "none"
     return "fourier"
 

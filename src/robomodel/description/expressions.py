@@ -24,7 +24,7 @@ from collections.abc import Callable, Mapping
 
 import sympy as sp
 
-__all__ = ["ExpressionError", "parse_expression", "did_you_mean", "FUNCTIONS", "CONSTANTS"]
+__all__ = ["ExpressionError", "exact", "parse_expression", "did_you_mean", "FUNCTIONS", "CONSTANTS"]
 
 FUNCTIONS: dict[str, Callable[..., sp.Expr]] = {
     "sin": sp.sin,
@@ -70,15 +70,34 @@ def did_you_mean(name: str, known: list[str] | tuple[str, ...] | set[str]) -> st
     return f" (did you mean '{close[0]}'?)" if close else ""
 
 
-def _number(value: float | int) -> sp.Expr:
+def exact(value: float | int | sp.Expr) -> sp.Expr:
+    """A number as the exact value it denotes: the project's one rule for numbers.
+
+    A decimal is the rational it is written as (``0.1`` is 1/10, ``1.57079632679`` is
+    157079632679/10¹¹ — never rounded to π/2, as ``sympy.nsimplify`` would), so the symbolic
+    model cancels exactly instead of keeping 1e-17 residues of binary rounding. Sympy
+    expressions keep their exact numbers; their floats are replaced in the same way.
+
+    Examples
+    --------
+    >>> exact(0.1), exact(3), exact(1.4142135623730951)
+    (1/10, 3, 14142135623730951/10000000000000000)
+
+    Raises
+    ------
+    ExpressionError
+        A boolean, or a non-finite number.
+    """
     if isinstance(value, bool):
         raise ExpressionError("a boolean is not a number")
     if isinstance(value, int):
         return sp.Integer(value)
+    if isinstance(value, sp.Basic):
+        floats = {f: exact(float(f)) for f in value.atoms(sp.Float)}
+        return value.xreplace(floats) if floats else value
+    value = float(value)
     if not math.isfinite(value):
         raise ExpressionError(f"{value!r} is not a finite number")
-    # A decimal written in a file is taken exactly (0.1 is 1/10), so that the symbolic model
-    # cancels exactly instead of keeping 1e-17 residues of binary rounding.
     return sp.Rational(repr(value))
 
 
@@ -111,7 +130,7 @@ def parse_expression(
         construct, or a non-finite number.
     """
     if isinstance(text, int | float) and not isinstance(text, bool):
-        return _number(text)
+        return exact(text)
     if not isinstance(text, str):
         raise ExpressionError(f"expected a number or an expression string, got {text!r}")
     source = text.strip()
@@ -133,7 +152,7 @@ def parse_expression(
             return visit(node.body)
         if isinstance(node, ast.Constant):
             if isinstance(node.value, int | float) and not isinstance(node.value, bool):
-                return _number(node.value)
+                return exact(node.value)
             raise ExpressionError(f"{node.value!r} is not a number in {text!r}")
         if isinstance(node, ast.Name):
             if node.id in known:

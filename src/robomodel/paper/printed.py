@@ -26,6 +26,7 @@ import numpy as np
 import sympy as sp
 
 from robomodel.compiled.model import CompiledModel
+from robomodel.description.expressions import exact
 from robomodel.symbolic.lagrange import SymbolicModel
 
 __all__ = [
@@ -111,12 +112,12 @@ def paper_equations_as_forces(model: CompiledModel, symbolic: SymbolicModel) -> 
     paper's equations integrate in the compiled integrator instead of a Python loop.
     """
     q, qd = symbolic.q, symbolic.qd
-    m = symbolic._M_canonical
-    h = symbolic._C_canonical * sp.Matrix(qd) + symbolic._g_canonical
+    m = symbolic.M
+    h = symbolic.C * sp.Matrix(qd) + symbolic.g
     missing = [0] * 5
     missing[0] = sp.Float(_coupling(model)) * sp.sin(q[1] + q[3]) * (qd[1] + qd[3]) ** 2
     qdd_paper = sp.Matrix(
-        [(sp.nsimplify(PAPER_FORCES[i]) - h[i] - missing[i]) / m[i, i] for i in range(5)]
+        [(exact(PAPER_FORCES[i]) - h[i] - missing[i]) / m[i, i] for i in range(5)]
     )
     return list(m * qdd_paper + h)
 

@@ -15,12 +15,15 @@ Matrix([[-a2*sin(q1) - a5*sin(q1 + q2 + q4), a2*cos(q1) + a5*cos(q1 + q2 + q4), 
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
+
 import sympy as sp
 
 from robomodel.description.robot import Elementary, Link, Robot
 from robomodel.symbolic.trigonometric import compact_matrix
 
 __all__ = [
+    "accumulate",
     "elementary_matrix",
     "transition_matrix",
     "transition_matrices",
@@ -72,6 +75,28 @@ def transition_matrices(robot: Robot) -> list[sp.Matrix]:
     return [transition_matrix(link) for link in r.links]
 
 
+def accumulate(
+    transitions: Sequence[sp.Matrix],
+    reduce: Callable[[sp.Matrix], sp.Matrix] | None = None,
+) -> list[sp.Matrix]:
+    """``[A_01, A_02, ..., A_0n]`` from ``[A_01, A_12, ..., A_{n-1,n}]``: the one place where
+    frames are multiplied up (:func:`frames`, :func:`joint_axes` and the Lagrange model).
+
+    Parameters
+    ----------
+    reduce
+        Applied to every product as it is formed (the canonical form, or naming the entries
+        of an unexpanded tree), so that the next product starts from the reduced one.
+    """
+    out, acc = [], sp.eye(4)
+    for a in transitions:
+        acc = acc * a
+        if reduce is not None:
+            acc = reduce(acc)
+        out.append(acc)
+    return out
+
+
 def frames(robot: Robot, *, compact: bool = True) -> list[sp.Matrix]:
     """``[A_01, A_02, ..., A_0n]``.
 
@@ -80,14 +105,9 @@ def frames(robot: Robot, *, compact: bool = True) -> list[sp.Matrix]:
     compact
         Rewrite every entry in the canonical angle-sum form (``cos(q1 + q2 + q4)``).
     """
-    out, acc = [], sp.eye(4)
     angles = revolute_angles(robot)
-    for a in transition_matrices(robot):
-        acc = acc * a
-        if compact:
-            acc = compact_matrix(acc, angles)
-        out.append(acc)
-    return out
+    reduce = (lambda m: compact_matrix(m, angles)) if compact else None
+    return accumulate(transition_matrices(robot), reduce)
 
 
 def tool_point(robot: Robot, *, compact: bool = True) -> sp.Matrix:
@@ -108,17 +128,15 @@ def joint_axes(robot: Robot, *, compact: bool = True) -> list[tuple[sp.Matrix, s
     """
     r = robot.resolved()
     angles = revolute_angles(r)
-    out, acc = [], sp.eye(4)
-    for link in r.links:
+    out = []
+    preceding = [sp.eye(4), *frames(r, compact=compact)[:-1]]
+    for link, acc in zip(r.links, preceding, strict=True):
         pre = acc * _product(link.transform[: link.joint.position])
         axis = pre[:3, "xyz".index(link.joint.axis)] * link.joint.sign
         point = pre[:3, 3]
         if compact:
             axis, point = compact_matrix(axis, angles), compact_matrix(point, angles)
         out.append((axis, point))
-        acc = acc * transition_matrix(link)
-        if compact:
-            acc = compact_matrix(acc, angles)
     return out
 
 

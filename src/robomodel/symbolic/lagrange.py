@@ -28,7 +28,13 @@ from functools import cached_property
 import sympy as sp
 
 from robomodel.description.robot import Link, Robot
-from robomodel.symbolic.kinematics import jacobian, revolute_angles, transition_matrices
+from robomodel.symbolic.expression_set import ExpressionSet
+from robomodel.symbolic.kinematics import (
+    accumulate,
+    jacobian,
+    revolute_angles,
+    transition_matrices,
+)
 from robomodel.symbolic.trigonometric import compact, readable
 
 __all__ = ["pseudo_inertia", "SymbolicModel"]
@@ -168,11 +174,7 @@ class SymbolicModel:
 
     @cached_property
     def _frames_canonical(self) -> list[sp.Matrix]:
-        out, acc = [], sp.eye(4)
-        for a in self._A:
-            acc = self._matrix(acc * a)
-            out.append(acc)
-        return out
+        return accumulate(self._A, self._matrix)
 
     @cached_property
     def frames(self) -> list[sp.Matrix]:
@@ -265,8 +267,8 @@ class SymbolicModel:
         return sp.Matrix(m.rows, m.cols, [self._plain(e) for e in m])
 
     @cached_property
-    def _dM(self) -> list[sp.Matrix]:
-        """``∂M/∂q_l`` for every l.
+    def mass_derivatives(self) -> list[sp.Matrix]:
+        """``[∂M/∂q_1, ..., ∂M/∂q_n]`` (n x n each), in the form the derivation keeps.
 
         In the canonical form a derivative is cheap and exact. For unexpanded trees it is
         taken structurally instead, from the second derivatives of the frames:
@@ -302,7 +304,7 @@ class SymbolicModel:
     @cached_property
     def christoffel(self) -> list[list[list[sp.Expr]]]:
         """``Γ[k][j][i] = ½(∂M_kj/∂q_i + ∂M_ki/∂q_j - ∂M_ji/∂q_k)``."""
-        n, d = self.n, self._dM
+        n, d = self.n, self.mass_derivatives
         return [
             [
                 [self._compact((d[i][k, j] + d[j][k, i] - d[k][j, i]) / 2) for i in range(n)]
@@ -397,6 +399,25 @@ class SymbolicModel:
         qdd = sp.Matrix(self.qdd)
         lhs = self._M_canonical * qdd + self._C_canonical * sp.Matrix(self.qd) + self._g_canonical
         return [sp.Eq(self._compact(lhs[i], True), self.Q[i]) for i in range(self.n)]
+
+    def expression_set(self) -> ExpressionSet:
+        """Every output the compiled kernels are generated from, in the form the derivation
+        keeps it (canonical, or unexpanded trees over the named :attr:`definitions`), with
+        the definitions complete: see :class:`~robomodel.symbolic.expression_set.ExpressionSet`.
+        Derives whatever is not derived yet."""
+        mass, coriolis, gravity = self._M_canonical, self._C_canonical, self._g_canonical
+        tool, jac, frames = self._tool_internal, self.jacobian, self._frames_canonical
+        potential = self._P_canonical
+        return ExpressionSet(
+            definitions=tuple(self.definitions),  # complete only once every output exists
+            mass=mass,
+            coriolis=coriolis,
+            gravity=gravity,
+            potential=potential,
+            tool=tool,
+            jacobian=jac,
+            frames=tuple(frames),
+        )
 
     def equations(self) -> list[sp.Eq]:
         """Lagrange's equations ``Σ_j M_ij q̈_j + (C q̇)_i + g_i = Q_i``, one per joint."""

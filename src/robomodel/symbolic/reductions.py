@@ -29,6 +29,7 @@ from dataclasses import dataclass
 
 import sympy as sp
 
+from robomodel.description.expressions import exact
 from robomodel.symbolic.lagrange import SymbolicModel
 from robomodel.symbolic.trigonometric import basis_coefficients, compact
 
@@ -110,14 +111,14 @@ def cyclic_directions(model: SymbolicModel) -> list[Momentum]:
     """
     _require_fourier(model)
     n, variables = model.n, _prismatic(model)
-    dm = model._dM
+    dm = model.mass_derivatives
     entries = [[dm[l][j, k] for l in range(n)] for j in range(n) for k in range(j, n)]
-    entries.append([model._g_canonical[l] for l in range(n)])
+    entries.append([model.g[l] for l in range(n)])
     rows = _constraints(model, entries, variables, allow_constant=False)
     qd = sp.Matrix(model.qd)
     out = []
     for w in _nullspace(rows, n):
-        momentum = sp.expand((w.T * model._M_canonical * qd)[0, 0])
+        momentum = sp.expand((w.T * model.M * qd)[0, 0])
         out.append(Momentum(w, compact(momentum, model.angles), (w.T * sp.Matrix(model.Q))[0, 0]))
     return out
 
@@ -129,20 +130,18 @@ def constant_inertia_combinations(model: SymbolicModel) -> list[ConstantInertia]
     """
     _require_fourier(model)
     n, variables = model.n, _prismatic(model)
-    mm, cc = model._M_canonical, model._C_canonical * sp.Matrix(model.qd)
+    mm, cc = model.M, model.C * sp.Matrix(model.qd)
     rows = _constraints(
         model, [[mm[l, k] for l in range(n)] for k in range(n)], variables, allow_constant=True
     )
     rows += _constraints(
         model, [[cc[l] for l in range(n)]], [*variables, *model.qd], allow_constant=False
     )
-    rows += _constraints(
-        model, [[model._g_canonical[l] for l in range(n)]], variables, allow_constant=True
-    )
+    rows += _constraints(model, [[model.g[l] for l in range(n)]], variables, allow_constant=True)
     out = []
     for w in _nullspace(rows, n):
-        row = sp.Matrix([[sp.nsimplify(sp.expand(x)) for x in (w.T * mm)]])
-        force = sp.expand((w.T * (sp.Matrix(model.Q) - model._g_canonical))[0, 0])
+        row = sp.Matrix([[exact(sp.expand(x)) for x in (w.T * mm)]])
+        force = sp.expand((w.T * (sp.Matrix(model.Q) - model.g))[0, 0])
         out.append(ConstantInertia(w, row, force))
     return out
 
@@ -177,14 +176,14 @@ def closed_forms(
         integrals ``wᵀ M(q) q̇ = p_w(0) + wᵀQ t`` of the cyclic directions.
     """
     n, t = model.n, TIME
-    qsub = dict(zip(model.Q, model.Q if forces is None else map(sp.nsimplify, forces), strict=True))
-    q0v = sp.Matrix([0] * n if q0 is None else list(map(sp.nsimplify, q0)))
-    qd0v = sp.Matrix([0] * n if qd0 is None else list(map(sp.nsimplify, qd0)))
+    qsub = dict(zip(model.Q, model.Q if forces is None else map(exact, forces), strict=True))
+    q0v = sp.Matrix([0] * n if q0 is None else list(map(exact, q0)))
+    qd0v = sp.Matrix([0] * n if qd0 is None else list(map(exact, qd0)))
     start = dict(zip(model.q, q0v, strict=True))
     out: list[sp.Eq] = []
 
     def number(x: sp.Expr) -> sp.Expr:
-        x = sp.nsimplify(sp.expand(x))
+        x = exact(sp.expand(x))
         return sp.Float(x) if (forces is not None and x.is_Rational and not x.is_Integer) else x
 
     for comb in constant_inertia_combinations(model):
