@@ -337,6 +337,12 @@ class Robot:
             )
         return replace(self, links=tuple(links))
 
+    def __repr__(self) -> str:
+        kinds = "".join("R" if j.kind == "revolute" else "P" for j in self.joints)
+        free = self.symbolic_parameters
+        tail = f", symbolic {', '.join(map(str, free))}" if free else ""
+        return f"<Robot {self.name}: {self.dof} joints {kinds}{tail}>"
+
     def __str__(self) -> str:
         rows = [f"{self.name}: {self.description}" if self.description else self.name]
         rows.append(f"{'i':>2}  {'link':<12} {'joint':<6} {'type':<10} transform A_(i-1,i)")

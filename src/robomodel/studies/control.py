@@ -7,10 +7,11 @@ A *reference* is any callable ``reference(t) -> (q_d, qd_d, qdd_d)`` that gives,
 :func:`from_samples` interpolates a sampled motion (a planned trajectory, say).
 
 The controllers, :class:`PDGravity` and :class:`ComputedTorque`, implement the
-:class:`robomodel.studies.simulation.Controller` protocol, ``force(t, q, qd) -> Q``, so they go
+:class:`robomodel.studies.forces.Controller` protocol, ``force(t, q, qd) -> Q``, so they go
 straight into :func:`robomodel.studies.simulation.simulate`, which records the commanded ``Q`` in
 ``Trajectory.Q``. They work from a :class:`~robomodel.compiled.model.CompiledModel` of the robot as
-the controller *believes* it to be; simulating a different robot (:func:`perturbed_robot`:
+the controller *believes* it to be; simulating a different robot
+(:func:`robomodel.description.variants.perturbed_robot`:
 link masses off by some percent, an unknown payload) shows how robust the law is.
 
 Examples
@@ -25,18 +26,15 @@ Examples
 >>> traj = simulate(robot, ctl, 2.0, samples=201)
 >>> bool(np.max(np.abs(ctl.tracking_error(traj)[-1])) < 1e-6)
 True
->>> heavier = perturbed_robot(robot, 1.1, payload=2.0)  # masses +10 %, 2 kg in the gripper
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import replace
 from typing import Any
 
 import numpy as np
-import sympy as sp
 
 from robomodel.compiled.model import CompiledModel, compile_model
 from robomodel.description.robot import Robot
@@ -47,7 +45,6 @@ __all__ = [
     "Reference",
     "constant_reference",
     "from_samples",
-    "perturbed_robot",
     "saturation_limits",
     "tracking_error",
     "tracking_summary",
@@ -435,134 +432,3 @@ def tracking_summary(traj, reference: Reference | Sequence[float]) -> dict:
         "final": final.tolist(),
         "max_overall": float(peak.max()) if peak.size else 0.0,
     }
-
-
-# --------------------------------------------------------------------------------------------
-# Model mismatch
-
-
-def _exact(x: Any, what: str) -> sp.Expr:
-    if isinstance(x, sp.Basic):
-        value = sp.sympify(x)
-    elif isinstance(x, bool):
-        raise ValueError(f"{what}: expected a number, got {x!r}")
-    elif isinstance(x, int | np.integer):
-        value = sp.Integer(int(x))
-    else:
-        try:
-            f = float(x)
-        except (TypeError, ValueError):
-            raise ValueError(f"{what}: expected a number, got {x!r}") from None
-        if not math.isfinite(f):
-            raise ValueError(f"{what}: must be finite, got {f}")
-        value = sp.Rational(repr(f))  # the decimal as written: 1.1 is 11/10, as in robot files
-    return value
-
-
-def perturbed_robot(
-    robot: Robot,
-    mass_scale: float | Sequence[float] = 1.0,
-    payload: float = 0.0,
-    *,
-    payload_at: Sequence[float] | None = None,
-) -> Robot:
-    """A copy of ``robot`` with wrong masses: for simulating a robot the controller's model
-    does not describe exactly.
-
-    Each link's mass and its inertia about its centre of mass are multiplied by the link's
-    factor (a uniformly denser link: the centre of mass stays). Then a point ``payload``
-    (kg) is added to the last link at the origin of its frame ``O_n`` (or at
-    ``payload_at``): the last link's mass becomes ``m + m_p``, its centre of mass
-    ``(m c + m_p p) / (m + m_p)`` and its inertia about the new centre of mass follows from
-    the parallel-axis theorem, ``I' = I + m (|d|² E - d dᵀ) + m_p (|d_p|² E - d_p d_pᵀ)`` with
-    ``d = c - c'``, ``d_p = p - c'``. Everything stays exact (sympy); a float factor is read
-    as the decimal it prints as (``1.1`` is 11/10).
-
-    Parameters
-    ----------
-    robot : Robot
-    mass_scale : float or sequence of n floats
-        Factor(s) for the link masses and inertias, positive (1.1 is 10 % heavier).
-    payload : float
-        Added point mass, kg, not negative.
-    payload_at : sequence of 3 floats, optional
-        Where the payload sits in ``O_n``, m; default the origin.
-
-    Returns
-    -------
-    Robot
-
-    Raises
-    ------
-    ValueError
-        A factor that is not positive, a wrong number of factors, a negative payload.
-    """
-    n = robot.dof
-    scales = (
-        [mass_scale] * n
-        if isinstance(mass_scale, int | float | np.number | sp.Basic)
-        else list(mass_scale)
-    )
-    if len(scales) != n:
-        raise ValueError(
-            f"mass_scale: expected one factor or {n} (one per link), got {len(scales)}"
-        )
-    factors = [_exact(s, "mass_scale") for s in scales]
-    for f in factors:
-        if f.is_number and not f.is_positive:
-            raise ValueError(f"mass_scale: factors must be positive, got {f}")
-    mp = _exact(payload, "payload")
-    if mp.is_number and mp.is_negative:
-        raise ValueError(f"payload: must not be negative, got {mp}")
-    where = [sp.Integer(0)] * 3 if payload_at is None else list(payload_at)
-    if len(where) != 3:
-        raise ValueError("payload_at: expected 3 coordinates (m)")
-    p = sp.Matrix([_exact(x, "payload_at") for x in where])
-
-    links = []
-    for link, f in zip(robot.links, factors, strict=True):
-        if f == 1:
-            links.append(link)
-            continue
-        links.append(
-            replace(
-                link,
-                mass=sp.sympify(link.mass) * f,
-                inertia=tuple(sp.sympify(i) * f for i in link.inertia),
-            )
-        )
-    if mp != 0:
-        last = links[-1]
-        m = sp.sympify(last.mass)
-        c = sp.Matrix([sp.sympify(x) for x in last.com])
-        total = m + mp
-        c_new = ((m * c + mp * p) / total).applyfunc(sp.simplify)
-
-        def shift(mass: sp.Expr, d: sp.Matrix) -> sp.Matrix:
-            return mass * ((d.T * d)[0, 0] * sp.eye(3) - d * d.T)
-
-        tensor = last.inertia_matrix + shift(m, c - c_new) + shift(mp, p - c_new)
-        tensor = tensor.applyfunc(sp.simplify)
-        links[-1] = replace(
-            last,
-            mass=total,
-            com=tuple(c_new),
-            inertia=(
-                tensor[0, 0],
-                tensor[1, 1],
-                tensor[2, 2],
-                tensor[0, 1],
-                tensor[0, 2],
-                tensor[1, 2],
-            ),
-        )
-    notes = []
-    if any(f != 1 for f in factors):
-        same = all(f == factors[0] for f in factors)
-        notes.append(f"masses x{factors[0]}" if same else f"masses x{[str(f) for f in factors]}")
-    if mp != 0:
-        notes.append(f"payload {mp} kg")
-    description = robot.description
-    if notes:
-        description = f"{description} (perturbed: {', '.join(notes)})".strip()
-    return replace(robot, links=tuple(links), description=description)

@@ -28,9 +28,11 @@ import numpy as np
 
 from robomodel.compiled.model import CompiledModel, compile_model
 from robomodel.description.robot import Robot
+from robomodel.description.variants import perturbed_robot
 from robomodel.studies import control, planning
 from robomodel.studies.inverse_kinematics import IKResult, solve_ik, workspace
-from robomodel.studies.simulation import Trajectory, simulate
+from robomodel.studies.simulation import simulate
+from robomodel.studies.trajectory import Trajectory
 
 __all__ = ["ReachResult", "planned_trajectory", "reach", "PROFILES", "CONTROLS"]
 
@@ -206,7 +208,7 @@ def reach(
     closed = None
     if controller != "none":
         log(f"simulating the closed loop ({controller}, mass mismatch {mismatch:g} %)")
-        actual = compile_model(control.perturbed_robot(robot, 1 + mismatch / 100))
+        actual = compile_model(perturbed_robot(robot, 1 + mismatch / 100))
 
         def reference(t: float):
             return plan.at(min(max(t, 0.0), plan.duration))

@@ -105,6 +105,9 @@ class SymbolicModel:
         self.angles = revolute_angles(self.robot)
         self._definitions: list[tuple[sp.Symbol, sp.Expr]] = []
 
+    def __repr__(self) -> str:
+        return f"<SymbolicModel {self.robot.name}: {self.n} joints, simplify={self.simplify!r}>"
+
     # -- helpers -----------------------------------------------------------------------
     def _compact(self, expr: sp.Expr, display: bool = False) -> sp.Expr:
         if self.simplify == "none":
