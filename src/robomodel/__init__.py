@@ -1,14 +1,91 @@
-"""robomodel: mathematical models of serial industrial robots.
+"""robomodel: the kinematic scheme of a serial robot turned into its mathematical model.
 
-The pipeline runs one way: a description (:mod:`robomodel.description.robot`,
-:mod:`robomodel.description.robot_file`) → the symbolic model (:mod:`robomodel.symbolic.lagrange`)
-→ compiled
-numbers (:mod:`robomodel.compiled.model`) → studies (:mod:`robomodel.studies.simulation`) → reports.
+``import robomodel as rm`` gives the public API; each name is loaded on first use, so
+importing the package (and starting the command line) stays quick.
+
+The pipeline runs one way, one layer per subpackage: :mod:`robomodel.description` (robots
+and robot files) → :mod:`robomodel.symbolic` (kinematics, Lagrange's equations, reductions,
+printing) → :mod:`robomodel.compiled` (C kernels, cached on disk) → :mod:`robomodel.studies`
+(simulation, control, planning, inverse kinematics) → :mod:`robomodel.analytic` (power
+series, normal forms) → :mod:`robomodel.reports` (figures, results folders, HTML) →
+:mod:`robomodel.paper` (the seed paper's study) → :mod:`robomodel.cli`.
+
+Examples
+--------
+>>> import robomodel as rm
+>>> robot = rm.load_robot("mp5")
+>>> robot
+<Robot mp5: 5 joints RRPRR>
+>>> rm.SymbolicModel(robot).M[2, 2]  # the lift carries links 3-5, kg
+70
+>>> model = rm.compile_model(robot)
+>>> traj = rm.simulate(model, [0, 0, 686.7, 0, 0], 1.0, samples=11)  # the lift held
+>>> traj
+<Trajectory mp5: 11 samples, 0 ≤ t ≤ 1 s, completed>
 """
 
-from importlib.metadata import PackageNotFoundError, version
+from __future__ import annotations
 
-try:
-    __version__ = version("robomodel")
-except PackageNotFoundError:  # running from a source tree that was never installed
-    __version__ = "0.0.0+unknown"
+from importlib import import_module
+from typing import TYPE_CHECKING, Any
+
+from robomodel.core.version import __version__
+
+# name -> the module that defines it (the one home of each public name)
+_API = {
+    "Robot": "robomodel.description.robot",
+    "load_robot": "robomodel.description.robot_file",
+    "parse_robot": "robomodel.description.robot_file",
+    "perturbed_robot": "robomodel.description.variants",
+    "SymbolicModel": "robomodel.symbolic.lagrange",
+    "closed_forms": "robomodel.symbolic.reductions",
+    "render": "robomodel.symbolic.printing",
+    "CompiledModel": "robomodel.compiled.model",
+    "compile_model": "robomodel.compiled.model",
+    "NumericModel": "robomodel.compiled.fallback",
+    "simulate": "robomodel.studies.simulation",
+    "Trajectory": "robomodel.studies.trajectory",
+    "solve_ik": "robomodel.studies.inverse_kinematics",
+    "reach": "robomodel.studies.reach",
+    "analyse": "robomodel.analytic.robot",
+    "normal_form": "robomodel.analytic.normal_form",
+    "run_reach": "robomodel.reports.reach",
+    "write_analytic": "robomodel.reports.analytic",
+    "write_simulation": "robomodel.reports.simulate",
+    "run_study": "robomodel.paper.study",
+}
+
+__all__ = ["__version__", *_API]
+
+if TYPE_CHECKING:  # for type checkers and IDEs; at run time names load lazily
+    from robomodel.analytic.normal_form import normal_form
+    from robomodel.analytic.robot import analyse
+    from robomodel.compiled.fallback import NumericModel
+    from robomodel.compiled.model import CompiledModel, compile_model
+    from robomodel.description.robot import Robot
+    from robomodel.description.robot_file import load_robot, parse_robot
+    from robomodel.description.variants import perturbed_robot
+    from robomodel.paper.study import run_study
+    from robomodel.reports.analytic import write_analytic
+    from robomodel.reports.reach import run_reach
+    from robomodel.reports.simulate import write_simulation
+    from robomodel.studies.inverse_kinematics import solve_ik
+    from robomodel.studies.reach import reach
+    from robomodel.studies.simulation import simulate
+    from robomodel.studies.trajectory import Trajectory
+    from robomodel.symbolic.lagrange import SymbolicModel
+    from robomodel.symbolic.printing import render
+    from robomodel.symbolic.reductions import closed_forms
+
+
+def __getattr__(name: str) -> Any:
+    module = _API.get(name)
+    if module is None:
+        raise AttributeError(f"module 'robomodel' has no attribute {name!r}")
+    value = getattr(import_module(module), name)
+    globals()[name] = value  # later lookups skip this function
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(__all__)

@@ -124,7 +124,7 @@ def compiler() -> list[str] | None:
 def content_key(*parts: str) -> str:
     """A hash of everything a build depends on: ``parts`` (what is being built), the package
     version, :func:`source_digest`, this Python's ABI, numpy and the compiler flags."""
-    from robomodel import __version__
+    from robomodel.core.version import __version__
 
     h = hashlib.sha256()
     for p in (

@@ -1,0 +1,125 @@
+"""The package's shape, checked from its source: the layers import only downwards, no module
+reads another's private names, modules stay small, and the public API is complete."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+import robomodel
+
+PACKAGE = Path(robomodel.__file__).resolve().parent
+# The pipeline, lowest first: a module may import its own layer and the ones before it.
+LAYERS = [
+    "core",
+    "description",
+    "symbolic",
+    "compiled",
+    "studies",
+    "analytic",
+    "reports",
+    "paper",
+    "cli",
+]
+MAX_LINES = 650
+
+
+def _modules() -> list[Path]:
+    return sorted(p for p in PACKAGE.rglob("*.py") if "__pycache__" not in p.parts)
+
+
+def _name(path: Path) -> str:
+    parts = path.relative_to(PACKAGE.parent).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def _layer(module: str) -> int | None:
+    """The layer index of ``robomodel.<layer>...``; ``None`` for the package itself."""
+    parts = module.split(".")
+    if parts[0] != "robomodel" or len(parts) == 1:
+        return None
+    return LAYERS.index(parts[1])
+
+
+def _imports(tree: ast.AST, module: str) -> list[tuple[int, str, list[str]]]:
+    """``(line, imported module, names)`` for every import of robomodel, anywhere in a file
+    (function-level imports included)."""
+    out = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            out += [(node.lineno, a.name, []) for a in node.names if a.name.startswith("robomodel")]
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:  # relative: resolve against this module's package
+                base = module.split(".")[: -node.level]
+                target = ".".join([*base, node.module] if node.module else base)
+            else:
+                target = node.module or ""
+            if target.startswith("robomodel"):
+                out.append((node.lineno, target, [a.name for a in node.names]))
+    return out
+
+
+MODULES = _modules()
+
+
+def test_every_module_belongs_to_a_layer():
+    for path in MODULES:
+        name = _name(path)
+        if name == "robomodel":
+            continue
+        assert name.split(".")[1] in LAYERS, f"{name} is in no layer of {LAYERS}"
+
+
+@pytest.mark.parametrize("path", MODULES, ids=_name)
+def test_no_import_goes_up_the_layers(path):
+    module = _name(path)
+    own = _layer(module)
+    if own is None:  # robomodel/__init__.py: the public API may name every layer
+        return
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    for line, target, names in _imports(tree, module):
+        if target == "robomodel":  # `from robomodel import x` names the top package
+            pytest.fail(f"{module}:{line} imports the top-level package ({names})")
+        layer = _layer(target)
+        assert layer is not None and layer <= own, (
+            f"{module}:{line} ({LAYERS[own]}) imports {target} ({LAYERS[layer]}), a higher layer"
+        )
+
+
+@pytest.mark.parametrize("path", MODULES, ids=_name)
+def test_no_module_reads_another_modules_private_names(path):
+    module = _name(path)
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    for line, target, names in _imports(tree, module):
+        private = [n for n in names if n.startswith("_") and not n.startswith("__")]
+        assert not private, f"{module}:{line} imports private {private} from {target}"
+    # Attribute reads such as `model._M_canonical` on anything but self/cls: a private read
+    # of another object's internals.
+    for node in ast.walk(tree):
+        if (
+            isinstance(node, ast.Attribute)
+            and node.attr.startswith("_")
+            and not node.attr.startswith("__")
+            and not node.attr.endswith("_")  # enum's _value_, _name_: public by convention
+            and isinstance(node.value, ast.Name)
+            and node.value.id not in ("self", "cls")
+        ):
+            pytest.fail(f"{module}:{node.lineno} reads {node.value.id}.{node.attr}")
+
+
+@pytest.mark.parametrize("path", MODULES, ids=_name)
+def test_modules_stay_small(path):
+    lines = len(path.read_text(encoding="utf-8").splitlines())
+    assert lines <= MAX_LINES, f"{_name(path)} has {lines} lines (at most {MAX_LINES})"
+
+
+def test_the_public_api_resolves_and_is_documented():
+    for name in robomodel.__all__:
+        value = getattr(robomodel, name)
+        if name != "__version__":
+            assert value.__doc__, f"robomodel.{name} has no docstring"
+    assert sorted(dir(robomodel)) == sorted(robomodel.__all__)
+    with pytest.raises(AttributeError, match="no attribute 'nope'"):
+        _ = robomodel.nope
