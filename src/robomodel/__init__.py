@@ -27,7 +27,7 @@ Examples
 from __future__ import annotations
 
 from importlib import import_module
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from robomodel.core.version import __version__
 
@@ -56,26 +56,6 @@ _API = {
 }
 
 __all__ = ["__version__", *_API]
-
-if TYPE_CHECKING:  # for type checkers and IDEs; at run time names load lazily
-    from robomodel.analytic.normal_form import normal_form
-    from robomodel.analytic.robot import analyse
-    from robomodel.compiled.fallback import NumericModel
-    from robomodel.compiled.model import CompiledModel, compile_model
-    from robomodel.description.robot import Robot
-    from robomodel.description.robot_file import load_robot, parse_robot
-    from robomodel.description.variants import perturbed_robot
-    from robomodel.paper.study import run_study
-    from robomodel.reports.analytic import write_analytic
-    from robomodel.reports.reach import run_reach
-    from robomodel.reports.simulate import write_simulation
-    from robomodel.studies.inverse_kinematics import solve_ik
-    from robomodel.studies.reach import reach
-    from robomodel.studies.simulation import simulate
-    from robomodel.studies.trajectory import Trajectory
-    from robomodel.symbolic.lagrange import SymbolicModel
-    from robomodel.symbolic.printing import render
-    from robomodel.symbolic.reductions import closed_forms
 
 
 def __getattr__(name: str) -> Any:
