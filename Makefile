@@ -1,12 +1,13 @@
 # Two commands for a fresh machine:
 #   make run   - set up .venv and run the main job: the paper's study (results/mp5-paper/)
 #   make test  - set up .venv and run the lint and the whole test suite
+#   make quick - during development: the tests without the end-to-end ones (-m "not slow")
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: run test setup lint bench clean
+.PHONY: run test quick setup lint bench clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -20,11 +21,14 @@ run: $(STAMP)
 	$(BIN)/robomodel run
 
 lint: $(STAMP)
-	$(BIN)/ruff check src tests benchmarks
-	$(BIN)/ruff format --check src tests benchmarks
+	$(BIN)/ruff check src tests benchmarks conftest.py
+	$(BIN)/ruff format --check src tests benchmarks conftest.py
 
 test: $(STAMP) lint
 	$(BIN)/python -m pytest -q
+
+quick: $(STAMP)
+	$(BIN)/python -m pytest -q -x -m "not slow"
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_numeric.py

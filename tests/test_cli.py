@@ -11,6 +11,8 @@ from robomodel.cli import main
 from robomodel.compiled.newton_euler import Chain
 from robomodel.description.robot_file import catalog_path, load_robot
 
+pytestmark = pytest.mark.slow  # end-to-end: whole commands and studies
+
 
 def run(capsys, *args):
     code = main(list(args))

@@ -10,8 +10,6 @@ import sympy as sp
 from scipy.integrate._ivp import dop853_coefficients as dop
 
 from robomodel.compiled.codegen import c_expression, kernel_source, module_source
-from robomodel.description.robot_file import load_robot
-from robomodel.symbolic.lagrange import SymbolicModel
 
 x, y = sp.symbols("x y", real=True)
 
@@ -40,8 +38,8 @@ def _array(source: str, name: str) -> np.ndarray:
     return np.array([float(v) for v in re.findall(r"[-+0-9.e]+", m.group(1))])
 
 
-def test_dop853_coefficients_are_scipys_exactly():
-    source = module_source(SymbolicModel(load_robot("mp5")), "_robomodel_probe")
+def test_dop853_coefficients_are_scipys_exactly(mp5_symbolic):
+    source = module_source(mp5_symbolic, "_robomodel_probe")
     for name, ref in (("DOP_A", dop.A), ("DOP_B", dop.B), ("DOP_C", dop.C), ("DOP_E3", dop.E3),
                       ("DOP_E5", dop.E5), ("DOP_D", dop.D)):  # fmt: skip
         assert np.array_equal(_array(source, name), np.asarray(ref, dtype=float).ravel()), name
@@ -50,8 +48,8 @@ def test_dop853_coefficients_are_scipys_exactly():
     assert "PyInit__robomodel_probe" in source
 
 
-def test_kernels_of_mp5_are_small_and_read_only_the_joint_arrays():
-    code = kernel_source(SymbolicModel(load_robot("mp5")))
+def test_kernels_of_mp5_are_small_and_read_only_the_joint_arrays(mp5_symbolic):
+    code = kernel_source(mp5_symbolic)
     for name in ("k_mass", "k_coriolis", "k_gravity", "k_bias", "k_tool", "k_jacobian",
                  "k_frames", "k_potential"):  # fmt: skip
         assert f"void {name}(" in code

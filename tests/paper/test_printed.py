@@ -770,11 +770,10 @@ def test_paper_module_printed_solution_is_the_transcription():
             assert np.allclose(got[:, k], [float(fn(t)) for t in times], rtol=1e-13, atol=1e-13)
 
 
-def test_paper_module_equations_are_the_printed_equations(model):
-    from robomodel.compiled.model import compile_model
+def test_paper_module_equations_are_the_printed_equations(model, mp5_compiled):
     from robomodel.paper import printed
 
-    compiled = compile_model(load_robot("mp5"))
+    compiled = mp5_compiled
     vals = values(model)
     lhs = [e.xreplace(vals) for e in paper_equations(model)]
     rng = np.random.default_rng(11)
@@ -790,23 +789,19 @@ def test_paper_module_equations_are_the_printed_equations(model):
         assert np.allclose(acc, qdd, rtol=1e-10, atol=1e-10)
 
 
-def test_paper_case_is_recognised():
-    from robomodel.compiled.model import compile_model
+def test_paper_case_is_recognised(mp5_compiled):
     from robomodel.paper import printed
 
-    compiled = compile_model(load_robot("mp5"))
+    compiled = mp5_compiled
     assert printed.is_paper_case(compiled, printed.PAPER_FORCES, None, None)
     assert not printed.is_paper_case(compiled, [1, 2, 3, 4, 5], None, None)
     assert not printed.is_paper_case(compiled, printed.PAPER_FORCES, [0.1, 0, 0, 0, 0], None)
 
 
-def test_paper_equations_as_forces_move_the_robot_as_the_paper_says():
-    from robomodel.compiled.model import compile_model
+def test_paper_equations_as_forces_move_the_robot_as_the_paper_says(mp5_compiled, mp5_symbolic):
     from robomodel.paper import printed
 
-    robot = load_robot("mp5")
-    compiled = compile_model(robot)
-    symbolic = SymbolicModel(robot)
+    compiled, symbolic = mp5_compiled, mp5_symbolic
     forces = sp.lambdify(
         (symbolic.q, symbolic.qd), printed.paper_equations_as_forces(compiled, symbolic)
     )

@@ -6,11 +6,14 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import pytest
 from robots import random_robot
 
 from robomodel.description.robot_file import load_robot
 from robomodel.paper.study import run_study
 from robomodel.studies.simulation import simulate
+
+pytestmark = pytest.mark.slow  # end-to-end: whole commands and studies
 
 
 def test_study_of_mp5_under_other_forces_checks_the_reductions(tmp_path):

@@ -16,6 +16,8 @@ from robomodel.studies import planning
 from robomodel.studies.inverse_kinematics import solve_ik
 from robomodel.studies.simulation import simulate
 
+pytestmark = pytest.mark.slow  # end-to-end: whole commands and studies
+
 TARGET = [0.2, 0.3, 0.7]
 
 
