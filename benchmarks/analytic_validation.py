@@ -17,7 +17,8 @@ import sympy as sp
 from scipy.integrate import solve_ivp
 from scipy.special import ellipk
 
-from robomodel.analytic.normal_form import System, normal_form
+from robomodel.analytic.normal_form import normal_form
+from robomodel.analytic.system import System
 
 ORDERS = (3, 5, 7, 9, 11)
 x, v, mu = sp.symbols("x v mu")

@@ -32,17 +32,14 @@ from typing import Any
 import numpy as np
 import sympy as sp
 
-from robomodel.analytic.normal_form import (
-    AnalyticSolution,
-    NormalForm,
-    NotApplicable,
-    System,
-    find_equilibrium,
-    normal_form,
-)
+from robomodel.analytic.normal_form import normal_form
 from robomodel.analytic.power_series import NAMESPACE, solve_linear
+from robomodel.analytic.result import NormalForm
+from robomodel.analytic.solution import AnalyticSolution
+from robomodel.analytic.system import NotApplicable, System, find_equilibrium
 from robomodel.analytic.time_series import TimeSeries, taylor_in_time
 from robomodel.compiled.model import CompiledModel, choose_simplify, compile_model
+from robomodel.core.formatting import json_ready
 from robomodel.description.robot import Robot
 from robomodel.studies.simulation import Trajectory, simulate
 from robomodel.symbolic.lagrange import SymbolicModel
@@ -228,12 +225,12 @@ class GroupAnalysis:
             "joints": list(self.names),
             "method_applies": self.applicable,
             "reason": self.reason,
-            "details": _plain(self.details),
+            "details": json_ready(self.details),
         }
         if self.linear_frequencies:
             out["linear_frequencies_rad_s"] = self.linear_frequencies
         if self.normal_form is not None:
-            out["normal_form"] = _plain(self.normal_form.summary())
+            out["normal_form"] = json_ready(self.normal_form.summary())
         if self.solution is not None:
             sol = self.solution
             out["solution"] = {
@@ -252,7 +249,7 @@ class GroupAnalysis:
             }
         if self.comparison:
             out["comparison_with_integration"] = self.comparison
-        return _plain(out)
+        return json_ready(out)
 
 
 @dataclass
@@ -288,22 +285,6 @@ class RobotAnalysis:
             "simulation": {"message": self.trajectory.message,
                            "samples": int(self.trajectory.t.size)},
         }  # fmt: skip
-
-
-def _plain(x: Any) -> Any:
-    if isinstance(x, dict):
-        return {str(k): _plain(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_plain(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return _plain(x.tolist())
-    if isinstance(x, (np.floating, np.integer, np.bool_)):
-        return x.item()
-    if isinstance(x, complex):
-        return [x.real, x.imag]
-    if isinstance(x, float) and not math.isfinite(x):
-        return str(x)
-    return x
 
 
 def _why_no_equilibrium(model: SymbolicModel, joints, forces, exc: NotApplicable) -> str:

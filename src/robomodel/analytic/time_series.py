@@ -136,7 +136,7 @@ def taylor_in_time(
     ----------
     rhs : callable
         Written with ordinary arithmetic and :mod:`robomodel.analytic.power_series` functions (as a
-        :class:`robomodel.analytic.normal_form.System`'s ``rhs``).
+        :class:`robomodel.analytic.system.System`'s ``rhs``).
     x0 : n floats
         Initial state.
     degree : int
