@@ -7,8 +7,8 @@ import numpy as np
 import pinocchio as pin
 import sympy as sp
 
-from robomodel.compiled.newton_euler import elementary
 from robomodel.description.robot import Robot
+from robomodel.description.spatial import elementary
 
 __all__ = ["pinocchio_model", "split_links"]
 

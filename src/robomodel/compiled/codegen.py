@@ -50,7 +50,7 @@ import numpy as np
 import sympy as sp
 from sympy.printing.c import C99CodePrinter
 
-from robomodel.symbolic import recursive as recursive_symbolic
+from robomodel.symbolic import articulated_body, newton_euler
 from robomodel.symbolic.lagrange import SymbolicModel
 
 __all__ = [
@@ -341,11 +341,11 @@ def kernel_source(model: SymbolicModel, *, recursive: bool | None = None) -> str
     inverse_kernel: _Reduced | None = None
     if recursive is not False:
         # Newton–Euler with q̈ = 0 is the bias, gravity included.
-        rnea = recursive_symbolic.inverse_dynamics(model.robot, qdd=[0] * n, prefix="_h")
+        rnea = newton_euler.inverse_dynamics(model.robot, qdd=[0] * n, prefix="_h")
         candidate = _Reduced(list(zip(vector, rnea.tau, strict=True)), rnea.definitions)
         if recursive or candidate.operations < bias_kernel.operations:
             bias_kernel = candidate
-        rnea = recursive_symbolic.inverse_dynamics(model.robot, prefix="_r")
+        rnea = newton_euler.inverse_dynamics(model.robot, prefix="_r")
         candidate = _Reduced(list(zip(vector, rnea.tau, strict=True)), rnea.definitions)
         # The alternative is M q̈ + h from the other two kernels (2 n² more operations).
         composite = mass_kernel.operations + bias_kernel.operations + 2 * n * n
@@ -356,8 +356,8 @@ def kernel_source(model: SymbolicModel, *, recursive: bool | None = None) -> str
     forward_kernel: _Reduced | None = None
     if recursive is not False:
         try:
-            aba = recursive_symbolic.forward_dynamics(model.robot, prefix="_f")
-        except recursive_symbolic.SingularChainError:
+            aba = articulated_body.forward_dynamics(model.robot, prefix="_f")
+        except articulated_body.SingularChainError:
             aba = None  # M is singular everywhere: Cholesky reports it at every state
         if aba is not None:
             outputs = [(f"qdd[{k}]", e) for k, e in enumerate(aba.qdd)]

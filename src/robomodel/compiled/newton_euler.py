@@ -1,9 +1,12 @@
 """Recursive Newton–Euler dynamics, numeric, written from the equations of motion of rigid
-bodies and independent of the symbolic Lagrange model (it shares only the description).
+bodies and independent of the symbolic Lagrange model (it shares only the description, and
+the chain's constant data of :mod:`robomodel.description.spatial`).
 
 It serves as the second algorithm that every Lagrange result is checked against, and as a
-plain reference implementation. Spatial vectors are ``(ω, v)`` (angular first), expressed in
-each link's own frame ``O_i``, as in Featherstone's *Rigid Body Dynamics Algorithms* (2008).
+plain reference implementation; the symbolic passes of :mod:`robomodel.symbolic.newton_euler`
+and :mod:`robomodel.symbolic.articulated_body` are checked against it too. Spatial vectors are
+``(ω, v)`` (angular first), expressed in each link's own frame ``O_i``, as in Featherstone's
+*Rigid Body Dynamics Algorithms* (2008).
 
 Examples
 --------
@@ -20,69 +23,41 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import sympy as sp
 
-from robomodel.description.robot import Elementary, Robot
+from robomodel.description import spatial
+from robomodel.description.robot import Robot
+from robomodel.description.spatial import Body, elementary, motion_transform, skew
 
-__all__ = ["Chain", "elementary"]
-
-_AXES = {"x": 0, "y": 1, "z": 2}
-
-
-def elementary(kind: str, axis: str, value: float) -> np.ndarray:
-    """Numeric 4x4 matrix of ``Rx Ry Rz`` (rad) or ``Tx Ty Tz`` (m)."""
-    m = np.eye(4)
-    k = _AXES[axis]
-    if kind == "T":
-        m[k, 3] = value
-        return m
-    c, s = np.cos(value), np.sin(value)
-    i, j = [(1, 2), (2, 0), (0, 1)][k]
-    m[i, i] = m[j, j] = c
-    m[i, j], m[j, i] = -s, s
-    return m
-
-
-def _skew(v: np.ndarray) -> np.ndarray:
-    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+__all__ = ["Chain"]
 
 
 def _crm(v: np.ndarray) -> np.ndarray:
+    """The spatial cross product ``v ×`` (6, 6) on motion vectors."""
     out = np.zeros((6, 6))
-    w, u = _skew(v[:3]), _skew(v[3:])
+    w, u = skew(v[:3]), skew(v[3:])
     out[:3, :3] = out[3:, 3:] = w
     out[3:, :3] = u
     return out
 
 
 def _crf(v: np.ndarray) -> np.ndarray:
+    """The spatial cross product ``v ×*`` (6, 6) on force vectors."""
     return -_crm(v).T
-
-
-def _number(expr: sp.Expr, what: str) -> float:
-    value = sp.sympify(expr)
-    if value.free_symbols:
-        names = ", ".join(sorted(map(str, value.free_symbols)))
-        raise ValueError(f"{what} is symbolic ({names}); give the parameters values")
-    return float(value)
-
-
-@dataclass(frozen=True)
-class _Body:
-    before: np.ndarray  # constant 4x4 before the joint's motion (its offset included)
-    after: np.ndarray  # constant 4x4 from the joint frame to O_i
-    kind: str  # "R" or "T"
-    axis: int
-    sign: float
-    motion: np.ndarray  # motion subspace S (6,), in O_i
-    inertia: np.ndarray  # spatial inertia about O_i's origin (6, 6)
 
 
 @dataclass(frozen=True)
 class Chain:
-    """A numeric serial chain for recursive algorithms. Build it with :meth:`from_robot`."""
+    """A numeric serial chain for recursive algorithms. Build it with :meth:`from_robot`.
 
-    bodies: tuple[_Body, ...]
+    Attributes
+    ----------
+    bodies : tuple of robomodel.description.spatial.Body
+        The constant data of each link, base to tip.
+    gravity : numpy.ndarray, shape (3,)
+        The gravitational acceleration in ``O_0``, m/s².
+    """
+
+    bodies: tuple[Body, ...]
     gravity: np.ndarray
 
     @property
@@ -91,47 +66,9 @@ class Chain:
 
     @classmethod
     def from_robot(cls, robot: Robot) -> Chain:
+        """The chain of ``robot``, whose parameters must all be numeric (else ValueError)."""
         r = robot.resolved()
-        bodies = []
-        for link in r.links:
-            j = link.joint
-
-            def product(factors: tuple[Elementary, ...], what: str, link=link) -> np.ndarray:
-                m = np.eye(4)
-                for f in factors:
-                    m = m @ elementary(f.kind, f.axis, _number(f.value, f"{link.name}: {what}"))
-                return m
-
-            kind = "R" if j.kind == "revolute" else "T"
-            offset = elementary(kind, j.axis, _number(j.offset, f"{link.name}: joint offset"))
-            before = product(link.transform[: j.position], "transform") @ offset
-            after = product(link.transform[j.position + 1 :], "transform")
-            rot, trans = after[:3, :3], after[:3, 3]
-            direction = rot.T @ (j.sign * np.eye(3)[_AXES[j.axis]])
-            motion = np.zeros(6)
-            if kind == "R":
-                on_axis = -rot.T @ trans
-                motion[:3] = direction
-                motion[3:] = np.cross(on_axis, direction)
-            else:
-                motion[3:] = direction
-            m = _number(link.mass, f"{link.name}: mass")
-            c = np.array([_number(v, f"{link.name}: com") for v in link.com])
-            ic = np.array(
-                [
-                    [_number(v, f"{link.name}: inertia") for v in row]
-                    for row in link.inertia_matrix.tolist()
-                ]
-            )
-            cx = _skew(c)
-            inertia = np.zeros((6, 6))
-            inertia[:3, :3] = ic + m * cx @ cx.T
-            inertia[:3, 3:] = m * cx
-            inertia[3:, :3] = m * cx.T
-            inertia[3:, 3:] = m * np.eye(3)
-            bodies.append(_Body(before, after, kind, _AXES[j.axis], float(j.sign), motion, inertia))
-        gravity = np.array([_number(g, "gravity") for g in r.gravity])
-        return cls(tuple(bodies), gravity)
+        return cls(spatial.bodies(r), spatial.gravity(r))
 
     def transition(self, i: int, qi: float) -> np.ndarray:
         """``A_{i-1,i}`` (4x4) of body ``i`` (zero-based) at joint value ``qi``."""
@@ -142,12 +79,7 @@ class Chain:
     def motion_transform(self, i: int, qi: float) -> np.ndarray:
         """The 6x6 ``X`` that takes a spatial velocity from ``O_{i-1}`` to ``O_i`` coordinates:
         ``ω_i = Rᵀ ω``, ``v_i = Rᵀ (v + ω × p)`` for ``A_{i-1,i} = [R p; 0 1]``."""
-        t = self.transition(i, qi)
-        rot, pos = t[:3, :3], t[:3, 3]
-        x = np.zeros((6, 6))
-        x[:3, :3] = x[3:, 3:] = rot.T
-        x[3:, :3] = -rot.T @ _skew(pos)
-        return x
+        return motion_transform(self.transition(i, qi))
 
     def frames(self, q: np.ndarray) -> list[np.ndarray]:
         """``[A_01, ..., A_0n]`` as arrays."""

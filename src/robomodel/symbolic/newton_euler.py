@@ -1,0 +1,184 @@
+"""Inverse dynamics with symbols: ``τ = ID(q, q̇, q̈)`` by recursive Newton–Euler
+(:func:`inverse_dynamics`), as sympy expressions.
+
+It is the algorithm of :mod:`robomodel.compiled.newton_euler`, evaluated on sympy symbols
+for the joint variables instead of numbers, with every constant of the chain (transforms,
+motion axes, inertias) folded in as a float. Its cost is O(n) in the number of links, where
+the Lagrange model's bias ``C q̇ + g`` from Christoffel symbols is O(n³): for a general
+7-axis arm it is a few times fewer operations, which is why the compiled kernels of
+:mod:`robomodel.compiled.codegen` take the bias and inverse dynamics from here when that is
+shorter. The joint frames, the naming of intermediates and the snapping of constants that
+keep the expressions short are described in :mod:`robomodel.symbolic.recursive_code`.
+
+Examples
+--------
+>>> from robomodel.description.robot_file import load_robot
+>>> robot = load_robot("mp5")
+>>> code = inverse_dynamics(robot, qdd=[0] * 5)  # the bias h(q, q̇) = C q̇ + g
+>>> zero = {s: 0 for s in (*robot.q, *robot.qd)}
+>>> round(float(code.expressions()[2].subs(zero)), 6)  # holding the lift, N
+686.7
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import sympy as sp
+
+from robomodel.description.robot import Robot
+from robomodel.symbolic.recursive_code import (
+    Builder,
+    Vector,
+    add,
+    axis_rotation,
+    cross,
+    expand,
+    gravity_constants,
+    joint_steps,
+    matvec,
+    scale,
+    transpose,
+    unit,
+)
+
+__all__ = ["RneaCode", "inverse_dynamics"]
+
+
+@dataclass(frozen=True)
+class RneaCode:
+    """Generalized forces as a code object: named intermediates and the outputs.
+
+    Attributes
+    ----------
+    definitions : tuple of (sympy.Symbol, sympy.Expr)
+        Intermediate results in evaluation order; each expression refers only to the joint
+        symbols and to names defined before it.
+    tau : tuple of sympy.Expr
+        ``τ_i`` (N·m for a revolute joint, N for a prismatic one) in terms of the names.
+    """
+
+    definitions: tuple[tuple[sp.Symbol, sp.Expr], ...]
+    tau: tuple[sp.Expr, ...]
+
+    def expressions(self) -> list[sp.Expr]:
+        """``τ`` with every name replaced by its definition (large for long chains: for
+        checks and small robots; code generation uses :attr:`definitions` directly)."""
+        return expand(self.definitions, self.tau)
+
+
+def inverse_dynamics(
+    robot: Robot,
+    q: Sequence[sp.Expr] | None = None,
+    qd: Sequence[sp.Expr] | None = None,
+    qdd: Sequence[sp.Expr] | None = None,
+    *,
+    gravity: bool = True,
+    prefix: str = "_r",
+) -> RneaCode:
+    """Generalized forces ``τ = M(q) q̈ + C(q, q̇) q̇ + g(q)`` by recursive Newton–Euler.
+
+    Parameters
+    ----------
+    robot
+        A description with every parameter numeric.
+    q, qd, qdd : sequence of sympy.Expr, length n, optional
+        Joint positions (rad | m), velocities and accelerations; default the robot's own
+        symbols ``robot.q``, ``robot.qd``, ``robot.qdd``. Pass zeros to drop a term:
+        ``qdd=[0] * n`` gives the bias ``h(q, q̇)``, ``qd=[0] * n, qdd=[0] * n`` gives ``g``.
+    gravity
+        Include gravity (the base accelerates upwards with ``-g``).
+    prefix
+        The intermediates are named ``{prefix}0, {prefix}1, ...``; two results that are used
+        together need different prefixes.
+
+    Returns
+    -------
+    RneaCode
+        ``tau`` (n entries) and the definitions of the names it uses.
+
+    Raises
+    ------
+    ValueError
+        A parameter of the robot is still symbolic, or ``q``, ``qd``, ``qdd`` do not have n
+        entries each.
+    """
+    r = robot.resolved()
+    n = r.dof
+    q = list(r.q if q is None else q)
+    qd = list(r.qd if qd is None else qd)
+    qdd = list(r.qdd if qdd is None else qdd)
+    if not len(q) == len(qd) == len(qdd) == n:
+        raise ValueError(f"q, qd and qdd must have {n} entries each")
+    q, qd, qdd = ([sp.sympify(x) for x in v] for v in (q, qd, qdd))
+    steps = joint_steps(r)
+    g = gravity_constants(r)
+    b = Builder(prefix)
+    zero: Vector = [sp.Integer(0)] * 3
+
+    # Forward pass: velocity (w, v) and acceleration (dw, a) of each body in its F_i.
+    w, v, dw = zero, zero, zero
+    a = scale(-1, g) if gravity else zero
+    trig: list[tuple[sp.Expr, sp.Expr] | None] = []
+    forces: list[tuple[Vector, Vector]] = []
+    for i, st in enumerate(steps):
+        rt = transpose(st.rot)
+        # Through the constant K_i: ω' = Rᵀ ω, v' = Rᵀ (v + ω × p), the same for (ω̇, a).
+        v = b.vector(matvec(rt, add(v, cross(w, st.pos))))
+        w = b.vector(matvec(rt, w))
+        a = b.vector(matvec(rt, add(a, cross(dw, st.pos))))
+        dw = b.vector(matvec(rt, dw))
+        # Through the joint's own motion E_i(q_i), then add the joint's velocity.
+        axis = unit(st.axis)
+        rate = st.sign * qd[i]
+        if st.revolute:
+            c, s = sp.cos(q[i]), st.sign * sp.sin(q[i])
+            trig.append((c, s))
+            w = axis_rotation(st.axis, c, s, w, inverse=True)
+            v = axis_rotation(st.axis, c, s, v, inverse=True)
+            dw = axis_rotation(st.axis, c, s, dw, inverse=True)
+            a = axis_rotation(st.axis, c, s, a, inverse=True)
+            joint_w = scale(rate, axis)
+            w = b.vector(add(w, joint_w))
+            v = b.vector(v)
+            # a_i = X a_{i-1} + S q̈ + v_i × S q̇ (spatial cross product).
+            dw = b.vector(add(dw, scale(st.sign * qdd[i], axis), cross(w, joint_w)))
+            a = b.vector(add(a, cross(v, joint_w)))
+        else:
+            trig.append(None)
+            shift = scale(st.sign * q[i], axis)
+            w = b.vector(w)
+            v = b.vector(add(v, cross(w, shift), scale(rate, axis)))
+            dw = b.vector(dw)
+            joint_v = scale(rate, axis)
+            a = b.vector(add(a, cross(dw, shift), scale(st.sign * qdd[i], axis), cross(w, joint_v)))
+        # f = I a + v ×* (I v), I = [[Ī, [h]×], [[h]×ᵀ, m]] about F_i's origin.
+        h, m, inertia = st.first_moment, st.mass, st.inertia
+        p_ang = b.vector(add(matvec(inertia, w), cross(h, v)))
+        p_lin = b.vector(add(scale(m, v), cross(w, h)))
+        f_ang = add(matvec(inertia, dw), cross(h, a), cross(w, p_ang), cross(v, p_lin))
+        f_lin = add(scale(m, a), cross(dw, h), cross(w, p_lin))
+        forces.append((b.vector(f_ang), b.vector(f_lin)))
+
+    # Backward pass: τ_i = Sᵀ f_i; f_{i-1} += X_iᵀ f_i (n = R n' + p × R f', f = R f').
+    tau: list[sp.Expr] = [sp.Integer(0)] * n
+    for i in range(n - 1, -1, -1):
+        st = steps[i]
+        f_ang, f_lin = forces[i]
+        tau[i] = st.sign * (f_ang if st.revolute else f_lin)[st.axis]
+        if i == 0:
+            break
+        rotated = trig[i]
+        if rotated is not None:
+            c, s = rotated
+            f_ang = axis_rotation(st.axis, c, s, f_ang, inverse=False)
+            f_lin = axis_rotation(st.axis, c, s, f_lin, inverse=False)
+        else:
+            shift = scale(st.sign * q[i], unit(st.axis))
+            f_ang = add(f_ang, cross(shift, f_lin))
+        f_lin = b.vector(matvec(st.rot, b.vector(f_lin)))
+        f_ang = add(matvec(st.rot, b.vector(f_ang)), cross(st.pos, f_lin))
+        parent_ang, parent_lin = forces[i - 1]
+        forces[i - 1] = (b.vector(add(parent_ang, f_ang)), b.vector(add(parent_lin, f_lin)))
+    return RneaCode(tuple(b.definitions), tuple(tau))
