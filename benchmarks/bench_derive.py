@@ -283,7 +283,7 @@ def main(argv: list[str] | None = None) -> int:
         "ours_M": sp.count_ops(model.M),
         "ours_C": sp.count_ops(model.C),
         "ours_g": sp.count_ops(model.g),
-        "ours_h": sp.count_ops(model.h),
+        "ours_h": sp.count_ops(model.bias),
         "kane_M": sp.count_ops(mass),
         "kane_forcing": sp.count_ops(forcing),
     }

@@ -499,7 +499,7 @@ def missing_equation_terms(m: SymbolicModel) -> list[sp.Expr]:
 
 
 def test_equations_rhs_are_the_generalized_forces(model, eqs):
-    assert [e.rhs for e in eqs] == list(model.Q)
+    assert [e.rhs for e in eqs] == list(model.tau)
 
 
 def test_equations_differences(model, eqs):
@@ -577,7 +577,7 @@ def _dsolve_row(model, eqs, k):
     eq = eqs[k]
     row = model.M[k, :]
     assert all(row[j] == 0 for j in range(5) if j != k)  # constant, decoupled inertia row
-    assert not (model.h[k].free_symbols & set(model.q + model.qd))  # constant bias
+    assert not (model.bias[k].free_symbols & set(model.q + model.qd))  # constant bias
     f = sp.Function(f"q{k + 1}")
     lhs = eq.lhs.subs(model.qdd[k], f(T_).diff(T_, 2))
     sol = sp.dsolve(sp.Eq(lhs, eq.rhs), f(T_), ics={f(0): 0, f(T_).diff(T_).subs(T_, 0): 0})
@@ -587,16 +587,16 @@ def _dsolve_row(model, eqs, k):
 def test_q3_closed_form(model, eqs):
     m3, m4, m5 = masses(model)[2:]
     q3 = _dsolve_row(model, eqs, 2)
-    assert_same(q3, T_**2 / 2 * (model.Q[2] / (m3 + m4 + m5) - G), "q3(t)")
-    num = q3.xreplace(values(model)).subs(model.Q[2], Q_PAPER[2])
+    assert_same(q3, T_**2 / 2 * (model.tau[2] / (m3 + m4 + m5) - G), "q3(t)")
+    num = q3.xreplace(values(model)).subs(model.tau[2], Q_PAPER[2])
     assert_same(num, R(95, 1000) * T_**2, "0.095 t^2")
 
 
 def test_q5_closed_form(model, eqs):
     m5 = masses(model)[4]
     q5 = _dsolve_row(model, eqs, 4)
-    assert_same(q5, 100 * T_**2 * model.Q[4] / m5, "q5(t)")  # the paper's 100 t^2 Q5 / m5
-    num = q5.xreplace(values(model)).subs(model.Q[4], Q_PAPER[4])
+    assert_same(q5, 100 * T_**2 * model.tau[4] / m5, "q5(t)")  # the paper's 100 t^2 Q5 / m5
+    num = q5.xreplace(values(model)).subs(model.tau[4], Q_PAPER[4])
     assert_same(num, R(5, 100) * T_**2, "0.05 t^2")
 
 
@@ -685,7 +685,7 @@ def test_q2_and_q4_turn_about_one_vertical_line(model):
     shift = {q2: q2 + delta, q4: q4 - delta}
     for a in (model.frames[3], model.frames[4]):
         assert all(is_zero(e.xreplace(shift) - e) for e in a)  # only q2 + q4 matters
-    assert all(is_zero(e.xreplace(shift) - e) for e in list(model.M) + list(model.h))
+    assert all(is_zero(e.xreplace(shift) - e) for e in list(model.M) + list(model.bias))
     # q1 is cyclic, q3 only lifts: neither appears in M or C; g = (0, 0, g(m3+m4+m5), 0, 0)
     free = set().union(*(e.free_symbols for e in list(model.M) + list(model.C)))
     assert q1 not in free and q3 not in free and q5 not in free
@@ -696,7 +696,7 @@ def test_q2_and_q4_turn_about_one_vertical_line(model):
 
 def test_q5_decouples_only_because_of_link5s_inertia(model, inertia_model, paper_kinetic):
     assert all(model.M[4, j] == 0 for j in range(4))
-    assert is_zero(model.M[4, 4] - masses(model)[4] / 200) and model.h[4] == 0
+    assert is_zero(model.M[4, 4] - masses(model)[4] / 200) and model.bias[4] == 0
     # with the centre of gravity of link 5 off its axis (z5 != 0) q5 couples to q1 and q3:
     # M15 = -m5 a2 z5 sin(q2 + q4) sin q5, M35 = -m5 z5 cos q5
     derived, _ = paper_kinetic
@@ -722,7 +722,7 @@ def test_eq2_minus_eq4_has_constant_inertia_row_and_no_bias(model):
     mm = masses(model)
     k = (mm[1] + mm[2]) / 200  # (m2 + m3) i^2 / 2
     assert all(is_zero(row[j] - e) for j, e in enumerate([k, k, 0, 0, 0]))
-    assert is_zero(model.h[1] - model.h[3])
+    assert is_zero(model.bias[1] - model.bias[3])
     assert k.xreplace(values(model)) == R(45, 100)  # 0.45 (q1'' + q2'') = Q2 - Q4
 
 
@@ -731,7 +731,7 @@ def correct_motion(model):
     """The derived equations with the catalog values and the paper's Q, from rest, to 1 s."""
     vals = values(model)
     mf = sp.lambdify([model.q], model.M.xreplace(vals))
-    hf = sp.lambdify([model.q, model.qd], model.h.xreplace(vals))
+    hf = sp.lambdify([model.q, model.qd], model.bias.xreplace(vals))
     p1f = sp.lambdify([model.q, model.qd], (model.M[0, :] * sp.Matrix(model.qd)).xreplace(vals))
     tau = np.array(Q_PAPER, float)
 

@@ -118,10 +118,11 @@ def test_axis_aligned_constants_are_exact():
 def test_size_is_linear_and_smaller_than_christoffel_for_a_skew_arm():
     robot = robot_of((0, 7))
     model = SymbolicModel(robot, simplify="none")
-    lagrange = model._C_canonical * sp.Matrix(model.qd) + model._g_canonical
+    exprs = model.expression_set()
+    lagrange = exprs.coriolis * sp.Matrix(model.qd) + exprs.gravity
     rnea = _code((0, 7), bias=True)
     ours = operation_count(rnea.tau, rnea.definitions)
-    theirs = operation_count(list(lagrange), model.definitions)
+    theirs = operation_count(list(lagrange), list(exprs.definitions))
     assert ours * 4 < theirs, (ours, theirs)
     per_link = [len(inverse_dynamics(random_robot(100, n)).definitions) / n for n in (3, 7)]
     assert per_link[1] < 1.5 * per_link[0], per_link  # O(n): a fixed cost per link

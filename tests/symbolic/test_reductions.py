@@ -64,5 +64,5 @@ def test_symbolic_closed_form_of_the_lift():
     model = SymbolicModel(load_robot("mp5", symbolic=["m3", "m4", "m5"]))
     forms = {str(eq.lhs): eq.rhs for eq in closed_forms(model)}
     m3, m4, m5 = (sp.Symbol(s, real=True) for s in ("m3", "m4", "m5"))
-    q3_expected = TIME**2 / 2 * (model.Q[2] / (m3 + m4 + m5) - sp.Rational(981, 100))
+    q3_expected = TIME**2 / 2 * (model.tau[2] / (m3 + m4 + m5) - sp.Rational(981, 100))
     assert sp.simplify(forms["q3"] - q3_expected) == 0

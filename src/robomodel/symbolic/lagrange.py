@@ -89,7 +89,9 @@ class SymbolicModel:
     ----------
     robot : Robot
         The resolved description.
-    q, qd, qdd, Q : tuple of sympy.Symbol
+    q, qd, qdd, tau : tuple of sympy.Symbol
+        Joint variables, velocities, accelerations and generalized forces (printed ``Q_i``,
+        as in the paper: N·m for a revolute joint, N for a prismatic one).
     """
 
     def __init__(self, robot: Robot, *, simplify: str = "fourier", pretty: bool = True) -> None:
@@ -101,7 +103,7 @@ class SymbolicModel:
         self.q = self.robot.q
         self.qd = self.robot.qd
         self.qdd = self.robot.qdd
-        self.Q = self.robot.forces
+        self.tau = self.robot.forces
         self.angles = revolute_angles(self.robot)
         self._definitions: list[tuple[sp.Symbol, sp.Expr]] = []
 
@@ -391,7 +393,7 @@ class SymbolicModel:
         return self._plain(self._T_internal)
 
     @cached_property
-    def h(self) -> sp.Matrix:
+    def bias(self) -> sp.Matrix:
         """Bias forces ``C(q, q̇) q̇ + g(q)`` (n x 1)."""
         qd = sp.Matrix(self.qd)
         return self._matrix(self._C_canonical * qd + self._g_canonical, True)
@@ -401,7 +403,7 @@ class SymbolicModel:
         """Lagrange's equations ``Σ_j M_ij q̈_j + (C q̇)_i + g_i = Q_i``, one per joint."""
         qdd = sp.Matrix(self.qdd)
         lhs = self._M_canonical * qdd + self._C_canonical * sp.Matrix(self.qd) + self._g_canonical
-        return [sp.Eq(self._compact(lhs[i], True), self.Q[i]) for i in range(self.n)]
+        return [sp.Eq(self._compact(lhs[i], True), self.tau[i]) for i in range(self.n)]
 
     def expression_set(self) -> ExpressionSet:
         """Every output the compiled kernels are generated from, in the form the derivation

@@ -212,7 +212,7 @@ def model_to_dict(model: SymbolicModel, forces: Sequence[float] | None = None) -
             "q": list(map(s, model.q)),
             "qd": list(map(s, model.qd)),
             "qdd": list(map(s, model.qdd)),
-            "Q": list(map(s, model.Q)),
+            "Q": list(map(s, model.tau)),
         },
         "symbolic_parameters": [s(p) for p in r.symbolic_parameters],
         "transitions": [mat(a) for a in model.transitions],

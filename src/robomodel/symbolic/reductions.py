@@ -119,7 +119,7 @@ def cyclic_directions(model: SymbolicModel) -> list[Momentum]:
     out = []
     for w in _nullspace(rows, n):
         momentum = sp.expand((w.T * model.M * qd)[0, 0])
-        out.append(Momentum(w, compact(momentum, model.angles), (w.T * sp.Matrix(model.Q))[0, 0]))
+        out.append(Momentum(w, compact(momentum, model.angles), (w.T * sp.Matrix(model.tau))[0, 0]))
     return out
 
 
@@ -141,7 +141,7 @@ def constant_inertia_combinations(model: SymbolicModel) -> list[ConstantInertia]
     out = []
     for w in _nullspace(rows, n):
         row = sp.Matrix([[exact(sp.expand(x)) for x in (w.T * mm)]])
-        force = sp.expand((w.T * (sp.Matrix(model.Q) - model.g))[0, 0])
+        force = sp.expand((w.T * (sp.Matrix(model.tau) - model.g))[0, 0])
         out.append(ConstantInertia(w, row, force))
     return out
 
@@ -176,7 +176,7 @@ def closed_forms(
         integrals ``wᵀ M(q) q̇ = p_w(0) + wᵀQ t`` of the cyclic directions.
     """
     n, t = model.n, TIME
-    qsub = dict(zip(model.Q, model.Q if forces is None else map(exact, forces), strict=True))
+    qsub = dict(zip(model.tau, model.tau if forces is None else map(exact, forces), strict=True))
     q0v = sp.Matrix([0] * n if q0 is None else list(map(exact, q0)))
     qd0v = sp.Matrix([0] * n if qd0 is None else list(map(exact, qd0)))
     start = dict(zip(model.q, q0v, strict=True))
