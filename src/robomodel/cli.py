@@ -25,7 +25,7 @@ from robomodel.core.formatting import to_json
 from robomodel.description.expressions import ExpressionError
 from robomodel.description.robot import DescriptionError
 from robomodel.description.robot_file import RobotFileError, catalog_names, catalog_path, load_robot
-from robomodel.studies.simulation import SimulationError
+from robomodel.studies.forces import SimulationError
 
 __all__ = ["main"]
 

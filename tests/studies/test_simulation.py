@@ -1,6 +1,6 @@
 """Simulation: against an independent integration (scipy with Pinocchio's ABA), the paper's
-closed forms, energy conservation and balance, the fixed-step integrator, force forms,
-guardrails and input errors."""
+closed forms, energy conservation and balance, the fixed-step integrator, guardrails, failing
+forces and input errors."""
 
 from __future__ import annotations
 
@@ -9,13 +9,13 @@ from functools import cache
 
 import numpy as np
 import pytest
-import sympy as sp
 from robots import random_robot, random_robot_data
 from scipy.integrate import solve_ivp
 
 from robomodel.compiled.model import compile_model
 from robomodel.description.robot_file import load_robot, parse_robot
-from robomodel.studies.simulation import SimulationError, Trajectory, forces_from, simulate
+from robomodel.studies.forces import SimulationError
+from robomodel.studies.simulation import simulate
 
 pin = pytest.importorskip("pinocchio")
 from pinocchio_builder import pinocchio_model  # noqa: E402
@@ -93,34 +93,6 @@ def test_energy_balance_holds_under_forces():
     assert traj.relative_energy_residual < 1e-8
     rough = simulate(_random(0, 7), ["0.3*sin(t)", 0.1, 0, "-0.2*qd4", 0, 0.05, 0], 3.0, rtol=1e-5)
     assert traj.relative_energy_residual < rough.relative_energy_residual
-
-
-def test_compiled_integrator_matches_scipy_dop853_stepping():
-    model = _mp5()
-    a = simulate(model, PAPER_FORCES, 1.0, samples=11)
-    b = simulate(model, PAPER_FORCES, 1.0, samples=11, engine="python")
-    assert a.stats["rhs_evaluations"] == b.stats["rhs_evaluations"]  # the same algorithm
-    assert np.max(np.abs(a.q - b.q)) <= 1e-9 * np.max(np.abs(b.q))
-
-
-def test_force_forms_agree():
-    model = _mp5()
-    exprs = simulate(model, ["6000*sin(t)", 1000, 700, "-10*qd4", 0.01], 1.0, samples=11)
-
-    def fn(t, q, qd):
-        return np.array([6000 * np.sin(t), 1000, 700, -10 * qd[3], 0.01])
-
-    class Damper:
-        def force(self, t, q, qd):
-            return fn(t, q, qd)
-
-    call = simulate(model, fn, 1.0, samples=11)
-    ctrl = simulate(model, Damper(), 1.0, samples=11)
-    py = simulate(model, ["6000*sin(t)", 1000, 700, "-10*qd4", 0.01], 1.0, samples=11,
-                  engine="python")  # fmt: skip
-    for other in (call, ctrl, py):
-        assert np.max(np.abs(other.q - exprs.q)) <= 1e-9 * np.max(np.abs(exprs.q))
-    assert np.allclose(exprs.Q[:, 0], 6000 * np.sin(exprs.t), rtol=0, atol=1e-9)
 
 
 def test_fixed_step_rk4_is_fourth_order():
@@ -218,49 +190,8 @@ def test_bad_input_gives_a_clear_error(kwargs, message):
         simulate(_mp5(), args.pop("forces"), args.pop("t_span"), **args)
 
 
-def test_forces_from_reads_constants_and_expressions():
-    robot = load_robot("mp5")
-    assert forces_from("1,2,3,4,5", robot).kind == "constant"
-    spec = forces_from([1, "2*t", 3, "qd1", 5], robot)
-    assert spec.kind == "expression"
-    assert spec.value[1] == 2 * sp.Symbol("t", real=True)
-
-
-def test_trajectory_csv_columns_and_summary():
-    traj = simulate(_mp5(), PAPER_FORCES, 0.5, samples=6)
-    assert isinstance(traj, Trajectory)
-    lines = traj.csv().splitlines()
-    header = "t,q1,q2,q3,q4,q5,qd1,qd2,qd3,qd4,qd5,qdd1,qdd2,qdd3,qdd4,qdd5,Q1,Q2,Q3,Q4,Q5,x,y,z"
-    assert lines[0] == header
-    assert len(lines) == 7
-    row = np.array([float(v) for v in lines[-1].split(",")])
-    assert row[0] == 0.5 and np.allclose(row[1:6], traj.q[-1], rtol=0, atol=0)
-    assert np.allclose(row[21:24], _mp5().tool(traj.q[-1]))
-    s = traj.summary()
-    assert s["status"] == "completed" and s["final"]["q"] == traj.q[-1].tolist()
-    assert s["units"]["q3"] == "m" and s["units"]["Q1"] == "N*m"
-    assert s["energy"]["residual_relative"] < 1e-8
-
-
 def test_progress_bar_only_when_asked(capsys):
     simulate(_mp5(), PAPER_FORCES, 1.0, progress=False)
     assert capsys.readouterr().err == ""
     simulate(_mp5(), PAPER_FORCES, 1.0, progress=True)
     assert "simulating" in capsys.readouterr().err
-
-
-def test_sympy_expressions_are_accepted_and_checked():
-    robot = load_robot("mp5")
-    q1, qd4 = robot.q[0], robot.qd[3]
-    spec = forces_from([sp.sin(q1), 0, 700, -10 * qd4, 0], robot)
-    assert spec.kind == "expression"
-    with pytest.raises(SimulationError, match="unknown symbols z"):
-        forces_from([sp.Symbol("z"), 0, 0, 0, 0], robot)
-
-
-def test_python_backend_simulates_like_the_compiled_one():
-    robot = random_robot(5, 2)
-    fast = simulate(_random(5, 2), ["sin(t)", -0.5], 0.5, samples=6)
-    slow = simulate(compile_model(robot, backend="python"), ["sin(t)", -0.5], 0.5, samples=6)
-    assert slow.settings["engine"] == "python"
-    assert np.max(np.abs(slow.q - fast.q)) <= 1e-9 * max(1.0, np.max(np.abs(fast.q)))

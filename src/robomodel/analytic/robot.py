@@ -41,7 +41,8 @@ from robomodel.analytic.time_series import TimeSeries, taylor_in_time
 from robomodel.compiled.model import CompiledModel, choose_simplify, compile_model
 from robomodel.core.formatting import json_ready
 from robomodel.description.robot import Robot
-from robomodel.studies.simulation import Trajectory, simulate
+from robomodel.studies.simulation import simulate
+from robomodel.studies.trajectory import Trajectory
 from robomodel.symbolic.lagrange import SymbolicModel
 from robomodel.symbolic.reductions import closed_forms
 

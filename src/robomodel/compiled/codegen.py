@@ -454,12 +454,16 @@ def _template(name: str) -> str:
 
 def module_source(model: SymbolicModel, module: str, *, recursive: bool | None = None) -> str:
     """The complete C source of the extension module ``module`` for ``model``
-    (``recursive`` as in :func:`kernel_source`)."""
+    (``recursive`` as in :func:`kernel_source`); the integrator's statuses and force kinds
+    are the enums of :mod:`robomodel.compiled.integrator`."""
+    from robomodel.compiled.integrator import c_enums
+
     return (
         _template("module.c")
         .replace("@NDOF@", str(model.n))
         .replace("@KERNELS@", kernel_source(model, recursive=recursive))
         .replace("@COEFFICIENTS@", _coefficients())
+        .replace("@INTEGRATOR_ENUMS@", c_enums())
         .replace("@MODULE@", module)
     )
 

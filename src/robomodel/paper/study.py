@@ -35,7 +35,9 @@ from robomodel.core.formatting import format_number as fmt
 from robomodel.description.robot import Robot
 from robomodel.paper import printed as paper
 from robomodel.reports.results_folder import ResultsFolder
-from robomodel.studies.simulation import Trajectory, forces_from, simulate
+from robomodel.studies.forces import forces_from
+from robomodel.studies.simulation import simulate
+from robomodel.studies.trajectory import Trajectory
 from robomodel.symbolic.lagrange import SymbolicModel
 from robomodel.symbolic.printing import format_expression, model_to_dict, render
 from robomodel.symbolic.reductions import TIME, closed_forms

@@ -33,7 +33,7 @@ from matplotlib.figure import Figure
 from mpl_toolkits.mplot3d import Axes3D  # noqa: F401  (registers the "3d" projection)
 
 from robomodel.core.files import atomic_write_bytes
-from robomodel.studies.simulation import Trajectory
+from robomodel.studies.trajectory import Trajectory
 
 __all__ = [
     "OFF_SCALE",

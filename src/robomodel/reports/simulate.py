@@ -1,4 +1,4 @@
-"""The files of ``robomodel simulate``: a :class:`~robomodel.studies.simulation.Trajectory`
+"""The files of ``robomodel simulate``: a :class:`~robomodel.studies.trajectory.Trajectory`
 as ``trajectory.csv`` (``t, q1..qn, qd1..qdn, qdd1..qddn, Q1..Qn, x, y, z``, SI units),
 ``energy.csv``, ``summary.json`` and ``figures/`` (joint histories, the tool path, the
 energy balance and the forces)."""
@@ -10,7 +10,7 @@ from pathlib import Path
 
 from robomodel.reports import figures as plots
 from robomodel.reports.results_folder import ResultsFolder
-from robomodel.studies.simulation import Trajectory
+from robomodel.studies.trajectory import Trajectory
 
 __all__ = ["write_simulation"]
 

@@ -1,9 +1,10 @@
 /* robomodel compiled model: the generated kernels of one robot, their Python bindings, and
  * the DOP853 / RK4 integrator of its equations of motion.
  *
- * This file is a template: robomodel.codegen fills in the markers `@NAME@` (a module name, the
- * number of joints, the generated kernels and the DOP853 coefficients taken from scipy) and
- * robomodel.build compiles the result. Arrays are row-major doubles in SI units.
+ * This file is a template: robomodel.compiled.codegen fills in the markers `@NAME@` (a module
+ * name, the number of joints, the generated kernels, the DOP853 coefficients taken from scipy
+ * and the integrator's enums from robomodel.compiled.integrator) and
+ * robomodel.compiled.kernel_cache compiles the result. Arrays are row-major doubles in SI units.
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -292,12 +293,8 @@ BINDING(9, energy)
 
 typedef void (*force_fn)(double t, const double *q, const double *qd, double *Q);
 
-enum { FORCE_CONSTANT = 0, FORCE_C = 1, FORCE_PYTHON = 2 };
-enum {
-    DONE = 0, STOP_LOWER = 1, STOP_UPPER = 2, STOP_VELOCITY = 3, STOP_FORCE = 4,
-    STOP_NONFINITE = 5, STOP_SINGULAR = 6, STOP_STEP = 7, STOP_FORCE_ERROR = 8,
-    STOP_INTERRUPTED = 9, STOP_PROGRESS_ERROR = 10,
-};
+/* Statuses (STATUS_*) and force kinds (FORCE_*), from robomodel.compiled.integrator. */
+@INTEGRATOR_ENUMS@
 
 typedef struct {
     int mode;
@@ -316,9 +313,9 @@ static int check_force(forces_t *F, double t, const double *Q)
 {
     for (int i = 0; i < NDOF; i++)
         if (!isfinite(Q[i])) {
-            if (F->status == DONE) {
+            if (F->status == STATUS_COMPLETED) {
                 snprintf(F->message, sizeof F->message, "Q%d = %g at t = %.9g s", i + 1, Q[i], t);
-                F->status = STOP_FORCE_ERROR;
+                F->status = STATUS_FORCE_ERROR;
             }
             return -1;
         }
@@ -365,7 +362,7 @@ static int evaluate_force(forces_t *F, double t, const double *y, double *Q)
     Py_DECREF(a);
     return check_force(F, t, Q);
 error:
-    if (F->status == DONE) {
+    if (F->status == STATUS_COMPLETED) {
         PyObject *type, *value, *tb;
         PyErr_Fetch(&type, &value, &tb);
         PyErr_NormalizeException(&type, &value, &tb);
@@ -377,7 +374,7 @@ error:
         Py_XDECREF(type);
         Py_XDECREF(value);
         Py_XDECREF(tb);
-        F->status = STOP_FORCE_ERROR;
+        F->status = STATUS_FORCE_ERROR;
     }
     PyErr_Clear();
     Py_XDECREF(q);
@@ -401,8 +398,8 @@ static void rhs(forces_t *F, double t, const double *y, double *dy, double *Q)
     const double *qd = y + NDOF;
     memcpy(dy, qd, NDOF * sizeof(double));
     if (forward_dynamics(y, qd, Q, dy + NDOF)) {
-        if (F->status == DONE)
-            F->status = STOP_SINGULAR;
+        if (F->status == STATUS_COMPLETED)
+            F->status = STATUS_SINGULAR_MASS_MATRIX;
         for (int i = NDOF; i < NY; i++)
             dy[i] = NAN;
         return;
@@ -464,33 +461,33 @@ static int check_state(limits_t *L, const double *y, const double *Q)
         if (!isfinite(y[i])) {
             L->joint = i < 2 * NDOF ? i % NDOF : -1;
             L->value = y[i];
-            return STOP_NONFINITE;
+            return STATUS_NON_FINITE_STATE;
         }
     for (int i = 0; i < NDOF; i++) {
         L->joint = i;
         if (y[i] < L->lower[i]) {
             L->value = y[i];
             L->bound = L->lower[i];
-            return STOP_LOWER;
+            return STATUS_LOWER_LIMIT;
         }
         if (y[i] > L->upper[i]) {
             L->value = y[i];
             L->bound = L->upper[i];
-            return STOP_UPPER;
+            return STATUS_UPPER_LIMIT;
         }
         if (fabs(y[NDOF + i]) > L->velocity[i]) {
             L->value = y[NDOF + i];
             L->bound = L->velocity[i];
-            return STOP_VELOCITY;
+            return STATUS_VELOCITY_LIMIT;
         }
         if (Q != NULL && fabs(Q[i]) > L->force[i]) {
             L->value = Q[i];
             L->bound = L->force[i];
-            return STOP_FORCE;
+            return STATUS_FORCE_LIMIT;
         }
     }
     L->joint = -1;
-    return DONE;
+    return STATUS_COMPLETED;
 }
 
 static double rms_norm(const double *x, const double *scale)
@@ -576,7 +573,7 @@ static int violates(forces_t *F, limits_t *L, double t, double h, const double *
     dense_eval(Fd, y, x, yi);
     evaluate_force(F, t + x * h, yi, Q);
     F->status = status;
-    return check_state(L, yi, Q) != DONE;
+    return check_state(L, yi, Q) != STATUS_COMPLETED;
 }
 
 /* Every so many steps: honour Ctrl-C and tell the progress callback (if any) the time. */
@@ -584,19 +581,19 @@ static int report_progress(PyObject *progress, double t)
 {
     if (PyErr_CheckSignals()) {
         PyErr_Clear();
-        return STOP_INTERRUPTED;
+        return STATUS_INTERRUPTED;
     }
     if (progress == Py_None)
-        return DONE;
+        return STATUS_COMPLETED;
     PyObject *r = PyObject_CallFunction(progress, "d", t);
     if (r == NULL) {
-        int status = PyErr_ExceptionMatches(PyExc_KeyboardInterrupt) ? STOP_INTERRUPTED
-                                                                      : STOP_PROGRESS_ERROR;
+        int status = PyErr_ExceptionMatches(PyExc_KeyboardInterrupt) ? STATUS_INTERRUPTED
+                                                                        : STATUS_PROGRESS_ERROR;
         PyErr_Clear();
         return status;
     }
     Py_DECREF(r);
-    return DONE;
+    return STATUS_COMPLETED;
 }
 
 static PyObject *py_integrate(PyObject *self, PyObject *args, PyObject *kwargs)
@@ -651,7 +648,7 @@ static PyObject *py_integrate(PyObject *self, PyObject *args, PyObject *kwargs)
     double K[16][NY], ytmp[NY], ynew[NY], scale[NY], e3[NY], e5[NY];
     double Fd[7][NY];
     npy_intp next = 0, steps = 0, rejected = 0;
-    int status = DONE;
+    int status = STATUS_COMPLETED;
     double t_stop = t;
     memcpy(y, y0, sizeof y);
 
@@ -660,7 +657,7 @@ static PyObject *py_integrate(PyObject *self, PyObject *args, PyObject *kwargs)
     if (output_push(&out, t, y, Q, f))
         goto nomemory;
     next = 1;
-    if (status != DONE)
+    if (status != STATUS_COMPLETED)
         goto finished;
 
     if (dt > 0.0) {
@@ -686,13 +683,13 @@ static PyObject *py_integrate(PyObject *self, PyObject *args, PyObject *kwargs)
             steps++;
             rhs(&F, t, y, f, Q);
             status = F.status ? F.status : check_state(&L, y, Q);
-            if ((every <= 1 || k % every == 0 || k == total || status != DONE) &&
+            if ((every <= 1 || k % every == 0 || k == total || status != STATUS_COMPLETED) &&
                 output_push(&out, t, y, Q, f))
                 goto nomemory;
-            if (status != DONE)
+            if (status != STATUS_COMPLETED)
                 goto finished;
             if (progress_steps > 0 && steps % progress_steps == 0 &&
-                (status = report_progress(progress, t)) != DONE)
+                (status = report_progress(progress, t)) != STATUS_COMPLETED)
                 goto finished;
         }
         goto finished;
@@ -716,17 +713,18 @@ static PyObject *py_integrate(PyObject *self, PyObject *args, PyObject *kwargs)
         double dm = d1 > d2 ? d1 : d2;
         h1 = (d1 <= 1e-15 && d2 <= 1e-15) ? fmax(1e-6, h0 * 1e-3) : pow(0.01 / dm, 1.0 / 8.0);
         h_abs = fmin(fmin(100 * h0, h1), fmin(span, max_step));
-        F.status = DONE; /* a failure in this trial step is found again by the real steps */
+        /* a failure in this trial step is found again by the real steps */
+        F.status = STATUS_COMPLETED;
     }
     while (t < t_end) {
         double min_step = 10.0 * fabs(nextafter(t, INFINITY) - t);
         if (h_abs > max_step) h_abs = max_step;
         if (h_abs < min_step) h_abs = min_step;
-        int accepted = 0, was_rejected = 0, pending = DONE;
+        int accepted = 0, was_rejected = 0, pending = STATUS_COMPLETED;
         double t_new = t, h = 0.0;
         while (!accepted) {
             if (h_abs < min_step) {
-                status = pending != DONE ? pending : STOP_STEP;
+                status = pending != STATUS_COMPLETED ? pending : STATUS_STEP_SIZE_TOO_SMALL;
                 goto finished;
             }
             t_new = t + h_abs;
@@ -763,13 +761,13 @@ static PyObject *py_integrate(PyObject *self, PyObject *args, PyObject *kwargs)
             }
             double err = (n5 == 0.0 && n3 == 0.0) ? 0.0
                          : fabs(h) * n5 / sqrt((n5 + 0.01 * n3) * NY);
-            if (!isfinite(err) || F.status != DONE) {
+            if (!isfinite(err) || F.status != STATUS_COMPLETED) {
                 /* A failed stage (singular M, a force that cannot be evaluated): shrink the
                  * step and retry, which brings the run up to the failure; the step size
                  * then runs out above and the failure is reported. */
-                if (F.status != DONE)
+                if (F.status != STATUS_COMPLETED)
                     pending = F.status;
-                F.status = DONE;
+                F.status = STATUS_COMPLETED;
                 h_abs *= 0.2;
                 was_rejected = 1;
                 rejected++;
@@ -788,10 +786,10 @@ static PyObject *py_integrate(PyObject *self, PyObject *args, PyObject *kwargs)
         }
         steps++;
         status = check_state(&L, ynew, Qnew);
-        F.status = DONE;
+        F.status = STATUS_COMPLETED;
         int have_dense = 0;
         double t_last = t_new, ystop[NY], tstop = t_new;
-        if (status != DONE) {
+        if (status != STATUS_COMPLETED) {
             /* Locate the first instant in the step where a limit is crossed: scan the
              * dense output, then bisect, so the history ends at the limit. */
             dense_prepare(&F, t, h, y, ynew, K, Fd);
@@ -819,9 +817,9 @@ static PyObject *py_integrate(PyObject *self, PyObject *args, PyObject *kwargs)
             }
             double Qs[NDOF];
             evaluate_force(&F, tstop, ystop, Qs);
-            F.status = DONE;
+            F.status = STATUS_COMPLETED;
             int again = check_state(&L, ystop, Qs); /* fills joint, value, bound */
-            if (again != DONE)
+            if (again != STATUS_COMPLETED)
                 status = again;
             t_last = t + lo * h;
         }
@@ -841,7 +839,7 @@ static PyObject *py_integrate(PyObject *self, PyObject *args, PyObject *kwargs)
                 goto nomemory;
             next++;
         }
-        if (status != DONE) {
+        if (status != STATUS_COMPLETED) {
             t = tstop;
             if (out.data[(out.rows - 1) * ROW] != t && output_state(&out, &F, t, ystop))
                 goto nomemory;
@@ -851,7 +849,7 @@ static PyObject *py_integrate(PyObject *self, PyObject *args, PyObject *kwargs)
         memcpy(y, ynew, sizeof y);
         memcpy(f, K[N_STAGES], sizeof f);
         if (progress_steps > 0 && steps % progress_steps == 0 &&
-            (status = report_progress(progress, t)) != DONE)
+            (status = report_progress(progress, t)) != STATUS_COMPLETED)
             goto finished;
     }
 

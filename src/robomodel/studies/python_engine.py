@@ -1,0 +1,228 @@
+"""The Python engine of :func:`robomodel.studies.simulation.simulate`: the compiled
+integrator's algorithm with scipy's ``DOP853`` stepped by hand (or classical RK4 with the
+forces held over each step) and Python callbacks.
+
+It runs where a model has no compiled integrator (the Python backend, no C compiler) or when
+``engine="python"`` is asked for, and behaves as the C one: the same guardrails, the same
+location of a violation inside a step (a scan, then bisection on the dense output), the same
+shrinking of the step to close in on a failing force, and the same raw result (a dict with
+``t``, ``y``, ``Q``, ``qdd``, ``status`` (a :class:`~robomodel.compiled.integrator.Status`),
+``t_stop``, ``steps``, ``rejected``, ``nfev``, ``joint``, ``value``, ``bound``,
+``message``).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+
+from robomodel.compiled.integrator import Status
+
+__all__ = ["integrate_python"]
+
+
+def integrate_python(model, force, y0, times, t_end, rtol, atol, max_step, dt, every,
+                     limits, bar) -> dict:  # fmt: skip
+    """The integrator of the compiled model, with scipy's DOP853 and Python callbacks.
+
+    Parameters
+    ----------
+    model
+        A compiled model (its ``forward_dynamics``, ``n``).
+    force
+        ``Q(t, q, qd)``; an exception or a non-finite value stops the run (force error).
+    y0 : ndarray, shape (2n + 1,)
+        ``q``, ``qd`` and the drives' work at ``times[0]``.
+    times : ndarray
+        Output times, ``times[0]`` the start.
+    t_end, rtol, atol, max_step, dt, every
+        As in :func:`~robomodel.studies.simulation.simulate` (``dt`` None or 0: DOP853).
+    limits : tuple of ndarray
+        ``(lower, upper, velocity, force_limit)`` per joint (inf where none).
+    bar : callable
+        Called with the time after each step (progress).
+
+    Returns
+    -------
+    dict
+        The raw result, as the compiled integrator returns it (see the module notes).
+    """
+    from scipy.integrate import DOP853
+
+    n = model.n
+    lower, upper, velocity, force_limit = limits
+    calls = {"nfev": 0}
+    out_t, out_y, out_q, out_a = [], [], [], []
+    info = {"joint": -1, "value": 0.0, "bound": 0.0, "message": ""}
+
+    def evaluate(t, y):
+        q, qd = y[:n], y[n : 2 * n]
+        try:
+            tau = np.asarray(force(t, q.copy(), qd.copy()), dtype=float).reshape(-1)
+            if tau.size != n:
+                raise ValueError(f"the force function returned {tau.size} values, expected {n}")
+        except Exception as exc:  # a user's function: report, do not crash
+            raise _ForceFailure(f"{type(exc).__name__}: {exc}") from exc
+        if not np.all(np.isfinite(tau)):
+            k = int(np.argmin(np.isfinite(tau)))
+            raise _ForceFailure(f"Q{k + 1} = {tau[k]} at t = {t:.9g} s")
+        try:
+            qdd = model.forward_dynamics(q, qd, tau)
+        except ValueError:
+            raise _Singular() from None
+        return tau, qdd
+
+    def rhs(t, y):
+        calls["nfev"] += 1
+        tau, qdd = evaluate(t, y)
+        return np.concatenate([y[n : 2 * n], qdd, [y[n : 2 * n] @ tau]])
+
+    def record(t, y):
+        tau, qdd = evaluate(t, y)
+        out_t.append(t)
+        out_y.append(np.array(y))
+        out_q.append(tau)
+        out_a.append(qdd)
+        return tau
+
+    def check(y, tau) -> Status:
+        if not np.all(np.isfinite(y)):
+            info["joint"] = int(np.argmin(np.isfinite(y[: 2 * n]))) % n
+            info["value"] = float("nan")
+            return Status.NON_FINITE_STATE
+        q, qd = y[:n], y[n : 2 * n]
+        for i in range(n):
+            for code, bad, value, bound in (
+                (Status.LOWER_LIMIT, q[i] < lower[i], q[i], lower[i]),
+                (Status.UPPER_LIMIT, q[i] > upper[i], q[i], upper[i]),
+                (Status.VELOCITY_LIMIT, abs(qd[i]) > velocity[i], qd[i], velocity[i]),
+                (Status.FORCE_LIMIT, abs(tau[i]) > force_limit[i], tau[i], force_limit[i]),
+            ):
+                if bad:
+                    info.update(joint=i, value=float(value), bound=float(bound))
+                    return code
+        return Status.COMPLETED
+
+    t, y = float(times[0]), np.array(y0, dtype=float)
+    steps = 0
+    status = Status.COMPLETED
+    try:
+        tau = record(t, y)
+        status = check(y, tau)
+        if status == Status.COMPLETED and dt:
+            total = math.ceil((t_end - t) / dt - 1e-9)
+            t_start = t
+            for k in range(1, total + 1):
+                tn = t_end if k == total else t_start + k * dt
+                h = tn - t
+                held = tau
+
+                def f(s, z, held=held):
+                    calls["nfev"] += 1
+                    qdd = model.forward_dynamics(z[:n], z[n : 2 * n], held)
+                    return np.concatenate([z[n : 2 * n], qdd, [z[n : 2 * n] @ held]])
+
+                k1 = f(t, y)
+                k2 = f(t + h / 2, y + h / 2 * k1)
+                k3 = f(t + h / 2, y + h / 2 * k2)
+                k4 = f(tn, y + h * k3)
+                y = y + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+                t = tn
+                steps += 1
+                tau, _ = evaluate(t, y)
+                status = check(y, tau)
+                if every <= 1 or k % every == 0 or k == total or status:
+                    record(t, y)
+                if status:
+                    break
+                bar(t)
+        elif status == Status.COMPLETED:
+            solver = DOP853(rhs, t, y, t_end, rtol=rtol, atol=atol, max_step=max_step)
+            nxt = 1
+            while solver.status == "running":
+                try:
+                    message = solver.step()
+                except (_ForceFailure, _Singular):
+                    # As the compiled integrator: shrink the step to close in on the failure.
+                    solver.h_abs *= 0.2
+                    if solver.h_abs < 10 * np.spacing(solver.t):
+                        raise
+                    continue
+                if solver.status == "failed":
+                    status = (
+                        Status.STEP_SIZE_TOO_SMALL
+                        if "step size" in str(message)
+                        else Status.NON_FINITE_STATE
+                    )
+                    break
+                steps += 1
+                t_old, t_new, y_new = solver.t_old, solver.t, solver.y
+                tau, _ = evaluate(t_new, y_new)
+                status = check(y_new, tau)
+                t_last, dense = t_new, None
+                if status:
+                    dense = solver.dense_output()
+                    t_last, t_new = _first_violation(
+                        lambda s, d=dense: check(d(s), evaluate(s, d(s))[0]) != 0, t_old, t_new
+                    )
+                    y_new = dense(t_new)
+                    status = check(y_new, evaluate(t_new, y_new)[0]) or status
+                while nxt < len(times) and times[nxt] <= t_last:
+                    if times[nxt] == solver.t:
+                        yi = solver.y
+                    else:
+                        dense = dense or solver.dense_output()
+                        yi = dense(times[nxt])
+                    record(float(times[nxt]), yi)
+                    nxt += 1
+                t, y = t_new, y_new
+                if status:
+                    if out_t[-1] != t:
+                        record(t, y)
+                    break
+                bar(t)
+    except _ForceFailure as exc:
+        status, info["message"] = Status.FORCE_ERROR, str(exc)
+    except _Singular:
+        status = Status.SINGULAR_MASS_MATRIX
+    except KeyboardInterrupt:
+        status = Status.INTERRUPTED
+    return {
+        "t": np.array(out_t),
+        "y": np.array(out_y).reshape(-1, 2 * n + 1),
+        "Q": np.array(out_q).reshape(-1, n),
+        "qdd": np.array(out_a).reshape(-1, n),
+        "status": Status(status),
+        "t_stop": t,
+        "steps": steps,
+        "rejected": 0,  # scipy's solver does not count its rejected steps
+        "nfev": calls["nfev"],
+        **info,
+    }
+
+
+def _first_violation(bad: Callable[[float], bool], t0: float, t1: float) -> tuple[float, float]:
+    """``(last good, first bad)`` instants of a step, by a scan and bisection (as in C)."""
+    lo, hi = t0, t1
+    for k in range(1, 33):
+        s = t0 + (t1 - t0) * k / 32
+        if bad(s):
+            hi = s
+            break
+        lo = s
+    for _ in range(60):
+        if (hi - lo) <= 1e-15 * (1 + abs(t0)):
+            break
+        mid = (lo + hi) / 2
+        lo, hi = (lo, mid) if bad(mid) else (mid, hi)
+    return lo, hi
+
+
+class _ForceFailure(Exception):
+    """The force function raised or returned something that is not n finite numbers."""
+
+
+class _Singular(Exception):
+    """The mass matrix is not positive definite at the state."""
