@@ -28,6 +28,7 @@ from types import ModuleType
 import numpy as np
 
 from robomodel.core.files import atomic_write_bytes
+from robomodel.core.formatting import to_json
 
 __all__ = [
     "KERNEL_PACKAGES",
@@ -200,7 +201,7 @@ def build_module(
     atomic_write_bytes(directory / f"{module}.c", source.encode())
     meta = {"module": module, "compiler": " ".join(cc), "flags": FLAGS, "seconds": seconds}
     meta.update(info or {})
-    atomic_write_bytes(directory / f"{module}.json", json.dumps(meta, indent=2).encode())
+    atomic_write_bytes(directory / f"{module}.json", to_json(meta).encode())
     return _load(module, final)
 
 

@@ -16,7 +16,6 @@ Examples
 
 from __future__ import annotations
 
-import json
 import re
 from collections.abc import Sequence
 from typing import Any
@@ -24,6 +23,7 @@ from typing import Any
 import sympy as sp
 from sympy.printing.mathematica import mathematica_code
 
+from robomodel.core.formatting import to_json
 from robomodel.symbolic.lagrange import SymbolicModel
 from robomodel.symbolic.reductions import closed_forms
 
@@ -250,7 +250,7 @@ def render(
     if fmt not in FORMATS:
         raise ValueError(f"unknown format {fmt!r}; choose one of {', '.join(FORMATS)}")
     if fmt == "json":
-        return json.dumps(model_to_dict(model, forces), indent=2)
+        return to_json(model_to_dict(model, forces)).rstrip("\n")
     r = model.robot
     lines: list[str] = []
     if fmt == "latex":
