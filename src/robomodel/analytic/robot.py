@@ -84,7 +84,7 @@ def coupled_groups(model: SymbolicModel) -> list[list[int]]:
         return i
 
     index = {s: k for k, s in enumerate(model.q)} | {s: k for k, s in enumerate(model.qd)}
-    M, h = model.M, model.h
+    M, h = model.M, model.bias
     for i in range(n):
         used = set(h[i].free_symbols)
         for j in range(n):
@@ -180,7 +180,7 @@ def robot_system(
     q = [model.q[j] for j in joints]
     qd = [model.qd[j] for j in joints]
     M = [[model.M[i, j].xreplace(others) for j in joints] for i in joints]
-    rest = [(forces[i] - model.h[i]).xreplace(others) for i in joints]
+    rest = [(forces[i] - model.bias[i]).xreplace(others) for i in joints]
     flat = [e for row in M for e in row] + rest
     fn = sp.lambdify(q + qd, flat, modules=[NAMESPACE], cse=True)
     k = len(joints)

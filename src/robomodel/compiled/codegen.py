@@ -5,14 +5,14 @@ Jacobian, the frames, P) with common subexpressions eliminated by ``sympy.cse``.
 model names its intermediate results (``simplify="none"``) those names become C locals, so
 nothing is expanded. The bias ``h = C q̇ + g`` and the inverse dynamics come either from the
 same Lagrange expressions or from a symbolic recursive Newton–Euler pass
-(:mod:`robomodel.symbolic.recursive`), whichever is fewer operations: for a general arm with
+(:mod:`robomodel.symbolic.newton_euler`), whichever is fewer operations: for a general arm with
 skew axes Newton–Euler is O(n) against the O(n³) of Christoffel symbols (about 750 against
 6 000 operations for the bias of a 7-link one), while a robot whose canonical form folds to
 a few terms (mp5) keeps the Lagrange ones.
 
 Forward dynamics ``q̈ = M⁻¹ (τ - h)`` (the integrator's right-hand side and the binding) takes
 the same rule: either ``k_mass`` and ``k_bias`` with a Cholesky solve in the template, or
-``k_forward``, the articulated-body algorithm of :mod:`robomodel.symbolic.recursive`
+``k_forward``, the articulated-body algorithm of :mod:`robomodel.symbolic.articulated_body`
 (O(n): no n² entries of M, no factorization, one division per joint), whichever is fewer
 operations, counting ~n³/3 + 2 n² for the solve. For the skew 7-link test arm that is 1 270
 against 2 550 operations, and 0.23 against 0.43 µs per state measured in a batch. mp5 keeps
@@ -44,12 +44,12 @@ import graphlib
 from collections.abc import Sequence
 from functools import cached_property
 from importlib import resources
-from pathlib import Path
 
 import numpy as np
 import sympy as sp
 from sympy.printing.c import C99CodePrinter
 
+from robomodel.compiled.integrator import c_enums
 from robomodel.symbolic import articulated_body, newton_euler
 from robomodel.symbolic.lagrange import SymbolicModel
 
@@ -60,6 +60,7 @@ __all__ = [
     "module_source",
     "operation_count",
 ]
+
 
 class _Printer(C99CodePrinter):
     """C99 with named arrays for the joint variables and integer powers as products."""
@@ -297,7 +298,7 @@ def kernel_source(model: SymbolicModel, *, recursive: bool | None = None) -> str
     M, C, g and the kinematics come from the symbolic model. The bias ``h = C q̇ + g`` and
     the inverse dynamics ``τ = M q̈ + h`` are each taken from whichever is fewer operations
     (:func:`operation_count`): the Lagrange expressions, or the symbolic recursive
-    Newton–Euler pass of :mod:`robomodel.symbolic.recursive` (O(n) where Christoffel
+    Newton–Euler pass of :mod:`robomodel.symbolic.newton_euler` (O(n) where Christoffel
     symbols are O(n³): several times shorter for a general 6-7 axis arm, longer for a
     robot whose canonical form folds to a handful of terms, such as mp5). Forward dynamics
     likewise: the articulated-body algorithm where it is fewer operations than ``k_mass``,
@@ -325,13 +326,12 @@ def kernel_source(model: SymbolicModel, *, recursive: bool | None = None) -> str
     names = _variable_names(model)
     names.update({s: f"qdd[{i}]" for i, s in enumerate(model.qdd)})
     names.update({s: f"tau[{i}]" for i, s in enumerate(model.robot.forces)})
-    mass = model._M_canonical
-    cor = model._C_canonical
-    grav = model._g_canonical
+    exprs = model.expression_set()
+    mass, cor, grav = exprs.mass, exprs.coriolis, exprs.gravity
     bias = cor * sp.Matrix(model.qd) + grav
-    tool, jac, frames = model._tool_internal, model.jacobian, model._frames_canonical
-    potential = model._P_canonical
-    defs = model.definitions  # complete only now that every output is derived
+    tool, jac, frames = exprs.tool, exprs.jacobian, exprs.frames
+    potential = exprs.potential
+    defs = list(exprs.definitions)
     upper = [(j, k) for j in range(n) for k in range(j, n)]
     mirror = [f"out[{k * n + j}] = out[{j * n + k}];" for j, k in upper if j != k]
 
@@ -456,8 +456,6 @@ def module_source(model: SymbolicModel, module: str, *, recursive: bool | None =
     """The complete C source of the extension module ``module`` for ``model``
     (``recursive`` as in :func:`kernel_source`); the integrator's statuses and force kinds
     are the enums of :mod:`robomodel.compiled.integrator`."""
-    from robomodel.compiled.integrator import c_enums
-
     return (
         _template("module.c")
         .replace("@NDOF@", str(model.n))
