@@ -2,35 +2,17 @@
 
 from __future__ import annotations
 
-from functools import cache
-
 import numpy as np
 import pytest
 import sympy as sp
 from robots import random_robot
 
 from robomodel.compiled.model import compile_model
-from robomodel.description.robot_file import load_robot
 from robomodel.description.variants import perturbed_robot
 
 
-@cache
-def _robot():
-    return load_robot("mp5")
-
-
-@cache
-def _mp5():
-    return compile_model(_robot())
-
-
-@cache
-def _heavier():
-    return compile_model(perturbed_robot(_robot(), 1.1))
-
-
-def test_perturbed_robot_scales_the_total_mass_exactly():
-    robot = _robot()
+def test_perturbed_robot_scales_the_total_mass_exactly(mp5_robot, mp5_compiled):
+    robot = mp5_robot
     nominal = sum(link.mass for link in robot.resolved().links)
     heavy = perturbed_robot(robot, 1.1).resolved()
     assert sum(link.mass for link in heavy.links) == sp.Rational(11, 10) * nominal
@@ -43,8 +25,9 @@ def test_perturbed_robot_scales_the_total_mass_exactly():
     per = perturbed_robot(robot, [1, 2, 1, 1, sp.Rational(1, 2)]).resolved()
     assert [link.mass for link in per.links] == [200, 120, 30, 20, 10]
     q, qd = np.array([0.1, 0.2, 0.3, 0.4, 0.5]), np.array([0.5, -0.2, 0.1, 0.3, 0.0])
-    assert np.allclose(_heavier().mass_matrix(q), 1.1 * _mp5().mass_matrix(q), rtol=1e-13)
-    assert np.allclose(_heavier().bias(q, qd), 1.1 * _mp5().bias(q, qd), rtol=1e-13)
+    heavier = compile_model(perturbed_robot(robot, 1.1))
+    assert np.allclose(heavier.mass_matrix(q), 1.1 * mp5_compiled.mass_matrix(q), rtol=1e-13)
+    assert np.allclose(heavier.bias(q, qd), 1.1 * mp5_compiled.bias(q, qd), rtol=1e-13)
     with pytest.raises(ValueError, match="positive"):
         perturbed_robot(robot, 0.0)
     with pytest.raises(ValueError, match="one factor or 5"):
@@ -53,7 +36,7 @@ def test_perturbed_robot_scales_the_total_mass_exactly():
         perturbed_robot(robot, payload=-1.0)
 
 
-def test_payload_follows_the_parallel_axis_theorem():
+def test_payload_follows_the_parallel_axis_theorem(mp5_robot, mp5_compiled):
     robot = random_robot(3, 3).resolved()
     last = robot.links[-1]
     m, c, inertia = last.mass, sp.Matrix(last.com), last.inertia_matrix
@@ -80,6 +63,6 @@ def test_payload_follows_the_parallel_axis_theorem():
     )
     assert sp.simplify(diff - mp * ((p.T * p)[0, 0] * sp.eye(3) - p * p.T)) == sp.zeros(3, 3)
     # and the mp5 gripper with 2 kg: the lift's gravity load grows by 2 kg · 9.81 m/s²
-    loaded_mp5 = compile_model(perturbed_robot(_robot(), payload=2.0))
+    loaded_mp5 = compile_model(perturbed_robot(mp5_robot, payload=2.0))
     q = np.array([0.1, 0.2, 0.3, 0.4, 0.5])
-    assert np.isclose(loaded_mp5.gravity(q)[2] - _mp5().gravity(q)[2], 2.0 * 9.81, rtol=1e-12)
+    assert np.isclose(loaded_mp5.gravity(q)[2] - mp5_compiled.gravity(q)[2], 2.0 * 9.81, rtol=1e-12)

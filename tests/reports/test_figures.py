@@ -125,7 +125,7 @@ def test_forces_figure(traj):
         "Q5 (N·m)",
     ]
     for i, ax in enumerate(fig.axes):
-        np.testing.assert_allclose(ax.lines[0].get_ydata(), traj.Q[:, i], rtol=0, atol=TOL)
+        np.testing.assert_allclose(ax.lines[0].get_ydata(), traj.tau[:, i], rtol=0, atol=TOL)
     assert fig.axes[-1].get_xlabel() == "t (s)"
     assert fig.axes[0].get_shared_x_axes().joined(fig.axes[0], fig.axes[-1])
 

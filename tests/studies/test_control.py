@@ -134,8 +134,8 @@ def test_saturation_clips_the_command():
     ctl = ComputedTorque(model, goal, natural_frequency=10.0, saturation=limit)
     traj = simulate(model, ctl, 1.0, samples=201)
     assert traj.completed
-    assert np.all(np.abs(traj.Q) <= limit)
-    assert np.any(np.isclose(np.abs(traj.Q[:, 0]), limit[0]))  # it did saturate
+    assert np.all(np.abs(traj.tau) <= limit)
+    assert np.any(np.isclose(np.abs(traj.tau[:, 0]), limit[0]))  # it did saturate
     free = ComputedTorque(model, goal, natural_frequency=10.0)
     assert np.abs(free.force(0.0, np.zeros(5), np.zeros(5)))[0] > limit[0]
 
@@ -159,7 +159,7 @@ def test_saturation_from_the_robot_file_keeps_the_run_inside_its_force_limits():
                     saturation="robot")  # fmt: skip
     traj = simulate(model, ctl, 1.0, samples=101)
     assert traj.completed
-    assert np.all(np.abs(traj.Q) <= forces)
+    assert np.all(np.abs(traj.tau) <= forces)
     assert saturation_limits(robot, "robot") is not None  # no limits: all inf
     assert np.all(np.isinf(saturation_limits(robot, "robot")))
 

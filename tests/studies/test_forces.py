@@ -37,7 +37,7 @@ def test_force_forms_agree():
                   engine="python")  # fmt: skip
     for other in (call, ctrl, py):
         assert np.max(np.abs(other.q - exprs.q)) <= 1e-9 * np.max(np.abs(exprs.q))
-    assert np.allclose(exprs.Q[:, 0], 6000 * np.sin(exprs.t), rtol=0, atol=1e-9)
+    assert np.allclose(exprs.tau[:, 0], 6000 * np.sin(exprs.t), rtol=0, atol=1e-9)
 
 
 def test_forces_from_reads_constants_and_expressions():

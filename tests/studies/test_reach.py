@@ -33,7 +33,7 @@ def test_required_forces_drive_the_open_loop_robot_along_the_plan():
     assert traj.completed
     assert np.max(np.abs(traj.q - plan.q)) < 1e-6
     assert np.linalg.norm(traj.tool[-1] - TARGET) < 1e-6
-    assert np.allclose(traj.Q, planning.required_forces(model, plan), rtol=0, atol=1e-6)
+    assert np.allclose(traj.tau, planning.required_forces(model, plan), rtol=0, atol=1e-6)
 
 
 @pytest.mark.parametrize("profile", ["quintic", "trapezoid", "line"])

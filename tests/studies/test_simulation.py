@@ -115,7 +115,7 @@ def test_fixed_step_holds_the_controller_output_over_each_step():
 
     traj = simulate(_mp5(), sampled, 0.5, dt=0.1)
     assert np.allclose(calls, np.arange(6) * 0.1)  # once per step: a 10 Hz controller
-    assert np.allclose(traj.Q[:, 0], np.floor(traj.t * 10 + 1e-9) / 10)
+    assert np.allclose(traj.tau[:, 0], np.floor(traj.t * 10 + 1e-9) / 10)
 
 
 def _limited(limits: dict, link: int = 0):

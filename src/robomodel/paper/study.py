@@ -422,7 +422,7 @@ def _report(robot, symbolic, traj, spec, forms, checks, comparison, figure_files
             f"| {j.name} | {fmt(traj.q[-1, i])} {units[f'q{i + 1}']} | "
             f"{fmt(traj.qd[-1, i])} {units[f'qd{i + 1}']} | "
             f"{fmt(traj.qdd[-1, i])} {units[f'qdd{i + 1}']} | "
-            f"{fmt(traj.Q[-1, i])} {units[f'Q{i + 1}']} |"
+            f"{fmt(traj.tau[-1, i])} {units[f'Q{i + 1}']} |"
         )
     x, y, z = traj.tool[-1]
     lines += ["", f"Gripper at the end: ({fmt(x)}, {fmt(y)}, {fmt(z)}) m.", ""]

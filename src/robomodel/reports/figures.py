@@ -329,13 +329,13 @@ def forces_figure(traj: Trajectory) -> Figure:
     Parameters
     ----------
     traj
-        The simulated motion; ``traj.Q`` shape (m, n).
+        The simulated motion; ``traj.tau`` shape (m, n).
     """
     n = traj.robot.dof
     fig = _figure(6.4, max(2.0, 1.6 * n + 0.8))
     axes = np.atleast_1d(fig.subplots(n, 1, sharex=True, squeeze=False)[:, 0])
     for i, (ax, joint) in enumerate(zip(axes, traj.robot.joints, strict=True)):
-        ax.plot(traj.t, traj.Q[:, i])
+        ax.plot(traj.t, traj.tau[:, i])
         ax.set_ylabel(f"{joint.force.name} ({_units(joint.kind)[3]})")
         ax.grid(True)
     axes[0].set_title("generalized forces of the drives")

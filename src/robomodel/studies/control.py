@@ -8,9 +8,10 @@ A *reference* is any callable ``reference(t) -> (q_d, qd_d, qdd_d)`` that gives,
 
 The controllers, :class:`PDGravity` and :class:`ComputedTorque`, implement the
 :class:`robomodel.studies.forces.Controller` protocol, ``force(t, q, qd) -> Q``, so they go
-straight into :func:`robomodel.studies.simulation.simulate`, which records the commanded ``Q`` in
-``Trajectory.Q``. They work from a :class:`~robomodel.compiled.model.CompiledModel` of the robot as
-the controller *believes* it to be; simulating a different robot
+straight into :func:`robomodel.studies.simulation.simulate`, which records the commanded
+forces in ``Trajectory.tau``. They work from a
+:class:`~robomodel.compiled.model.CompiledModel` of the robot as the controller *believes* it
+to be; simulating a different robot
 (:func:`robomodel.description.variants.perturbed_robot`:
 link masses off by some percent, an unknown payload) shows how robust the law is.
 

@@ -79,7 +79,7 @@ def planned_trajectory(
     power = np.sum(plan.qd * Q, axis=1)
     work = np.concatenate([[0.0], np.cumsum(np.diff(plan.t) * (power[1:] + power[:-1]) / 2)])
     return Trajectory(
-        robot=model.robot, t=plan.t, q=plan.q, qd=plan.qd, qdd=plan.qdd, Q=Q,
+        robot=model.robot, t=plan.t, q=plan.q, qd=plan.qd, qdd=plan.qdd, tau=Q,
         tool=model.tool(plan.q), T=energy[:, 0], P=energy[:, 1], work=work,
         status="completed", message=f"planned ({plan.kind}), {plan.duration:.6g} s",
         settings={"planner": plan.kind},

@@ -289,7 +289,7 @@ def _trajectory(model: CompiledModel, raw: dict, settings: dict, wall: float) ->
         q=q,
         qd=qd,
         qdd=np.asarray(raw["qdd"]).reshape(-1, n),
-        Q=np.asarray(raw["Q"]).reshape(-1, n),
+        tau=np.asarray(raw["Q"]).reshape(-1, n),
         tool=model.tool(q) if len(q) else np.zeros((0, 3)),
         T=energy[:, 0],
         P=energy[:, 1],

@@ -11,6 +11,8 @@ Examples
 >>> from robomodel.studies.simulation import simulate
 >>> from robomodel.description.robot_file import load_robot
 >>> traj = simulate(load_robot("mp5"), [6000, 1000, 700, 900, 0.01], 1.0, samples=11)
+>>> traj
+<Trajectory mp5: 11 samples, 0 ≤ t ≤ 1 s, completed>
 >>> traj.csv().splitlines()[0][:20]
 't,q1,q2,q3,q4,q5,qd1'
 >>> traj.relative_energy_residual < 1e-8
@@ -39,8 +41,9 @@ class Trajectory:
         s.
     q, qd, qdd : ndarray, shape (m, n)
         Joint positions (rad | m), velocities (rad/s | m/s), accelerations (rad/s² | m/s²).
-    Q : ndarray, shape (m, n)
-        Generalized forces applied (N·m | N).
+    tau : ndarray, shape (m, n)
+        Generalized forces applied (N·m | N); the columns ``Q1..Qn`` of the CSV, as in the
+        paper.
     tool : ndarray, shape (m, 3)
         The gripper point in ``O_0``, m.
     T, P, work : ndarray, shape (m,)
@@ -64,7 +67,7 @@ class Trajectory:
     q: np.ndarray
     qd: np.ndarray
     qdd: np.ndarray
-    Q: np.ndarray
+    tau: np.ndarray
     tool: np.ndarray
     T: np.ndarray
     P: np.ndarray
@@ -74,6 +77,10 @@ class Trajectory:
     settings: dict = field(default_factory=dict)
     stats: dict = field(default_factory=dict)
     reference: np.ndarray | None = None
+
+    def __repr__(self) -> str:
+        span = f"{self.t[0]:g} ≤ t ≤ {self.t[-1]:g} s" if self.t.size else "no samples"
+        return f"<Trajectory {self.robot.name}: {self.t.size} samples, {span}, {self.status}>"
 
     @property
     def completed(self) -> bool:
@@ -112,7 +119,7 @@ class Trajectory:
         """The CSV columns ``t, q1..qn, qd1..qdn, qdd1..qddn, Q1..Qn, x, y, z``."""
         n = self.robot.dof
         cols = {"t": self.t}
-        for name, data in (("q", self.q), ("qd", self.qd), ("qdd", self.qdd), ("Q", self.Q)):
+        for name, data in (("q", self.q), ("qd", self.qd), ("qdd", self.qdd), ("Q", self.tau)):
             for i in range(n):
                 cols[f"{name}{i + 1}"] = data[:, i]
         for i, axis in enumerate("xyz"):
