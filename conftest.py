@@ -1,15 +1,20 @@
 """Test-wide settings, for the tests under tests/ and the doctests under src/ alike.
 
-Compiled kernels go to a cache folder of this test session (never the user's ~/.cache):
-``ROBOMODEL_CACHE_DIR`` is set before any test runs. Set ``ROBOMODEL_TEST_CACHE_DIR`` to keep
-that cache between runs (quicker local iterations); CI always starts empty.
+Nothing is written to the user's home: compiled kernels go to a cache folder of this test
+session (``ROBOMODEL_CACHE_DIR`` is set before any test runs) and matplotlib keeps its font
+cache in a temporary folder too. Set ``ROBOMODEL_TEST_CACHE_DIR`` to keep the kernel cache
+between runs (quicker local iterations); CI always starts empty.
 """
 
 from __future__ import annotations
 
 import os
+import tempfile
 
 import pytest
+
+# Before anything imports matplotlib (it reads MPLCONFIGDIR once, at import).
+os.environ.setdefault("MPLCONFIGDIR", tempfile.mkdtemp(prefix="robomodel-tests-mpl-"))
 
 
 @pytest.fixture(scope="session", autouse=True)

@@ -51,8 +51,8 @@ ROBOT = "mp5"
 GRAVITY = sp.Rational(981, 100)  # the robot file's 9.81, as robomodel reads it (exactly)
 TOLERANCE = 1e-10
 
-# The transition A_{i-1,i} of each link of mp5 (src/robomodel/catalog/mp5.toml), left to
-# right: ("R", axis, angle) rotates the current frame, ("T", axis, length) shifts the point.
+# The transition A_{i-1,i} of each link of mp5 (src/robomodel/description/catalog/mp5.toml),
+# left to right: ("R", axis, angle) rotates the current frame, ("T", axis, length) shifts the point.
 # Joint variables are given as their index into q; lengths by name.
 MP5_CHAIN: list[list[tuple[str, str, Any]]] = [
     [("R", "z", 0), ("T", "z", "a1"), ("R", "x", -sp.pi / 2)],
