@@ -58,6 +58,60 @@ def test_dynamics_json_with_leading_minus(capsys):
     assert np.allclose(data["tau"], chain.bias(qv, qdv), atol=1e-10)
 
 
+def test_fk_and_dynamics_answer_from_the_compiled_cache(capsys, tmp_path, monkeypatch):
+    # A robot with decimal angles as files write them (1.57079632679, 0.943): the verbs use
+    # the compiled, cached kernels, so a second call derives nothing.
+    from robomodel.symbolic import lagrange
+
+    robot_file = tmp_path / "skew.toml"
+    robot_file.write_text(
+        """name = "skew"
+[[links]]
+name = "a"
+joint = "q1"
+transform = "Rz(q1) Tz(0.3) Rx(1.57079632679)"
+mass = 2.0
+com = [0.0, 0.1, 0.05]
+inertia = [0.02, 0.03, 0.04, 0.001, 0.0, 0.0]
+[[links]]
+name = "b"
+joint = "q2"
+transform = "Ry(0.943) Tx(0.25) Rz(q2)"
+mass = 1.5
+com = [0.1, 0.0, 0.0]
+inertia = [0.01, 0.02, 0.02, 0.0, 0.0, 0.001]
+[[links]]
+name = "c"
+joint = "q3"
+transform = "Rx(-0.5) Tz(0.2) Ry(q3)"
+mass = 0.5
+com = [0.0, 0.0, 0.1]
+inertia = [0.004, 0.004, 0.002, 0.0, 0.0, 0.0]
+""",
+        encoding="utf-8",
+    )
+    args = ["dynamics", str(robot_file), "--q", "0.3,-0.2,0.5", "--qd", "1,-1,0.5"]
+    args += ["--tau", "1,2,3", "--json"]
+    code, out, _ = run(capsys, *args)
+    assert code == 0
+    first = json.loads(out)
+    chain = Chain.from_robot(load_robot(robot_file))
+    q, qd = np.array([0.3, -0.2, 0.5]), np.array([1.0, -1.0, 0.5])
+    assert np.allclose(first["M"], chain.mass_matrix(q), rtol=1e-12, atol=1e-12)
+    assert np.allclose(first["h"], chain.bias(q, qd), rtol=1e-12, atol=1e-12)
+    assert np.allclose(first["qdd"], chain.forward_dynamics(q, qd, [1, 2, 3]), rtol=1e-10)
+
+    def no_derivation(*args, **kwargs):
+        raise AssertionError("derived the model again instead of using the cached kernels")
+
+    monkeypatch.setattr(lagrange.SymbolicModel, "__init__", no_derivation)
+    code, out, _ = run(capsys, *args)
+    assert code == 0 and json.loads(out) == first
+    code, out, _ = run(capsys, "fk", str(robot_file), "--q", "0.3,-0.2,0.5", "--json")
+    assert code == 0
+    assert np.allclose(json.loads(out)["frames"], chain.frames(q), rtol=0, atol=1e-12)
+
+
 def test_derive_writes_a_file(capsys, tmp_path):
     out = tmp_path / "mp5.json"
     code, _, err = run(capsys, "derive", "mp5", "--format", "json", "--out", str(out))

@@ -122,22 +122,12 @@ def _cmd_derive(args: argparse.Namespace) -> None:
     _write(render(model, args.format, forces=None if forces is None else list(forces)), args.out)
 
 
-def _numeric(robot):
-    from robomodel.compiled.fallback import NumericModel
-    from robomodel.symbolic.lagrange import SymbolicModel
-
-    try:
-        return NumericModel(SymbolicModel(robot))
-    except ValueError as exc:
-        raise UsageError(str(exc)) from None
-
-
 def _cmd_fk(args: argparse.Namespace) -> None:
     robot = _robot(args)
     q = _vector(args.q, robot.dof, "q")
-    num = _numeric(robot)
-    frames = [a.tolist() for a in num.frames(q)]
-    tool = num.tool(q).tolist()
+    model = _compiled(robot)  # the cached kernels: a second call derives nothing
+    frames = model.frames(q).tolist()
+    tool = model.tool(q).tolist()
     if args.json:
         print(
             to_json({"robot": robot.name, "q": q, "frames": frames, "tool": tool}, indent=None),
@@ -160,10 +150,10 @@ def _cmd_dynamics(args: argparse.Namespace) -> None:
         qd = np.zeros(n)
     tau = _vector(args.tau, n, "tau")
     qdd = _vector(args.qdd, n, "qdd")
-    num = _numeric(robot)
-    m = num.mass_matrix(q)
-    c = num.coriolis_matrix(q, qd)
-    g = num.gravity(q)
+    model = _compiled(robot)  # the cached kernels: a second call derives nothing
+    m = model.mass_matrix(q)
+    c = model.coriolis_matrix(q, qd)
+    g = model.gravity(q)
     result: dict[str, object] = {
         "robot": robot.name,
         "q": q.tolist(),
@@ -174,9 +164,12 @@ def _cmd_dynamics(args: argparse.Namespace) -> None:
         "h": (c @ qd + g).tolist(),
     }
     if tau is not None:
-        result["qdd"] = num.forward_dynamics(q, qd, tau).tolist()
+        try:
+            result["qdd"] = model.forward_dynamics(q, qd, tau).tolist()
+        except ValueError as exc:  # M not positive definite at q: say so, no traceback
+            raise UsageError(f"--tau: no accelerations at this q: {exc}") from None
     if qdd is not None:
-        result["tau"] = num.inverse_dynamics(q, qd, qdd).tolist()
+        result["tau"] = model.inverse_dynamics(q, qd, qdd).tolist()
     if args.json:
         print(to_json(result, indent=None), end="")
         return
