@@ -30,7 +30,6 @@ from __future__ import annotations
 import argparse
 import cProfile
 import io
-import json
 import pstats
 import random
 import signal
@@ -44,7 +43,10 @@ from machine_info import machine  # beside this script
 from sympy.core.cache import clear_cache
 from sympy.physics import mechanics as me
 
+from robomodel.core.files import atomic_write_text
+from robomodel.core.formatting import to_json
 from robomodel.description.robot_file import load_robot
+from robomodel.symbolic import trigonometric
 from robomodel.symbolic.lagrange import SymbolicModel
 
 ROBOT = "mp5"
@@ -222,13 +224,7 @@ def profile_ours(robot, top: int) -> str:
 
 def _clear_all_caches() -> None:
     clear_cache()
-    # robomodel.symbolic.trigonometric keeps a small cache of power expansions; clear it too if
-    # present.
-    from robomodel.symbolic import trigonometric as fourier
-
-    expansion = getattr(fourier, "_power_expansion", None)
-    if hasattr(expansion, "cache_clear"):
-        expansion.cache_clear()
+    trigonometric.clear_caches()  # the canonical form's own cache of power expansions
 
 
 # -- main ---------------------------------------------------------------------------------
@@ -372,9 +368,7 @@ def main(argv: list[str] | None = None) -> int:
             "equivalent": agree,
             "targets": {"time": time_met, "ops_M": ops_met},
         }
-        with open(args.json, "w", encoding="utf-8") as fh:
-            json.dump(figures, fh, indent=2, default=str)
-            fh.write("\n")
+        atomic_write_text(args.json, to_json(figures))
         print(f"figures written to {args.json}")
 
     if not agree:

@@ -40,7 +40,6 @@ from __future__ import annotations
 
 import argparse
 import gc
-import json
 import statistics
 import sys
 import time
@@ -60,7 +59,8 @@ from pinocchio_builder import pinocchio_model  # noqa: E402
 from robots import random_robot  # noqa: E402
 
 from robomodel.compiled.model import CompiledModel, compile_model  # noqa: E402
-from robomodel.core.files import atomic_write_text  # noqa: E402
+from robomodel.core.files import atomic_write_text
+from robomodel.core.formatting import to_json  # noqa: E402
 from robomodel.description.robot_file import load_robot  # noqa: E402
 from robomodel.studies.simulation import simulate  # noqa: E402
 
@@ -484,7 +484,7 @@ def main(argv: list[str] | None = None) -> int:
             "seconds_total": total,
             "robots": results,
         }
-        atomic_write_text(args.json, json.dumps(figures, indent=2, default=str) + "\n")
+        atomic_write_text(args.json, to_json(figures))
         print(f"results written to {args.json}")
     return 0
 

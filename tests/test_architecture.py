@@ -62,6 +62,7 @@ def _imports(tree: ast.AST, module: str) -> list[tuple[int, str, list[str]]]:
 
 
 MODULES = _modules()
+assert len(MODULES) > 40, "the package's modules were not found"  # else every check passes
 
 
 def test_every_module_belongs_to_a_layer():
@@ -95,18 +96,31 @@ def test_no_module_reads_another_modules_private_names(path):
     for line, target, names in _imports(tree, module):
         private = [n for n in names if n.startswith("_") and not n.startswith("__")]
         assert not private, f"{module}:{line} imports private {private} from {target}"
-    # Attribute reads such as `model._M_canonical` on anything but self/cls: a private read
-    # of another object's internals.
+    # Attribute reads such as `model._M_canonical` or `self.model._frames` on anything but
+    # self/cls themselves, and getattr/hasattr/setattr with a private name: a read of another
+    # object's internals.
     for node in ast.walk(tree):
+        if isinstance(node, ast.Attribute) and _private(node.attr):
+            owner = node.value
+            own = isinstance(owner, ast.Name) and owner.id in ("self", "cls")
+            parent = isinstance(owner, ast.Call) and getattr(owner.func, "id", "") == "super"
+            if not (own or parent):
+                pytest.fail(f"{module}:{node.lineno} reads {ast.unparse(node)}")
         if (
-            isinstance(node, ast.Attribute)
-            and node.attr.startswith("_")
-            and not node.attr.startswith("__")
-            and not node.attr.endswith("_")  # enum's _value_, _name_: public by convention
-            and isinstance(node.value, ast.Name)
-            and node.value.id not in ("self", "cls")
+            isinstance(node, ast.Call)
+            and getattr(node.func, "id", "") in ("getattr", "hasattr", "setattr")
+            and len(node.args) >= 2
+            and isinstance(node.args[1], ast.Constant)
+            and isinstance(node.args[1].value, str)
+            and _private(node.args[1].value)
+            and not (isinstance(node.args[0], ast.Name) and node.args[0].id in ("self", "cls"))
         ):
-            pytest.fail(f"{module}:{node.lineno} reads {node.value.id}.{node.attr}")
+            pytest.fail(f"{module}:{node.lineno} reads {ast.unparse(node)}")
+
+
+def _private(name: str) -> bool:
+    # _x is private; __dunder__ and enum's _value_/_name_ are public by convention.
+    return name.startswith("_") and not name.startswith("__") and not name.endswith("_")
 
 
 @pytest.mark.parametrize("path", MODULES, ids=_name)

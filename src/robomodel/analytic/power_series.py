@@ -289,7 +289,7 @@ class Series:
         return self._binary_add(other, -1.0)
 
     def __rsub__(self, other: Any) -> Series:
-        return (-self)._binary_add(other, 1.0)
+        return -self + other
 
     def __neg__(self) -> Series:
         return Series(self.algebra, -self.coeffs, self.order)

@@ -48,8 +48,12 @@ class NumericModel:
         self.n = model.n
         self._args = (model.q, model.qd)
 
+    @cached_property
+    def _exprs(self):
+        return self.model.expression_set()
+
     def _lambdify(self, expr):
-        definitions = self.model.definitions
+        definitions = self._exprs.definitions
         if not definitions:
             return sp.lambdify(self._args, expr, modules="numpy", cse=True)
 
@@ -68,31 +72,31 @@ class NumericModel:
 
     @cached_property
     def _mass(self):
-        return self._lambdify(self.model._M_canonical)
+        return self._lambdify(self._exprs.mass)
 
     @cached_property
     def _coriolis(self):
-        return self._lambdify(self.model._C_canonical)
+        return self._lambdify(self._exprs.coriolis)
 
     @cached_property
     def _gravity(self):
-        return self._lambdify(self.model._g_canonical)
+        return self._lambdify(self._exprs.gravity)
 
     @cached_property
     def _frames(self):
-        return self._lambdify(self.model._frames_canonical)
+        return self._lambdify(list(self._exprs.frames))
 
     @cached_property
     def _tool(self):
-        return self._lambdify(self.model._tool_internal)
+        return self._lambdify(self._exprs.tool)
 
     @cached_property
     def _jacobian(self):
-        return self._lambdify(self.model.jacobian)
+        return self._lambdify(self._exprs.jacobian)
 
     @cached_property
     def _energy(self):
-        return self._lambdify([self.model._T_internal, self.model._P_canonical])
+        return self._lambdify([self._exprs.kinetic, self._exprs.potential])
 
     def _state(self, q, qd=None):
         q = np.asarray(q, dtype=float).reshape(self.n)

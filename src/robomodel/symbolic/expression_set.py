@@ -41,6 +41,8 @@ class ExpressionSet:
         C(q, q̇), with ``h = C q̇ + g``.
     gravity : sympy.Matrix, (n, 1)
         g(q), N·m | N.
+    kinetic : sympy.Expr
+        T(q, q̇) = ½ q̇ᵀ M q̇, J.
     potential : sympy.Expr
         P(q), J.
     tool : sympy.Matrix, (3, 1)
@@ -55,6 +57,7 @@ class ExpressionSet:
     mass: sp.Matrix
     coriolis: sp.Matrix
     gravity: sp.Matrix
+    kinetic: sp.Expr
     potential: sp.Expr
     tool: sp.Matrix
     jacobian: sp.Matrix

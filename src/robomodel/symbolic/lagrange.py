@@ -75,15 +75,13 @@ class SymbolicModel:
     simplify : {"fourier", "none"}
         ``"fourier"`` (default) keeps every entry in the exact, canonical angle-sum form of
         :mod:`robomodel.symbolic.trigonometric` — the readable model. ``"none"`` skips all
-        simplification
-        and evaluates sines and cosines of constant angles to 15-digit floats: the
+        simplification and evaluates sines and cosines of constant angles to 15-digit floats: the
         expressions stay unexpanded trees, which is what a general 6- or 7-axis arm with
         skew axes needs (its canonical form has thousands of terms); use it for numbers.
     pretty
         With ``"fourier"``, also pass the final M, C, g, T, P and frames through
         :func:`robomodel.symbolic.trigonometric.readable` (``sin(q5)*sin(q1 + q2 + q4)`` rather
-        than a
-        half-sum of cosines).
+        than a half-sum of cosines).
 
     Attributes
     ----------
@@ -412,12 +410,13 @@ class SymbolicModel:
         Derives whatever is not derived yet."""
         mass, coriolis, gravity = self._M_canonical, self._C_canonical, self._g_canonical
         tool, jac, frames = self._tool_internal, self.jacobian, self._frames_canonical
-        potential = self._P_canonical
+        potential, kinetic = self._P_canonical, self._T_internal
         return ExpressionSet(
             definitions=tuple(self.definitions),  # complete only once every output exists
             mass=mass,
             coriolis=coriolis,
             gravity=gravity,
+            kinetic=kinetic,
             potential=potential,
             tool=tool,
             jacobian=jac,

@@ -37,6 +37,7 @@ from math import comb
 import sympy as sp
 
 __all__ = [
+    "clear_caches",
     "fourier_terms",
     "from_terms",
     "compact",
@@ -47,6 +48,11 @@ __all__ = [
 
 Key = tuple[tuple[int, ...], str]
 Gaussian = tuple[Fraction, Fraction]  # a + b i
+
+
+def clear_caches() -> None:
+    """Forget the power expansions kept between calls (for timing a derivation from cold)."""
+    _power_expansion.cache_clear()
 
 
 @cache
