@@ -79,6 +79,15 @@ def _robot(args: argparse.Namespace):
     return load_robot(args.robot, symbolic=symbolic, values=values)
 
 
+def _out_folder(out: str | Path) -> Path:
+    """``--out`` as a results folder, checked before any work is done."""
+    path = Path(out)
+    for folder in (path, path / "figures"):
+        if folder.exists() and not folder.is_dir():
+            raise UsageError(f"--out: {folder} exists and is not a folder")
+    return path
+
+
 def _write(text: str, out: str | None) -> None:
     if out is None:
         sys.stdout.write(text)
@@ -161,7 +170,7 @@ def _cmd_dynamics(args: argparse.Namespace) -> None:
         "M": m.tolist(),
         "C": c.tolist(),
         "g": g.tolist(),
-        "h": (c @ qd + g).tolist(),
+        "h": model.bias(q, qd).tolist(),
     }
     if tau is not None:
         try:
@@ -228,9 +237,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     robot = _robot(args)
     forces = _forces(args.forces, robot)
     options = _simulation_options(args, robot)
-    out = Path(args.out) if args.out else None
-    if out is not None and out.exists() and not out.is_dir():
-        raise UsageError(f"--out: {out} exists and is not a folder")
+    out = _out_folder(args.out) if args.out else None
     traj = simulate(
         _compiled(robot),
         forces,
@@ -273,6 +280,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if out is None:
         is_paper = paper.is_paper_case(model, forces, options["q0"], options["qd0"])
         out = f"results/{robot.name}-paper" if is_paper else f"results/{robot.name}-study"
+    _out_folder(out)
     result = run_study(
         robot, forces, t_end, out, samples=args.samples or 2001, progress=args.progress, **options
     )
@@ -293,6 +301,7 @@ def _cmd_reach(args: argparse.Namespace) -> int:
     _positive(args.omega, "omega")
     if not (math.isfinite(args.mismatch) and args.mismatch > -100):
         raise UsageError(f"--mismatch: must be a percentage above -100, got {args.mismatch}")
+    _out_folder(args.out)
     _compiled(robot)
     try:
         result = run_reach(
@@ -339,10 +348,7 @@ def _cmd_analytic(args: argparse.Namespace) -> int:
         raise UsageError("--kp/--kd need --controller pd")
     elif args.reference is not None or args.no_gravity_compensation:
         raise UsageError("--reference/--no-gravity-compensation need --controller pd")
-    out = Path(args.out or f"results/{robot.name}-analytic")
-    for folder in (out, out / "figures"):
-        if folder.exists() and not folder.is_dir():
-            raise UsageError(f"--out: {folder} exists and is not a folder")
+    out = _out_folder(args.out or f"results/{robot.name}-analytic")
     compiled = _compiled(robot)
     log = lambda m: print(m, file=sys.stderr)  # noqa: E731
     try:

@@ -369,13 +369,13 @@ def analyse(
                 f"{MAX_SERIES_PAIRS:.0e}); lower --order"
             )
     ref = np.zeros(n) if reference is None else np.asarray(reference, float).reshape(n)
-    Q = force_expressions(model, forces, kp=kp, kd=kd, reference=ref,
+    tau = force_expressions(model, forces, kp=kp, kd=kd, reference=ref,
                           gravity_compensation=gravity_compensation)  # fmt: skip
     if q0 is None:
         q0 = ref.copy()
         if kp is not None:  # 0.1 rad | m off the equilibrium the controller holds
             for joints in groups_of_joints:
-                system = robot_system(model, joints, Q, fixed=ref).system
+                system = robot_system(model, joints, tau, fixed=ref).system
                 x_eq, res = find_equilibrium(system)
                 if res <= 1e-8:
                     q0[list(joints)] = x_eq[: len(joints)]
@@ -385,7 +385,7 @@ def analyse(
     say(f"integrating the full model for the comparison (0..{t_end:g} s)")
     compiled = compiled or compile_model(robot)
     t_eval = np.linspace(0.0, t_end, samples)
-    traj = simulate(compiled, Q, (0.0, t_end), q0, qd0, t_eval=t_eval, rtol=1e-12, atol=1e-12,
+    traj = simulate(compiled, tau, (0.0, t_end), q0, qd0, t_eval=t_eval, rtol=1e-12, atol=1e-12,
                     limits=False, progress=False)  # fmt: skip
     reductions: list[str] = []
     if kp is None and model.simplify == "fourier":
@@ -402,7 +402,7 @@ def analyse(
     for joints in groups_of_joints:
         names = tuple(robot.joints[j].name for j in joints)
         say(f"group {', '.join(names)}: normal form to degree {order}")
-        rs = robot_system(model, joints, Q, fixed=q0)
+        rs = robot_system(model, joints, tau, fixed=q0)
         idx = list(joints) + [n + j for j in joints]
         x0 = np.concatenate([q0, qd0])[idx]
         ref_states = np.concatenate([traj.q, traj.qd], axis=1)[:, idx]
@@ -435,7 +435,7 @@ def analyse(
             ga.reason = exc.reason
             ga.details = exc.details
             if "no equilibrium" in exc.reason:
-                ga.reason = _why_no_equilibrium(model, joints, Q, exc)
+                ga.reason = _why_no_equilibrium(model, joints, tau, exc)
         if ga.solution is None:
             say(f"group {', '.join(names)}: Taylor series in t to degree {taylor_degree}")
             ga.taylor = taylor_in_time(rs.system.rhs, x0, taylor_degree, names=rs.system.names)
@@ -443,23 +443,23 @@ def analyse(
         if approx is not None:
             ga.comparison = _compare(traj.t, approx, ref_states, rs.system.names, ga.taylor)
         if ga.taylor is not None:
-            ga.comparison |= _taylor_validity(compiled, Q, q0, qd0, ga.taylor, idx, t_end)
+            ga.comparison |= _taylor_validity(compiled, tau, q0, qd0, ga.taylor, idx, t_end)
         groups.append(ga)
     controller = {}
     if kp is not None:
         controller = {"type": "pd", "kp": _gains(kp, n, "kp").tolist(),
                       "kd": _gains(kd, n, "kd").tolist(), "reference": ref.tolist(),
                       "gravity_compensation": gravity_compensation}  # fmt: skip
-    return RobotAnalysis(robot, groups, Q, q0, qd0, order, traj, reductions, controller)
+    return RobotAnalysis(robot, groups, tau, q0, qd0, order, traj, reductions, controller)
 
 
-def _taylor_validity(compiled, Q, q0, qd0, taylor: TimeSeries, idx, t_end) -> dict[str, Any]:
+def _taylor_validity(compiled, tau, q0, qd0, taylor: TimeSeries, idx, t_end) -> dict[str, Any]:
     """How long the Taylor series stays within 1e-6 and 1e-3 of integration, on a grid
     fine enough to resolve its radius (2001 points over three radii, at most ``t_end``)."""
     radius = taylor.radius()["overall"]
     span = t_end if not math.isfinite(radius) else min(t_end, 3 * radius)
     t = np.linspace(0.0, span, 2001)
-    ref = simulate(compiled, Q, (0.0, span), q0, qd0, t_eval=t, rtol=1e-12, atol=1e-12,
+    ref = simulate(compiled, tau, (0.0, span), q0, qd0, t_eval=t, rtol=1e-12, atol=1e-12,
                    limits=False, progress=False)  # fmt: skip
     states = np.concatenate([ref.q, ref.qd], axis=1)[:, idx]
     return {f"valid_until_{tol}": taylor.valid_until(t, states, float(tol))

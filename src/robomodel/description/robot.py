@@ -203,7 +203,11 @@ class Robot:
 
     name: str
     links: tuple[Link, ...]
-    gravity: tuple[sp.Expr, sp.Expr, sp.Expr] = (sp.Integer(0), sp.Integer(0), sp.Float(-9.81))
+    gravity: tuple[sp.Expr, sp.Expr, sp.Expr] = (
+        sp.Integer(0),
+        sp.Integer(0),
+        sp.Rational(-981, 100),  # -9.81 m/s², exactly as a robot file's decimal reads
+    )
     tool: tuple[sp.Expr, sp.Expr, sp.Expr] = (sp.Integer(0), sp.Integer(0), sp.Integer(0))
     parameters: Mapping[str, sp.Expr | None] = field(default_factory=dict)
     description: str = ""

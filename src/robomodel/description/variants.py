@@ -32,10 +32,10 @@ __all__ = ["perturbed_robot"]
 
 def _exact(x: Any, what: str) -> sp.Expr:
     """``x`` by :func:`~robomodel.description.expressions.exact`, or a ValueError naming it."""
-    if isinstance(x, str):
-        raise ValueError(f"{what}: expected a number, got {x!r}")
     try:
-        return exact(x if isinstance(x, sp.Basic) else (int(x) if isinstance(x, np.integer) else x))
+        if isinstance(x, str | np.number):
+            x = float(x)  # a decimal as written: "1.1" is 11/10, as in robot files
+        return exact(x)
     except (TypeError, ValueError, ExpressionError) as exc:
         raise ValueError(f"{what}: expected a finite number, got {x!r} ({exc})") from None
 

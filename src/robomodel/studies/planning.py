@@ -513,7 +513,7 @@ def _within(peak: float, limit: float | None) -> bool:
     return True if limit is None else bool(peak <= limit)
 
 
-def drive_report(model, traj: JointTrajectory, Q: np.ndarray | None = None) -> dict:
+def drive_report(model, traj: JointTrajectory, tau: np.ndarray | None = None) -> dict:
     """What each drive must deliver along ``traj``, and whether the robot file allows it.
 
     Parameters
@@ -521,7 +521,7 @@ def drive_report(model, traj: JointTrajectory, Q: np.ndarray | None = None) -> d
     model : CompiledModel
         Its ``robot`` supplies joint names, units and ``Link.limits``.
     traj : JointTrajectory
-    Q : ndarray, shape (m, n), optional
+    tau : ndarray, shape (m, n), optional
         The forces along ``traj``; default :func:`required_forces`.
 
     Returns
@@ -535,16 +535,16 @@ def drive_report(model, traj: JointTrajectory, Q: np.ndarray | None = None) -> d
         ``joint_within_limits``; and ``within_limits``, True where every joint keeps every
         limit. Peaks are over the samples.
     """
-    Q = required_forces(model, traj) if Q is None else np.asarray(Q, dtype=float)
-    if Q.shape != traj.q.shape:
-        raise ValueError(f"Q must have shape {traj.q.shape}, got {Q.shape}")
+    tau = required_forces(model, traj) if tau is None else np.asarray(tau, dtype=float)
+    if tau.shape != traj.q.shape:
+        raise ValueError(f"tau must have shape {traj.q.shape}, got {tau.shape}")
     links = model.robot.links
     t, qd = traj.t, traj.qd
-    peak_force = np.max(np.abs(Q), axis=0)
+    peak_force = np.max(np.abs(tau), axis=0)
     T = traj.duration
-    rms = np.sqrt(_trapezoid(Q**2, t, axis=0) / T) if T > 0 else np.sqrt(np.mean(Q**2, 0))
+    rms = np.sqrt(_trapezoid(tau**2, t, axis=0) / T) if T > 0 else np.sqrt(np.mean(tau**2, 0))
     peak_velocity = np.max(np.abs(qd), axis=0)
-    peak_power = np.max(np.abs(Q * qd), axis=0)
+    peak_power = np.max(np.abs(tau * qd), axis=0)
     force_ok, velocity_ok, position_ok = [], [], []
     for j, link in enumerate(links):
         lim = link.limits

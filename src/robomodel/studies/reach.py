@@ -71,15 +71,15 @@ class ReachResult:
 
 
 def planned_trajectory(
-    model: CompiledModel, plan: planning.JointTrajectory, Q: np.ndarray
+    model: CompiledModel, plan: planning.JointTrajectory, tau: np.ndarray
 ) -> Trajectory:
     """The plan as a :class:`Trajectory` (for the same CSV columns and figures as a
     simulation): the tool point, energies and the drives' work ``∫ q̇·Q dt`` along it."""
     energy = model.energy(plan.q, plan.qd)
-    power = np.sum(plan.qd * Q, axis=1)
+    power = np.sum(plan.qd * tau, axis=1)
     work = np.concatenate([[0.0], np.cumsum(np.diff(plan.t) * (power[1:] + power[:-1]) / 2)])
     return Trajectory(
-        robot=model.robot, t=plan.t, q=plan.q, qd=plan.qd, qdd=plan.qdd, tau=Q,
+        robot=model.robot, t=plan.t, q=plan.q, qd=plan.qd, qdd=plan.qdd, tau=tau,
         tool=model.tool(plan.q), T=energy[:, 0], P=energy[:, 1], work=work,
         status="completed", message=f"planned ({plan.kind}), {plan.duration:.6g} s",
         settings={"planner": plan.kind},
@@ -194,9 +194,9 @@ def reach(
         duration = planning.synchronized_min_duration(q0, ik.q, v, a)
     log(f"planning a {profile} motion of {duration:.6g} s")
     plan = plan_fn(float(duration))
-    Q = planning.required_forces(model, plan)
-    report = planning.drive_report(model, plan, Q)
-    planned = planned_trajectory(model, plan, Q)
+    tau = planning.required_forces(model, plan)
+    report = planning.drive_report(model, plan, tau)
+    planned = planned_trajectory(model, plan, tau)
     summary |= {
         "profile": profile,
         "duration": plan.duration,
