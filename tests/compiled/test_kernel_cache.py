@@ -55,8 +55,9 @@ def test_the_source_digest_is_part_of_every_key(monkeypatch):
 
 
 def test_every_module_loaded_to_build_a_model_is_hashed(tmp_path):
-    # Build a model and simulate with compiled force expressions in a fresh interpreter; every
-    # robomodel module it loaded must be among the hashed sources.
+    # Build a model in a fresh interpreter: every robomodel module it loaded must be among the
+    # hashed sources. (Force modules are keyed by their own expression text and the same
+    # source digest; the studies that parse the expressions cannot change the C.)
     script = (
         "import json, sys\n"
         "from robomodel.compiled.model import compile_model\n"

@@ -42,11 +42,6 @@ def _robot():
 
 
 @cache
-def _mp5():
-    return compile_model(_robot())
-
-
-@cache
 def _heavier():
     return compile_model(perturbed_robot(_robot(), 1.1))
 
@@ -61,18 +56,18 @@ def _start(reference):
     return q0, qd0
 
 
-def test_computed_torque_on_the_exact_model_tracks_to_1e_6():
-    ctl = ComputedTorque(_mp5(), sinusoid, natural_frequency=20.0)
-    traj = simulate(_mp5(), ctl, 3.0, *_start(sinusoid), samples=301)
+def test_computed_torque_on_the_exact_model_tracks_to_1e_6(mp5_compiled):
+    ctl = ComputedTorque(mp5_compiled, sinusoid, natural_frequency=20.0)
+    traj = simulate(mp5_compiled, ctl, 3.0, *_start(sinusoid), samples=301)
     assert traj.completed
     e = ctl.tracking_error(traj)
     assert e.shape == traj.q.shape
     assert np.max(np.abs(e)) < 1e-6
 
 
-def test_computed_torque_tracks_under_a_10_percent_mass_mismatch():
-    ctl = ComputedTorque(_mp5(), sinusoid, natural_frequency=20.0)  # nominal model
-    exact = simulate(_mp5(), ctl, 3.0, *_start(sinusoid), samples=301)
+def test_computed_torque_tracks_under_a_10_percent_mass_mismatch(mp5_compiled):
+    ctl = ComputedTorque(mp5_compiled, sinusoid, natural_frequency=20.0)  # nominal model
+    exact = simulate(mp5_compiled, ctl, 3.0, *_start(sinusoid), samples=301)
     off = simulate(_heavier(), ctl, 3.0, *_start(sinusoid), samples=301)  # robot 10 % heavier
     assert off.completed
     e_exact = np.max(np.abs(ctl.tracking_error(exact)))
@@ -86,23 +81,23 @@ def test_computed_torque_tracks_under_a_10_percent_mass_mismatch():
     assert summary["units"][2] == "m"
     assert all(r <= m + 1e-15 for r, m in zip(summary["rms"], summary["max"], strict=True))
     # twice the natural frequency, a quarter of the error: it scales as 1/ω²
-    stiff = ComputedTorque(_mp5(), sinusoid, natural_frequency=40.0)
+    stiff = ComputedTorque(mp5_compiled, sinusoid, natural_frequency=40.0)
     stiff_traj = simulate(_heavier(), stiff, 3.0, *_start(sinusoid), samples=301)
     e_stiff = np.max(np.abs(stiff.tracking_error(stiff_traj)))
     assert 0.15 < e_stiff / e_off < 0.35
 
 
-def test_computed_torque_with_fixed_step_sampled_control_tracks():
-    ctl = ComputedTorque(_mp5(), sinusoid, natural_frequency=20.0)
-    traj = simulate(_mp5(), ctl, 2.0, *_start(sinusoid), dt=0.001, every=10)
+def test_computed_torque_with_fixed_step_sampled_control_tracks(mp5_compiled):
+    ctl = ComputedTorque(mp5_compiled, sinusoid, natural_frequency=20.0)
+    traj = simulate(mp5_compiled, ctl, 2.0, *_start(sinusoid), dt=0.001, every=10)
     assert traj.completed
     assert traj.settings["dt"] == 0.001
     # zero-order hold at 1 kHz: errors of a few µrad (about 6e-6 on q4), far below the motion
     assert np.max(np.abs(ctl.tracking_error(traj))) < 2e-5
 
 
-def test_pd_with_gravity_compensation_holds_a_set_point():
-    model = _mp5()
+def test_pd_with_gravity_compensation_holds_a_set_point(mp5_compiled):
+    model = mp5_compiled
     goal = np.array([0.4, -0.3, 0.15, 0.6, 0.03])
     m_diag = np.diag(model.mass_matrix(goal))
     w = 10.0
@@ -127,8 +122,8 @@ def test_pd_gravity_on_a_random_robot_settles():
     assert np.max(np.abs(ctl.tracking_error(traj)[-1])) < 1e-6
 
 
-def test_saturation_clips_the_command():
-    model = _mp5()
+def test_saturation_clips_the_command(mp5_compiled):
+    model = mp5_compiled
     limit = np.array([20.0, 20.0, 900.0, 10.0, 1.0])
     goal = np.array([1.0, -1.0, 0.2, 1.0, 0.05])  # a far goal: the raw command is large
     ctl = ComputedTorque(model, goal, natural_frequency=10.0, saturation=limit)
@@ -193,12 +188,12 @@ def test_from_samples_reproduces_a_quintic_and_clamps_at_the_ends():
         from_samples([0.0, 0.0], [[0.0], [1.0]])
 
 
-def test_computed_torque_follows_a_sampled_reference_then_holds_its_end():
+def test_computed_torque_follows_a_sampled_reference_then_holds_its_end(mp5_compiled):
     t = np.linspace(0.0, 2.0, 401)
     samples = [np.array([sinusoid(s)[i] for s in t]) for i in range(3)]
     ref = from_samples(t, *samples)
-    ctl = ComputedTorque(_mp5(), ref, natural_frequency=[20, 20, 30, 20, 20], damping=1.0)
-    traj = simulate(_mp5(), ctl, 3.5, *_start(sinusoid), samples=351)
+    ctl = ComputedTorque(mp5_compiled, ref, natural_frequency=[20, 20, 30, 20, 20], damping=1.0)
+    traj = simulate(mp5_compiled, ctl, 3.5, *_start(sinusoid), samples=351)
     assert traj.completed
     during = traj.t <= 2.0
     assert np.max(np.abs(ctl.tracking_error(traj)[during])) < 1e-6
@@ -211,15 +206,15 @@ def test_computed_torque_follows_a_sampled_reference_then_holds_its_end():
     assert len(summary["max"]) == 5 and summary["max_overall"] > 1e-3  # the stop at t = 2 s
 
 
-def test_bad_gains_and_references_are_reported():
+def test_bad_gains_and_references_are_reported(mp5_compiled):
     with pytest.raises(ValueError, match="kp"):
-        PDGravity(_mp5(), np.zeros(5), kp=[1, 2], kd=1.0)
+        PDGravity(mp5_compiled, np.zeros(5), kp=[1, 2], kd=1.0)
     with pytest.raises(ValueError, match="negative"):
-        ComputedTorque(_mp5(), np.zeros(5), natural_frequency=-1.0)
+        ComputedTorque(mp5_compiled, np.zeros(5), natural_frequency=-1.0)
     with pytest.raises(ValueError, match="saturation"):
-        PDGravity(_mp5(), np.zeros(5), kp=1, kd=1, saturation="motor")
-    ctl = PDGravity(_mp5(), lambda t: (np.zeros(3), np.zeros(3), np.zeros(3)), kp=1, kd=1)
+        PDGravity(mp5_compiled, np.zeros(5), kp=1, kd=1, saturation="motor")
+    ctl = PDGravity(mp5_compiled, lambda t: (np.zeros(3), np.zeros(3), np.zeros(3)), kp=1, kd=1)
     with pytest.raises(ValueError, match="expected 5"):
         ctl.force(0.0, np.zeros(5), np.zeros(5))
-    traj = simulate(_mp5(), ctl, 0.1, samples=3)
+    traj = simulate(mp5_compiled, ctl, 0.1, samples=3)
     assert traj.status == "force error"

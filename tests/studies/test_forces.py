@@ -3,25 +3,17 @@ controllers are read by forces_from, and every form drives the same motion."""
 
 from __future__ import annotations
 
-from functools import cache
-
 import numpy as np
 import pytest
 import sympy as sp
 
-from robomodel.compiled.model import compile_model
 from robomodel.description.robot_file import load_robot
 from robomodel.studies.forces import SimulationError, forces_from
 from robomodel.studies.simulation import simulate
 
 
-@cache
-def _mp5():
-    return compile_model(load_robot("mp5"))
-
-
-def test_force_forms_agree():
-    model = _mp5()
+def test_force_forms_agree(mp5_compiled):
+    model = mp5_compiled
     exprs = simulate(model, ["6000*sin(t)", 1000, 700, "-10*qd4", 0.01], 1.0, samples=11)
 
     def fn(t, q, qd):

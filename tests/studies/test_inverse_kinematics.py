@@ -10,7 +10,7 @@ import pytest
 from robots import random_robot, random_robot_data
 
 from robomodel.compiled.model import compile_model
-from robomodel.description.robot_file import load_robot, parse_robot
+from robomodel.description.robot_file import parse_robot
 from robomodel.studies.inverse_kinematics import (
     joint_bounds,
     manipulability,
@@ -23,8 +23,8 @@ A2, A5, HEIGHT = 0.2, 0.2, 0.6  # m, the catalog's mp5 (a1 + a4 = 0.6)
 
 
 @pytest.fixture(scope="module")
-def mp5():
-    return compile_model(load_robot("mp5"))
+def mp5(mp5_compiled):
+    return mp5_compiled
 
 
 @pytest.fixture(scope="module")

@@ -24,8 +24,8 @@ from robomodel.studies.planning import (
 
 
 @pytest.fixture(scope="module")
-def mp5():
-    return compile_model(load_robot("mp5"))
+def mp5(mp5_compiled):
+    return mp5_compiled
 
 
 def test_quintic_meets_its_six_boundary_conditions():

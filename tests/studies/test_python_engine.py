@@ -9,15 +9,9 @@ import numpy as np
 from robots import random_robot
 
 from robomodel.compiled.model import compile_model
-from robomodel.description.robot_file import load_robot
 from robomodel.studies.simulation import simulate
 
 PAPER_FORCES = [6000, 1000, 700, 900, 0.01]
-
-
-@cache
-def _mp5():
-    return compile_model(load_robot("mp5"))
 
 
 @cache
@@ -25,8 +19,8 @@ def _random(seed, n):
     return compile_model(random_robot(seed, n))
 
 
-def test_compiled_integrator_matches_scipy_dop853_stepping():
-    model = _mp5()
+def test_compiled_integrator_matches_scipy_dop853_stepping(mp5_compiled):
+    model = mp5_compiled
     a = simulate(model, PAPER_FORCES, 1.0, samples=11)
     b = simulate(model, PAPER_FORCES, 1.0, samples=11, engine="python")
     assert a.stats["rhs_evaluations"] == b.stats["rhs_evaluations"]  # the same algorithm

@@ -13,7 +13,7 @@ from robots import random_robot, random_robot_data
 from scipy.integrate import solve_ivp
 
 from robomodel.compiled.model import compile_model
-from robomodel.description.robot_file import load_robot, parse_robot
+from robomodel.description.robot_file import parse_robot
 from robomodel.studies.forces import SimulationError
 from robomodel.studies.simulation import simulate
 
@@ -21,11 +21,6 @@ pin = pytest.importorskip("pinocchio")
 from pinocchio_builder import pinocchio_model  # noqa: E402
 
 PAPER_FORCES = [6000, 1000, 700, 900, 0.01]
-
-
-@cache
-def _mp5():
-    return compile_model(load_robot("mp5"))
 
 
 @cache
@@ -55,8 +50,8 @@ def _reference(model, forces, t_end, t_eval, q0, qd0):
      ((0, 7), [0.2] * 7, 1.0), ((5, 2), [1.0, -2.0], 2.0)],
     ids=str,
 )  # fmt: skip
-def test_trajectory_matches_scipy_with_pinocchio(which, forces, t_end):
-    model = _mp5() if which == "mp5" else _random(*which)
+def test_trajectory_matches_scipy_with_pinocchio(mp5_compiled, which, forces, t_end):
+    model = mp5_compiled if which == "mp5" else _random(*which)
     rng = np.random.default_rng(7)
     q0, qd0 = rng.uniform(-0.5, 0.5, size=(2, model.n))
     traj = simulate(model, forces, t_end, q0, qd0, samples=21, rtol=1e-12, atol=1e-12)
@@ -67,8 +62,8 @@ def test_trajectory_matches_scipy_with_pinocchio(which, forces, t_end):
     assert np.max(np.abs(ours - ref)) <= 1e-8 * scale
 
 
-def test_paper_closed_forms_hold_in_simulation():
-    traj = simulate(_mp5(), PAPER_FORCES, 1.0, samples=51)
+def test_paper_closed_forms_hold_in_simulation(mp5_compiled):
+    traj = simulate(mp5_compiled, PAPER_FORCES, 1.0, samples=51)
     t = traj.t
     assert np.max(np.abs(traj.q[:, 2] - 0.095 * t**2)) < 1e-9  # q3 = (Q3 - m g)/(2 m) t²
     assert np.max(np.abs(traj.q[:, 4] - 0.05 * t**2)) < 1e-9  # q5 = Q5/(2 J5) t²
@@ -95,8 +90,8 @@ def test_energy_balance_holds_under_forces():
     assert traj.relative_energy_residual < rough.relative_energy_residual
 
 
-def test_fixed_step_rk4_is_fourth_order():
-    model = _mp5()
+def test_fixed_step_rk4_is_fourth_order(mp5_compiled):
+    model = mp5_compiled
     ref = simulate(model, [10, 5, 700, 2, 0.01], 1.0, samples=2, rtol=1e-13, atol=1e-13)
     errors = []
     for dt in (0.02, 0.01):
@@ -106,14 +101,14 @@ def test_fixed_step_rk4_is_fourth_order():
     assert 12 < errors[0] / errors[1] < 20  # 2⁴ = 16
 
 
-def test_fixed_step_holds_the_controller_output_over_each_step():
+def test_fixed_step_holds_the_controller_output_over_each_step(mp5_compiled):
     calls = []
 
     def sampled(t, q, qd):
         calls.append(t)
         return np.array([np.floor(t * 10) / 10, 0, 0, 0, 0])
 
-    traj = simulate(_mp5(), sampled, 0.5, dt=0.1)
+    traj = simulate(mp5_compiled, sampled, 0.5, dt=0.1)
     assert np.allclose(calls, np.arange(6) * 0.1)  # once per step: a 10 Hz controller
     assert np.allclose(traj.tau[:, 0], np.floor(traj.t * 10 + 1e-9) / 10)
 
@@ -151,13 +146,13 @@ def test_force_limit_stops_at_the_start():
 
 
 @pytest.mark.parametrize("engine", ["c", "python"])
-def test_a_failing_force_function_is_reported(engine):
+def test_a_failing_force_function_is_reported(mp5_compiled, engine):
     def bad(t, q, qd):
         if t > 0.3:
             raise RuntimeError("sensor lost")
         return np.zeros(5)
 
-    traj = simulate(_mp5(), bad, 1.0, engine=engine)
+    traj = simulate(mp5_compiled, bad, 1.0, engine=engine)
     assert traj.status == "force error"
     assert "sensor lost" in traj.message
     assert 0.3 - 1e-6 < traj.stats["t_stop"] <= 0.3 + 1e-9  # closed in on the failure
@@ -165,8 +160,8 @@ def test_a_failing_force_function_is_reported(engine):
 
 
 @pytest.mark.parametrize("engine", ["c", "python"])
-def test_a_non_finite_force_is_reported(engine):
-    traj = simulate(_mp5(), lambda t, q, qd: np.full(5, np.nan if t > 0.5 else 0.0), 1.0,
+def test_a_non_finite_force_is_reported(mp5_compiled, engine):
+    traj = simulate(mp5_compiled, lambda t, q, qd: np.full(5, np.nan if t > 0.5 else 0.0), 1.0,
                     engine=engine)  # fmt: skip
     assert traj.status == "force error" and "nan" in traj.message.lower()
 
@@ -184,14 +179,14 @@ def test_a_non_finite_force_is_reported(engine):
         ({"t_eval": [0.5, 0.2]}, "t_eval"),
     ],
 )
-def test_bad_input_gives_a_clear_error(kwargs, message):
+def test_bad_input_gives_a_clear_error(mp5_compiled, kwargs, message):
     args = {"forces": PAPER_FORCES, "t_span": 1.0} | kwargs
     with pytest.raises(SimulationError, match=message):
-        simulate(_mp5(), args.pop("forces"), args.pop("t_span"), **args)
+        simulate(mp5_compiled, args.pop("forces"), args.pop("t_span"), **args)
 
 
-def test_progress_bar_only_when_asked(capsys):
-    simulate(_mp5(), PAPER_FORCES, 1.0, progress=False)
+def test_progress_bar_only_when_asked(mp5_compiled, capsys):
+    simulate(mp5_compiled, PAPER_FORCES, 1.0, progress=False)
     assert capsys.readouterr().err == ""
-    simulate(_mp5(), PAPER_FORCES, 1.0, progress=True)
+    simulate(mp5_compiled, PAPER_FORCES, 1.0, progress=True)
     assert "simulating" in capsys.readouterr().err

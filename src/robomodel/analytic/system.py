@@ -55,8 +55,7 @@ class System:
     rhs : callable
         ``rhs(x) -> sequence`` written with ordinary arithmetic and the functions of
         :data:`robomodel.analytic.power_series.NAMESPACE`, so that it accepts floats, complex
-        numbers
-        and :class:`~robomodel.analytic.power_series.Series` alike.
+        numbers and :class:`~robomodel.analytic.power_series.Series` alike.
     parameters : tuple of int
         States that are unfolded parameters (their rate is 0).
     oscillators : tuple of (int, int, float)

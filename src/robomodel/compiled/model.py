@@ -1,11 +1,11 @@
 """The compiled numeric model: C kernels for M, C, g, h, forward and inverse dynamics, the
 gripper point, Jacobian, frames and energy, for one state or a batch of states.
 
-:func:`compile_model` derives the symbolic model, generates C (:mod:`robomodel.compiled.codegen`),
-compiles it and caches the build on disk (:mod:`robomodel.compiled.kernel_cache`), keyed by the
-robot's
-content and the package version, so a second run loads in milliseconds without deriving
-anything. Where no C compiler is installed it falls back to
+:func:`compile_model` derives the symbolic model, generates C
+(:mod:`robomodel.compiled.codegen`), compiles it and caches the build on disk
+(:mod:`robomodel.compiled.kernel_cache`), keyed by the robot's content, the source of every
+module a model is built from and the package version, so a second run loads in
+milliseconds without deriving anything. Where no C compiler is installed it falls back to
 :class:`robomodel.compiled.fallback.NumericModel` (sympy ``lambdify``) and says so once.
 
 Every function takes arrays in SI units: one state as arrays of shape ``(n,)``, or a batch
@@ -179,8 +179,7 @@ def compile_model(
         picks by :func:`choose_simplify`.
     cache
         Reuse and store builds in :func:`robomodel.compiled.kernel_cache.cache_dir`; ``False``
-        always builds
-        afresh (into the cache folder, under the same name).
+        always builds afresh (into the cache folder, under the same name).
     backend : {"auto", "c", "python"}
         ``"c"`` fails if there is no working compiler; ``"auto"`` falls back to Python.
 

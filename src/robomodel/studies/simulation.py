@@ -142,7 +142,7 @@ def simulate(
     forces
         ``n`` numbers (N·m | N); ``n`` expressions in ``t`` (s), the joint variables
         (``q1``...) and velocities (``qd1``...), as strings or sympy; a callable
-        ``Q(t, q, qd)``; or a :class:`Controller`.
+        ``Q(t, q, qd)``; or a :class:`robomodel.studies.forces.Controller`.
     t_span
         ``t_end`` or ``(t0, t_end)``, s.
     q0, qd0

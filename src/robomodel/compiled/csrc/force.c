@@ -1,5 +1,5 @@
 /* robomodel generalized forces Q(t, q, q') compiled from expressions, handed to a model's
- * integrator as a capsule. A template: robomodel.codegen fills in `@NAME@` markers. */
+ * integrator as a capsule. A template: robomodel.compiled.codegen fills in `@NAME@` markers. */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 #include <math.h>

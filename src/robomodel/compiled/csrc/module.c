@@ -908,7 +908,7 @@ static PyMethodDef METHODS[] = {
     {"energy", (PyCFunction)(void (*)(void))py_energy, METH_FASTCALL,
      "energy(q, qd) -> (T, P), (2,) or (N, 2), J"},
     {"integrate", (PyCFunction)(void (*)(void))py_integrate, METH_VARARGS | METH_KEYWORDS,
-     "integrate(...) -> dict; see robomodel.simulation"},
+     "integrate(...) -> dict; see robomodel.studies.simulation"},
     {NULL, NULL, 0, NULL},
 };
 
