@@ -289,6 +289,30 @@ def _check_numeric(model: SymbolicModel) -> None:
         raise ValueError(f"give values for the symbolic parameters first: {free}")
 
 
+# C(q, q̇) of a general arm, from the bias kernel alone. The bias is h(q, v) = Γ(v, v) + g(q)
+# with Γ the Christoffel symbols of the first kind, a symmetric bilinear form in v, and the
+# Christoffel C is C e_j = Γ(e_j, q̇). A central difference of a quadratic is exact:
+# h(q̇ + s e_j) − h(q̇ − s e_j) = 4 s Γ(e_j, q̇), g cancelling; with s = 1 + max |q̇_i| both
+# terms are of the size of the result, so only rounding remains. 2n bias passes, O(n²), in
+# place of the O(n³) entries of the Christoffel symbols.
+_CORIOLIS_FROM_BIAS = [
+    "double v[NDOF], hp[NDOF], hm[NDOF], s = 1.0;",
+    "for (int i = 0; i < NDOF; i++) {",
+    "    v[i] = qd[i];",
+    "    if (1.0 + fabs(qd[i]) > s) s = 1.0 + fabs(qd[i]);",
+    "}",
+    "for (int j = 0; j < NDOF; j++) {",
+    "    v[j] = qd[j] + s;",
+    "    k_bias(q, v, hp);",
+    "    v[j] = qd[j] - s;",
+    "    k_bias(q, v, hm);",
+    "    v[j] = qd[j];",
+    "    for (int k = 0; k < NDOF; k++)",
+    "        out[k * NDOF + j] = (hp[k] - hm[k]) / (4.0 * s);",
+    "}",
+]
+
+
 def kernel_source(model: SymbolicModel, *, recursive: bool | None = None) -> str:
     """The C kernels ``k_mass``, ``k_coriolis``, ``k_gravity``, ``k_bias``, ``k_inverse``,
     ``k_tool``, ``k_jacobian``, ``k_frames`` and ``k_potential`` of a numeric model, and
@@ -326,9 +350,12 @@ def kernel_source(model: SymbolicModel, *, recursive: bool | None = None) -> str
     names = _variable_names(model)
     names.update({s: f"qdd[{i}]" for i, s in enumerate(model.qdd)})
     names.update({s: f"tau[{i}]" for i, s in enumerate(model.robot.forces)})
-    exprs = model.expression_set()
+    # A general arm (unexpanded trees) takes C(q, q̇) from the bias kernel (see
+    # _CORIOLIS_FROM_BIAS) and h from Newton–Euler: its Christoffel symbols are O(n³)
+    # entries, most of the derivation time, of the C source and of the compiler's time.
+    lagrange_c = model.simplify == "fourier" or recursive is False
+    exprs = model.expression_set(coriolis=lagrange_c)
     mass, cor, grav = exprs.mass, exprs.coriolis, exprs.gravity
-    bias = cor * sp.Matrix(model.qd) + grav
     tool, jac, frames = exprs.tool, exprs.jacobian, exprs.frames
     potential = exprs.potential
     defs = list(exprs.definitions)
@@ -337,14 +364,23 @@ def kernel_source(model: SymbolicModel, *, recursive: bool | None = None) -> str
 
     vector = [f"out[{k}]" for k in range(n)]
     mass_kernel = _Reduced([(f"out[{j * n + k}]", mass[j, k]) for j, k in upper], defs)
-    bias_kernel = _Reduced(list(zip(vector, bias, strict=True)), defs)
+    gravity_kernel = _Reduced(list(zip(vector, grav, strict=True)), defs)
+    bias_kernel: _Reduced | None = None
+    if cor is not None:
+        bias = cor * sp.Matrix(model.qd) + grav
+        bias_kernel = _Reduced(list(zip(vector, bias, strict=True)), defs)
     inverse_kernel: _Reduced | None = None
     if recursive is not False:
         # Newton–Euler with q̈ = 0 is the bias, gravity included.
         rnea = newton_euler.inverse_dynamics(model.robot, qdd=[0] * n, prefix="_h")
         candidate = _Reduced(list(zip(vector, rnea.tau, strict=True)), rnea.definitions)
-        if recursive or candidate.operations < bias_kernel.operations:
+        if bias_kernel is None or recursive or candidate.operations < bias_kernel.operations:
             bias_kernel = candidate
+        # and with q̇ = 0 too, gravity: for a skew arm a fraction of the Lagrange g's size.
+        rnea = newton_euler.inverse_dynamics(model.robot, qd=[0] * n, qdd=[0] * n, prefix="_g")
+        candidate = _Reduced(list(zip(vector, rnea.tau, strict=True)), rnea.definitions)
+        if recursive or candidate.operations < gravity_kernel.operations:
+            gravity_kernel = candidate
         rnea = newton_euler.inverse_dynamics(model.robot, prefix="_r")
         candidate = _Reduced(list(zip(vector, rnea.tau, strict=True)), rnea.definitions)
         # The alternative is M q̈ + h from the other two kernels (2 n² more operations).
@@ -378,20 +414,22 @@ def kernel_source(model: SymbolicModel, *, recursive: bool | None = None) -> str
     else:
         inverse_body = inverse_kernel.statements(names)
 
+    coriolis_signature = "k_coriolis(const double *q, const double *qd, double *out)"
+    if cor is not None:
+        coriolis = _function(
+            coriolis_signature,
+            _statements([(f"out[{k}]", e) for k, e in enumerate(cor)], defs, names),
+        )
+    else:
+        coriolis = _function(coriolis_signature, _CORIOLIS_FROM_BIAS)
     parts = [
         _function("k_mass(const double *q, double *out)", mass_kernel.statements(names), mirror),
-        _function(
-            "k_coriolis(const double *q, const double *qd, double *out)",
-            _statements([(f"out[{k}]", e) for k, e in enumerate(cor)], defs, names),
-        ),
-        _function(
-            "k_gravity(const double *q, double *out)",
-            _statements([(f"out[{k}]", e) for k, e in enumerate(grav)], defs, names),
-        ),
+        _function("k_gravity(const double *q, double *out)", gravity_kernel.statements(names)),
         _function(
             "k_bias(const double *q, const double *qd, double *out)",
             bias_kernel.statements(names),
         ),
+        coriolis,
         _function(
             "k_inverse(const double *q, const double *qd, const double *qdd, double *out)",
             inverse_body,

@@ -37,8 +37,9 @@ class ExpressionSet:
         to names defined before it. Empty for the canonical (``"fourier"``) form.
     mass : sympy.Matrix, (n, n)
         M(q): kg, kg·m, kg·m² by joint types.
-    coriolis : sympy.Matrix, (n, n)
-        C(q, q̇), with ``h = C q̇ + g``.
+    coriolis : sympy.Matrix, (n, n), or None
+        C(q, q̇) from the Christoffel symbols, with ``h = C q̇ + g``; ``None`` when it was
+        not asked for (a generator that takes C from the bias instead).
     gravity : sympy.Matrix, (n, 1)
         g(q), N·m | N.
     kinetic : sympy.Expr
@@ -55,7 +56,7 @@ class ExpressionSet:
 
     definitions: tuple[tuple[sp.Symbol, sp.Expr], ...]
     mass: sp.Matrix
-    coriolis: sp.Matrix
+    coriolis: sp.Matrix | None
     gravity: sp.Matrix
     kinetic: sp.Expr
     potential: sp.Expr

@@ -403,18 +403,26 @@ class SymbolicModel:
         lhs = self._M_canonical * qdd + self._C_canonical * sp.Matrix(self.qd) + self._g_canonical
         return [sp.Eq(self._compact(lhs[i], True), self.tau[i]) for i in range(self.n)]
 
-    def expression_set(self) -> ExpressionSet:
+    def expression_set(self, *, coriolis: bool = True) -> ExpressionSet:
         """Every output the compiled kernels are generated from, in the form the derivation
         keeps it (canonical, or unexpanded trees over the named :attr:`definitions`), with
         the definitions complete: see :class:`~robomodel.symbolic.expression_set.ExpressionSet`.
-        Derives whatever is not derived yet."""
-        mass, coriolis, gravity = self._M_canonical, self._C_canonical, self._g_canonical
+        Derives whatever is not derived yet.
+
+        Parameters
+        ----------
+        coriolis
+            Include C(q, q̇) (Christoffel symbols: O(n³) entries, the costliest part of a
+            general arm's derivation); ``False`` leaves it underived and ``None``.
+        """
+        mass, gravity = self._M_canonical, self._g_canonical
+        cor = self._C_canonical if coriolis else None
         tool, jac, frames = self._tool_internal, self.jacobian, self._frames_canonical
         potential, kinetic = self._P_canonical, self._T_internal
         return ExpressionSet(
             definitions=tuple(self.definitions),  # complete only once every output exists
             mass=mass,
-            coriolis=coriolis,
+            coriolis=cor,
             gravity=gravity,
             kinetic=kinetic,
             potential=potential,
