@@ -25,13 +25,17 @@ def _inertia(rng: np.random.Generator) -> list[float]:
     ]
 
 
-def _round(x: float) -> float:
-    # A few significant digits keep the exact rationals small (the symbolic model is exact).
-    return float(f"{x:.3g}")
+def random_robot_data(seed: int, n: int | None = None, digits: int | None = 3) -> dict:
+    """A random robot as the tables of a robot file.
 
+    ``digits`` significant digits per number (few keep the exact rationals small); ``None``
+    keeps every float as it prints, ``0.9430148710011196``: arbitrary angles, as files of
+    real robots carry them.
+    """
 
-def random_robot_data(seed: int, n: int | None = None) -> dict:
-    """A random robot as the tables of a robot file."""
+    def _round(x: float) -> float:
+        return float(x) if digits is None else float(f"{x:.{digits}g}")
+
     rng = np.random.default_rng(seed)
     n = int(rng.integers(1, 8)) if n is None else n
     links = []
@@ -71,6 +75,6 @@ def random_robot_data(seed: int, n: int | None = None) -> dict:
     }
 
 
-def random_robot(seed: int, n: int | None = None):
+def random_robot(seed: int, n: int | None = None, digits: int | None = 3):
     """A random, valid :class:`robomodel.description.robot.Robot`."""
-    return parse_robot(random_robot_data(seed, n), source=f"random{seed}.toml")
+    return parse_robot(random_robot_data(seed, n, digits), source=f"random{seed}.toml")

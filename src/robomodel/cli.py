@@ -134,7 +134,7 @@ def _cmd_derive(args: argparse.Namespace) -> None:
 def _cmd_fk(args: argparse.Namespace) -> None:
     robot = _robot(args)
     q = _vector(args.q, robot.dof, "q")
-    model = _compiled(robot)  # the cached kernels: a second call derives nothing
+    model = _compiled(robot, progress=False if args.json else None)  # cached: derives nothing
     frames = model.frames(q).tolist()
     tool = model.tool(q).tolist()
     if args.json:
@@ -159,7 +159,7 @@ def _cmd_dynamics(args: argparse.Namespace) -> None:
         qd = np.zeros(n)
     tau = _vector(args.tau, n, "tau")
     qdd = _vector(args.qdd, n, "qdd")
-    model = _compiled(robot)  # the cached kernels: a second call derives nothing
+    model = _compiled(robot, progress=False if args.json else None)  # cached: derives nothing
     m = model.mass_matrix(q)
     c = model.coriolis_matrix(q, qd)
     g = model.gravity(q)
@@ -384,11 +384,13 @@ def _gains_arg(text: str, n: int, name: str) -> np.ndarray:
     return values
 
 
-def _compiled(robot):
+def _compiled(robot, progress: bool | None = None):
+    """The compiled, cached model; a build says what it does on a terminal (not with
+    ``progress=False``: ``--json`` output stays clean)."""
     from robomodel.compiled.model import compile_model
 
     try:
-        return compile_model(robot)
+        return compile_model(robot, progress=progress)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
 

@@ -12,6 +12,7 @@ from robots import random_robot, random_robot_data
 
 from robomodel.compiled import kernel_cache as build
 from robomodel.compiled import model as compiled
+from robomodel.compiled.fallback import NumericModel
 from robomodel.compiled.model import choose_simplify, compile_model, robot_fingerprint
 from robomodel.description.robot_file import load_robot, parse_robot
 
@@ -63,6 +64,26 @@ def test_compiled_dynamics_match_pinocchio(key):
         _close(m.forward_dynamics(q, v, t), pin.aba(pm, pd, q, v, t), f"{key} aba")
         _close(m.inverse_dynamics(q, v, t), pin.rnea(pm, pd, q, v, t), f"{key} rnea")
         _close(m.coriolis_matrix(q, v) @ v + m.gravity(q), m.bias(q, v), f"{key} C qd + g")
+
+
+@pytest.mark.parametrize("key", ROBOTS, ids=str)
+def test_coriolis_matrix_is_the_christoffel_one(key):
+    # mp5 (canonical form) compiles C from its Christoffel symbols; the skew arms take it from
+    # the bias kernel by polarization. Both must be the Christoffel C, which is also the one
+    # Pinocchio computes (so that Ṁ − 2C is skew), at small, moderate and large speeds.
+    m = _model(key)
+    pm, pd, _ = _peer(key)
+    symbolic = NumericModel(m.symbolic)
+    rng = np.random.default_rng(4)
+    for speed in (1e-3, 1.0, 50.0):
+        q, v = rng.uniform(-2, 2, m.n), speed * rng.uniform(-1, 1, m.n)
+        c = m.coriolis_matrix(q, v)
+        _close(c, pin.computeCoriolisMatrix(pm, pd, q, v), f"{key} C at speed {speed}")
+        _close(c, symbolic.coriolis_matrix(q, v), f"{key} C against Christoffel, speed {speed}")
+    batch_q, batch_v = rng.uniform(-2, 2, (4, m.n)), rng.uniform(-3, 3, (4, m.n))
+    batch = m.coriolis_matrix(batch_q, batch_v)
+    for k in range(4):
+        assert np.array_equal(batch[k], m.coriolis_matrix(batch_q[k], batch_v[k]))
 
 
 @pytest.mark.parametrize("key", ROBOTS, ids=str)
@@ -196,3 +217,17 @@ def test_singular_mass_matrix_is_reported(monkeypatch, tmp_path):
 def test_symbolic_parameters_are_refused():
     with pytest.raises(ValueError, match="a2"):
         compile_model(load_robot("mp5", symbolic=["a2"]))
+
+
+def test_a_build_says_what_it_does_only_when_asked(tmp_path, monkeypatch, capsys):
+    monkeypatch.setenv(build.CACHE_ENV, str(tmp_path))
+    robot = random_robot(8, 2)
+    compile_model(robot, progress=True)
+    err = capsys.readouterr().err
+    stages = [line for line in err.splitlines() if line.startswith("robomodel: ")]
+    assert len(stages) == 3, err
+    assert "deriving the model and generating C" in stages[0] and "2 joints" in stages[0]
+    assert "KiB of C" in stages[1] and "kept in the cache" in stages[2]
+    compile_model(robot, progress=True)  # from the cache: nothing to say
+    compile_model(random_robot(9, 2), progress=False)
+    assert capsys.readouterr().err == ""

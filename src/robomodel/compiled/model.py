@@ -24,8 +24,10 @@ array([ 0.  ,  0.  , -9.81,  0.  ,  0.  ])
 
 from __future__ import annotations
 
+import sys
 import time
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass
 from types import ModuleType
 
@@ -167,6 +169,7 @@ def compile_model(
     simplify: str = "auto",
     cache: bool = True,
     backend: str = "auto",
+    progress: bool | None = None,
 ) -> CompiledModel:
     """Compile ``robot``'s model (or load it from the cache).
 
@@ -182,6 +185,10 @@ def compile_model(
         always builds afresh (into the cache folder, under the same name).
     backend : {"auto", "c", "python"}
         ``"c"`` fails if there is no working compiler; ``"auto"`` falls back to Python.
+    progress
+        Say on stderr what a build is doing (deriving and generating, compiling; a 6-7 axis
+        arm takes seconds); ``None`` (default) says it when stderr is a terminal. A model
+        loaded from the cache says nothing.
 
     Raises
     ------
@@ -210,9 +217,15 @@ def compile_model(
         if found is not None:
             return CompiledModel(resolved, found, BuildInfo("c", module_name, True, 0.0, mode))
     start = time.perf_counter()
+    say = _progress(progress)
+    form = "canonical" if mode == "fourier" else "general"
+    say(f"building the kernels of {resolved.name} ({resolved.dof} joints, {form} form): "
+        "deriving the model and generating C")  # fmt: skip
     symbolic = SymbolicModel(resolved, simplify=mode)
     try:
         source = module_source(symbolic, module_name)
+        say(f"compiling {len(source) / 1024:.0f} KiB of C "
+            f"({time.perf_counter() - start:.1f} s so far)")  # fmt: skip
         module = build.build_module(
             module_name, source, info={"robot": resolved.name, "dof": resolved.dof}
         )
@@ -229,7 +242,17 @@ def compile_model(
         info = BuildInfo("python", None, False, time.perf_counter() - start, mode, str(exc))
         return CompiledModel(resolved, None, info, symbolic)
     info = BuildInfo("c", module_name, False, time.perf_counter() - start, mode)
+    say(f"built in {info.seconds:.1f} s; kept in the cache for the next run")
     return CompiledModel(resolved, module, info, symbolic)
+
+
+def _progress(enabled: bool | None) -> Callable[[str], None]:
+    """A one-line-per-stage reporter on stderr (``None``: only on a terminal)."""
+    if enabled is None:
+        enabled = sys.stderr.isatty()
+    if not enabled:
+        return lambda message: None
+    return lambda message: print(f"robomodel: {message}", file=sys.stderr, flush=True)
 
 
 class _PythonKernels:

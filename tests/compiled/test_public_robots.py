@@ -1,0 +1,74 @@
+"""The robots users have: public DH tables with decimal angles as files write them
+(``examples/``: PUMA 560, the Stanford arm with its prismatic joint, KUKA KR5, ABB IRB 140)
+and random robots with arbitrary full-precision angles up to 7 links. Each compiles through
+the automatic choice of form and agrees with Pinocchio and with the numeric Newton–Euler."""
+
+from __future__ import annotations
+
+from functools import cache
+from pathlib import Path
+
+import numpy as np
+import pytest
+from robots import random_robot
+
+from robomodel.compiled.model import choose_simplify, compile_model
+from robomodel.compiled.newton_euler import Chain
+from robomodel.description.robot_file import load_robot
+
+pin = pytest.importorskip("pinocchio")
+from pinocchio_builder import pinocchio_model  # noqa: E402
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+PUBLIC = ["puma560", "stanford", "kr5", "irb140"]
+ARBITRARY = [(21, 4), (22, 7)]  # (seed, links), every number a full-precision float
+RTOL = 1e-9
+
+
+def _robot(key):
+    if isinstance(key, str):
+        return load_robot(EXAMPLES / f"{key}.toml")
+    return random_robot(*key, digits=None)
+
+
+@cache
+def _models(key):
+    robot = _robot(key)
+    pm, _ = pinocchio_model(robot)
+    return robot, compile_model(robot), pm, pm.createData(), Chain.from_robot(robot)
+
+
+def _close(actual, expected, what):
+    scale = max(1.0, float(np.max(np.abs(expected))))
+    err = float(np.max(np.abs(np.asarray(actual) - expected)))
+    assert err <= RTOL * scale, f"{what}: error {err:.3g} (scale {scale:.3g})"
+
+
+def test_the_examples_are_the_published_kinematics_with_decimal_angles():
+    for name in PUBLIC:
+        text = (EXAMPLES / f"{name}.toml").read_text(encoding="utf-8")
+        assert "1.57079632679" in text, name  # π/2 as a decimal, as exported files write it
+        robot = load_robot(EXAMPLES / f"{name}.toml")
+        assert robot.dof == 6
+        assert choose_simplify(robot) == "none"  # a decimal π/2 is not π/2: the general form
+    kinds = [j.kind for j in load_robot(EXAMPLES / "stanford.toml").joints]
+    assert kinds == ["revolute", "revolute", "prismatic", "revolute", "revolute", "revolute"]
+
+
+@pytest.mark.parametrize("key", PUBLIC + ARBITRARY, ids=str)
+def test_dynamics_agree_with_pinocchio_and_newton_euler(key):
+    robot, model, pm, pd, chain = _models(key)
+    assert model.backend == "c"
+    rng = np.random.default_rng(7)
+    for _ in range(4):
+        q, v, a = rng.uniform(-2, 2, (3, model.n))
+        _close(model.mass_matrix(q), pin.crba(pm, pd, q), f"{key} M")
+        pd.M[:] = 0
+        _close(model.bias(q, v), pin.nonLinearEffects(pm, pd, q, v), f"{key} h")
+        _close(model.gravity(q), pin.computeGeneralizedGravity(pm, pd, q), f"{key} g")
+        _close(model.inverse_dynamics(q, v, a), pin.rnea(pm, pd, q, v, a), f"{key} ID")
+        _close(model.forward_dynamics(q, v, a), pin.aba(pm, pd, q, v, a), f"{key} FD")
+        _close(model.coriolis_matrix(q, v), pin.computeCoriolisMatrix(pm, pd, q, v), f"{key} C")
+        _close(model.inverse_dynamics(q, v, a), chain.inverse_dynamics(q, v, a), f"{key} NE")
+        last = model.frames(q)[-1]
+        _close(last, chain.frames(q)[-1], f"{key} A_0n")
