@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -110,6 +111,18 @@ inertia = [0.004, 0.004, 0.002, 0.0, 0.0, 0.0]
     code, out, _ = run(capsys, "fk", str(robot_file), "--q", "0.3,-0.2,0.5", "--json")
     assert code == 0
     assert np.allclose(json.loads(out)["frames"], chain.frames(q), rtol=0, atol=1e-12)
+
+
+def test_derive_of_a_dh_arm_with_decimal_angles_is_the_named_form(capsys):
+    # PUMA 560 as its DH table is published, angles as decimals: the automatic choice takes
+    # the general form (the canonical one took minutes) and prints its named intermediates.
+    puma = str(Path(__file__).resolve().parents[1] / "examples" / "puma560.toml")
+    code, out, _ = run(capsys, "derive", puma)
+    assert code == 0
+    assert "# Named intermediate results" in out and "M_11 = " in out
+    code, out, _ = run(capsys, "derive", puma, "--format", "json")
+    data = json.loads(out)
+    assert data["robot"] == "puma560" and len(data["outputs"]) > 20
 
 
 def test_derive_writes_a_file(capsys, tmp_path):

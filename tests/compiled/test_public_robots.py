@@ -12,9 +12,10 @@ import numpy as np
 import pytest
 from robots import random_robot
 
-from robomodel.compiled.model import choose_simplify, compile_model
+from robomodel.compiled.model import compile_model
 from robomodel.compiled.newton_euler import Chain
 from robomodel.description.robot_file import load_robot
+from robomodel.symbolic.lagrange import choose_simplify
 
 pin = pytest.importorskip("pinocchio")
 from pinocchio_builder import pinocchio_model  # noqa: E402

@@ -38,7 +38,7 @@ from robomodel.analytic.result import NormalForm
 from robomodel.analytic.solution import AnalyticSolution
 from robomodel.analytic.system import NotApplicable, System, find_equilibrium
 from robomodel.analytic.time_series import TimeSeries, taylor_in_time
-from robomodel.compiled.model import CompiledModel, choose_simplify, compile_model
+from robomodel.compiled.model import CompiledModel, compile_model
 from robomodel.core.formatting import json_ready
 from robomodel.description.robot import Robot
 from robomodel.studies.simulation import simulate
@@ -358,7 +358,7 @@ def analyse(
     """
     say = log or (lambda _m: None)
     n = robot.dof
-    model = model or SymbolicModel(robot, simplify=choose_simplify(robot))
+    model = model or SymbolicModel(robot)  # the automatic, exact choice of form
     groups_of_joints = coupled_groups(model)
     for joints in groups_of_joints:
         cost = series_cost(2 * len(joints), order)

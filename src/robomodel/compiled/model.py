@@ -38,9 +38,9 @@ from robomodel.compiled import kernel_cache as build
 from robomodel.compiled.codegen import module_source
 from robomodel.compiled.fallback import NumericModel
 from robomodel.description.robot import Robot
-from robomodel.symbolic.lagrange import SymbolicModel
+from robomodel.symbolic.lagrange import SymbolicModel, choose_simplify
 
-__all__ = ["CompiledModel", "compile_model", "robot_fingerprint", "choose_simplify"]
+__all__ = ["CompiledModel", "compile_model", "robot_fingerprint"]
 
 _warned = False
 
@@ -62,22 +62,6 @@ def robot_fingerprint(robot: Robot) -> str:
             f"inertia {[sp.srepr(sp.sympify(i)) for i in link.inertia]}"
         )
     return "\n".join(parts)
-
-
-def choose_simplify(robot: Robot) -> str:
-    """``"fourier"`` when every constant rotation is an exact multiple of π/2 (the canonical
-    form then stays small and folds to few operations), else ``"none"`` (skew axes).
-
-    Decided exactly: a decimal such as ``1.57079632679`` is the rational it denotes, not π/2.
-    """
-    for link in robot.resolved().links:
-        for f in link.transform:
-            if f.kind != "R":
-                continue
-            const = sp.sympify(f.value).subs({s: 0 for s in robot.q})
-            if const.free_symbols or not (const / (sp.pi / 2)).is_Integer:
-                return "none"
-    return "fourier"
 
 
 @dataclass(frozen=True)
@@ -179,7 +163,7 @@ def compile_model(
         A description with every parameter numeric.
     simplify : {"auto", "fourier", "none"}
         The symbolic form the kernels start from (see :class:`SymbolicModel`); ``"auto"``
-        picks by :func:`choose_simplify`.
+        picks by :func:`robomodel.symbolic.lagrange.choose_simplify`.
     cache
         Reuse and store builds in :func:`robomodel.compiled.kernel_cache.cache_dir`; ``False``
         always builds afresh (into the cache folder, under the same name).

@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 import sympy as sp
 
-from robomodel.compiled.model import CompiledModel, choose_simplify, compile_model
+from robomodel.compiled.model import CompiledModel, compile_model
 from robomodel.core.formatting import format_number as fmt
 from robomodel.description.robot import Robot
 from robomodel.paper import printed as paper
@@ -38,7 +38,7 @@ from robomodel.reports.results_folder import ResultsFolder
 from robomodel.studies.forces import forces_from
 from robomodel.studies.simulation import simulate
 from robomodel.studies.trajectory import Trajectory
-from robomodel.symbolic.lagrange import SymbolicModel
+from robomodel.symbolic.lagrange import SymbolicModel, choose_simplify
 from robomodel.symbolic.printing import format_expression, model_to_dict, render
 from robomodel.symbolic.reductions import TIME, closed_forms
 

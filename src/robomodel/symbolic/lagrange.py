@@ -37,7 +37,7 @@ from robomodel.symbolic.kinematics import (
 )
 from robomodel.symbolic.trigonometric import compact, readable
 
-__all__ = ["pseudo_inertia", "SymbolicModel"]
+__all__ = ["choose_simplify", "pseudo_inertia", "SymbolicModel"]
 
 
 def _evaluate_constant_trig(expr: sp.Expr) -> sp.Expr:
@@ -65,6 +65,22 @@ def pseudo_inertia(link: Link) -> sp.Matrix:
     return h
 
 
+def choose_simplify(robot: Robot) -> str:
+    """``"fourier"`` when every constant rotation is an exact multiple of π/2 (the canonical
+    form then stays small and folds to few operations), else ``"none"`` (skew axes).
+
+    Decided exactly: a decimal such as ``1.57079632679`` is the rational it denotes, not π/2.
+    """
+    for link in robot.resolved().links:
+        for f in link.transform:
+            if f.kind != "R":
+                continue
+            const = sp.sympify(f.value).subs({s: 0 for s in robot.q})
+            if const.free_symbols or not (const / (sp.pi / 2)).is_Integer:
+                return "none"
+    return "fourier"
+
+
 class SymbolicModel:
     """The symbolic model of a robot; every part is derived on first use and then kept.
 
@@ -72,8 +88,10 @@ class SymbolicModel:
     ----------
     robot
         The description; parameters with values are substituted, symbolic ones kept.
-    simplify : {"fourier", "none"}
-        ``"fourier"`` (default) keeps every entry in the exact, canonical angle-sum form of
+    simplify : {"auto", "fourier", "none"}
+        ``"auto"`` (default) picks by :func:`choose_simplify`, exactly: the canonical form
+        where every constant rotation is a multiple of π/2, else the general one.
+        ``"fourier"`` keeps every entry in the exact, canonical angle-sum form of
         :mod:`robomodel.symbolic.trigonometric` — the readable model. ``"none"`` skips all
         simplification and evaluates sines and cosines of constant angles to 15-digit floats: the
         expressions stay unexpanded trees, which is what a general 6- or 7-axis arm with
@@ -92,10 +110,12 @@ class SymbolicModel:
         as in the paper: N·m for a revolute joint, N for a prismatic one).
     """
 
-    def __init__(self, robot: Robot, *, simplify: str = "fourier", pretty: bool = True) -> None:
-        if simplify not in ("fourier", "none"):
-            raise ValueError(f"simplify must be 'fourier' or 'none', not {simplify!r}")
+    def __init__(self, robot: Robot, *, simplify: str = "auto", pretty: bool = True) -> None:
+        if simplify not in ("auto", "fourier", "none"):
+            raise ValueError(f"simplify must be 'auto', 'fourier' or 'none', not {simplify!r}")
         self.robot = robot.resolved()
+        if simplify == "auto":
+            simplify = choose_simplify(self.robot)
         self.simplify = simplify
         self.pretty = pretty and simplify == "fourier"
         self.q = self.robot.q

@@ -25,6 +25,7 @@ from sympy.printing.mathematica import mathematica_code
 
 from robomodel.core.formatting import to_json
 from robomodel.symbolic.lagrange import SymbolicModel
+from robomodel.symbolic.named_form import named_form
 from robomodel.symbolic.reductions import closed_forms
 
 __all__ = ["FORMATS", "format_expression", "render", "model_to_dict"]
@@ -87,7 +88,42 @@ def format_expression(expr: sp.Expr, fmt: str, model: SymbolicModel | None = Non
     return sp.sstr(shown, full_prec=False)
 
 
+def _general_sections(model: SymbolicModel) -> list[tuple[str, list]]:
+    """A general arm (``simplify="none"``): named intermediates, then the entries in them."""
+    form = named_form(model)
+    n = model.n
+    note = (
+        "The canonical form of this robot's entries runs to thousands of terms, so the model "
+        "is given as its named intermediate results x_k (each in q and the names before it) "
+        "and every entry in those names, with the operations each entry takes."
+    )
+    equations = (
+        f"M(q) qdd + C(q, qd) qd + g(q) = Q, {n} equations: M and g below; C from the "
+        "Christoffel symbols of M, C_kj = sum_i (dM_kj/dq_i + dM_ki/dq_j - dM_ji/dq_k) qd_i / 2; "
+        "the bias C qd + g is computed by Newton-Euler in the compiled model"
+    )
+    return [
+        ("About this form", [("", note)]),
+        (
+            "Transition matrices A_{i-1,i}",
+            [
+                (f"A_{i}{i + 1}" if n < 10 else f"A_{i},{i + 1}", a)
+                for i, a in enumerate(model.transitions)
+            ],
+        ),
+        (
+            f"Named intermediate results ({len(form.definitions)})",
+            [(str(name), value) for name, value in form.definitions],
+        ),
+        ("Inertia matrix M(q), gravity forces g(q), gripper point (m)", list(form.outputs)),
+        ("Operations per entry, its intermediates included", list(form.sizes.items())),
+        ("Equations of motion", [("", equations)]),
+    ]
+
+
 def _sections(model: SymbolicModel, forces: Sequence[float] | None) -> list[tuple[str, list]]:
+    if model.simplify == "none":
+        return _general_sections(model)
     n = model.n
     items: list[tuple[str, list]] = []
     items.append(
@@ -156,6 +192,10 @@ def _sections(model: SymbolicModel, forces: Sequence[float] | None) -> list[tupl
 
 
 def _text_value(value: Any, fmt: str, model: SymbolicModel) -> str:
+    if isinstance(value, str):
+        return value
+    if isinstance(value, int):
+        return str(value)
     if isinstance(value, sp.MatrixBase):
         rows = [
             ", ".join(format_expression(e, fmt, model) for e in value.row(r))
@@ -175,6 +215,10 @@ def _text_value(value: Any, fmt: str, model: SymbolicModel) -> str:
 
 
 def _latex_value(value: Any, model: SymbolicModel) -> str:
+    if isinstance(value, str):
+        return rf"\text{{{value}}}"
+    if isinstance(value, int):
+        return str(value)
     if isinstance(value, sp.MatrixBase):
         return sp.latex(_renamed(_decimals(value), model, "latex"), full_prec=False)
     if isinstance(value, sp.Eq):
@@ -194,6 +238,18 @@ def model_to_dict(model: SymbolicModel, forces: Sequence[float] | None = None) -
         return [[s(e) for e in m.row(r)] for r in range(m.rows)]
 
     r = model.robot
+    if model.simplify == "none":
+        form = named_form(model)
+        return {
+            "robot": r.name,
+            "description": r.description,
+            "units": "SI: m, kg, s, rad, N, N*m",
+            "form": "named intermediates (a general arm)",
+            "transitions": [mat(a) for a in model.transitions],
+            "definitions": [[s(name), s(value)] for name, value in form.definitions],
+            "outputs": {label: s(value) for label, value in form.outputs},
+            "operations": form.sizes,
+        }
     out = {
         "robot": r.name,
         "description": r.description,
@@ -258,7 +314,9 @@ def render(
         for title, entries in _sections(model, forces):
             lines.append(f"\\section*{{{title}}}")
             for label, value in entries:
-                if isinstance(value, sp.Eq):
+                if not label:  # a sentence
+                    lines.append(str(value))
+                elif isinstance(value, sp.Eq):
                     lines.append(f"\\[ {_latex_value(value, model)} \\]")
                 else:
                     lines.append(f"\\[ {_latex_label(label)} = {_latex_value(value, model)} \\]")
@@ -274,7 +332,9 @@ def render(
         lines.append(comment.format(title))
         for label, value in entries:
             text = _text_value(value, fmt, model)
-            if isinstance(value, sp.Eq):
+            if not label:  # a sentence
+                lines.append(comment.format(text) if fmt == "mathematica" else text)
+            elif isinstance(value, sp.Eq):
                 lines.append(f"{label} {text}" if fmt == "text" else text)
             elif fmt == "mathematica":
                 lines.append(f"{label.replace('_', '')} = {text};")

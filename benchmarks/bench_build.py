@@ -1,0 +1,191 @@
+"""First-build benchmark: from a robot file to the first forward dynamics, cold, beside Pinocchio.
+
+For the robots users have — public DH tables with decimal angles (``examples/``: PUMA 560,
+the Stanford arm, KUKA KR5, ABB IRB 140), a random 7-link robot with arbitrary
+full-precision angles, and the paper's mp5 — each case runs in a fresh process with an empty
+kernel cache and reports:
+
+* ``derive+codegen``: the symbolic model and the C source (s);
+* ``compile``: the C compiler (s); ``C KiB``: the size of the generated source;
+* ``first FD``: the whole cold process, file to the first ``forward_dynamics`` result (s);
+* ``cached``: the whole process of a second run: load the robot, the kernels from the cache,
+  and the first ``forward_dynamics`` (s);
+* ``pin``: the whole process of Pinocchio building the same model and answering its first
+  ``aba`` (s), and the ratio ours / Pinocchio's for the cold and the cached process.
+
+Targets (issue 11): a 7-link decimal robot, file to first FD <= 15 s; a second run <= 2 s;
+the C of a 7-axis arm <= 200 KiB.
+
+Run::
+
+    .venv/bin/python benchmarks/bench_build.py
+    .venv/bin/python benchmarks/bench_build.py --json build.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from machine_info import machine  # beside this script
+
+from robomodel.core.files import atomic_write_text
+from robomodel.core.formatting import to_json
+
+ROOT = Path(__file__).resolve().parents[1]
+EXAMPLES = ROOT / "examples"
+TESTS = ROOT / "tests"  # the random robots and the Pinocchio builder of the tests
+CASES = [
+    ("puma560 (DH)", f"load_robot({str(EXAMPLES / 'puma560.toml')!r})"),
+    ("stanford (DH, RRPRRR)", f"load_robot({str(EXAMPLES / 'stanford.toml')!r})"),
+    ("kr5 (DH)", f"load_robot({str(EXAMPLES / 'kr5.toml')!r})"),
+    ("irb140 (DH)", f"load_robot({str(EXAMPLES / 'irb140.toml')!r})"),
+    ("random 7-link, arbitrary angles", "random_robot(22, 7, digits=None)"),
+    ("mp5 (catalog)", "load_robot('mp5')"),
+]
+TARGET_FIRST, TARGET_CACHED, TARGET_KIB = 15.0, 2.0, 200.0
+
+OURS = """
+import time, json, sys
+t0 = time.perf_counter()
+sys.path.insert(0, {tests!r})
+import numpy as np
+from robots import random_robot
+from robomodel.description.robot_file import load_robot
+from robomodel.symbolic.lagrange import SymbolicModel, choose_simplify
+from robomodel.compiled import codegen, kernel_cache
+from robomodel.compiled.model import compile_model
+robot = {make}
+t1 = time.perf_counter()
+source = codegen.module_source(SymbolicModel(robot, simplify=choose_simplify(robot)), "_probe")
+t2 = time.perf_counter()
+model = compile_model(robot)  # derives and generates again, then compiles: timed apart
+n = robot.dof
+model.forward_dynamics(np.zeros(n), np.zeros(n), np.zeros(n))
+t3 = time.perf_counter()
+print(json.dumps({{"load": t1 - t0, "derive_codegen": t2 - t1, "build": t3 - t2,
+                  "bytes": len(source), "mode": model.info.simplify}}))
+"""
+
+CACHED = """
+import time, sys
+t0 = time.perf_counter()
+sys.path.insert(0, {tests!r})
+import numpy as np
+from robots import random_robot
+from robomodel.description.robot_file import load_robot
+from robomodel.compiled.model import compile_model
+robot = {make}
+model = compile_model(robot)
+assert model.info.from_cache
+n = robot.dof
+model.forward_dynamics(np.zeros(n), np.zeros(n), np.zeros(n))
+print(time.perf_counter() - t0)
+"""
+
+PEER = """
+import time, sys
+t0 = time.perf_counter()
+sys.path.insert(0, {tests!r})
+import numpy as np
+import pinocchio as pin
+from robots import random_robot
+from pinocchio_builder import pinocchio_model
+from robomodel.description.robot_file import load_robot
+robot = {make}
+pm, _ = pinocchio_model(robot)
+pd = pm.createData()
+n = robot.dof
+pin.aba(pm, pd, np.zeros(n), np.zeros(n), np.zeros(n))
+print(time.perf_counter() - t0)
+"""
+
+
+def _run(code: str, cache: str) -> tuple[str, float]:
+    env = {"ROBOMODEL_CACHE_DIR": cache, "PATH": "/usr/bin:/bin"}
+    start = time.perf_counter()
+    done = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, env=env, check=False
+    )
+    wall = time.perf_counter() - start
+    if done.returncode != 0:
+        raise RuntimeError(done.stderr.strip().splitlines()[-1] if done.stderr else "failed")
+    return done.stdout.strip().splitlines()[-1], wall
+
+
+def bench(label: str, make: str) -> dict:
+    with tempfile.TemporaryDirectory(prefix="robomodel-bench-") as cache:
+        out, first = _run(OURS.format(tests=str(TESTS), make=make), cache)
+        parts = json.loads(out)
+        _, cached = _run(CACHED.format(tests=str(TESTS), make=make), cache)
+    _, peer = _run(PEER.format(tests=str(TESTS), make=make), tempfile.gettempdir())
+    # The cold process derived and generated twice (once timed alone, once inside the
+    # build): its file-to-first-FD time is the process less the separately timed pass.
+    first_fd = first - parts["derive_codegen"]
+    compile_s = parts["build"] - parts["derive_codegen"]
+    return {
+        "robot": label,
+        "form": parts["mode"],
+        "derive_codegen_s": parts["derive_codegen"],
+        "compile_s": max(compile_s, 0.0),
+        "c_kib": parts["bytes"] / 1024,
+        "first_fd_s": first_fd,
+        "cached_s": cached,
+        "pinocchio_s": peer,
+        "ratio_first": first_fd / peer,
+        "ratio_cached": cached / peer,
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--json", metavar="PATH", help="write the results as JSON here")
+    args = parser.parse_args(argv)
+    info = machine()
+    load = f", load {info['load_average']}" if "load_average" in info else ""
+    print(f"machine: {info['processor']}, {info['cpu_count']} CPUs{load}; Python {info['python']}")
+    print("every case in fresh processes, an empty kernel cache per robot; times in s")
+    head = (
+        f"{'robot':<32} {'form':<8} {'derive+gen':>10} {'compile':>8} {'C KiB':>7} "
+        f"{'first FD':>9} {'cached':>7} {'pin':>6} {'first/pin':>10} {'cached/pin':>10}"
+    )
+    print(head)
+    print("-" * len(head))
+    rows = []
+    for label, make in CASES:
+        r = bench(label, make)
+        rows.append(r)
+        print(
+            f"{r['robot']:<32} {r['form']:<8} {r['derive_codegen_s']:>10.2f} "
+            f"{r['compile_s']:>8.2f} {r['c_kib']:>7.0f} {r['first_fd_s']:>9.2f} "
+            f"{r['cached_s']:>7.2f} {r['pinocchio_s']:>6.2f} {r['ratio_first']:>10.1f} "
+            f"{r['ratio_cached']:>10.1f}",
+            flush=True,
+        )
+    seven = next(r for r in rows if r["robot"].startswith("random 7"))
+    checks = {
+        "7-link file to first FD": (seven["first_fd_s"], TARGET_FIRST, "s"),
+        "second dynamics (cached), worst robot": (
+            max(r["cached_s"] for r in rows),
+            TARGET_CACHED,
+            "s",
+        ),
+        "C of the 7-axis arm": (seven["c_kib"], TARGET_KIB, "KiB"),
+    }
+    print()
+    for name, (value, target, unit) in checks.items():
+        verdict = "met" if value <= target else "MISSED"
+        print(f"target {name}: {value:.2f} {unit} (target <= {target:g} {unit}): {verdict}")
+    if args.json:
+        atomic_write_text(args.json, to_json({"machine": info, "rows": rows}))
+        print(f"figures written to {args.json}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
