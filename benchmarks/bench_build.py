@@ -6,7 +6,8 @@ full-precision angles, and the paper's mp5 — each case runs in a fresh process
 kernel cache and reports:
 
 * ``derive+codegen``: the symbolic model and the C source (s);
-* ``compile``: the C compiler (s); ``C KiB``: the size of the generated source;
+* ``compile``: the rest of the build, mostly the C compiler (s); ``C KiB``: the size of
+  the generated source;
 * ``first FD``: the whole cold process, file to the first ``forward_dynamics`` result (s);
 * ``cached``: the whole process of a second run: load the robot, the kernels from the cache,
   and the first ``forward_dynamics`` (s);
@@ -57,19 +58,27 @@ sys.path.insert(0, {tests!r})
 import numpy as np
 from robots import random_robot
 from robomodel.description.robot_file import load_robot
-from robomodel.symbolic.lagrange import SymbolicModel, choose_simplify
-from robomodel.compiled import codegen, kernel_cache
 from robomodel.compiled.model import compile_model
 robot = {make}
 t1 = time.perf_counter()
-source = codegen.module_source(SymbolicModel(robot, simplify=choose_simplify(robot)), "_probe")
-t2 = time.perf_counter()
-model = compile_model(robot)  # derives and generates again, then compiles: timed apart
+model = compile_model(robot)
 n = robot.dof
 model.forward_dynamics(np.zeros(n), np.zeros(n), np.zeros(n))
-t3 = time.perf_counter()
-print(json.dumps({{"load": t1 - t0, "derive_codegen": t2 - t1, "build": t3 - t2,
-                  "bytes": len(source), "mode": model.info.simplify}}))
+t2 = time.perf_counter()
+print(json.dumps({{"load": t1 - t0, "build": t2 - t1, "mode": model.info.simplify}}))
+"""
+
+GENERATE = """
+import time, json, sys
+sys.path.insert(0, {tests!r})
+from robots import random_robot
+from robomodel.description.robot_file import load_robot
+from robomodel.symbolic.lagrange import SymbolicModel
+from robomodel.compiled import codegen
+robot = {make}
+t0 = time.perf_counter()
+source = codegen.module_source(SymbolicModel(robot), "_probe")
+print(json.dumps({{"derive_codegen": time.perf_counter() - t0, "bytes": len(source)}}))
 """
 
 CACHED = """
@@ -120,20 +129,19 @@ def _run(code: str, cache: str) -> tuple[str, float]:
 
 def bench(label: str, make: str) -> dict:
     with tempfile.TemporaryDirectory(prefix="robomodel-bench-") as cache:
-        out, first = _run(OURS.format(tests=str(TESTS), make=make), cache)
-        parts = json.loads(out)
+        out, first_fd = _run(OURS.format(tests=str(TESTS), make=make), cache)
+        built = json.loads(out)
         _, cached = _run(CACHED.format(tests=str(TESTS), make=make), cache)
+        out, _ = _run(GENERATE.format(tests=str(TESTS), make=make), cache)
+        generated = json.loads(out)
     _, peer = _run(PEER.format(tests=str(TESTS), make=make), tempfile.gettempdir())
-    # The cold process derived and generated twice (once timed alone, once inside the
-    # build): its file-to-first-FD time is the process less the separately timed pass.
-    first_fd = first - parts["derive_codegen"]
-    compile_s = parts["build"] - parts["derive_codegen"]
     return {
         "robot": label,
-        "form": parts["mode"],
-        "derive_codegen_s": parts["derive_codegen"],
-        "compile_s": max(compile_s, 0.0),
-        "c_kib": parts["bytes"] / 1024,
+        "form": built["mode"],
+        "derive_codegen_s": generated["derive_codegen"],
+        # the build less its derivation and generation, timed alone in another process
+        "compile_s": max(built["build"] - generated["derive_codegen"], 0.0),
+        "c_kib": generated["bytes"] / 1024,
         "first_fd_s": first_fd,
         "cached_s": cached,
         "pinocchio_s": peer,

@@ -289,6 +289,22 @@ def _check_numeric(model: SymbolicModel) -> None:
         raise ValueError(f"give values for the symbolic parameters first: {free}")
 
 
+# M(q) of a general arm, column by column from Newton–Euler without velocities and gravity
+# (k_mass_columns: τ = M q̈): n passes of O(n), each entry taken once from the lower triangle
+# and mirrored, so M is exactly symmetric.
+_MASS_FROM_COLUMNS = [
+    "double e[NDOF], col[NDOF];",
+    "for (int i = 0; i < NDOF; i++)",
+    "    e[i] = 0.0;",
+    "for (int j = 0; j < NDOF; j++) {",
+    "    e[j] = 1.0;",
+    "    k_mass_columns(q, e, col);",
+    "    e[j] = 0.0;",
+    "    for (int i = j; i < NDOF; i++)",
+    "        out[i * NDOF + j] = out[j * NDOF + i] = col[i];",
+    "}",
+]
+
 # C(q, q̇) of a general arm, from the bias kernel alone. The bias is h(q, v) = Γ(v, v) + g(q)
 # with Γ the Christoffel symbols of the first kind, a symmetric bilinear form in v, and the
 # Christoffel C is C e_j = Γ(e_j, q̇). A central difference of a quadratic is exact:
@@ -350,11 +366,12 @@ def kernel_source(model: SymbolicModel, *, recursive: bool | None = None) -> str
     names = _variable_names(model)
     names.update({s: f"qdd[{i}]" for i, s in enumerate(model.qdd)})
     names.update({s: f"tau[{i}]" for i, s in enumerate(model.robot.forces)})
-    # A general arm (unexpanded trees) takes C(q, q̇) from the bias kernel (see
-    # _CORIOLIS_FROM_BIAS) and h from Newton–Euler: its Christoffel symbols are O(n³)
-    # entries, most of the derivation time, of the C source and of the compiler's time.
-    lagrange_c = model.simplify == "fourier" or recursive is False
-    exprs = model.expression_set(coriolis=lagrange_c)
+    # A general arm (unexpanded trees) takes everything dynamic from Newton–Euler: M column
+    # by column (_MASS_FROM_COLUMNS), g and h directly, C(q, q̇) from the bias kernel
+    # (_CORIOLIS_FROM_BIAS). Its Lagrange M, g and above all the O(n³) Christoffel symbols
+    # were most of the derivation time, of the C source and of the compiler's time.
+    lagrange = model.simplify == "fourier" or recursive is False
+    exprs = model.expression_set(coriolis=lagrange, lagrange=lagrange)
     mass, cor, grav = exprs.mass, exprs.coriolis, exprs.gravity
     tool, jac, frames = exprs.tool, exprs.jacobian, exprs.frames
     potential = exprs.potential
@@ -363,8 +380,19 @@ def kernel_source(model: SymbolicModel, *, recursive: bool | None = None) -> str
     mirror = [f"out[{k * n + j}] = out[{j * n + k}];" for j, k in upper if j != k]
 
     vector = [f"out[{k}]" for k in range(n)]
-    mass_kernel = _Reduced([(f"out[{j * n + k}]", mass[j, k]) for j, k in upper], defs)
-    gravity_kernel = _Reduced(list(zip(vector, grav, strict=True)), defs)
+    columns_kernel: _Reduced | None = None
+    gravity_kernel: _Reduced | None = None
+    if lagrange:
+        mass_kernel = _Reduced([(f"out[{j * n + k}]", mass[j, k]) for j, k in upper], defs)
+        mass_body = [*mass_kernel.statements(names), *mirror]
+        mass_operations = mass_kernel.operations
+        gravity_kernel = _Reduced(list(zip(vector, grav, strict=True)), defs)
+    else:
+        # Newton–Euler without velocities and gravity is τ = M(q) q̈: one pass per column.
+        columns = newton_euler.inverse_dynamics(model.robot, qd=[0] * n, gravity=False,
+                                                prefix="_m")  # fmt: skip
+        columns_kernel = _Reduced(list(zip(vector, columns.tau, strict=True)), columns.definitions)
+        mass_body, mass_operations = _MASS_FROM_COLUMNS, n * columns_kernel.operations
     bias_kernel: _Reduced | None = None
     if cor is not None:
         bias = cor * sp.Matrix(model.qd) + grav
@@ -379,12 +407,12 @@ def kernel_source(model: SymbolicModel, *, recursive: bool | None = None) -> str
         # and with q̇ = 0 too, gravity: for a skew arm a fraction of the Lagrange g's size.
         rnea = newton_euler.inverse_dynamics(model.robot, qd=[0] * n, qdd=[0] * n, prefix="_g")
         candidate = _Reduced(list(zip(vector, rnea.tau, strict=True)), rnea.definitions)
-        if recursive or candidate.operations < gravity_kernel.operations:
+        if gravity_kernel is None or recursive or candidate.operations < gravity_kernel.operations:
             gravity_kernel = candidate
         rnea = newton_euler.inverse_dynamics(model.robot, prefix="_r")
         candidate = _Reduced(list(zip(vector, rnea.tau, strict=True)), rnea.definitions)
         # The alternative is M q̈ + h from the other two kernels (2 n² more operations).
-        composite = mass_kernel.operations + bias_kernel.operations + 2 * n * n
+        composite = mass_operations + bias_kernel.operations + 2 * n * n
         if recursive or candidate.operations < composite:
             inverse_kernel = candidate
     # Forward dynamics: the articulated-body algorithm where it is fewer operations than
@@ -399,7 +427,7 @@ def kernel_source(model: SymbolicModel, *, recursive: bool | None = None) -> str
             outputs = [(f"qdd[{k}]", e) for k, e in enumerate(aba.qdd)]
             outputs += [(f"pivot[{k}]", e) for k, e in enumerate(aba.pivots)]
             candidate = _Reduced(outputs, aba.definitions)
-            composite = mass_kernel.operations + bias_kernel.operations + _cholesky_operations(n)
+            composite = mass_operations + bias_kernel.operations + _cholesky_operations(n)
             if recursive or candidate.operations < composite:
                 forward_kernel = candidate
     if inverse_kernel is None:
@@ -422,8 +450,16 @@ def kernel_source(model: SymbolicModel, *, recursive: bool | None = None) -> str
         )
     else:
         coriolis = _function(coriolis_signature, _CORIOLIS_FROM_BIAS)
-    parts = [
-        _function("k_mass(const double *q, double *out)", mass_kernel.statements(names), mirror),
+    parts = []
+    if columns_kernel is not None:
+        parts.append(
+            _function(
+                "k_mass_columns(const double *q, const double *qdd, double *out)",
+                columns_kernel.statements(names),
+            )
+        )
+    parts += [
+        _function("k_mass(const double *q, double *out)", mass_body),
         _function("k_gravity(const double *q, double *out)", gravity_kernel.statements(names)),
         _function(
             "k_bias(const double *q, const double *qd, double *out)",

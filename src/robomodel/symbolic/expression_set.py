@@ -35,14 +35,15 @@ class ExpressionSet:
     definitions : tuple of (sympy.Symbol, sympy.Expr)
         Intermediate results in evaluation order; each refers only to the joint symbols and
         to names defined before it. Empty for the canonical (``"fourier"``) form.
-    mass : sympy.Matrix, (n, n)
-        M(q): kg, kg·m, kg·m² by joint types.
+    mass : sympy.Matrix, (n, n), or None
+        M(q): kg, kg·m, kg·m² by joint types (``None``, with ``gravity`` and ``kinetic``, when
+        the Lagrange part was not asked for: a generator taking them from Newton–Euler).
     coriolis : sympy.Matrix, (n, n), or None
         C(q, q̇) from the Christoffel symbols, with ``h = C q̇ + g``; ``None`` when it was
         not asked for (a generator that takes C from the bias instead).
-    gravity : sympy.Matrix, (n, 1)
+    gravity : sympy.Matrix, (n, 1), or None
         g(q), N·m | N.
-    kinetic : sympy.Expr
+    kinetic : sympy.Expr or None
         T(q, q̇) = ½ q̇ᵀ M q̇, J.
     potential : sympy.Expr
         P(q), J.
@@ -55,10 +56,10 @@ class ExpressionSet:
     """
 
     definitions: tuple[tuple[sp.Symbol, sp.Expr], ...]
-    mass: sp.Matrix
+    mass: sp.Matrix | None
     coriolis: sp.Matrix | None
-    gravity: sp.Matrix
-    kinetic: sp.Expr
+    gravity: sp.Matrix | None
+    kinetic: sp.Expr | None
     potential: sp.Expr
     tool: sp.Matrix
     jacobian: sp.Matrix

@@ -423,7 +423,7 @@ class SymbolicModel:
         lhs = self._M_canonical * qdd + self._C_canonical * sp.Matrix(self.qd) + self._g_canonical
         return [sp.Eq(self._compact(lhs[i], True), self.tau[i]) for i in range(self.n)]
 
-    def expression_set(self, *, coriolis: bool = True) -> ExpressionSet:
+    def expression_set(self, *, coriolis: bool = True, lagrange: bool = True) -> ExpressionSet:
         """Every output the compiled kernels are generated from, in the form the derivation
         keeps it (canonical, or unexpanded trees over the named :attr:`definitions`), with
         the definitions complete: see :class:`~robomodel.symbolic.expression_set.ExpressionSet`.
@@ -434,11 +434,16 @@ class SymbolicModel:
         coriolis
             Include C(q, q̇) (Christoffel symbols: O(n³) entries, the costliest part of a
             general arm's derivation); ``False`` leaves it underived and ``None``.
+        lagrange
+            Include M, g and T (the trace formula's O(n²) frame derivatives); ``False``
+            leaves them, and C, underived: only the kinematics and P.
         """
-        mass, gravity = self._M_canonical, self._g_canonical
-        cor = self._C_canonical if coriolis else None
+        mass = self._M_canonical if lagrange else None
+        gravity = self._g_canonical if lagrange else None
+        cor = self._C_canonical if (coriolis and lagrange) else None
+        kinetic = self._T_internal if lagrange else None
         tool, jac, frames = self._tool_internal, self.jacobian, self._frames_canonical
-        potential, kinetic = self._P_canonical, self._T_internal
+        potential = self._P_canonical
         return ExpressionSet(
             definitions=tuple(self.definitions),  # complete only once every output exists
             mass=mass,
