@@ -8,6 +8,7 @@ kernel cache and reports:
 * ``derive+codegen``: the symbolic model and the C source (s);
 * ``compile``: the rest of the build, mostly the C compiler (s); ``C KiB``: the size of
   the generated source;
+* ``derive``: the readable model, as ``robomodel derive`` prints it (s), and its size;
 * ``first FD``: the whole cold process, file to the first ``forward_dynamics`` result (s);
 * ``cached``: the whole process of a second run: load the robot, the kernels from the cache,
   and the first ``forward_dynamics`` (s);
@@ -15,7 +16,8 @@ kernel cache and reports:
   ``aba`` (s), and the ratio ours / Pinocchio's for the cold and the cached process.
 
 Targets (issue 11): a 7-link decimal robot, file to first FD <= 15 s; a second run <= 2 s;
-the C of a 7-axis arm <= 200 KiB.
+the C of a 7-axis arm <= 200 KiB; ``derive`` of PUMA 560 <= 10 s, of a random 7-link robot
+<= 30 s.
 
 Run::
 
@@ -47,6 +49,7 @@ CASES = [
     ("kr5 (DH)", f"load_robot({str(EXAMPLES / 'kr5.toml')!r})"),
     ("irb140 (DH)", f"load_robot({str(EXAMPLES / 'irb140.toml')!r})"),
     ("random 7-link, arbitrary angles", "random_robot(22, 7, digits=None)"),
+    ("7-link Rz/Ry chain, no fixed rot.", "chain_robot(7)"),
     ("mp5 (catalog)", "load_robot('mp5')"),
 ]
 TARGET_FIRST, TARGET_CACHED, TARGET_KIB = 15.0, 2.0, 200.0
@@ -56,7 +59,7 @@ import time, json, sys
 t0 = time.perf_counter()
 sys.path.insert(0, {tests!r})
 import numpy as np
-from robots import random_robot
+from robots import chain_robot, random_robot
 from robomodel.description.robot_file import load_robot
 from robomodel.compiled.model import compile_model
 robot = {make}
@@ -71,14 +74,19 @@ print(json.dumps({{"load": t1 - t0, "build": t2 - t1, "mode": model.info.simplif
 GENERATE = """
 import time, json, sys
 sys.path.insert(0, {tests!r})
-from robots import random_robot
+from robots import chain_robot, random_robot
 from robomodel.description.robot_file import load_robot
 from robomodel.symbolic.lagrange import SymbolicModel
 from robomodel.compiled import codegen
+from robomodel.symbolic.printing import render
 robot = {make}
 t0 = time.perf_counter()
 source = codegen.module_source(SymbolicModel(robot), "_probe")
-print(json.dumps({{"derive_codegen": time.perf_counter() - t0, "bytes": len(source)}}))
+t1 = time.perf_counter()
+text = render(SymbolicModel(robot), "text")  # what `robomodel derive` prints
+t2 = time.perf_counter()
+print(json.dumps({{"derive_codegen": t1 - t0, "bytes": len(source), "derive_printed": t2 - t1,
+                  "printed_bytes": len(text)}}))
 """
 
 CACHED = """
@@ -86,7 +94,7 @@ import time, sys
 t0 = time.perf_counter()
 sys.path.insert(0, {tests!r})
 import numpy as np
-from robots import random_robot
+from robots import chain_robot, random_robot
 from robomodel.description.robot_file import load_robot
 from robomodel.compiled.model import compile_model
 robot = {make}
@@ -103,7 +111,7 @@ t0 = time.perf_counter()
 sys.path.insert(0, {tests!r})
 import numpy as np
 import pinocchio as pin
-from robots import random_robot
+from robots import chain_robot, random_robot
 from pinocchio_builder import pinocchio_model
 from robomodel.description.robot_file import load_robot
 robot = {make}
@@ -142,6 +150,8 @@ def bench(label: str, make: str) -> dict:
         # the build less its derivation and generation, timed alone in another process
         "compile_s": max(built["build"] - generated["derive_codegen"], 0.0),
         "c_kib": generated["bytes"] / 1024,
+        "derive_printed_s": generated["derive_printed"],
+        "printed_kib": generated["printed_bytes"] / 1024,
         "first_fd_s": first_fd,
         "cached_s": cached,
         "pinocchio_s": peer,
@@ -159,7 +169,8 @@ def main(argv: list[str] | None = None) -> int:
     print(f"machine: {info['processor']}, {info['cpu_count']} CPUs{load}; Python {info['python']}")
     print("every case in fresh processes, an empty kernel cache per robot; times in s")
     head = (
-        f"{'robot':<32} {'form':<8} {'derive+gen':>10} {'compile':>8} {'C KiB':>7} "
+        f"{'robot':<34} {'form':<8} {'derive+gen':>10} {'compile':>8} {'C KiB':>7} "
+        f"{'derive':>7} "
         f"{'first FD':>9} {'cached':>7} {'pin':>6} {'first/pin':>10} {'cached/pin':>10}"
     )
     print(head)
@@ -169,8 +180,9 @@ def main(argv: list[str] | None = None) -> int:
         r = bench(label, make)
         rows.append(r)
         print(
-            f"{r['robot']:<32} {r['form']:<8} {r['derive_codegen_s']:>10.2f} "
-            f"{r['compile_s']:>8.2f} {r['c_kib']:>7.0f} {r['first_fd_s']:>9.2f} "
+            f"{r['robot']:<34} {r['form']:<8} {r['derive_codegen_s']:>10.2f} "
+            f"{r['compile_s']:>8.2f} {r['c_kib']:>7.0f} {r['derive_printed_s']:>7.2f} "
+            f"{r['first_fd_s']:>9.2f} "
             f"{r['cached_s']:>7.2f} {r['pinocchio_s']:>6.2f} {r['ratio_first']:>10.1f} "
             f"{r['ratio_cached']:>10.1f}",
             flush=True,
@@ -184,6 +196,8 @@ def main(argv: list[str] | None = None) -> int:
             "s",
         ),
         "C of the 7-axis arm": (seven["c_kib"], TARGET_KIB, "KiB"),
+        "derive of PUMA 560": (rows[0]["derive_printed_s"], 10.0, "s"),
+        "derive of the random 7-link robot": (seven["derive_printed_s"], 30.0, "s"),
     }
     print()
     for name, (value, target, unit) in checks.items():

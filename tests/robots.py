@@ -78,3 +78,20 @@ def random_robot_data(seed: int, n: int | None = None, digits: int | None = 3) -
 def random_robot(seed: int, n: int | None = None, digits: int | None = 3):
     """A random, valid :class:`robomodel.description.robot.Robot`."""
     return parse_robot(random_robot_data(seed, n, digits), source=f"random{seed}.toml")
+
+
+def chain_robot(n: int):
+    """``Rz(q1) Tx(0.1) Ry(q2) Tx(0.1) ...``: no constant rotation, alternating axes — the
+    robot whose canonical form grows fastest with n (a URDF arm without fixed rotations)."""
+    links = [
+        {
+            "name": f"l{i}",
+            "joint": f"q{i}",
+            "transform": f"R{'zy'[(i - 1) % 2]}(q{i}) Tx(0.1)",
+            "mass": 1.0,
+            "com": [0.05, 0.0, 0.0],
+            "inertia": [0.01, 0.02, 0.02, 0.0, 0.0, 0.0],
+        }
+        for i in range(1, n + 1)
+    ]
+    return parse_robot({"name": f"chain{n}", "links": links}, source=f"chain{n}.toml")

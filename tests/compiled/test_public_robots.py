@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from robots import random_robot
+from robots import chain_robot, random_robot
 
 from robomodel.compiled.model import compile_model
 from robomodel.compiled.newton_euler import Chain
@@ -23,10 +23,13 @@ from pinocchio_builder import pinocchio_model  # noqa: E402
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 PUBLIC = ["puma560", "stanford", "kr5", "irb140"]
 ARBITRARY = [(21, 4), (22, 7)]  # (seed, links), every number a full-precision float
+CHAIN = "chain7"  # Rz(q1) Tx(0.1) Ry(q2) Tx(0.1) ...: no constant rotation, alternating axes
 RTOL = 1e-9
 
 
 def _robot(key):
+    if key == CHAIN:
+        return chain_robot(7)
     if isinstance(key, str):
         return load_robot(EXAMPLES / f"{key}.toml")
     return random_robot(*key, digits=None)
@@ -56,7 +59,17 @@ def test_the_examples_are_the_published_kinematics_with_decimal_angles():
     assert kinds == ["revolute", "revolute", "prismatic", "revolute", "revolute", "revolute"]
 
 
-@pytest.mark.parametrize("key", PUBLIC + ARBITRARY, ids=str)
+def test_the_canonical_form_is_taken_only_where_it_stays_small():
+    # No constant rotation at all, but alternating axes: the canonical frames grow with every
+    # link (25 terms per entry at 4 links, a 55 s derivation at 5), so from 4 links on the
+    # general form is taken, by the frames' size, before anything is derived.
+    assert choose_simplify(chain_robot(3)) == "fourier"
+    for n in (4, 5, 7):
+        assert choose_simplify(chain_robot(n)) == "none", n
+    assert choose_simplify(load_robot("mp5")) == "fourier"
+
+
+@pytest.mark.parametrize("key", [*PUBLIC, *ARBITRARY, CHAIN], ids=str)
 def test_dynamics_agree_with_pinocchio_and_newton_euler(key):
     robot, model, pm, pd, chain = _models(key)
     assert model.backend == "c"

@@ -35,9 +35,9 @@ from robomodel.symbolic.kinematics import (
     revolute_angles,
     transition_matrices,
 )
-from robomodel.symbolic.trigonometric import compact, readable
+from robomodel.symbolic.trigonometric import compact, compact_matrix, readable
 
-__all__ = ["choose_simplify", "pseudo_inertia", "SymbolicModel"]
+__all__ = ["CANONICAL_BUDGET", "choose_simplify", "pseudo_inertia", "SymbolicModel"]
 
 
 def _evaluate_constant_trig(expr: sp.Expr) -> sp.Expr:
@@ -65,19 +65,43 @@ def pseudo_inertia(link: Link) -> sp.Matrix:
     return h
 
 
-def choose_simplify(robot: Robot) -> str:
-    """``"fourier"`` when every constant rotation is an exact multiple of π/2 (the canonical
-    form then stays small and folds to few operations), else ``"none"`` (skew axes).
+# The most terms one entry of a frame A_0i may have in the canonical form for the model to
+# take that form. The dynamics' entries grow with the products of the frames' derivatives:
+# mp5's frames have at most 3 terms per entry and its model derives in about a second, while
+# a chain Rz(q1) Tx Ry(q2) Tx ... (no constant rotation) reaches 25 terms at 4 links (8 s in
+# the canonical form) and 69 at 5 (55 s; 1.6 s in the general form).
+CANONICAL_BUDGET = 16
 
-    Decided exactly: a decimal such as ``1.57079632679`` is the rational it denotes, not π/2.
+
+def choose_simplify(robot: Robot) -> str:
+    """``"fourier"`` where the canonical form stays small, else ``"none"``.
+
+    The canonical form is taken when every constant rotation is an exact multiple of π/2 —
+    decided exactly: a decimal such as ``1.57079632679`` is the rational it denotes, not
+    π/2 — and no entry of the frames ``A_0i`` in that form has more than
+    :data:`CANONICAL_BUDGET` terms (the frames are multiplied up link by link and the probe
+    stops at the first entry over the budget, so it costs little either way).
+
+    Examples
+    --------
+    >>> from robomodel.description.robot_file import load_robot
+    >>> choose_simplify(load_robot("mp5"))
+    'fourier'
     """
-    for link in robot.resolved().links:
+    r = robot.resolved()
+    for link in r.links:
         for f in link.transform:
             if f.kind != "R":
                 continue
-            const = sp.sympify(f.value).subs({s: 0 for s in robot.q})
+            const = sp.sympify(f.value).subs({s: 0 for s in r.q})
             if const.free_symbols or not (const / (sp.pi / 2)).is_Integer:
                 return "none"
+    angles = revolute_angles(r)
+    frame = sp.eye(4)
+    for a in transition_matrices(r):
+        frame = compact_matrix(frame * a, angles)
+        if max(len(e.args) if e.is_Add else 1 for e in frame) > CANONICAL_BUDGET:
+            return "none"
     return "fourier"
 
 
