@@ -70,21 +70,30 @@ def test_compiled_dynamics_match_pinocchio(key):
 @pytest.mark.parametrize("key", ROBOTS, ids=str)
 def test_coriolis_matrix_is_the_christoffel_one(key):
     # mp5 (canonical form) compiles C from its Christoffel symbols; the skew arms take it from
-    # the bias kernel by polarization. Both must be the Christoffel C, which is also the one
-    # Pinocchio computes (so that Ṁ − 2C is skew), at small, moderate and large speeds.
+    # their velocity terms by polarization. Both must be the Christoffel C, which is also the
+    # one Pinocchio computes (so that Ṁ − 2C is skew), to a relative 1e-9 at any speed: C is
+    # linear in q̇, so its size, not 1, is the scale. At rest it is exactly zero.
     m = _model(key)
     pm, pd, _ = _peer(key)
     symbolic = NumericModel(m.symbolic)
     rng = np.random.default_rng(4)
-    for speed in (1e-3, 1.0, 50.0):
+    q = rng.uniform(-2, 2, m.n)
+    assert not np.any(m.coriolis_matrix(q, np.zeros(m.n)))
+    for speed in (1e-6, 1.0, 1e3):
         q, v = rng.uniform(-2, 2, m.n), speed * rng.uniform(-1, 1, m.n)
         c = m.coriolis_matrix(q, v)
-        _close(c, pin.computeCoriolisMatrix(pm, pd, q, v), f"{key} C at speed {speed}")
-        _close(c, symbolic.coriolis_matrix(q, v), f"{key} C against Christoffel, speed {speed}")
+        for name, expected in (
+            ("Pinocchio", pin.computeCoriolisMatrix(pm, pd, q, v)),
+            ("Christoffel", symbolic.coriolis_matrix(q, v)),
+        ):
+            err = float(np.max(np.abs(c - expected)))
+            assert err <= 1e-9 * float(np.max(np.abs(expected))), (key, name, speed, err)
     batch_q, batch_v = rng.uniform(-2, 2, (4, m.n)), rng.uniform(-3, 3, (4, m.n))
     batch = m.coriolis_matrix(batch_q, batch_v)
     for k in range(4):
         assert np.array_equal(batch[k], m.coriolis_matrix(batch_q[k], batch_v[k]))
+    mass = m.mass_matrix(batch_q)
+    assert np.array_equal(mass, np.swapaxes(mass, 1, 2))  # exactly symmetric
 
 
 @pytest.mark.parametrize("key", ROBOTS, ids=str)

@@ -305,27 +305,38 @@ _MASS_FROM_COLUMNS = [
     "}",
 ]
 
-# C(q, q̇) of a general arm, from the bias kernel alone. The bias is h(q, v) = Γ(v, v) + g(q)
-# with Γ the Christoffel symbols of the first kind, a symmetric bilinear form in v, and the
-# Christoffel C is C e_j = Γ(e_j, q̇). A central difference of a quadratic is exact:
-# h(q̇ + s e_j) − h(q̇ − s e_j) = 4 s Γ(e_j, q̇), g cancelling; with s = 1 + max |q̇_i| both
-# terms are of the size of the result, so only rounding remains. 2n bias passes, O(n²), in
-# place of the O(n³) entries of the Christoffel symbols.
-_CORIOLIS_FROM_BIAS = [
-    "double v[NDOF], hp[NDOF], hm[NDOF], s = 1.0;",
+# C(q, q̇) of a general arm, from its velocity terms alone. k_velocity(q, v) = Γ(v, v), the
+# bias without gravity (Newton–Euler with g = 0 and q̈ = 0), with Γ the Christoffel symbols
+# of the first kind: a symmetric bilinear form in v. The Christoffel C is C e_j = Γ(e_j, q̇),
+# and a central difference of a quadratic is exact: Γ(q̇ + s e_j) − Γ(q̇ − s e_j) = 4 s Γ(e_j, q̇).
+# With s = max |q̇_i| every term is of the size of the result, so the error is a few ulps
+# relative at any speed; at q̇ = 0 both terms are bitwise equal and C is exactly 0. 2n
+# Newton–Euler passes, O(n²), in place of the O(n³) entries of the Christoffel symbols.
+_CORIOLIS_FROM_VELOCITY_TERMS = [
+    "double v[NDOF], cp[NDOF], cm[NDOF], s = 0.0;",
     "for (int i = 0; i < NDOF; i++) {",
     "    v[i] = qd[i];",
-    "    if (1.0 + fabs(qd[i]) > s) s = 1.0 + fabs(qd[i]);",
+    "    if (fabs(qd[i]) > s) s = fabs(qd[i]);",
     "}",
+    "if (s == 0.0) s = 1.0;",
     "for (int j = 0; j < NDOF; j++) {",
     "    v[j] = qd[j] + s;",
-    "    k_bias(q, v, hp);",
+    "    k_velocity(q, v, cp);",
     "    v[j] = qd[j] - s;",
-    "    k_bias(q, v, hm);",
+    "    k_velocity(q, v, cm);",
     "    v[j] = qd[j];",
     "    for (int k = 0; k < NDOF; k++)",
-    "        out[k * NDOF + j] = (hp[k] - hm[k]) / (4.0 * s);",
+    "        out[k * NDOF + j] = (cp[k] - cm[k]) / (4.0 * s);",
     "}",
+]
+
+# The bias of a general arm: its velocity terms plus gravity, the kernels C and g use too.
+_BIAS_FROM_PARTS = [
+    "double g[NDOF];",
+    "k_velocity(q, qd, out);",
+    "k_gravity(q, g);",
+    "for (int k = 0; k < NDOF; k++)",
+    "    out[k] += g[k];",
 ]
 
 
@@ -367,9 +378,10 @@ def kernel_source(model: SymbolicModel, *, recursive: bool | None = None) -> str
     names.update({s: f"qdd[{i}]" for i, s in enumerate(model.qdd)})
     names.update({s: f"tau[{i}]" for i, s in enumerate(model.robot.forces)})
     # A general arm (unexpanded trees) takes everything dynamic from Newton–Euler: M column
-    # by column (_MASS_FROM_COLUMNS), g and h directly, C(q, q̇) from the bias kernel
-    # (_CORIOLIS_FROM_BIAS). Its Lagrange M, g and above all the O(n³) Christoffel symbols
-    # were most of the derivation time, of the C source and of the compiler's time.
+    # by column (_MASS_FROM_COLUMNS), g directly, h as velocity terms plus g
+    # (_BIAS_FROM_PARTS), C(q, q̇) from the velocity terms (_CORIOLIS_FROM_VELOCITY_TERMS).
+    # Its Lagrange M, g and above all the O(n³) Christoffel symbols were most of the
+    # derivation time, of the C source and of the compiler's time.
     lagrange = model.simplify == "fourier" or recursive is False
     exprs = model.expression_set(coriolis=lagrange, lagrange=lagrange)
     mass, cor, grav = exprs.mass, exprs.coriolis, exprs.gravity
@@ -398,12 +410,19 @@ def kernel_source(model: SymbolicModel, *, recursive: bool | None = None) -> str
         bias = cor * sp.Matrix(model.qd) + grav
         bias_kernel = _Reduced(list(zip(vector, bias, strict=True)), defs)
     inverse_kernel: _Reduced | None = None
+    velocity_kernel: _Reduced | None = None
     if recursive is not False:
         # Newton–Euler with q̈ = 0 is the bias, gravity included.
         rnea = newton_euler.inverse_dynamics(model.robot, qdd=[0] * n, prefix="_h")
         candidate = _Reduced(list(zip(vector, rnea.tau, strict=True)), rnea.definitions)
         if bias_kernel is None or recursive or candidate.operations < bias_kernel.operations:
             bias_kernel = candidate
+        if cor is None:
+            # A general arm: the velocity terms alone (no gravity), for C and, with g, for h.
+            rnea = newton_euler.inverse_dynamics(
+                model.robot, qdd=[0] * n, gravity=False, prefix="_v"
+            )
+            velocity_kernel = _Reduced(list(zip(vector, rnea.tau, strict=True)), rnea.definitions)
         # and with q̇ = 0 too, gravity: for a skew arm a fraction of the Lagrange g's size.
         rnea = newton_euler.inverse_dynamics(model.robot, qd=[0] * n, qdd=[0] * n, prefix="_g")
         candidate = _Reduced(list(zip(vector, rnea.tau, strict=True)), rnea.definitions)
@@ -449,7 +468,12 @@ def kernel_source(model: SymbolicModel, *, recursive: bool | None = None) -> str
             _statements([(f"out[{k}]", e) for k, e in enumerate(cor)], defs, names),
         )
     else:
-        coriolis = _function(coriolis_signature, _CORIOLIS_FROM_BIAS)
+        coriolis = _function(coriolis_signature, _CORIOLIS_FROM_VELOCITY_TERMS)
+    bias_signature = "k_bias(const double *q, const double *qd, double *out)"
+    if velocity_kernel is not None:
+        bias_function = _function(bias_signature, _BIAS_FROM_PARTS)
+    else:
+        bias_function = _function(bias_signature, bias_kernel.statements(names))
     parts = []
     if columns_kernel is not None:
         parts.append(
@@ -458,13 +482,17 @@ def kernel_source(model: SymbolicModel, *, recursive: bool | None = None) -> str
                 columns_kernel.statements(names),
             )
         )
+    if velocity_kernel is not None:
+        parts.append(
+            _function(
+                "k_velocity(const double *q, const double *qd, double *out)",
+                velocity_kernel.statements(names),
+            )
+        )
     parts += [
         _function("k_mass(const double *q, double *out)", mass_body),
         _function("k_gravity(const double *q, double *out)", gravity_kernel.statements(names)),
-        _function(
-            "k_bias(const double *q, const double *qd, double *out)",
-            bias_kernel.statements(names),
-        ),
+        bias_function,
         coriolis,
         _function(
             "k_inverse(const double *q, const double *qd, const double *qdd, double *out)",
