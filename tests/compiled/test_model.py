@@ -235,9 +235,27 @@ def test_a_build_says_what_it_does_only_when_asked(tmp_path, monkeypatch, capsys
     compile_model(robot, progress=True)
     err = capsys.readouterr().err
     stages = [line for line in err.splitlines() if line.startswith("robomodel: ")]
-    assert len(stages) == 3, err
+    assert len(stages) == 4, err
     assert "deriving the model and generating C" in stages[0] and "2 joints" in stages[0]
-    assert "KiB of C" in stages[1] and "kept in the cache" in stages[2]
+    assert "form: " in stages[1]  # which form, and why
+    assert "KiB of C" in stages[2] and "kept in the cache" in stages[3]
     compile_model(robot, progress=True)  # from the cache: nothing to say
     compile_model(random_robot(9, 2), progress=False)
     assert capsys.readouterr().err == ""
+
+
+def test_a_cached_load_decides_nothing_and_keeps_the_form_the_build_chose(tmp_path, monkeypatch):
+    from robomodel.symbolic import lagrange
+
+    monkeypatch.setenv(build.CACHE_ENV, str(tmp_path))
+    robot = random_robot(8, 3)
+    first = compile_model(robot)
+    assert not first.info.from_cache and first.info.simplify == "none"
+
+    def no_decision(*args, **kwargs):
+        raise AssertionError("a cached load derived or probed the model")
+
+    monkeypatch.setattr(compiled, "choose_simplify", no_decision)
+    monkeypatch.setattr(lagrange.SymbolicModel, "__init__", no_decision)
+    again = compile_model(robot)
+    assert again.info.from_cache and again.info.simplify == "none"

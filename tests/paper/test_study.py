@@ -40,7 +40,9 @@ def test_study_of_a_skew_robot_without_closed_forms(tmp_path):
                        formats=("png",), progress=False, log=lambda m: None)  # fmt: skip
     assert result.comparison["closed_forms_vs_simulation"] == []
     eq = (tmp_path / "r" / "equations.md").read_text()
-    assert "None: no joint decouples" in eq and "$$" in eq
+    # a skew robot takes the general form: named intermediates, no closed forms sought
+    assert "## Named intermediate results" in eq and "No closed forms are sought" in eq
+    assert "$$M_11 = " in eq and "$$" in eq
     summary = json.loads((tmp_path / "r" / "summary.json").read_text())
     assert summary["robot"] == robot.name and summary["dof"] == 2
     html = (tmp_path / "r" / "report.html").read_text()

@@ -346,7 +346,11 @@ def kernel_source(model: SymbolicModel, *, recursive: bool | None = None) -> str
     ``k_forward`` and ``k_forward_pair`` where forward dynamics goes by the articulated-body
     algorithm (with ``#define ROBOMODEL_ABA 1`` for the template).
 
-    M, C, g and the kinematics come from the symbolic model. The bias ``h = C q̇ + g`` and
+    A general arm (``simplify="none"``) takes M column by column, g, h and C(q, q̇) from
+    Newton–Euler kernels (see ``_MASS_FROM_COLUMNS``, ``_BIAS_FROM_PARTS`` and
+    ``_CORIOLIS_FROM_VELOCITY_TERMS``) and only its kinematics and P from the symbolic model.
+    In the canonical form, M, C, g and the kinematics come from the symbolic model, and
+    ``recursive=False`` takes them from it for any robot. The bias ``h = C q̇ + g`` and
     the inverse dynamics ``τ = M q̈ + h`` are each taken from whichever is fewer operations
     (:func:`operation_count`): the Lagrange expressions, or the symbolic recursive
     Newton–Euler pass of :mod:`robomodel.symbolic.newton_euler` (O(n) where Christoffel

@@ -52,8 +52,13 @@ class NumericModel:
     def _exprs(self):
         return self.model.expression_set()
 
-    def _lambdify(self, expr):
-        definitions = self._exprs.definitions
+    @cached_property
+    def _kinematics(self):
+        # Frames, the gripper point, the Jacobian and P need no dynamics derived.
+        return self.model.expression_set(coriolis=False, lagrange=False)
+
+    def _lambdify(self, expr, exprs=None):
+        definitions = (exprs or self._exprs).definitions
         if not definitions:
             return sp.lambdify(self._args, expr, modules="numpy", cse=True)
 
@@ -84,15 +89,15 @@ class NumericModel:
 
     @cached_property
     def _frames(self):
-        return self._lambdify(list(self._exprs.frames))
+        return self._lambdify(list(self._kinematics.frames), self._kinematics)
 
     @cached_property
     def _tool(self):
-        return self._lambdify(self._exprs.tool)
+        return self._lambdify(self._kinematics.tool, self._kinematics)
 
     @cached_property
     def _jacobian(self):
-        return self._lambdify(self._exprs.jacobian)
+        return self._lambdify(self._kinematics.jacobian, self._kinematics)
 
     @cached_property
     def _energy(self):

@@ -39,6 +39,7 @@ __all__ = [
     "compiler",
     "content_key",
     "cached_module",
+    "cached_metadata",
     "build_module",
     "cache_entries",
     "clear_cache",
@@ -164,6 +165,16 @@ def cached_module(module: str, directory: Path | None = None) -> ModuleType | No
         return _load(module, path)
     except (ImportError, OSError, BuildError):
         return None
+
+
+def cached_metadata(module: str, directory: Path | None = None) -> dict:
+    """What the cache entry of ``module`` records of its build (``{}`` if nothing)."""
+    path = (directory or cache_dir()) / f"{module}.json"
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return {}
+    return data if isinstance(data, dict) else {}
 
 
 def build_module(

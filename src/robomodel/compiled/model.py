@@ -190,28 +190,36 @@ def compile_model(
     if resolved.symbolic_parameters:
         names = ", ".join(str(s) for s in resolved.symbolic_parameters)
         raise ValueError(f"give values for the symbolic parameters first: {names}")
-    mode = choose_simplify(resolved) if simplify == "auto" else simplify
     if backend == "python":
-        info = BuildInfo("python", None, False, 0.0, mode, "asked for")
-        return CompiledModel(resolved, None, info)
-    key = build.content_key("kernels", mode, robot_fingerprint(resolved))
+        symbolic = SymbolicModel(resolved, simplify=simplify)
+        info = BuildInfo("python", None, False, 0.0, symbolic.simplify, "asked for")
+        return CompiledModel(resolved, None, info, symbolic)
+    # The key holds the form asked for ("auto" included), so a cached load decides nothing;
+    # the form the build chose is kept in the entry's metadata.
+    key = build.content_key("kernels", simplify, robot_fingerprint(resolved))
     module_name = f"_robomodel_{key}"
     if cache:
         found = build.cached_module(module_name)
         if found is not None:
+            mode = build.cached_metadata(module_name).get("simplify", simplify)
+            if mode == "auto":  # an entry without its metadata: decide again (cheaply)
+                mode = choose_simplify(resolved)
             return CompiledModel(resolved, found, BuildInfo("c", module_name, True, 0.0, mode))
     start = time.perf_counter()
     say = _progress(progress)
-    form = "canonical" if mode == "fourier" else "general"
-    say(f"building the kernels of {resolved.name} ({resolved.dof} joints, {form} form): "
+    say(f"building the kernels of {resolved.name} ({resolved.dof} joints): "
         "deriving the model and generating C")  # fmt: skip
-    symbolic = SymbolicModel(resolved, simplify=mode)
+    symbolic = SymbolicModel(resolved, simplify=simplify)
+    mode = symbolic.simplify
+    say(f"{'canonical' if mode == 'fourier' else 'general'} form: {symbolic.form_reason}")
     try:
         source = module_source(symbolic, module_name)
         say(f"compiling {len(source) / 1024:.0f} KiB of C "
             f"({time.perf_counter() - start:.1f} s so far)")  # fmt: skip
         module = build.build_module(
-            module_name, source, info={"robot": resolved.name, "dof": resolved.dof}
+            module_name,
+            source,
+            info={"robot": resolved.name, "dof": resolved.dof, "simplify": mode},
         )
     except build.BuildError as exc:
         if backend == "c":

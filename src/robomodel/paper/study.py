@@ -38,7 +38,8 @@ from robomodel.reports.results_folder import ResultsFolder
 from robomodel.studies.forces import forces_from
 from robomodel.studies.simulation import simulate
 from robomodel.studies.trajectory import Trajectory
-from robomodel.symbolic.lagrange import SymbolicModel, choose_simplify
+from robomodel.symbolic.lagrange import SymbolicModel
+from robomodel.symbolic.named_form import named_form
 from robomodel.symbolic.printing import format_expression, model_to_dict, render
 from robomodel.symbolic.reductions import TIME, closed_forms
 
@@ -79,6 +80,8 @@ def _equations_markdown(model: SymbolicModel, forms: list[sp.Eq], forces_text) -
         "$P_i = -m_i G^T A_{0i} R_i$). SI units: m, kg, s, rad, N, N·m.",
         "",
     ]
+    if model.simplify == "none":
+        return "\n".join(lines + _named_markdown(model))
     for i, eq in enumerate(model.equations(), start=1):
         lines += [f"**Equation {i}** (joint {r.joints[i - 1].name}):", "", "$$"]
         lines += [_latex_eq(eq, model), "$$", ""]
@@ -99,6 +102,31 @@ def _equations_markdown(model: SymbolicModel, forms: list[sp.Eq], forces_text) -
     else:
         lines += ["None: no joint decouples and no momentum is conserved.", ""]
     return "\n".join(lines)
+
+
+def _named_markdown(model: SymbolicModel) -> list[str]:
+    """A general arm's equations as its named form: the expanded entries would run to
+    thousands of terms (see :mod:`robomodel.symbolic.named_form`)."""
+    form = named_form(model)
+    lines = [
+        f"This robot takes the general form ({model.form_reason}): its entries are given in "
+        f"{len(form.definitions)} named intermediate results $x_k$, each in $q$ and the names "
+        "before it; C follows from M by the Christoffel symbols. No closed forms are sought.",
+        "",
+        "## Named intermediate results",
+        "",
+    ]
+    lines += [
+        f"$${format_expression(name, 'latex', model)} = "
+        f"{format_expression(value, 'latex', model)}$$"
+        for name, value in form.definitions
+    ]
+    lines += ["", "## Inertia matrix, gravity forces and gripper point in those names", ""]
+    for label, value in form.outputs:
+        size = form.sizes[label]
+        lines += [f"$${label} = {format_expression(value, 'latex', model)}$$ ({size} operations)",
+                  ""]  # fmt: skip
+    return lines
 
 
 def _check_closed_forms(
@@ -256,8 +284,8 @@ def run_study(
     write = results.text
 
     log(f"[1/5] deriving the symbolic model of {robot.name} ({robot.dof} joints)")
-    mode = choose_simplify(robot)
-    symbolic = SymbolicModel(robot, simplify=mode)
+    symbolic = SymbolicModel(robot)  # the automatic, bounded choice of form
+    mode = symbolic.simplify
     constant = spec.kind == "constant"
     exact = constant and mode == "fourier"
     forms = closed_forms(symbolic, list(spec.value), q0, qd0) if exact else []
@@ -391,8 +419,12 @@ def _report(robot, symbolic, traj, spec, forms, checks, comparison, figure_files
         "`model.tex`, `model.m` and `model.json`; the equations are in `equations.md`.",
         "",
     ]
-    for i, eq in enumerate(symbolic.equations(), start=1):
-        lines += [f"$$({i})\\quad {_latex_eq(eq, symbolic)}$$", ""]
+    if symbolic.simplify == "none":  # expanded, a general arm's equations run to megabytes
+        lines += [f"This robot takes the general form ({symbolic.form_reason}); its equations "
+                  "are given in named intermediate results in `equations.md`.", ""]  # fmt: skip
+    else:
+        for i, eq in enumerate(symbolic.equations(), start=1):
+            lines += [f"$$({i})\\quad {_latex_eq(eq, symbolic)}$$", ""]
     if forms:
         lines += ["### Exact reductions (closed forms and first integrals)", ""]
         for eq, c in zip(forms, checks or [{}] * len(forms), strict=True):

@@ -35,9 +35,16 @@ from robomodel.symbolic.kinematics import (
     revolute_angles,
     transition_matrices,
 )
-from robomodel.symbolic.trigonometric import compact, compact_matrix, readable
+from robomodel.symbolic.trigonometric import compact, compact_matrix, expansion_size, readable
 
-__all__ = ["CANONICAL_BUDGET", "choose_simplify", "pseudo_inertia", "SymbolicModel"]
+__all__ = [
+    "CANONICAL_BUDGET",
+    "EXPANSION_BUDGET",
+    "CanonicalFormTooLarge",
+    "choose_simplify",
+    "pseudo_inertia",
+    "SymbolicModel",
+]
 
 
 def _evaluate_constant_trig(expr: sp.Expr) -> sp.Expr:
@@ -71,6 +78,17 @@ def pseudo_inertia(link: Link) -> sp.Matrix:
 # a chain Rz(q1) Tx Ry(q2) Tx ... (no constant rotation) reaches 25 terms at 4 links (8 s in
 # the canonical form) and 69 at 5 (55 s; 1.6 s in the general form).
 CANONICAL_BUDGET = 16
+
+# The most monomials one expression may expand to (before cancelling) while a model chosen
+# "auto"matically derives in the canonical form; past it the model falls back to the general
+# form and says why. mp5 peaks at 30, mp5 with every parameter symbolic at 480, a 3-link
+# Rz/Ry chain at 382 (0.6 s); a 6-axis arm with a π/2 wrist passes the frames' probe but
+# reaches 5 000 within seconds and took 101 s to derive in the canonical form.
+EXPANSION_BUDGET = 2000
+
+
+class CanonicalFormTooLarge(RuntimeError):
+    """A canonical derivation went past :data:`EXPANSION_BUDGET` (caught by ``"auto"``)."""
 
 
 def choose_simplify(robot: Robot) -> str:
@@ -114,7 +132,10 @@ class SymbolicModel:
         The description; parameters with values are substituted, symbolic ones kept.
     simplify : {"auto", "fourier", "none"}
         ``"auto"`` (default) picks by :func:`choose_simplify`, exactly: the canonical form
-        where every constant rotation is a multiple of π/2, else the general one.
+        where every constant rotation is a multiple of π/2 and the frames stay small, else
+        the general one; a canonical derivation that expands past
+        :data:`EXPANSION_BUDGET` then falls back to the general form. ``form_reason`` says
+        which and why.
         ``"fourier"`` keeps every entry in the exact, canonical angle-sum form of
         :mod:`robomodel.symbolic.trigonometric` — the readable model. ``"none"`` skips all
         simplification and evaluates sines and cosines of constant angles to 15-digit floats: the
@@ -138,15 +159,44 @@ class SymbolicModel:
         if simplify not in ("auto", "fourier", "none"):
             raise ValueError(f"simplify must be 'auto', 'fourier' or 'none', not {simplify!r}")
         self.robot = robot.resolved()
-        if simplify == "auto":
-            simplify = choose_simplify(self.robot)
-        self.simplify = simplify
-        self.pretty = pretty and simplify == "fourier"
         self.q = self.robot.q
         self.qd = self.robot.qd
         self.qdd = self.robot.qdd
         self.tau = self.robot.forces
         self.angles = revolute_angles(self.robot)
+        self._budget: int | None = None
+        if simplify != "auto":
+            self._start(simplify, pretty)
+            self.form_reason = f"asked for (simplify={simplify!r})"
+            return
+        chosen = choose_simplify(self.robot)
+        self._start(chosen, pretty)
+        if chosen == "none":
+            self.form_reason = (
+                "a constant rotation that is not an exact multiple of π/2, or frames too "
+                "large in the canonical form"
+            )
+            return
+        # Derive the dynamics now, within the budget: a canonical form that runs away falls
+        # back to the general form instead of taking minutes.
+        self._budget = EXPANSION_BUDGET
+        try:
+            _ = self._C_canonical, self._g_canonical  # M, its derivatives, C, and g
+            self.form_reason = "every constant rotation is an exact multiple of π/2"
+        except CanonicalFormTooLarge as exc:
+            self._start("none", pretty)
+            self.form_reason = f"the canonical form ran past its budget ({exc})"
+        finally:
+            self._budget = None
+
+    def _start(self, simplify: str, pretty: bool) -> None:
+        """(Re)start the derivation in ``simplify``'s form, forgetting anything derived."""
+        for name, value in type(self).__dict__.items():
+            if isinstance(value, cached_property):
+                self.__dict__.pop(name, None)
+        self.__dict__.pop("_full_cache", None)
+        self.simplify = simplify
+        self.pretty = pretty and simplify == "fourier"
         self._definitions: list[tuple[sp.Symbol, sp.Expr]] = []
 
     def __repr__(self) -> str:
@@ -156,6 +206,10 @@ class SymbolicModel:
     def _compact(self, expr: sp.Expr, display: bool = False) -> sp.Expr:
         if self.simplify == "none":
             return self._expand(expr) if display else self._intern(expr)
+        if self._budget is not None:
+            size = expansion_size(expr)
+            if size > self._budget:
+                raise CanonicalFormTooLarge(f"an entry expands to {size} monomials")
         e = compact(expr, self.angles)
         return readable(e) if (display and self.pretty) else e
 

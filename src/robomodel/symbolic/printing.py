@@ -93,9 +93,10 @@ def _general_sections(model: SymbolicModel) -> list[tuple[str, list]]:
     form = named_form(model)
     n = model.n
     note = (
-        "The canonical form of this robot's entries runs to thousands of terms, so the model "
-        "is given as its named intermediate results x_k (each in q and the names before it) "
-        "and every entry in those names, with the operations each entry takes."
+        f"This robot takes the general form ({model.form_reason}), so the model is given as "
+        "its named intermediate results x_k (each in q and the names before it) and every "
+        "entry in those names, with the operations each entry takes; expanded, the entries "
+        "of such an arm run to thousands of terms."
     )
     equations = (
         f"M(q) qdd + C(q, qd) qd + g(q) = Q, {n} equations: M and g below; C from the "
@@ -319,7 +320,8 @@ def render(
                 elif isinstance(value, sp.Eq):
                     lines.append(f"\\[ {_latex_value(value, model)} \\]")
                 else:
-                    lines.append(f"\\[ {_latex_label(label)} = {_latex_value(value, model)} \\]")
+                    name = _latex_label(label) if "_" in label else _latex_name(label)
+                    lines.append(f"\\[ {name} = {_latex_value(value, model)} \\]")
         return "\n".join(lines) + "\n"
     comment = "(* {} *)" if fmt == "mathematica" else "# {}"
     lines.append(

@@ -38,6 +38,7 @@ import sympy as sp
 
 __all__ = [
     "clear_caches",
+    "expansion_size",
     "fourier_terms",
     "from_terms",
     "compact",
@@ -179,6 +180,37 @@ def from_terms(terms: dict[Key, sp.Expr], angles: Sequence[sp.Symbol]) -> sp.Exp
         else:
             parts.append(coeff * (sp.cos(arg) if kind == "cos" else sp.sin(arg)))
     return sp.Add(*parts)
+
+
+def expansion_size(expr: sp.Expr) -> int:
+    """An upper bound on the monomials of ``expr`` fully expanded (before anything cancels):
+    the work the canonical form of ``expr`` costs, found in one pass over its tree.
+
+    Examples
+    --------
+    >>> x, y = sp.symbols("x y")
+    >>> expansion_size((x + y) ** 2 * (x + 1) + sp.cos(x))
+    9
+    """
+    memo: dict[sp.Basic, int] = {}
+
+    def size(e: sp.Basic) -> int:
+        if e in memo:
+            return memo[e]
+        if e.is_Add:
+            n = sum(size(a) for a in e.args)
+        elif e.is_Mul:
+            n = 1
+            for a in e.args:
+                n *= size(a)
+        elif e.is_Pow and e.args[1].is_Integer and e.args[1] > 0:
+            n = size(e.args[0]) ** int(e.args[1])
+        else:  # atoms, sin, cos and anything else: one factor
+            n = 1
+        memo[e] = n
+        return n
+
+    return size(sp.sympify(expr))
 
 
 def compact(expr: sp.Expr, angles: Sequence[sp.Symbol], *, factor: bool = True) -> sp.Expr:
