@@ -50,6 +50,7 @@ CASES = [
     ("irb140 (DH)", f"load_robot({str(EXAMPLES / 'irb140.toml')!r})"),
     ("random 7-link, arbitrary angles", "random_robot(22, 7, digits=None)"),
     ("7-link Rz/Ry chain, no fixed rot.", "chain_robot(7)"),
+    ("6-axis, exact π/2 wrist (budget)", "wrist_arm()"),
     ("mp5 (catalog)", "load_robot('mp5')"),
 ]
 TARGET_FIRST, TARGET_CACHED, TARGET_KIB = 15.0, 2.0, 200.0
@@ -59,7 +60,7 @@ import time, json, sys
 t0 = time.perf_counter()
 sys.path.insert(0, {tests!r})
 import numpy as np
-from robots import chain_robot, random_robot
+from robots import chain_robot, random_robot, wrist_arm
 from robomodel.description.robot_file import load_robot
 from robomodel.compiled.model import compile_model
 robot = {make}
@@ -74,7 +75,7 @@ print(json.dumps({{"load": t1 - t0, "build": t2 - t1, "mode": model.info.simplif
 GENERATE = """
 import time, json, sys
 sys.path.insert(0, {tests!r})
-from robots import chain_robot, random_robot
+from robots import chain_robot, random_robot, wrist_arm
 from robomodel.description.robot_file import load_robot
 from robomodel.symbolic.lagrange import SymbolicModel
 from robomodel.compiled import codegen
@@ -94,7 +95,7 @@ import time, sys
 t0 = time.perf_counter()
 sys.path.insert(0, {tests!r})
 import numpy as np
-from robots import chain_robot, random_robot
+from robots import chain_robot, random_robot, wrist_arm
 from robomodel.description.robot_file import load_robot
 from robomodel.compiled.model import compile_model
 robot = {make}
@@ -111,7 +112,7 @@ t0 = time.perf_counter()
 sys.path.insert(0, {tests!r})
 import numpy as np
 import pinocchio as pin
-from robots import chain_robot, random_robot
+from robots import chain_robot, random_robot, wrist_arm
 from pinocchio_builder import pinocchio_model
 from robomodel.description.robot_file import load_robot
 robot = {make}

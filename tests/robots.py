@@ -95,3 +95,29 @@ def chain_robot(n: int):
         for i in range(1, n + 1)
     ]
     return parse_robot({"name": f"chain{n}", "links": links}, source=f"chain{n}.toml")
+
+
+def wrist_arm():
+    """Three parallel z joints and a wrist turned by exact ±π/2: its frames stay small (the
+    cheap probe lets it through), but its canonical dynamics run away (101 s to derive), so
+    only the derivation's own expansion budget can send it to the general form."""
+    transforms = [
+        "Rz(q1) Tx(0.3)",
+        "Rz(q2) Tx(0.3)",
+        "Rz(q3) Tx(0.3)",
+        "Rx(pi/2) Rz(q4) Tz(0.1)",
+        "Rx(-pi/2) Rz(q5) Tz(0.1)",
+        "Rx(pi/2) Rz(q6) Tz(0.1)",
+    ]
+    links = [
+        {
+            "name": f"l{i + 1}",
+            "joint": f"q{i + 1}",
+            "transform": tr,
+            "mass": 1.0,
+            "com": [0.05, 0.01, 0.02],
+            "inertia": [0.01, 0.02, 0.02, 0.0, 0.0, 0.0],
+        }
+        for i, tr in enumerate(transforms)
+    ]
+    return parse_robot({"name": "wrist_arm", "links": links}, source="wrist_arm.toml")

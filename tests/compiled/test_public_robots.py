@@ -10,12 +10,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from robots import chain_robot, random_robot
+from robots import chain_robot, random_robot, wrist_arm
 
 from robomodel.compiled.model import compile_model
 from robomodel.compiled.newton_euler import Chain
 from robomodel.description.robot_file import load_robot
-from robomodel.symbolic.lagrange import choose_simplify
+from robomodel.symbolic.lagrange import SymbolicModel, choose_simplify
 
 pin = pytest.importorskip("pinocchio")
 from pinocchio_builder import pinocchio_model  # noqa: E402
@@ -24,12 +24,15 @@ EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 PUBLIC = ["puma560", "stanford", "kr5", "irb140"]
 ARBITRARY = [(21, 4), (22, 7)]  # (seed, links), every number a full-precision float
 CHAIN = "chain7"  # Rz(q1) Tx(0.1) Ry(q2) Tx(0.1) ...: no constant rotation, alternating axes
+WRIST = "wrist_arm"  # exact π/2 wrist: only the derivation's budget sends it to the general form
 RTOL = 1e-9
 
 
 def _robot(key):
     if key == CHAIN:
         return chain_robot(7)
+    if key == WRIST:
+        return wrist_arm()
     if isinstance(key, str):
         return load_robot(EXAMPLES / f"{key}.toml")
     return random_robot(*key, digits=None)
@@ -69,7 +72,16 @@ def test_the_canonical_form_is_taken_only_where_it_stays_small():
     assert choose_simplify(load_robot("mp5")) == "fourier"
 
 
-@pytest.mark.parametrize("key", [*PUBLIC, *ARBITRARY, CHAIN], ids=str)
+def test_a_runaway_canonical_derivation_falls_back_and_says_why():
+    robot = wrist_arm()
+    assert choose_simplify(robot) == "fourier"  # the frames' probe lets it through
+    model = SymbolicModel(robot)
+    assert model.simplify == "none"
+    assert "ran past its budget" in model.form_reason and "monomials" in model.form_reason
+    assert SymbolicModel(load_robot("mp5")).form_reason.startswith("every constant rotation")
+
+
+@pytest.mark.parametrize("key", [*PUBLIC, *ARBITRARY, CHAIN, WRIST], ids=str)
 def test_dynamics_agree_with_pinocchio_and_newton_euler(key):
     robot, model, pm, pd, chain = _models(key)
     assert model.backend == "c"

@@ -146,7 +146,10 @@ def test_code_generation_takes_the_shorter_formulation():
     assert not re.search(r"const double h\d+ =", _bias_kernel(mp5))
     assert "k_bias(q, qd, out);" in mp5  # inverse dynamics as M q̈ + h
     skew = kernels((8, 3))
-    assert re.search(r"const double h\d+ =", _bias_kernel(skew))
+    # a skew arm's bias is its Newton–Euler velocity terms plus its Newton–Euler gravity
+    assert "k_velocity(q, qd, out);" in _bias_kernel(skew)
+    start = skew.index("void k_velocity(")
+    assert re.search(r"const double v\d+ =", skew[start : skew.index("\n}\n", start)])
     assert re.search(r"const double r\d+ =", skew)  # inverse dynamics by Newton–Euler
     assert "k_bias(q, qd, out);" not in skew
 
