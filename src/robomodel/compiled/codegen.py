@@ -396,48 +396,51 @@ def kernel_source(model: SymbolicModel, *, recursive: bool | None = None) -> str
     mirror = [f"out[{k * n + j}] = out[{j * n + k}];" for j, k in upper if j != k]
 
     vector = [f"out[{k}]" for k in range(n)]
+
+    def newton_euler_kernel(prefix: str, **zeros) -> _Reduced:
+        """A Newton–Euler pass as a kernel of n outputs (``zeros``: q̇, q̈ or gravity off)."""
+        code = newton_euler.inverse_dynamics(model.robot, prefix=prefix, **zeros)
+        return _Reduced(list(zip(vector, code.tau, strict=True)), code.definitions)
+
+    zero = [0] * n
     columns_kernel: _Reduced | None = None
     gravity_kernel: _Reduced | None = None
+    bias_kernel: _Reduced | None = None
+    velocity_kernel: _Reduced | None = None
+    inverse_kernel: _Reduced | None = None
     if lagrange:
         mass_kernel = _Reduced([(f"out[{j * n + k}]", mass[j, k]) for j, k in upper], defs)
         mass_body = [*mass_kernel.statements(names), *mirror]
         mass_operations = mass_kernel.operations
         gravity_kernel = _Reduced(list(zip(vector, grav, strict=True)), defs)
-    else:
-        # Newton–Euler without velocities and gravity is τ = M(q) q̈: one pass per column.
-        columns = newton_euler.inverse_dynamics(model.robot, qd=[0] * n, gravity=False,
-                                                prefix="_m")  # fmt: skip
-        columns_kernel = _Reduced(list(zip(vector, columns.tau, strict=True)), columns.definitions)
-        mass_body, mass_operations = _MASS_FROM_COLUMNS, n * columns_kernel.operations
-    bias_kernel: _Reduced | None = None
-    if cor is not None:
         bias = cor * sp.Matrix(model.qd) + grav
         bias_kernel = _Reduced(list(zip(vector, bias, strict=True)), defs)
-    inverse_kernel: _Reduced | None = None
-    velocity_kernel: _Reduced | None = None
+    else:
+        # Newton–Euler without velocities and gravity is τ = M(q) q̈: one pass per column.
+        columns_kernel = newton_euler_kernel("_m", qd=zero, gravity=False)
+        mass_body, mass_operations = _MASS_FROM_COLUMNS, n * columns_kernel.operations
     if recursive is not False:
-        # Newton–Euler with q̈ = 0 is the bias, gravity included.
-        rnea = newton_euler.inverse_dynamics(model.robot, qdd=[0] * n, prefix="_h")
-        candidate = _Reduced(list(zip(vector, rnea.tau, strict=True)), rnea.definitions)
-        if bias_kernel is None or recursive or candidate.operations < bias_kernel.operations:
-            bias_kernel = candidate
-        if cor is None:
-            # A general arm: the velocity terms alone (no gravity), for C and, with g, for h.
-            rnea = newton_euler.inverse_dynamics(
-                model.robot, qdd=[0] * n, gravity=False, prefix="_v"
-            )
-            velocity_kernel = _Reduced(list(zip(vector, rnea.tau, strict=True)), rnea.definitions)
-        # and with q̇ = 0 too, gravity: for a skew arm a fraction of the Lagrange g's size.
-        rnea = newton_euler.inverse_dynamics(model.robot, qd=[0] * n, qdd=[0] * n, prefix="_g")
-        candidate = _Reduced(list(zip(vector, rnea.tau, strict=True)), rnea.definitions)
+        # With q̇ = 0 and q̈ = 0, gravity: for a skew arm a fraction of the Lagrange g's size.
+        candidate = newton_euler_kernel("_g", qd=zero, qdd=zero)
         if gravity_kernel is None or recursive or candidate.operations < gravity_kernel.operations:
             gravity_kernel = candidate
-        rnea = newton_euler.inverse_dynamics(model.robot, prefix="_r")
-        candidate = _Reduced(list(zip(vector, rnea.tau, strict=True)), rnea.definitions)
+        if lagrange:
+            # Newton–Euler with q̈ = 0 is the bias, gravity included.
+            candidate = newton_euler_kernel("_h", qdd=zero)
+            if recursive or candidate.operations < bias_kernel.operations:
+                bias_kernel = candidate
+            bias_operations = bias_kernel.operations
+        else:
+            # A general arm: the velocity terms alone (no gravity), for C and, with g, for h.
+            velocity_kernel = newton_euler_kernel("_v", qdd=zero, gravity=False)
+            bias_operations = velocity_kernel.operations + gravity_kernel.operations + n
+        candidate = newton_euler_kernel("_r")
         # The alternative is M q̈ + h from the other two kernels (2 n² more operations).
-        composite = mass_operations + bias_kernel.operations + 2 * n * n
+        composite = mass_operations + bias_operations + 2 * n * n
         if recursive or candidate.operations < composite:
             inverse_kernel = candidate
+    else:
+        bias_operations = bias_kernel.operations
     # Forward dynamics: the articulated-body algorithm where it is fewer operations than
     # M and h with a Cholesky factorization and two triangular solves (~n³/3 + 2 n²).
     forward_kernel: _Reduced | None = None
@@ -450,7 +453,7 @@ def kernel_source(model: SymbolicModel, *, recursive: bool | None = None) -> str
             outputs = [(f"qdd[{k}]", e) for k, e in enumerate(aba.qdd)]
             outputs += [(f"pivot[{k}]", e) for k, e in enumerate(aba.pivots)]
             candidate = _Reduced(outputs, aba.definitions)
-            composite = mass_operations + bias_kernel.operations + _cholesky_operations(n)
+            composite = mass_operations + bias_operations + _cholesky_operations(n)
             if recursive or candidate.operations < composite:
                 forward_kernel = candidate
     if inverse_kernel is None:
