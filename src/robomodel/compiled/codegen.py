@@ -39,16 +39,14 @@ Examples
 >>> from robomodel.description.robot_file import load_robot
 >>> from robomodel.symbolic.lagrange import SymbolicModel
 >>> code = kernel_source(SymbolicModel(load_robot("mp5")))
->>> "static __attribute__((noinline)) void k_mass(const double *q, double *out)" in code
+>>> "static ROBOMODEL_NOINLINE void k_mass(const double *q, double *out)" in code
 True
 """
 
 from __future__ import annotations
 
-import graphlib
 import math
 from collections.abc import Sequence
-from functools import cached_property
 from importlib import resources
 
 import numpy as np
@@ -56,15 +54,24 @@ import sympy as sp
 from sympy.printing.c import C99CodePrinter
 
 from robomodel.compiled.integrator import c_enums
-from robomodel.symbolic import articulated_body, newton_euler
+from robomodel.compiled.kernel_plan import (
+    Kernel,
+    KernelPlan,
+    operation_count,
+    plan_kernels,
+    variables,
+)
 from robomodel.symbolic.lagrange import SymbolicModel
 
 __all__ = [
+    "NOINLINE_MACRO",
     "c_expression",
+    "c_statements",
     "force_source",
     "kernel_source",
     "module_source",
     "operation_count",
+    "plan_source",
 ]
 
 
@@ -126,11 +133,11 @@ class _PairPrinter(_Printer):
 
 
 def _variable_names(model: SymbolicModel, t: sp.Symbol | None = None) -> dict[sp.Symbol, str]:
-    names = {s: f"q[{i}]" for i, s in enumerate(model.q)}
-    names.update({s: f"qd[{i}]" for i, s in enumerate(model.qd)})
-    if t is not None:
-        names[t] = "t"
-    return names
+    """The C text of every input symbol: ``q[0]``, ``qd[1]``, ``t``, ..."""
+    return {
+        s: (name if index < 0 else f"{name}[{index}]")
+        for s, (name, index) in variables(model, t).items()
+    }
 
 
 def c_expression(expr: sp.Expr, names: dict[sp.Symbol, str] | None = None) -> str:
@@ -138,100 +145,24 @@ def c_expression(expr: sp.Expr, names: dict[sp.Symbol, str] | None = None) -> st
     return _Printer(names or {}).doprint(sp.sympify(expr))
 
 
-def _operations(expr: sp.Expr) -> int:
-    """The operations of ``expr`` as C evaluates it: one per addition, subtraction,
-    multiplication, division and function call; ``x**k`` is ``|k| - 1`` products.
-
-    Like ``sympy.count_ops`` on the result of ``sympy.cse`` (the trees hold no repeated
-    subtrees, so a plain walk is linear), but about a hundred times faster: counting a
-    7-link arm's Lagrange bias with ``count_ops`` takes 0.4 s of the build.
-    """
-    if expr.is_Atom:
-        return 0
-    args = expr.args
-    if expr.is_Pow and args[1].is_Integer:
-        k = int(args[1])
-        return abs(k) - 1 + (k < 0) + _operations(args[0])
-    if expr.is_Add:
-        # a - b is one operation: a negated term costs nothing extra.
-        terms = [-t if t.could_extract_minus_sign() else t for t in args]
-        return len(args) - 1 + sum(_operations(t) for t in terms)
-    own = len(args) - 1 if expr.is_Mul else 1
-    return own + sum(_operations(a) for a in args)
-
-
-class _Reduced:
-    """The outputs of one kernel after ``sympy.cse``: assignments in evaluation order (the
-    needed named intermediates and cse's own) and the reduced outputs. Made once per kernel,
-    then counted (to choose a formulation) and printed."""
-
-    def __init__(
-        self,
-        outputs: Sequence[tuple[str, sp.Expr]],
-        definitions: Sequence[tuple[sp.Symbol, sp.Expr]] = (),
-    ) -> None:
-        exprs = [sp.sympify(e) for _, e in outputs]
-        table = dict(definitions)
-        needed: set[sp.Symbol] = set()
-        stack = [s for e in exprs for s in e.free_symbols if s in table]
-        while stack:
-            s = stack.pop()
-            if s not in needed:
-                needed.add(s)
-                stack.extend(x for x in table[s].free_symbols if x in table)
-        used = [(s, v) for s, v in definitions if s in needed]
-        replacements, reduced = sp.cse(
-            [v for _, v in used] + exprs, symbols=sp.numbered_symbols("t_"), order="none"
-        )
-        assigned = dict(replacements)
-        assigned.update({s: reduced[k] for k, (s, _) in enumerate(used)})
-        graph = {s: {x for x in v.free_symbols if x in assigned} for s, v in assigned.items()}
-        order = graphlib.TopologicalSorter(graph).static_order()
-        self.targets = [target for target, _ in outputs]
-        self.assignments = [(s, assigned[s]) for s in order]
-        self.outputs = list(reduced[len(used) :])
-
-    @cached_property
-    def operations(self) -> int:
-        """Arithmetic operations and function calls of the C code (see :func:`_operations`)."""
-        return sum(_operations(v) for v in [*(v for _, v in self.assignments), *self.outputs])
-
-    def statements(self, names: dict[sp.Symbol, str], *, pair: bool = False) -> list[str]:
-        """C statements computing ``target = expr`` for every output; with ``pair``, on
-        ``pair_t`` values (two states at once, see :class:`_PairPrinter`)."""
-        local_names = dict(names)
-        kind, printer_class = ("pair_t", _PairPrinter) if pair else ("double", _Printer)
-        printer = printer_class(local_names)
-        lines = []
-        for s, value in self.assignments:
-            local = str(s).lstrip("_")
-            lines.append(f"const {kind} {local} = {printer.doprint(value)};")
-            local_names[s] = local
-        for target, e in zip(self.targets, self.outputs, strict=True):
-            text = printer.doprint(e)
-            if pair and sp.sympify(e).is_Number:
-                text = f"(pair_t){{{text}, {text}}}"  # a vector is not made from a scalar
-            lines.append(f"{target} = {text};")
-        return lines
-
-
-def operation_count(
-    outputs: Sequence[sp.Expr], definitions: Sequence[tuple[sp.Symbol, sp.Expr]] = ()
-) -> int:
-    """Arithmetic operations and function calls of a kernel computing ``outputs`` after
-    ``sympy.cse`` (additions, multiplications, divisions and calls, as ``sympy.count_ops``
-    counts them): the measure by which :func:`kernel_source` picks the formulation of the
-    bias and the inverse dynamics."""
-    return _Reduced([(str(k), e) for k, e in enumerate(outputs)], definitions).operations
-
-
-def _statements(
-    outputs: Sequence[tuple[str, sp.Expr]],
-    definitions: Sequence[tuple[sp.Symbol, sp.Expr]],
-    names: dict[sp.Symbol, str],
-) -> list[str]:
-    """C statements computing ``target = expr`` for every output, sharing subexpressions."""
-    return _Reduced(outputs, definitions).statements(names)
+def c_statements(kernel: Kernel, names: dict[sp.Symbol, str], *, pair: bool = False) -> list[str]:
+    """C statements computing every output of ``kernel`` (``const double t_0 = ...;``, then
+    ``out[3] = ...;``); with ``pair``, on ``pair_t`` values (two states at once, see
+    :class:`_PairPrinter`)."""
+    local_names = dict(names)
+    kind, printer_class = ("pair_t", _PairPrinter) if pair else ("double", _Printer)
+    printer = printer_class(local_names)
+    lines = []
+    for s, value in kernel.assignments:
+        local = Kernel.local_name(s)
+        lines.append(f"const {kind} {local} = {printer.doprint(value)};")
+        local_names[s] = local
+    for (array, index), e in zip(kernel.targets, kernel.outputs, strict=True):
+        text = printer.doprint(e)
+        if pair and sp.sympify(e).is_Number:
+            text = f"(pair_t){{{text}, {text}}}"  # a vector is not made from a scalar
+        lines.append(f"{array}[{index}] = {text};")
+    return lines
 
 
 def _function(
@@ -239,25 +170,27 @@ def _function(
 ) -> str:
     body = "\n".join(f"    {line}" for line in [*lines, *epilogue])
     # noinline: inlined into one huge caller, these compile to code twice as slow.
-    return f"static __attribute__((noinline)) {returns} {signature}\n{{\n{body}\n}}\n"
+    return f"static ROBOMODEL_NOINLINE {returns} {signature}\n{{\n{body}\n}}\n"
 
 
-def _cholesky_operations(n: int) -> int:
-    """Operations of ``cholesky_solve`` in ``csrc/module.c`` for n joints: the factorization
-    (n³/6 multiply-adds, n square roots, n²/2 divisions) and two triangular solves (n² each),
-    about ``n³/3 + 2 n²``, each division and square root counted as one (which makes the
-    solve look cheaper than it runs: see the module notes)."""
-    return n**3 // 3 + 2 * n * n
+# Where a compiler has no noinline attribute (MSVC), the kernels are plain functions.
+NOINLINE_MACRO = """#if defined(__GNUC__) || defined(__clang__)
+#define ROBOMODEL_NOINLINE __attribute__((noinline))
+#else
+#define ROBOMODEL_NOINLINE
+#endif"""
 
 
-def _forward_functions(kernel: _Reduced | None, names: dict[sp.Symbol, str]) -> list[str]:
+def _forward_functions(
+    kernel: Kernel | None, names: dict[sp.Symbol, str], *, pair: bool = True
+) -> list[str]:
     """``k_forward`` (q̈ by the articulated-body algorithm; 1 where a pivot is not positive),
-    ``k_forward_pair`` (the same for two states at once, for batches: bit 0 or 1 set where
-    the first or the second fails) and the macro that makes the template use them; or
-    nothing, where forward dynamics stays with M, h and a Cholesky solve."""
+    with ``pair`` ``k_forward_pair`` (the same for two states at once, for batches: bit 0
+    or 1 set where the first or the second fails) and the macro that makes the template use
+    them; or nothing, where forward dynamics stays with M, h and a Cholesky solve."""
     if kernel is None:
         return []
-    lines = ["double pivot[NDOF];", *kernel.statements(names)]
+    lines = ["double pivot[NDOF];", *c_statements(kernel, names)]
     epilogue = [
         "/* The pivots are those of M = Lᵀ D L: all positive exactly when M is positive",
         "   definite, the condition the Cholesky route reports. */",
@@ -267,6 +200,9 @@ def _forward_functions(kernel: _Reduced | None, names: dict[sp.Symbol, str]) -> 
         "return 0;",
     ]
     signature = "k_forward(const double *q, const double *qd, const double *tau, double *qdd)"
+    parts = ["#define ROBOMODEL_ABA 1", _function(signature, lines, epilogue, returns="int")]
+    if not pair:
+        return parts
     # The kernel is bound by the number of arithmetic instructions, not by their latency:
     # two states per instruction make a batch ~1.5x faster, with identical results.
     pair_lines = [
@@ -276,7 +212,7 @@ def _forward_functions(kernel: _Reduced | None, names: dict[sp.Symbol, str]) -> 
         "    qd[i] = (pair_t){qda[i], qdb[i]};",
         "    tau[i] = (pair_t){taua[i], taub[i]};",
         "}",
-        *kernel.statements(names, pair=True),
+        *c_statements(kernel, names, pair=True),
     ]
     pair_epilogue = [
         "int bad = 0;",
@@ -294,24 +230,7 @@ def _forward_functions(kernel: _Reduced | None, names: dict[sp.Symbol, str]) -> 
         "k_forward_pair(const double *qa, const double *qda, const double *taua, double *qdda,"
         " const double *qb, const double *qdb, const double *taub, double *qddb)"
     )
-    return [
-        "#define ROBOMODEL_ABA 1",
-        _function(signature, lines, epilogue, returns="int"),
-        _function(pair_signature, pair_lines, pair_epilogue, returns="int"),
-    ]
-
-
-def _check_numeric(model: SymbolicModel) -> None:
-    r = model.robot
-    exprs = [*r.gravity, *r.tool]
-    for link in r.links:
-        exprs += [link.mass, *link.com, *link.inertia, *(f.value for f in link.transform)]
-        j = link.joint
-        exprs += [j.viscous, j.coulomb, j.armature, j.gear_ratio]
-    symbols = set().union(*(sp.sympify(e).free_symbols for e in exprs)) - set(r.q)
-    if symbols:
-        free = ", ".join(sorted(str(s) for s in symbols))
-        raise ValueError(f"give values for the symbolic parameters first: {free}")
+    return [*parts, _function(pair_signature, pair_lines, pair_epilogue, returns="int")]
 
 
 # M(q) of a general arm, column by column from Newton–Euler without velocities and gravity
@@ -375,6 +294,77 @@ _BIAS_FROM_PARTS_WITH_FRICTION = [
     "    out[k] += g[k] + f[k];",
 ]
 
+# τ = M q̈ + h where no Newton–Euler pass is shorter.
+_INVERSE_FROM_PARTS = [
+    "double M[NDOF * NDOF];",
+    "k_mass(q, M);",
+    "k_bias(q, qd, out);",
+    "for (int i = 0; i < NDOF; i++)",
+    "    for (int j = 0; j < NDOF; j++)",
+    "        out[i] += M[i * NDOF + j] * qdd[j];",
+]
+
+
+def plan_source(plan: KernelPlan, names: dict[sp.Symbol, str], *, pair: bool = True) -> str:
+    """The C functions of a kernel plan (see :func:`kernel_source`); ``pair=False`` leaves
+    out ``k_forward_pair`` and its GNU vector type, for portable C99."""
+    n = plan.n
+
+    def kernel(signature: str, k: Kernel) -> str:
+        return _function(signature, c_statements(k, names))
+
+    if plan.mass is not None:
+        mirror = [
+            f"out[{k * n + j}] = out[{j * n + k}];" for j in range(n) for k in range(j + 1, n)
+        ]
+        mass_body = [*c_statements(plan.mass, names), *mirror]
+    else:
+        mass_body = _MASS_FROM_COLUMNS
+    bias_signature = "k_bias(const double *q, const double *qd, double *out)"
+    if plan.bias is None:
+        parts_body = _BIAS_FROM_PARTS_WITH_FRICTION if plan.friction else _BIAS_FROM_PARTS
+        bias_function = _function(bias_signature, parts_body)
+    else:
+        bias_function = kernel(bias_signature, plan.bias)
+    coriolis_signature = "k_coriolis(const double *q, const double *qd, double *out)"
+    if plan.coriolis is not None:
+        coriolis = kernel(coriolis_signature, plan.coriolis)
+    else:
+        coriolis = _function(coriolis_signature, _CORIOLIS_FROM_VELOCITY_TERMS)
+    inverse_signature = (
+        "k_inverse(const double *q, const double *qd, const double *qdd, double *out)"
+    )
+    if plan.inverse is None:
+        inverse = _function(inverse_signature, _INVERSE_FROM_PARTS)
+    else:
+        inverse = kernel(inverse_signature, plan.inverse)
+    parts = []
+    if plan.friction is not None:
+        # ROBOMODEL_FRICTION: the integrator carries the work of friction as a state too.
+        parts.append("#define ROBOMODEL_FRICTION 1")
+        parts.append(kernel("k_friction(const double *qd, double *out)", plan.friction))
+    if plan.mass_columns is not None:
+        signature = "k_mass_columns(const double *q, const double *qdd, double *out)"
+        parts.append(kernel(signature, plan.mass_columns))
+    if plan.velocity is not None:
+        signature = "k_velocity(const double *q, const double *qd, double *out)"
+        parts.append(kernel(signature, plan.velocity))
+    parts += [
+        _function("k_mass(const double *q, double *out)", mass_body),
+        kernel("k_gravity(const double *q, double *out)", plan.gravity),
+        bias_function,
+        coriolis,
+        inverse,
+        *_forward_functions(plan.forward, names, pair=pair),
+        kernel("k_tool(const double *q, double *out)", plan.tool),
+        kernel("k_jacobian(const double *q, double *out)", plan.jacobian),
+        kernel("k_frames(const double *q, double *out)", plan.frames),
+        kernel("k_potential(const double *q, double *out)", plan.potential),
+    ]
+    if plan.tool_frame is not None:
+        parts.append(kernel("k_tool_frame(const double *q, double *out)", plan.tool_frame))
+    return "\n".join(parts)
+
 
 def kernel_source(model: SymbolicModel, *, recursive: bool | None = None) -> str:
     """The C kernels ``k_mass``, ``k_coriolis``, ``k_gravity``, ``k_bias``, ``k_inverse``,
@@ -383,28 +373,18 @@ def kernel_source(model: SymbolicModel, *, recursive: bool | None = None) -> str
     algorithm (with ``#define ROBOMODEL_ABA 1`` for the template), and ``k_friction``
     (``F(q̇)``, with ``#define ROBOMODEL_FRICTION 1``) where a joint has friction.
 
-    A general arm (``simplify="none"``) takes M column by column, g, h and C(q, q̇) from
-    Newton–Euler kernels (see ``_MASS_FROM_COLUMNS``, ``_BIAS_FROM_PARTS`` and
-    ``_CORIOLIS_FROM_VELOCITY_TERMS``) and only its kinematics and P from the symbolic model.
-    In the canonical form, M, C, g and the kinematics come from the symbolic model, and
-    ``recursive=False`` takes them from it for any robot. The bias ``h = C q̇ + g + F`` and
-    the inverse dynamics ``τ = M q̈ + h`` are each taken from whichever is fewer operations
-    (:func:`operation_count`): the Lagrange expressions, or the symbolic recursive
-    Newton–Euler pass of :mod:`robomodel.symbolic.newton_euler` (O(n) where Christoffel
-    symbols are O(n³): several times shorter for a general 6-7 axis arm, longer for a
-    robot whose canonical form folds to a handful of terms, such as mp5). Forward dynamics
-    likewise: the articulated-body algorithm where it is fewer operations than ``k_mass``,
-    ``k_bias`` and the template's Cholesky solve together (about n³/3 + 2 n²); not where a
-    pivot is a constant that is not positive (a massless tip: M singular everywhere).
+    Each kernel is the formulation :func:`~robomodel.compiled.kernel_plan.plan_kernels`
+    chooses (fewest operations). Where it is assembled from others, the loops are here: M
+    column by column (see ``_MASS_FROM_COLUMNS``), h from its parts (``_BIAS_FROM_PARTS``),
+    C(q, q̇) polarized from the velocity terms (``_CORIOLIS_FROM_VELOCITY_TERMS``) and
+    τ = M q̈ + h.
 
     Parameters
     ----------
     model
         A symbolic model with every parameter numeric.
     recursive
-        ``True`` or ``False`` forces the recursive algorithms (Newton–Euler, and the
-        articulated-body one where it exists) or Lagrange with Cholesky for all three;
-        ``None`` (default) chooses each by its operation count.
+        As in :func:`~robomodel.compiled.kernel_plan.plan_kernels`.
 
     Returns
     -------
@@ -413,178 +393,7 @@ def kernel_source(model: SymbolicModel, *, recursive: bool | None = None) -> str
         ``frames[(i*4 + r)*4 + c]``; vectors such as ``q``, ``qd``, ``qdd``, ``tau``,
         ``out`` of h and τ have n entries (SI units: rad | m, N·m | N).
     """
-    _check_numeric(model)
-    n = model.n
-    names = _variable_names(model)
-    names.update({s: f"qdd[{i}]" for i, s in enumerate(model.qdd)})
-    names.update({s: f"tau[{i}]" for i, s in enumerate(model.robot.forces)})
-    # A general arm (unexpanded trees) takes everything dynamic from Newton–Euler: M column
-    # by column (_MASS_FROM_COLUMNS), g directly, h as velocity terms plus g
-    # (_BIAS_FROM_PARTS), C(q, q̇) from the velocity terms (_CORIOLIS_FROM_VELOCITY_TERMS).
-    # Its Lagrange M, g and above all the O(n³) Christoffel symbols were most of the
-    # derivation time, of the C source and of the compiler's time.
-    lagrange = model.simplify == "fourier" or recursive is False
-    exprs = model.expression_set(coriolis=lagrange, lagrange=lagrange)
-    mass, cor, grav = exprs.mass, exprs.coriolis, exprs.gravity
-    tool, jac, frames = exprs.tool, exprs.jacobian, exprs.frames
-    potential = exprs.potential
-    defs = list(exprs.definitions)
-    upper = [(j, k) for j in range(n) for k in range(j, n)]
-    mirror = [f"out[{k * n + j}] = out[{j * n + k}];" for j, k in upper if j != k]
-
-    vector = [f"out[{k}]" for k in range(n)]
-
-    def newton_euler_kernel(prefix: str, **zeros) -> _Reduced:
-        """A Newton–Euler pass as a kernel of n outputs (``zeros``: q̇, q̈, gravity or
-        friction off)."""
-        code = newton_euler.inverse_dynamics(model.robot, prefix=prefix, **zeros)
-        return _Reduced(list(zip(vector, code.tau, strict=True)), code.definitions)
-
-    # The joints' friction F(q̇) (the rotors' inertia is in M already): part of h and τ,
-    # and of k_friction, which the integrator uses for the work friction does.
-    friction = model.robot.has_friction
-    friction_kernel = _Reduced(list(zip(vector, exprs.friction, strict=True))) if friction else None
-
-    zero = [0] * n
-    columns_kernel: _Reduced | None = None
-    gravity_kernel: _Reduced | None = None
-    bias_kernel: _Reduced | None = None
-    velocity_kernel: _Reduced | None = None
-    inverse_kernel: _Reduced | None = None
-    if lagrange:
-        mass_kernel = _Reduced([(f"out[{j * n + k}]", mass[j, k]) for j, k in upper], defs)
-        mass_body = [*mass_kernel.statements(names), *mirror]
-        mass_operations = mass_kernel.operations
-        gravity_kernel = _Reduced(list(zip(vector, grav, strict=True)), defs)
-        bias = cor * sp.Matrix(model.qd) + grav
-        if friction:
-            bias += exprs.friction
-        bias_kernel = _Reduced(list(zip(vector, bias, strict=True)), defs)
-    else:
-        # Newton–Euler without velocities and gravity is τ = M(q) q̈: one pass per column.
-        columns_kernel = newton_euler_kernel("_m", qd=zero, gravity=False)
-        mass_body, mass_operations = _MASS_FROM_COLUMNS, n * columns_kernel.operations
-    if recursive is not False:
-        # With q̇ = 0 and q̈ = 0, gravity: for a skew arm a fraction of the Lagrange g's size.
-        candidate = newton_euler_kernel("_g", qd=zero, qdd=zero)
-        if gravity_kernel is None or recursive or candidate.operations < gravity_kernel.operations:
-            gravity_kernel = candidate
-        if lagrange:
-            # Newton–Euler with q̈ = 0 is the bias, gravity included.
-            candidate = newton_euler_kernel("_h", qdd=zero)
-            if recursive or candidate.operations < bias_kernel.operations:
-                bias_kernel = candidate
-            bias_operations = bias_kernel.operations
-        else:
-            # A general arm: the velocity terms alone (no gravity, no friction), for C and,
-            # with g (and F), for h.
-            velocity_kernel = newton_euler_kernel("_v", qdd=zero, gravity=False, friction=False)
-            bias_operations = velocity_kernel.operations + gravity_kernel.operations + n
-            if friction_kernel is not None:
-                bias_operations += friction_kernel.operations + n
-        candidate = newton_euler_kernel("_r")
-        # The alternative is M q̈ + h from the other two kernels (2 n² more operations).
-        composite = mass_operations + bias_operations + 2 * n * n
-        if recursive or candidate.operations < composite:
-            inverse_kernel = candidate
-    else:
-        bias_operations = bias_kernel.operations
-    # Forward dynamics: the articulated-body algorithm where it is fewer operations than
-    # M and h with a Cholesky factorization and two triangular solves (~n³/3 + 2 n²).
-    forward_kernel: _Reduced | None = None
-    if recursive is not False:
-        try:
-            aba = articulated_body.forward_dynamics(model.robot, prefix="_f")
-        except articulated_body.SingularChainError:
-            aba = None  # M is singular everywhere: Cholesky reports it at every state
-        if aba is not None:
-            outputs = [(f"qdd[{k}]", e) for k, e in enumerate(aba.qdd)]
-            outputs += [(f"pivot[{k}]", e) for k, e in enumerate(aba.pivots)]
-            candidate = _Reduced(outputs, aba.definitions)
-            composite = mass_operations + bias_operations + _cholesky_operations(n)
-            if recursive or candidate.operations < composite:
-                forward_kernel = candidate
-    if inverse_kernel is None:
-        inverse_body = [
-            "double M[NDOF * NDOF];",
-            "k_mass(q, M);",
-            "k_bias(q, qd, out);",
-            "for (int i = 0; i < NDOF; i++)",
-            "    for (int j = 0; j < NDOF; j++)",
-            "        out[i] += M[i * NDOF + j] * qdd[j];",
-        ]
-    else:
-        inverse_body = inverse_kernel.statements(names)
-
-    coriolis_signature = "k_coriolis(const double *q, const double *qd, double *out)"
-    if cor is not None:
-        coriolis = _function(
-            coriolis_signature,
-            _statements([(f"out[{k}]", e) for k, e in enumerate(cor)], defs, names),
-        )
-    else:
-        coriolis = _function(coriolis_signature, _CORIOLIS_FROM_VELOCITY_TERMS)
-    bias_signature = "k_bias(const double *q, const double *qd, double *out)"
-    if velocity_kernel is not None:
-        parts_body = _BIAS_FROM_PARTS_WITH_FRICTION if friction else _BIAS_FROM_PARTS
-        bias_function = _function(bias_signature, parts_body)
-    else:
-        bias_function = _function(bias_signature, bias_kernel.statements(names))
-    parts = []
-    if friction_kernel is not None:
-        # ROBOMODEL_FRICTION: the integrator carries the work of friction as a state too.
-        parts.append("#define ROBOMODEL_FRICTION 1")
-        parts.append(
-            _function(
-                "k_friction(const double *qd, double *out)", friction_kernel.statements(names)
-            )
-        )
-    if columns_kernel is not None:
-        parts.append(
-            _function(
-                "k_mass_columns(const double *q, const double *qdd, double *out)",
-                columns_kernel.statements(names),
-            )
-        )
-    if velocity_kernel is not None:
-        parts.append(
-            _function(
-                "k_velocity(const double *q, const double *qd, double *out)",
-                velocity_kernel.statements(names),
-            )
-        )
-    parts += [
-        _function("k_mass(const double *q, double *out)", mass_body),
-        _function("k_gravity(const double *q, double *out)", gravity_kernel.statements(names)),
-        bias_function,
-        coriolis,
-        _function(
-            "k_inverse(const double *q, const double *qd, const double *qdd, double *out)",
-            inverse_body,
-        ),
-        *_forward_functions(forward_kernel, names),
-        _function(
-            "k_tool(const double *q, double *out)",
-            _statements([(f"out[{k}]", e) for k, e in enumerate(tool)], defs, names),
-        ),
-        _function(
-            "k_jacobian(const double *q, double *out)",
-            _statements([(f"out[{k}]", e) for k, e in enumerate(jac)], defs, names),
-        ),
-        _function(
-            "k_frames(const double *q, double *out)",
-            _statements(
-                [(f"out[{16 * i + k}]", e) for i, a in enumerate(frames) for k, e in enumerate(a)],
-                defs,
-                names,
-            ),
-        ),
-        _function(
-            "k_potential(const double *q, double *out)",
-            _statements([("out[0]", potential)], defs, names),
-        ),
-    ]
-    return "\n".join(parts)
+    return plan_source(plan_kernels(model, recursive=recursive), _variable_names(model))
 
 
 def _coefficients() -> str:
@@ -640,6 +449,6 @@ def force_source(
 ) -> str:
     """C source of a small module exposing ``Q(t, q, q̇)`` as a capsule for the integrator."""
     names = _variable_names(model, t)
-    lines = _statements([(f"Q[{k}]", e) for k, e in enumerate(exprs)], [], names)
+    lines = c_statements(Kernel([(("Q", k), e) for k, e in enumerate(exprs)]), names)
     body = "\n".join(f"    {line}" for line in lines)
     return _template("force.c").replace("@FORCE@", body).replace("@MODULE@", module)

@@ -28,6 +28,7 @@ static inline pair_t pair_sign(pair_t x)
 }
 
 /* ---- generated kernels ------------------------------------------------------------- */
+#define ROBOMODEL_NOINLINE __attribute__((noinline))
 @KERNELS@
 
 #ifdef ROBOMODEL_FRICTION

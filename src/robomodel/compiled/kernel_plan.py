@@ -1,0 +1,358 @@
+"""Which formulation computes each kernel of a numeric model, as expressions ready to print.
+
+The model's outputs (M, h, τ, q̈, g, the kinematics, P) can each be computed more than one
+way: from the Lagrange expressions of the symbolic model, or from a symbolic recursive
+Newton–Euler pass (:mod:`robomodel.symbolic.newton_euler`), or, for q̈, the articulated-body
+algorithm (:mod:`robomodel.symbolic.articulated_body`). :func:`plan_kernels` takes each from
+whichever is fewer operations after ``sympy.cse`` and returns a :class:`KernelPlan`:
+one :class:`Kernel` (assignments in evaluation order, then outputs) per straight-line
+function, and ``None`` where a kernel is assembled from others by a loop (M column by
+column, h from its parts, τ = M q̈ + h, q̈ by a Cholesky solve). Every code generator prints
+the same plan: the C of the Python extension (:mod:`robomodel.compiled.codegen`) and the
+standalone C, Python and Octave of :mod:`robomodel.export`, so all of them compute the same
+numbers by the same formulas.
+
+Examples
+--------
+>>> from robomodel.description.robot_file import load_robot
+>>> from robomodel.symbolic.lagrange import SymbolicModel
+>>> plan = plan_kernels(SymbolicModel(load_robot("mp5")))
+>>> plan.n, plan.mass is not None, plan.mass_columns is None
+(5, True, True)
+>>> plan.mass.targets[:2]
+[('out', 0), ('out', 1)]
+"""
+
+from __future__ import annotations
+
+import graphlib
+from collections.abc import Sequence
+from dataclasses import dataclass
+from functools import cached_property
+
+import sympy as sp
+
+from robomodel.symbolic import articulated_body, newton_euler
+from robomodel.symbolic.lagrange import SymbolicModel
+
+__all__ = [
+    "Kernel",
+    "KernelPlan",
+    "check_numeric",
+    "operation_count",
+    "plan_kernels",
+    "variables",
+]
+
+Target = tuple[str, int]
+
+
+def operations(expr: sp.Expr) -> int:
+    """The operations of ``expr`` as C evaluates it: one per addition, subtraction,
+    multiplication, division and function call; ``x**k`` is ``|k| - 1`` products.
+
+    Like ``sympy.count_ops`` on the result of ``sympy.cse`` (the trees hold no repeated
+    subtrees, so a plain walk is linear), but about a hundred times faster: counting a
+    7-link arm's Lagrange bias with ``count_ops`` takes 0.4 s of the build.
+    """
+    if expr.is_Atom:
+        return 0
+    args = expr.args
+    if expr.is_Pow and args[1].is_Integer:
+        k = int(args[1])
+        return abs(k) - 1 + (k < 0) + operations(args[0])
+    if expr.is_Add:
+        # a - b is one operation: a negated term costs nothing extra.
+        terms = [-t if t.could_extract_minus_sign() else t for t in args]
+        return len(args) - 1 + sum(operations(t) for t in terms)
+    own = len(args) - 1 if expr.is_Mul else 1
+    return own + sum(operations(a) for a in args)
+
+
+class Kernel:
+    """The outputs of one straight-line function after ``sympy.cse``.
+
+    Parameters
+    ----------
+    outputs
+        ``((array, index), expression)`` pairs: ``out[3] = expression``.
+    definitions
+        Named intermediate results the expressions may use (only those needed are kept).
+
+    Attributes
+    ----------
+    targets : list of (str, int)
+        Where each output goes, 0-based.
+    assignments : list of (sympy.Symbol, sympy.Expr)
+        Locals in evaluation order: the needed definitions and cse's own ``t_k``.
+    outputs : list of sympy.Expr
+        The outputs over those locals, one per target.
+    """
+
+    def __init__(
+        self,
+        outputs: Sequence[tuple[Target, sp.Expr]],
+        definitions: Sequence[tuple[sp.Symbol, sp.Expr]] = (),
+    ) -> None:
+        exprs = [sp.sympify(e) for _, e in outputs]
+        table = dict(definitions)
+        needed: set[sp.Symbol] = set()
+        stack = [s for e in exprs for s in e.free_symbols if s in table]
+        while stack:
+            s = stack.pop()
+            if s not in needed:
+                needed.add(s)
+                stack.extend(x for x in table[s].free_symbols if x in table)
+        used = [(s, v) for s, v in definitions if s in needed]
+        replacements, reduced = sp.cse(
+            [v for _, v in used] + exprs, symbols=sp.numbered_symbols("t_"), order="none"
+        )
+        assigned = dict(replacements)
+        assigned.update({s: reduced[k] for k, (s, _) in enumerate(used)})
+        graph = {s: {x for x in v.free_symbols if x in assigned} for s, v in assigned.items()}
+        order = graphlib.TopologicalSorter(graph).static_order()
+        self.targets: list[Target] = [target for target, _ in outputs]
+        self.assignments = [(s, assigned[s]) for s in order]
+        self.outputs = list(reduced[len(used) :])
+
+    @staticmethod
+    def local_name(symbol: sp.Symbol) -> str:
+        """The name of an assignment's local in generated code (no leading underscore, which
+        C reserves and Octave refuses)."""
+        return str(symbol).lstrip("_")
+
+    @cached_property
+    def operations(self) -> int:
+        """Arithmetic operations and function calls of the code (see :func:`operations`)."""
+        return sum(operations(v) for v in [*(v for _, v in self.assignments), *self.outputs])
+
+
+def operation_count(
+    outputs: Sequence[sp.Expr], definitions: Sequence[tuple[sp.Symbol, sp.Expr]] = ()
+) -> int:
+    """Arithmetic operations and function calls of a kernel computing ``outputs`` after
+    ``sympy.cse`` (additions, multiplications, divisions and calls, as ``sympy.count_ops``
+    counts them): the measure by which :func:`plan_kernels` picks the formulation of the
+    bias and the inverse dynamics."""
+    return Kernel([(("out", k), e) for k, e in enumerate(outputs)], definitions).operations
+
+
+def variables(model: SymbolicModel, t: sp.Symbol | None = None) -> dict[sp.Symbol, Target]:
+    """Where each input symbol is read from: ``q_i → ("q", i-1)``, likewise ``qd``, ``qdd``,
+    ``tau`` (the generalized forces) and, given, the time ``t → ("t", -1)`` (a scalar)."""
+    out: dict[sp.Symbol, Target] = {s: ("q", i) for i, s in enumerate(model.q)}
+    out.update({s: ("qd", i) for i, s in enumerate(model.qd)})
+    out.update({s: ("qdd", i) for i, s in enumerate(model.qdd)})
+    out.update({s: ("tau", i) for i, s in enumerate(model.robot.forces)})
+    if t is not None:
+        out[t] = ("t", -1)
+    return out
+
+
+def check_numeric(model: SymbolicModel) -> None:
+    """Refuse a model with a parameter still symbolic (``ValueError`` naming them)."""
+    r = model.robot
+    exprs = [*r.gravity, *r.tool]
+    for link in r.links:
+        exprs += [link.mass, *link.com, *link.inertia, *(f.value for f in link.transform)]
+        j = link.joint
+        exprs += [j.viscous, j.coulomb, j.armature, j.gear_ratio]
+    symbols = set().union(*(sp.sympify(e).free_symbols for e in exprs)) - set(r.q)
+    if symbols:
+        free = ", ".join(sorted(str(s) for s in symbols))
+        raise ValueError(f"give values for the symbolic parameters first: {free}")
+
+
+def cholesky_operations(n: int) -> int:
+    """Operations of a Cholesky solve for n joints: the factorization (n³/6 multiply-adds,
+    n square roots, n²/2 divisions) and two triangular solves (n² each), about
+    ``n³/3 + 2 n²``, each division and square root counted as one (which makes the solve
+    look cheaper than it runs: see :mod:`robomodel.compiled.codegen`)."""
+    return n**3 // 3 + 2 * n * n
+
+
+@dataclass(frozen=True)
+class KernelPlan:
+    """The kernels of one numeric model, each a :class:`Kernel` or ``None`` where it is
+    assembled from others.
+
+    Attributes
+    ----------
+    n : int
+        Joints.
+    mass : Kernel or None
+        M's upper triangle ``out[j*n + k]``, ``k ≥ j`` (mirror it); ``None``: column by
+        column from ``mass_columns``.
+    mass_columns : Kernel or None
+        ``out = M(q) qdd`` (Newton–Euler without velocities and gravity).
+    gravity : Kernel
+        g(q).
+    bias : Kernel or None
+        h = C q̇ + g + F; ``None``: ``velocity`` + ``gravity`` (+ ``friction``).
+    velocity : Kernel or None
+        The velocity terms ``C(q, q̇) q̇`` alone, a quadratic form in q̇ (``C`` is polarized
+        from it where ``coriolis`` is ``None``).
+    coriolis : Kernel or None
+        C(q, q̇) row-major from the Christoffel symbols.
+    friction : Kernel or None
+        F(q̇), where a joint has friction.
+    inverse : Kernel or None
+        τ = M q̈ + h; ``None``: from ``mass`` and ``bias``.
+    forward : Kernel or None
+        The articulated-body algorithm: ``qdd[k]`` and ``pivot[k]`` (all positive exactly
+        when M is positive definite); ``None``: M and h with a Cholesky solve.
+    tool, jacobian, frames, potential : Kernel
+        The tool point (3), the Jacobian (6 × n, row-major), the link frames ``A_0i``
+        (n × 4 × 4) and P.
+    tool_frame : Kernel or None
+        ``A_0n`` times the tool's transform (4 × 4, row-major), where asked for.
+    """
+
+    n: int
+    mass: Kernel | None
+    mass_columns: Kernel | None
+    gravity: Kernel
+    bias: Kernel | None
+    velocity: Kernel | None
+    coriolis: Kernel | None
+    friction: Kernel | None
+    inverse: Kernel | None
+    forward: Kernel | None
+    tool: Kernel
+    jacobian: Kernel
+    frames: Kernel
+    potential: Kernel
+    tool_frame: Kernel | None
+
+
+def plan_kernels(
+    model: SymbolicModel, *, recursive: bool | None = None, tool_frame: bool = False
+) -> KernelPlan:
+    """Every kernel of a numeric model, each by its fewest-operations formulation.
+
+    A general arm (``simplify="none"``) takes M column by column, g, h and C(q, q̇) from
+    Newton–Euler kernels and only its kinematics and P from the symbolic model. In the
+    canonical form, M, C, g and the kinematics come from the symbolic model, and
+    ``recursive=False`` takes them from it for any robot. The bias ``h = C q̇ + g + F`` and
+    the inverse dynamics ``τ = M q̈ + h`` are each taken from whichever is fewer operations:
+    the Lagrange expressions, or the symbolic recursive Newton–Euler pass (O(n) where
+    Christoffel symbols are O(n³): several times shorter for a general 6-7 axis arm, longer
+    for a robot whose canonical form folds to a handful of terms, such as mp5). Forward
+    dynamics likewise: the articulated-body algorithm where it is fewer operations than M, h
+    and a Cholesky solve together (about n³/3 + 2 n²); not where a pivot is a constant that
+    is not positive (a massless tip: M singular everywhere).
+
+    Parameters
+    ----------
+    model
+        A symbolic model with every parameter numeric.
+    recursive
+        ``True`` or ``False`` forces the recursive algorithms (Newton–Euler, and the
+        articulated-body one where it exists) or Lagrange with Cholesky for all three;
+        ``None`` (default) chooses each by its operation count.
+    tool_frame
+        Also the tool's 4x4 frame (the extension module takes it from the link frames).
+
+    Raises
+    ------
+    ValueError
+        If a parameter of the robot is still symbolic.
+    """
+    check_numeric(model)
+    n = model.n
+    # A general arm (unexpanded trees) takes everything dynamic from Newton–Euler: its
+    # Lagrange M, g and above all the O(n³) Christoffel symbols were most of the derivation
+    # time, of the C source and of the compiler's time.
+    lagrange = model.simplify == "fourier" or recursive is False
+    exprs = model.expression_set(coriolis=lagrange, lagrange=lagrange)
+    defs = list(exprs.definitions)
+    upper = [(j, k) for j in range(n) for k in range(j, n)]
+
+    def vector(values) -> list[tuple[Target, sp.Expr]]:
+        return [(("out", k), e) for k, e in enumerate(values)]
+
+    def newton_euler_kernel(prefix: str, **zeros) -> Kernel:
+        """A Newton–Euler pass as a kernel of n outputs (``zeros``: q̇, q̈, gravity or
+        friction off)."""
+        code = newton_euler.inverse_dynamics(model.robot, prefix=prefix, **zeros)
+        return Kernel(vector(code.tau), code.definitions)
+
+    # The joints' friction F(q̇) (the rotors' inertia is in M already): part of h and τ.
+    friction = Kernel(vector(exprs.friction)) if model.robot.has_friction else None
+    zero = [0] * n
+    mass = columns = gravity = bias = velocity = inverse = None
+    if lagrange:
+        mass = Kernel([(("out", j * n + k), exprs.mass[j, k]) for j, k in upper], defs)
+        mass_operations = mass.operations
+        gravity = Kernel(vector(exprs.gravity), defs)
+        h = exprs.coriolis * sp.Matrix(model.qd) + exprs.gravity
+        if friction is not None:
+            h += exprs.friction
+        bias = Kernel(vector(h), defs)
+    else:
+        # Newton–Euler without velocities and gravity is τ = M(q) q̈: one pass per column.
+        columns = newton_euler_kernel("_m", qd=zero, gravity=False)
+        mass_operations = n * columns.operations
+    if recursive is not False:
+        # With q̇ = 0 and q̈ = 0, gravity: for a skew arm a fraction of the Lagrange g's size.
+        candidate = newton_euler_kernel("_g", qd=zero, qdd=zero)
+        if gravity is None or recursive or candidate.operations < gravity.operations:
+            gravity = candidate
+        if lagrange:
+            # Newton–Euler with q̈ = 0 is the bias, gravity included.
+            candidate = newton_euler_kernel("_h", qdd=zero)
+            if recursive or candidate.operations < bias.operations:
+                bias = candidate
+            bias_operations = bias.operations
+        else:
+            # A general arm: the velocity terms alone (no gravity, no friction), for C and,
+            # with g (and F), for h.
+            velocity = newton_euler_kernel("_v", qdd=zero, gravity=False, friction=False)
+            bias_operations = velocity.operations + gravity.operations + n
+            if friction is not None:
+                bias_operations += friction.operations + n
+        candidate = newton_euler_kernel("_r")
+        # The alternative is M q̈ + h from the other two kernels (2 n² more operations).
+        if recursive or candidate.operations < mass_operations + bias_operations + 2 * n * n:
+            inverse = candidate
+    else:
+        bias_operations = bias.operations
+    forward = None
+    if recursive is not False:
+        try:
+            aba = articulated_body.forward_dynamics(model.robot, prefix="_f")
+        except articulated_body.SingularChainError:
+            aba = None  # M is singular everywhere: Cholesky reports it at every state
+        if aba is not None:
+            outputs = [(("qdd", k), e) for k, e in enumerate(aba.qdd)]
+            outputs += [(("pivot", k), e) for k, e in enumerate(aba.pivots)]
+            candidate = Kernel(outputs, aba.definitions)
+            composite = mass_operations + bias_operations + cholesky_operations(n)
+            if recursive or candidate.operations < composite:
+                forward = candidate
+    coriolis = None
+    if exprs.coriolis is not None:
+        coriolis = Kernel(vector(exprs.coriolis), defs)
+    tool = None
+    if tool_frame:
+        tool = Kernel(vector(exprs.frames[-1] * model.robot.tool_matrix()), defs)
+    return KernelPlan(
+        n=n,
+        mass=mass,
+        mass_columns=columns,
+        gravity=gravity,
+        bias=bias,
+        velocity=velocity,
+        coriolis=coriolis,
+        friction=friction,
+        inverse=inverse,
+        forward=forward,
+        tool=Kernel(vector(exprs.tool), defs),
+        jacobian=Kernel(vector(exprs.jacobian), defs),
+        frames=Kernel(
+            [(("out", 16 * i + k), e) for i, a in enumerate(exprs.frames) for k, e in enumerate(a)],
+            defs,
+        ),
+        potential=Kernel([(("out", 0), exprs.potential)], defs),
+        tool_frame=tool,
+    )
