@@ -17,6 +17,7 @@ LAYERS = [
     "description",
     "symbolic",
     "compiled",
+    "export",
     "studies",
     "analytic",
     "reports",

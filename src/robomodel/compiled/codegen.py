@@ -46,6 +46,7 @@ True
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Sequence
 from importlib import resources
 
@@ -72,6 +73,7 @@ __all__ = [
     "module_source",
     "operation_count",
     "plan_source",
+    "template",
 ]
 
 
@@ -168,7 +170,14 @@ def c_statements(kernel: Kernel, names: dict[sp.Symbol, str], *, pair: bool = Fa
 def _function(
     signature: str, lines: Sequence[str], epilogue: Sequence[str] = (), returns: str = "void"
 ) -> str:
-    body = "\n".join(f"    {line}" for line in [*lines, *epilogue])
+    lines = [*lines, *epilogue]
+    # A parameter the formulas never read (q of g where gravity is off) would fail -Wextra.
+    text = "\n".join(lines)
+    unused = [
+        p for p in re.findall(r"(\w+)(?=[,)])", signature) if not re.search(rf"\b{p}\b", text)
+    ]
+    lines = [*(f"(void){p};" for p in unused), *lines]
+    body = "\n".join(f"    {line}" for line in lines)
     # noinline: inlined into one huge caller, these compile to code twice as slow.
     return f"static ROBOMODEL_NOINLINE {returns} {signature}\n{{\n{body}\n}}\n"
 
@@ -423,7 +432,8 @@ def _coefficients() -> str:
     )
 
 
-def _template(name: str) -> str:
+def template(name: str) -> str:
+    """The text of the C template ``csrc/<name>``."""
     return resources.files("robomodel.compiled").joinpath("csrc", name).read_text(encoding="utf-8")
 
 
@@ -432,9 +442,10 @@ def module_source(model: SymbolicModel, module: str, *, recursive: bool | None =
     (``recursive`` as in :func:`kernel_source`); the integrator's statuses and force kinds
     are the enums of :mod:`robomodel.compiled.integrator`."""
     return (
-        _template("module.c")
+        template("module.c")
         .replace("@NDOF@", str(model.n))
         .replace("@KERNELS@", kernel_source(model, recursive=recursive))
+        .replace("@CHOLESKY@", template("cholesky_solve.c"))
         .replace("@COEFFICIENTS@", _coefficients())
         .replace("@INTEGRATOR_ENUMS@", c_enums())
         .replace("@MODULE@", module)
@@ -451,4 +462,4 @@ def force_source(
     names = _variable_names(model, t)
     lines = c_statements(Kernel([(("Q", k), e) for k, e in enumerate(exprs)]), names)
     body = "\n".join(f"    {line}" for line in lines)
-    return _template("force.c").replace("@FORCE@", body).replace("@MODULE@", module)
+    return template("force.c").replace("@FORCE@", body).replace("@MODULE@", module)

@@ -38,6 +38,7 @@ from robomodel.symbolic.lagrange import SymbolicModel
 __all__ = [
     "Kernel",
     "KernelPlan",
+    "Target",
     "check_numeric",
     "operation_count",
     "plan_kernels",

@@ -1,0 +1,271 @@
+"""Standalone C99 of a robot's model: ``NAME.h``, ``NAME.c``, ``example.c`` and a ``Makefile``.
+
+The kernels are the ones robomodel's own extension module runs
+(:func:`robomodel.compiled.codegen.plan_source`, without its GNU vector batch kernel), behind
+one public function per entry of :data:`robomodel.export.interface.FUNCTIONS`, each named
+``NAME_<function>``. The code allocates nothing, has no globals and no I/O, is reentrant
+and needs only libm; it compiles cleanly with ``gcc -std=c99 -O2 -Wall -Wextra -Werror
+-pedantic``. Arrays are ``double``, row-major, provided by the caller.
+
+Examples
+--------
+>>> from robomodel.description.robot_file import load_robot
+>>> from robomodel.export.interface import prepare
+>>> files = c_files(prepare(load_robot("mp5")))
+>>> sorted(files)
+['Makefile', 'example.c', 'mp5.c', 'mp5.h']
+>>> "int mp5_forward_dynamics(const double q[], const double qd[], const double tau[]," in (
+...     files["mp5.h"])
+True
+"""
+
+from __future__ import annotations
+
+import math
+import textwrap
+
+from robomodel.compiled.codegen import NOINLINE_MACRO, plan_source, template
+from robomodel.export.interface import FUNCTIONS, ExportModel, Function
+
+__all__ = ["c_files"]
+
+
+def _comment(lines: list[str], width: int = 92) -> str:
+    body = []
+    for line in lines:
+        body += textwrap.wrap(line, width - 3, subsequent_indent="   ") or [""]
+    return "/* " + "\n * ".join(body) + "\n */"
+
+
+def _shape(f: Function, n: int) -> str:
+    dims = [str(n) if d == "n" else d for d in f.shape]
+    return " x ".join(dims)
+
+
+def _size(f: Function, n: int) -> int:
+    size = 1
+    for d in f.shape:
+        size *= n if d == "n" else int(d)
+    return size
+
+
+def _signature(model: ExportModel, f: Function) -> str:
+    args = ", ".join(f"const double {a}[]" for a in f.inputs)
+    if f.name == "potential_energy":
+        return f"double {model.name}_{f.name}({args})"
+    returns = "int" if f.name == "forward_dynamics" else "void"
+    return f"{returns} {model.name}_{f.name}({args}, double {f.output}[])"
+
+
+def _header(model: ExportModel) -> str:
+    guard = f"{model.name.upper()}_H"
+    n = model.n
+    parts = [
+        _comment(
+            [
+                *model.description(),
+                "",
+                f"Every array is double, row-major: a matrix X of r x c is X[i*c + j]. Vectors "
+                f"q, qd, qdd, tau have {model.name.upper()}_DOF entries. The caller provides "
+                "every output. No function allocates, keeps state, or does I/O: all are "
+                "reentrant and may run in a real-time loop.",
+            ]
+        ),
+        f"#ifndef {guard}\n#define {guard}",
+        '#ifdef __cplusplus\nextern "C" {\n#endif',
+        f"#define {model.name.upper()}_DOF {n}",
+    ]
+    for f in FUNCTIONS:
+        doc = f"{f.summary}. {f.output}: {_shape(f, n)}."
+        if f.name == "forward_dynamics":
+            doc += (
+                " Returns 0, or 1 where M(q) is not positive definite (then qdd is not meaningful)."
+            )
+        if f.name == "potential_energy":
+            doc = f"{f.summary}."
+        parts.append(f"{_comment([doc])}\n{_signature(model, f)};")
+    parts += ["#ifdef __cplusplus\n}\n#endif", f"#endif /* {guard} */"]
+    return "\n\n".join(parts) + "\n"
+
+
+def _math_macros() -> str:
+    """The constants sympy's C printer writes as ``M_PI`` etc.: POSIX, not C99."""
+    lines = []
+    for macro, value in _MATH_MACROS.items():
+        lines.append(f"#ifndef {macro}\n#define {macro} {value!r}\n#endif")
+    return "\n".join(lines)
+
+
+# Every macro of sympy.printing.c.get_math_macros(), with its value.
+_MATH_MACROS = {
+    "M_E": math.e,
+    "M_LOG2E": 1 / math.log(2),
+    "M_LN2": math.log(2),
+    "M_LN10": math.log(10),
+    "M_PI": math.pi,
+    "M_PI_2": math.pi / 2,
+    "M_PI_4": math.pi / 4,
+    "M_1_PI": 1 / math.pi,
+    "M_2_PI": 2 / math.pi,
+    "M_2_SQRTPI": 2 / math.sqrt(math.pi),
+    "M_SQRT2": math.sqrt(2),
+    "M_SQRT1_2": 1 / math.sqrt(2),
+}
+
+
+def _wrappers(model: ExportModel) -> str:
+    """The public functions, each a call of its kernel (the kernels are static)."""
+    n = model.n
+    plan = model.plan
+    if plan.friction is not None:
+        friction = "    k_friction(qd, F);"
+    else:
+        friction = f"    (void)qd;\n    for (int i = 0; i < {n}; i++)\n        F[i] = 0.0;"
+    if plan.forward is not None:
+        forward = "    return k_forward(q, qd, tau, qdd);"
+    else:
+        forward = textwrap.dedent(
+            """\
+            double M[NDOF * NDOF], h[NDOF];
+            k_mass(q, M);
+            k_bias(q, qd, h);
+            for (int i = 0; i < NDOF; i++)
+                qdd[i] = tau[i] - h[i];
+            return cholesky_solve(M, qdd);"""
+        )
+        forward = textwrap.indent(forward, "    ")
+    bodies = {
+        "mass_matrix": "    k_mass(q, M);",
+        "coriolis": "    k_coriolis(q, qd, C);",
+        "gravity": "    k_gravity(q, g);",
+        "friction": friction,
+        "bias": "    k_bias(q, qd, h);",
+        "inverse_dynamics": "    k_inverse(q, qd, qdd, tau);",
+        "forward_dynamics": forward,
+        "tool_frame": "    k_tool_frame(q, T);",
+        "tool_point": "    k_tool(q, p);",
+        "jacobian": "    k_jacobian(q, J);",
+        "link_frames": "    k_frames(q, A);",
+        "potential_energy": "    double P;\n    k_potential(q, &P);\n    return P;",
+    }
+    out = []
+    for f in FUNCTIONS:
+        out.append(f"{_signature(model, f)}\n{{\n{bodies[f.name]}\n}}")
+    return "\n\n".join(out)
+
+
+def _source(model: ExportModel) -> str:
+    plan = model.plan
+    names = {
+        s: (name if index < 0 else f"{name}[{index}]")
+        for s, (name, index) in model.variables.items()
+    }
+    kernels = plan_source(plan, names, pair=False)
+    parts = [
+        _comment(
+            [
+                *model.description(),
+                "",
+                "The kernels below are straight-line code after common-subexpression "
+                "elimination; each formula is the one of robomodel's compiled model.",
+            ]
+        ),
+        f'#include "{model.name}.h"\n#include <math.h>',
+        f"#define NDOF {model.name.upper()}_DOF",
+        _math_macros(),
+        NOINLINE_MACRO,
+        kernels,
+    ]
+    if plan.forward is None:
+        parts.append(template("cholesky_solve.c").strip())
+    parts.append(_wrappers(model))
+    return "\n\n".join(parts) + "\n"
+
+
+def _example(model: ExportModel) -> str:
+    """A program that checks the exported model on itself: forward after inverse dynamics
+    gives back the acceleration, and the tool frame's rotation is orthonormal."""
+    p, P = model.name, model.name.upper()
+    n = model.n
+    q = ", ".join(f"{0.1 * (k + 1):.1f}" for k in range(n))
+    qd = ", ".join(f"{0.2 - 0.1 * k:.1f}" for k in range(n))
+    qdd = ", ".join(f"{0.3 * (-1) ** k:.1f}" for k in range(n))
+    return textwrap.dedent(
+        f"""\
+        /* {p}: a check of the exported model on itself, and how to call it.
+         * Build and run: make && ./example (exit status 0 when every check passes). */
+        #include <math.h>
+        #include <stdio.h>
+        #include "{p}.h"
+
+        int main(void)
+        {{
+            const double q[{P}_DOF] = {{{q}}};
+            const double qd[{P}_DOF] = {{{qd}}};
+            const double qdd[{P}_DOF] = {{{qdd}}};
+            double tau[{P}_DOF], back[{P}_DOF], M[{P}_DOF * {P}_DOF], T[16];
+            double error = 0.0, scale = 1.0;
+
+            {p}_inverse_dynamics(q, qd, qdd, tau);
+            if ({p}_forward_dynamics(q, qd, tau, back) != 0) {{
+                printf("M(q) is not positive definite\\n");
+                return 1;
+            }}
+            for (int i = 0; i < {P}_DOF; i++) {{
+                error = fmax(error, fabs(back[i] - qdd[i]));
+                scale = fmax(scale, fabs(qdd[i]));
+            }}
+            {p}_mass_matrix(q, M);
+            {p}_tool_frame(q, T);
+            printf("tau = M qdd + h (N·m | N):");
+            for (int i = 0; i < {P}_DOF; i++)
+                printf(" %.6g", tau[i]);
+            printf("\\nM[0][0] = %.6g\\ntool at (%.6g, %.6g, %.6g) m\\n", M[0], T[3], T[7], T[11]);
+            printf("forward(inverse(qdd)) - qdd: %.3g\\n", error);
+            return error <= 1e-9 * scale ? 0 : 1;
+        }}
+        """
+    )
+
+
+def _makefile(model: ExportModel) -> str:
+    p = model.name
+    return (
+        f"# {p}: build the example and a static library of the model.\n"
+        "CC ?= cc\n"
+        "CFLAGS ?= -std=c99 -O2 -Wall -Wextra -pedantic\n\n"
+        f"all: example lib{p}.a\n\n"
+        f"example: example.c {p}.c {p}.h\n"
+        f"\t$(CC) $(CFLAGS) -o $@ example.c {p}.c -lm\n\n"
+        f"{p}.o: {p}.c {p}.h\n"
+        f"\t$(CC) $(CFLAGS) -c -o $@ {p}.c\n\n"
+        f"lib{p}.a: {p}.o\n"
+        "\tar rcs $@ $^\n\n"
+        "clean:\n"
+        f"\trm -f example {p}.o lib{p}.a\n\n"
+        ".PHONY: all clean\n"
+    )
+
+
+def c_files(model: ExportModel) -> dict[str, str]:
+    """The files of the C export, name → text.
+
+    Parameters
+    ----------
+    model
+        The prepared robot (:func:`robomodel.export.interface.prepare`).
+
+    Returns
+    -------
+    dict
+        ``NAME.h`` (the interface: ``NAME_DOF`` and one function per
+        :data:`~robomodel.export.interface.FUNCTIONS`, with units and shapes),
+        ``NAME.c``, ``example.c`` (calls the model and checks it on itself) and a
+        ``Makefile``.
+    """
+    return {
+        f"{model.name}.h": _header(model),
+        f"{model.name}.c": _source(model),
+        "example.c": _example(model),
+        "Makefile": _makefile(model),
+    }

@@ -1,0 +1,209 @@
+"""What every export holds: the functions, their arguments, shapes and units, and the plan.
+
+One :class:`ExportModel` is prepared per robot (the derivation, and the choice of the
+fewest-operations formulation of each kernel, :func:`~robomodel.compiled.kernel_plan.plan_kernels`);
+the C, Python and Octave writers print the same plan, so the three compute by the same
+formulas as robomodel's own compiled model. :data:`FUNCTIONS` is the one list of the
+exported functions: each writer documents and emits exactly these.
+
+Examples
+--------
+>>> from robomodel.description.robot_file import load_robot
+>>> model = prepare(load_robot("mp5"))
+>>> model.name, model.n, model.joints[0]
+('mp5', 5, Joint(label='q1', kind='revolute', unit='rad', force_unit='N·m'))
+>>> identifier("KUKA KR5 sixx R650")
+'kuka_kr5_sixx_r650'
+>>> identifier("3dof")
+'robot_3dof'
+"""
+
+from __future__ import annotations
+
+import keyword
+import re
+import unicodedata
+from dataclasses import dataclass
+
+import sympy as sp
+
+from robomodel.compiled.kernel_plan import KernelPlan, Target, plan_kernels, variables
+from robomodel.core.version import __version__
+from robomodel.description.robot import Robot
+from robomodel.symbolic.lagrange import SymbolicModel
+
+__all__ = ["FUNCTIONS", "ExportModel", "Function", "Joint", "identifier", "prepare"]
+
+# C keywords and names a header must not take (besides Python's, which Octave shares most of).
+_RESERVED = {
+    "auto", "break", "case", "char", "const", "continue", "default", "do", "double", "else",
+    "enum", "extern", "float", "for", "goto", "if", "inline", "int", "long", "register",
+    "restrict", "return", "short", "signed", "sizeof", "static", "struct", "switch",
+    "typedef", "union", "unsigned", "void", "volatile", "while", "end", "function",
+    "numpy", "np", "math",
+}  # fmt: skip
+
+
+def identifier(name: str) -> str:
+    """``name`` made a C, Python and Octave identifier: ASCII letters, digits and ``_``,
+    lower case, not starting with a digit, no keyword (``robot_`` is put in front where it
+    would)."""
+    text = unicodedata.normalize("NFKD", name).encode("ascii", "ignore").decode()
+    text = re.sub(r"[^0-9A-Za-z]+", "_", text).strip("_").lower()
+    if not text or text[0].isdigit() or text in _RESERVED or keyword.iskeyword(text):
+        text = f"robot_{text}".rstrip("_")
+    return text
+
+
+@dataclass(frozen=True)
+class Joint:
+    """One joint as the exported code documents it."""
+
+    label: str
+    kind: str
+    unit: str
+    force_unit: str
+
+
+@dataclass(frozen=True)
+class Function:
+    """One exported function.
+
+    Attributes
+    ----------
+    name : str
+        Its name after the robot's prefix (``mass_matrix`` → ``mp5_mass_matrix`` in C).
+    inputs : tuple of str
+        Its arguments, each a vector of n joint values: ``q``, ``qd``, ``qdd``, ``tau``.
+    output : str
+        The name of its result.
+    shape : tuple of str
+        The result's shape, in terms of ``n`` (row-major).
+    summary : str
+        What it computes, with units.
+    """
+
+    name: str
+    inputs: tuple[str, ...]
+    output: str
+    shape: tuple[str, ...]
+    summary: str
+
+
+FUNCTIONS: tuple[Function, ...] = (
+    Function("mass_matrix", ("q",), "M", ("n", "n"),
+             "M(q), the joint-space inertia matrix (rotor inertia included): kg·m², kg·m, kg"),
+    Function("coriolis", ("q", "qd"), "C", ("n", "n"),
+             "C(q, qd), the Coriolis and centrifugal matrix (Christoffel symbols): "
+             "C qd are the velocity terms, and dM/dt - 2 C is skew"),
+    Function("gravity", ("q",), "g", ("n",),
+             "g(q) = dP/dq, the gravity forces: N·m for a revolute joint, N for a prismatic one"),
+    Function("friction", ("qd",), "F", ("n",),
+             "F(qd) = viscous qd + coulomb sign(qd), the joints' friction (zero without)"),
+    Function("bias", ("q", "qd"), "h", ("n",),
+             "h(q, qd) = C qd + g + F, every force but M qdd"),
+    Function("inverse_dynamics", ("q", "qd", "qdd"), "tau", ("n",),
+             "tau = M qdd + C qd + g + F, the generalized forces that give the acceleration qdd"),
+    Function("forward_dynamics", ("q", "qd", "tau"), "qdd", ("n",),
+             "qdd = M^-1 (tau - h), the acceleration under the generalized forces tau: "
+             "rad/s², m/s²"),
+    Function("tool_frame", ("q",), "T", ("4", "4"),
+             "A_0n times the tool's transform: the tool frame in O_0 (rotation, position in m)"),
+    Function("tool_point", ("q",), "p", ("3",), "the tool point in O_0, m"),
+    Function("jacobian", ("q",), "J", ("6", "n"),
+             "the geometric Jacobian of the tool point in O_0: rows 0-2 its linear velocity "
+             "(m/s), rows 3-5 the last link's angular velocity (rad/s), per unit joint velocity"),
+    Function("link_frames", ("q",), "A", ("n", "4", "4"),
+             "the link frames A_01 ... A_0n in O_0"),
+    Function("potential_energy", ("q",), "P", ("1",), "P(q), the potential energy, J"),
+)  # fmt: skip
+
+
+@dataclass(frozen=True)
+class ExportModel:
+    """A robot ready to be written as code.
+
+    Attributes
+    ----------
+    name : str
+        The robot's name as an identifier: the prefix of every C function, the Python
+        module's name, the prefix of the ``.m`` files.
+    robot : Robot
+        The description, resolved (every parameter numeric).
+    plan : KernelPlan
+        The kernels, each by its fewest-operations formulation.
+    symbolic : SymbolicModel
+        The derivation the plan comes from.
+    joints : tuple of Joint
+        Label, kind and units of each joint, in order.
+    """
+
+    name: str
+    robot: Robot
+    plan: KernelPlan
+    symbolic: SymbolicModel
+    joints: tuple[Joint, ...]
+
+    @property
+    def n(self) -> int:
+        """Degrees of freedom."""
+        return self.plan.n
+
+    @property
+    def variables(self) -> dict[sp.Symbol, Target]:
+        """Where each input symbol is read from (``q2 → ("q", 1)``, 0-based)."""
+        return variables(self.symbolic)
+
+    def description(self) -> list[str]:
+        """Lines that say what the code is, for the head of every file (no comment marks)."""
+        lines = [
+            f"{self.robot.name}: {self.n} joints, generated by robomodel {__version__} "
+            f"from {self.robot.source}.",
+            "Standalone: needs nothing of robomodel to run. SI units throughout.",
+            "Joints (q: rad | m; qd: rad/s | m/s; qdd: rad/s² | m/s²; tau: N·m | N):",
+        ]
+        for k, j in enumerate(self.joints):
+            lines.append(f"  {k + 1}. {j.label}: {j.kind}, {j.unit}, force in {j.force_unit}")
+        g = ", ".join(str(sp.sympify(v)) for v in self.robot.gravity)
+        lines.append(f"Gravity in O_0: ({g}) m/s².")
+        return lines
+
+
+def prepare(robot: Robot, *, name: str | None = None, simplify: str = "auto") -> ExportModel:
+    """Derive ``robot`` and plan its kernels for export.
+
+    Parameters
+    ----------
+    robot
+        The description; every parameter must be numeric.
+    name
+        The identifier of the code (default: the robot's name, made one by
+        :func:`identifier`).
+    simplify : {"auto", "fourier", "none"}
+        The symbolic form (see :class:`~robomodel.symbolic.lagrange.SymbolicModel`).
+
+    Raises
+    ------
+    ValueError
+        If a parameter is still symbolic, or ``name`` is not an identifier.
+    """
+    resolved = robot.resolved()
+    if resolved.symbolic_parameters:
+        free = ", ".join(str(s) for s in resolved.symbolic_parameters)
+        raise ValueError(f"give values for the symbolic parameters first: {free}")
+    if name is None:
+        name = identifier(resolved.name)
+    elif identifier(name) != name:
+        raise ValueError(f"--name {name!r} is not an identifier (try {identifier(name)!r})")
+    symbolic = SymbolicModel(resolved, simplify=simplify)
+    plan = plan_kernels(symbolic, tool_frame=True)
+    joints = tuple(
+        Joint(
+            label=link.joint.label or link.joint.name,
+            kind=link.joint.kind,
+            unit="rad" if link.joint.kind == "revolute" else "m",
+            force_unit="N·m" if link.joint.kind == "revolute" else "N",
+        )
+        for link in resolved.links
+    )
+    return ExportModel(name=name, robot=resolved, plan=plan, symbolic=symbolic, joints=joints)

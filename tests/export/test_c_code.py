@@ -1,0 +1,135 @@
+"""The standalone C export: compiled with -Werror -pedantic, it computes what robomodel's
+compiled model and Pinocchio compute, allocates nothing, keeps no state and does no I/O."""
+
+from __future__ import annotations
+
+import subprocess
+
+import numpy as np
+import pytest
+from c_library import STRICT, CLibrary, compiler, write_files
+from export_cases import ROBOTS, arguments, compare, exported, states
+
+from robomodel.description.robot_file import parse_robot
+from robomodel.export.c_code import c_files
+from robomodel.export.interface import FUNCTIONS, prepare
+
+
+@pytest.fixture(scope="module")
+def libraries(tmp_path_factory):
+    built = {}
+
+    def get(key):
+        if key not in built:
+            model = exported(key)
+            folder = write_files(c_files(model), tmp_path_factory.mktemp(model.name))
+            built[key] = CLibrary(model, folder)
+        return built[key]
+
+    return get
+
+
+@pytest.mark.parametrize("key", ROBOTS)
+def test_exported_c_agrees_with_the_compiled_model_and_pinocchio(key, libraries):
+    lib = libraries(key)
+    results = []
+    for state in states(key):
+        got = {}
+        for f in FUNCTIONS:
+            out = lib(f.name, *arguments(f.name, state))
+            if f.name == "forward_dynamics":
+                out, status = out
+                assert status == 0
+            got[f.name] = out
+        results.append(got)
+    compare(key, results, "C")
+
+
+def test_the_example_and_the_makefile_build_without_warnings_and_pass(tmp_path):
+    folder = write_files(c_files(exported("panda")), tmp_path)
+    flags = "CFLAGS=" + " ".join(STRICT)
+    make = subprocess.run(["make", flags], cwd=folder, capture_output=True, text=True)
+    assert make.returncode == 0, make.stdout + make.stderr
+    assert (folder / "libpanda.a").exists()
+    run = subprocess.run(["./example"], cwd=folder, capture_output=True, text=True)
+    assert run.returncode == 0, run.stdout
+    assert "forward(inverse(qdd)) - qdd" in run.stdout
+
+
+@pytest.mark.parametrize("key", ["mp5", "panda"])
+def test_the_code_has_no_globals_no_allocation_and_no_io(key, tmp_path):
+    """What an object file defines and needs: the public functions and static kernels (text),
+    no data of its own (globals, static locals), and nothing from outside but libm."""
+    model = exported(key)
+    folder = write_files(c_files(model), tmp_path)
+    obj = folder / "model.o"
+    build = [compiler(), *STRICT, "-c", "-o", str(obj), str(folder / f"{model.name}.c")]
+    subprocess.run(build, check=True)
+    symbols = subprocess.run(["nm", str(obj)], capture_output=True, text=True, check=True)
+    kinds: dict[str, set[str]] = {}
+    for line in symbols.stdout.splitlines():
+        kind, name = line.split()[-2:]
+        kinds.setdefault(kind, set()).add(name)
+    public = {f"{model.name}_{f.name}" for f in FUNCTIONS}
+    assert kinds.get("T", set()) == public
+    data = {k: v for k, v in kinds.items() if k.upper() in "BDCGSV"}
+    assert not data, f"data in the object file: {data}"
+    libm = {"cos", "sin", "sincos", "sqrt", "fabs", "tan", "atan2", "exp", "log", "pow"}
+    assert kinds.get("U", set()) <= libm, kinds.get("U")
+
+
+def test_the_header_states_units_and_shapes_of_every_function():
+    header = c_files(exported("puma560"))["puma560.h"]
+    assert "#define PUMA560_DOF 6" in header
+    for f in FUNCTIONS:
+        assert f"puma560_{f.name}(" in header
+    assert "kg·m²" in header and "N·m" in header and "rad/s²" in header
+    assert "6 x 6" in header and "6 x 6." in header and "4 x 4" in header
+    assert 'extern "C"' in header
+
+
+def test_forward_dynamics_reports_a_mass_matrix_that_is_not_positive_definite(tmp_path):
+    # A massless turntable carrying a point mass on joint 2's arm: at q2 = 0 the mass sits
+    # on joint 1's axis, so M is singular there (and only there).
+    robot = parse_robot(
+        {
+            "name": "massless turntable",
+            "gravity": [0, 0, -9.81],
+            "links": [
+                {
+                    "name": "turntable",
+                    "joint": "q1",
+                    "transform": "Rz(q1)",
+                    "mass": 0,
+                    "com": [0, 0, 0],
+                    "inertia": [0] * 6,
+                },
+                {
+                    "name": "arm",
+                    "joint": "q2",
+                    "transform": "Rx(q2)",
+                    "mass": 1.5,
+                    "com": [0, 0, 0.5],
+                    "inertia": [0] * 6,
+                },
+            ],
+        }  # fmt: skip
+    )
+    model = prepare(robot)
+    assert model.name == "massless_turntable"
+    lib = CLibrary(model, write_files(c_files(model), tmp_path))
+    zero = np.zeros(2)
+    _, status = lib("forward_dynamics", zero, zero, zero)
+    assert status == 1
+    qdd, status = lib("forward_dynamics", np.array([0.0, 0.4]), zero, np.array([0.0, 1.0]))
+    assert status == 0
+    assert np.all(np.isfinite(qdd))
+
+
+def test_one_state_after_another_gives_the_same_numbers(libraries):
+    """Reentrant: the functions keep nothing between calls."""
+    lib = libraries("mp5")
+    first, second = states("mp5", 2)
+    a = lib("inverse_dynamics", *first)
+    lib("inverse_dynamics", *second)
+    np.testing.assert_array_equal(lib("inverse_dynamics", *first), a)
