@@ -7,7 +7,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: run test quick setup browser latex lint bench clean
+.PHONY: run test quick setup browser latex octave lint bench clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -41,7 +41,20 @@ latex:
 		|| echo "texlive could not be installed: the LaTeX test will skip (fail under CI)"; \
 	fi
 
-setup: $(STAMP) browser latex
+# The Octave export's test (tests/export/test_octave_code.py) runs the .m files in GNU
+# Octave: Debian's octave, about 15 s to install. As root with apt-get, install it when
+# octave-cli is missing; otherwise (or if that fails) do nothing: the test then skips,
+# and fails under CI=true.
+octave:
+	@if ! command -v octave-cli >/dev/null 2>&1 && [ "$$(id -u)" = 0 ] \
+		&& command -v apt-get >/dev/null 2>&1; then \
+		echo "installing Debian's octave for the Octave export's test"; \
+		{ apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq \
+			--no-install-recommends octave >/dev/null; } \
+		|| echo "octave could not be installed: its test will skip (fail under CI)"; \
+	fi
+
+setup: $(STAMP) browser latex octave
 
 run: $(STAMP)
 	$(BIN)/robomodel run

@@ -70,7 +70,7 @@ def test_the_code_has_no_globals_no_allocation_and_no_io(key, tmp_path):
     for line in symbols.stdout.splitlines():
         kind, name = line.split()[-2:]
         kinds.setdefault(kind, set()).add(name)
-    public = {f"{model.name}_{f.name}" for f in FUNCTIONS}
+    public = {f"{model.name}_{f.name}" for f in FUNCTIONS} | {f"{model.name}_computed_torque"}
     assert kinds.get("T", set()) == public
     data = {k: v for k, v in kinds.items() if k.upper() in "BDCGSV"}
     assert not data, f"data in the object file: {data}"

@@ -196,6 +196,30 @@ def _cmd_export_urdf(args: argparse.Namespace) -> None:
     _write(urdf_text(robot), args.out)
 
 
+def _cmd_export(args: argparse.Namespace) -> None:
+    from robomodel.export import export_files
+    from robomodel.export.interface import identifier
+    from robomodel.reports.results_folder import ResultsFolder
+
+    robot = _robot(args)
+    if robot.symbolic_parameters:
+        names = ", ".join(map(str, robot.symbolic_parameters))
+        raise UsageError(f"export: the code computes numbers; give values to {names} (--set)")
+    if args.name is not None and identifier(args.name) != args.name:
+        raise UsageError(
+            f"--name: {args.name[:80]!r} is not an identifier of C, Python and Octave "
+            f"(letters, digits, _; try {identifier(args.name)!r})"
+        )
+    out = _out_folder(args.out)
+    print(f"robomodel: deriving the model of {robot.name} ({robot.dof} joints) and choosing "
+          "the shortest formulation of each function", file=sys.stderr)  # fmt: skip
+    files = export_files(robot, args.lang, name=args.name)
+    with ResultsFolder(out) as folder:
+        for name, text in files.items():
+            folder.text(name, text)
+    print(f"wrote {len(files)} files to {out}: {', '.join(files)}", file=sys.stderr)
+
+
 def _cmd_derive(args: argparse.Namespace) -> None:
     from robomodel.symbolic.lagrange import SymbolicModel
     from robomodel.symbolic.printing import render
@@ -540,7 +564,7 @@ def run_command(argv: Sequence[str] | None = None) -> int:
 
 _COMMANDS = {
     "catalog": _cmd_catalog, "cache": _cmd_cache, "import": _cmd_import,
-    "export-urdf": _cmd_export_urdf, "derive": _cmd_derive, "fk": _cmd_fk,
+    "export-urdf": _cmd_export_urdf, "export": _cmd_export, "derive": _cmd_derive, "fk": _cmd_fk,
     "dynamics": _cmd_dynamics, "simulate": _cmd_simulate, "run": _cmd_run, "reach": _cmd_reach,
     "analytic": _cmd_analytic,
 }  # fmt: skip

@@ -86,6 +86,23 @@ def build_parser() -> argparse.ArgumentParser:
     ex.add_argument("-o", "--out", metavar="FILE",
                     help="the .urdf file to write (default: the terminal)")  # fmt: skip
 
+    xc = sub.add_parser(
+        "export",
+        help="write the model as standalone code: C, Python (numpy) or Octave/MATLAB",
+        description="Write controller-ready code of the model that needs nothing of robomodel "
+        "at run time: M(q), C(q, qd), g(q), friction, the bias, inverse and forward dynamics, "
+        "the tool frame, the Jacobian, the link frames and P(q), in SI units. C: NAME.h, "
+        "NAME.c (C99, no allocation, no globals, only libm), example.c and a Makefile; "
+        "Python: NAME.py (numpy; one state or a batch); Octave: NAME_<function>.m files.",
+    )
+    robot_args(xc)
+    xc.add_argument("--lang", required=True, choices=["c", "python", "octave"],
+                    help="the language of the code")  # fmt: skip
+    xc.add_argument("--out", required=True, metavar="DIR",
+                    help="the folder to write (new, empty, or an earlier export)")  # fmt: skip
+    xc.add_argument("--name", metavar="NAME", help="the identifier that prefixes the code "
+                    "(default: the robot's name made one, e.g. mp5)")  # fmt: skip
+
     d = sub.add_parser(
         "derive",
         help="derive and print the symbolic model",

@@ -57,6 +57,35 @@ def _signature(model: ExportModel, f: Function) -> str:
     return f"{returns} {model.name}_{f.name}({args}, double {f.output}[])"
 
 
+_CONTROL_DOC = (
+    "The computed-torque law: tau = M(q) a + h(q, qd) with a = qdd_ref + 2 omega (qd_ref - qd)"
+    " + omega² (q_ref - q), which makes the tracking error e = q_ref - q of the modelled "
+    "robot obey e'' + 2 omega e' + omega² e = 0 (critically damped, time constant 1/omega). "
+    "omega in rad/s; q_ref, qd_ref, qdd_ref the reference motion; tau: N·m | N."
+)
+
+
+def _control_signature(model: ExportModel) -> str:
+    return (
+        f"void {model.name}_computed_torque(const double q[], const double qd[], "
+        "const double q_ref[], const double qd_ref[], const double qdd_ref[], double omega, "
+        "double tau[])"
+    )
+
+
+def _control(model: ExportModel) -> str:
+    """The computed-torque law on the exported inverse dynamics (see :data:`_CONTROL_DOC`)."""
+    return (
+        f"{_control_signature(model)}\n{{\n"
+        "    double a[NDOF];\n"
+        "    for (int i = 0; i < NDOF; i++)\n"
+        "        a[i] = qdd_ref[i] + 2.0 * omega * (qd_ref[i] - qd[i])\n"
+        "               + omega * omega * (q_ref[i] - q[i]);\n"
+        f"    {model.name}_inverse_dynamics(q, qd, a, tau);\n"
+        "}"
+    )
+
+
 def _header(model: ExportModel) -> str:
     guard = f"{model.name.upper()}_H"
     n = model.n
@@ -84,6 +113,7 @@ def _header(model: ExportModel) -> str:
         if f.name == "potential_energy":
             doc = f"{f.summary}."
         parts.append(f"{_comment([doc])}\n{_signature(model, f)};")
+    parts.append(f"{_comment([_CONTROL_DOC])}\n{_control_signature(model)};")
     parts += ["#ifdef __cplusplus\n}\n#endif", f"#endif /* {guard} */"]
     return "\n\n".join(parts) + "\n"
 
@@ -179,6 +209,7 @@ def _source(model: ExportModel) -> str:
     if plan.forward is None:
         parts.append(template("cholesky_solve.c").strip())
     parts.append(_wrappers(model))
+    parts.append(_control(model))
     return "\n\n".join(parts) + "\n"
 
 
