@@ -32,7 +32,7 @@ from robomodel.core.version import __version__
 from robomodel.description.robot import Robot
 from robomodel.symbolic.lagrange import SymbolicModel
 
-__all__ = ["FUNCTIONS", "ExportModel", "Function", "Joint", "identifier", "prepare"]
+__all__ = ["FUNCTIONS", "MAX_NAME", "ExportModel", "Function", "Joint", "identifier", "prepare"]
 
 # C keywords and names a header must not take (besides Python's, which Octave shares most of).
 _RESERVED = {
@@ -44,15 +44,20 @@ _RESERVED = {
 }  # fmt: skip
 
 
+MAX_NAME = 40
+"""The longest identifier :func:`identifier` makes (MATLAB's limit is 63 characters)."""
+
+
 def identifier(name: str) -> str:
     """``name`` made a C, Python and Octave identifier: ASCII letters, digits and ``_``,
     lower case, not starting with a digit, no keyword (``robot_`` is put in front where it
-    would)."""
+    would), at most :data:`MAX_NAME` characters."""
     text = unicodedata.normalize("NFKD", name).encode("ascii", "ignore").decode()
     text = re.sub(r"[^0-9A-Za-z]+", "_", text).strip("_").lower()
     if not text or text[0].isdigit() or text in _RESERVED or keyword.iskeyword(text):
         text = f"robot_{text}".rstrip("_")
-    return text
+    # MATLAB names are at most 63 characters, and NAME_potential_energy adds 17.
+    return text[:MAX_NAME].rstrip("_")
 
 
 @dataclass(frozen=True)
@@ -164,7 +169,7 @@ class ExportModel:
         ]
         for k, j in enumerate(self.joints):
             lines.append(f"  {k + 1}. {j.label}: {j.kind}, {j.unit}, force in {j.force_unit}")
-        g = ", ".join(str(sp.sympify(v)) for v in self.robot.gravity)
+        g = ", ".join(f"{float(sp.sympify(v)):g}" for v in self.robot.gravity)
         lines.append(f"Gravity in O_0: ({g}) m/s².")
         return lines
 
