@@ -7,7 +7,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: run test quick setup browser latex octave lint bench clean
+.PHONY: run test quick setup browser latex octave clang lint bench clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -54,7 +54,19 @@ octave:
 		|| echo "octave could not be installed: its test will skip (fail under CI)"; \
 	fi
 
-setup: $(STAMP) browser latex octave
+# The C export must compile cleanly under clang as well as gcc (tests/export/test_c_code.py):
+# Debian's clang, about 50 MB. Installed like the others; missing, that test skips (fails
+# under CI=true).
+clang:
+	@if ! command -v clang >/dev/null 2>&1 && [ "$$(id -u)" = 0 ] \
+		&& command -v apt-get >/dev/null 2>&1; then \
+		echo "installing Debian's clang for the C export's test"; \
+		{ apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq \
+			--no-install-recommends clang >/dev/null; } \
+		|| echo "clang could not be installed: its test will skip (fail under CI)"; \
+	fi
+
+setup: $(STAMP) browser latex octave clang
 
 run: $(STAMP)
 	$(BIN)/robomodel run

@@ -3,6 +3,8 @@ compiled model and Pinocchio compute, allocates nothing, keeps no state and does
 
 from __future__ import annotations
 
+import os
+import shutil
 import subprocess
 
 import numpy as np
@@ -54,6 +56,48 @@ def test_the_example_and_the_makefile_build_without_warnings_and_pass(tmp_path):
     run = subprocess.run(["./example"], cwd=folder, capture_output=True, text=True)
     assert run.returncode == 0, run.stdout
     assert "forward(inverse(qdd)) - qdd" in run.stdout
+
+
+def _tool(name: str) -> str:
+    """A compiler the issue names: missing, the test skips, and fails under CI=true (make
+    setup installs it)."""
+    path = shutil.which(name)
+    if path is None:
+        message = f"{name} is not installed (make setup installs it as root)"
+        if os.environ.get("CI", "").lower() == "true":
+            pytest.fail(message)
+        pytest.skip(message)
+    return path
+
+
+@pytest.mark.parametrize("cc", ["gcc", "clang"])
+@pytest.mark.parametrize("key", ["panda", "mp5-drives"])
+def test_gcc_and_clang_compile_the_code_without_a_warning(key, cc, tmp_path):
+    model = exported(key)
+    folder = write_files(c_files(model), tmp_path)
+    command = [
+        _tool(cc),
+        *STRICT,
+        "-c",
+        "-o",
+        str(tmp_path / "m.o"),
+        str(folder / f"{model.name}.c"),
+    ]
+    run = subprocess.run(command, capture_output=True, text=True)
+    assert run.returncode == 0 and not run.stderr, run.stderr
+
+
+def test_the_header_is_usable_from_cpp(tmp_path):
+    model = exported("mp5")
+    folder = write_files(c_files(model), tmp_path)
+    (folder / "use.cpp").write_text(
+        '#include "mp5.h"\nint main() { double q[MP5_DOF] = {0}, M[25];'
+        " mp5_mass_matrix(q, M); return M[0] > 0 ? 0 : 1; }\n"
+    )
+    command = [_tool("g++"), "-std=c++11", "-Wall", "-Wextra", "-Werror", "-pedantic", "-c",
+               "-o", str(tmp_path / "use.o"), str(folder / "use.cpp")]  # fmt: skip
+    run = subprocess.run(command, capture_output=True, text=True)
+    assert run.returncode == 0 and not run.stderr, run.stderr
 
 
 @pytest.mark.parametrize("key", ["mp5", "panda"])
