@@ -106,8 +106,10 @@ def test_export_octave_writes_one_file_per_function(capsys, tmp_path, arm):
     ("extra", "message"),
     [
         (["--lang", "fortran"], "invalid choice: 'fortran'"),
-        (["--lang", "c", "--name", "9 lives"], "--name: '9 lives' is not an identifier"),
-        (["--lang", "c", "--name", "int"], "is not an identifier"),
+        (["--lang", "c", "--name", "9 lives"], "--name: '9 lives': it is not a lower-case"),
+        (["--lang", "c", "--name", "int"], "it is a reserved word (try 'robot_int')"),
+        (["--lang", "octave", "--name", "k_arm"], "clash with the code's own k_* kernels"),
+        (["--lang", "c", "--name", "example"], "the C export's example.c has that name"),
     ],
 )
 def test_export_mistakes_are_one_line_and_write_nothing(capsys, tmp_path, arm, extra, message):

@@ -177,3 +177,33 @@ def test_one_state_after_another_gives_the_same_numbers(libraries):
     a = lib("inverse_dynamics", *first)
     lib("inverse_dynamics", *second)
     np.testing.assert_array_equal(lib("inverse_dynamics", *first), a)
+
+
+UNUSUAL = {
+    # one joint about a skew axis: the general form, M from one Newton–Euler column
+    "one_skew": {"name": "one skew", "gravity": [0, 0, -9.81], "links": [
+        {"joint": "q1", "transform": "Tz(0.1) Ru(q1) Tx(0.3)", "axis": [0.2, 0.3, 0.93],
+         "mass": 2, "com": [0.1, 0, 0], "inertia": [0.01, 0.02, 0.03, 0, 0, 0]}]},
+    # a prismatic joint and a revolute one, no gravity: g and P are constants
+    "no_gravity": {"name": "no gravity", "gravity": [0, 0, 0], "links": [
+        {"joint": "q1", "transform": "Tx(q1)", "mass": 3, "com": [0, 0, 0],
+         "inertia": [0.01, 0.01, 0.01, 0, 0, 0]},
+        {"joint": "q2", "transform": "Rz(q2) Tx(0.4)", "mass": 1, "com": [0.2, 0, 0],
+         "inertia": [0.001, 0.02, 0.02, 0, 0, 0]}]},
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("key", sorted(UNUSUAL))
+def test_unusual_robots_build_strictly_and_agree_with_the_compiled_model(key, tmp_path):
+    from robomodel.compiled.model import compile_model
+
+    robot = parse_robot(UNUSUAL[key])
+    model = prepare(robot)
+    lib = CLibrary(model, write_files(c_files(model), tmp_path))
+    compiled = compile_model(robot)
+    rng = np.random.default_rng(5)
+    for q, qd, qdd in rng.uniform(-2, 2, (3, 3, model.n)):
+        tau = compiled.inverse_dynamics(q, qd, qdd)
+        np.testing.assert_allclose(lib("inverse_dynamics", q, qd, qdd), tau, rtol=1e-12)
+        np.testing.assert_allclose(lib("forward_dynamics", q, qd, tau)[0], qdd, rtol=1e-9)
+        np.testing.assert_allclose(lib("mass_matrix", q), compiled.mass_matrix(q), rtol=1e-12)

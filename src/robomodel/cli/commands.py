@@ -198,22 +198,23 @@ def _cmd_export_urdf(args: argparse.Namespace) -> None:
 
 def _cmd_export(args: argparse.Namespace) -> None:
     from robomodel.export import export_files
-    from robomodel.export.interface import identifier
+    from robomodel.export.interface import name_problem
     from robomodel.reports.results_folder import ResultsFolder
 
     robot = _robot(args)
     if robot.symbolic_parameters:
         names = ", ".join(map(str, robot.symbolic_parameters))
         raise UsageError(f"export: the code computes numbers; give values to {names} (--set)")
-    if args.name is not None and identifier(args.name) != args.name:
-        raise UsageError(
-            f"--name: {args.name[:80]!r} is not an identifier of C, Python and Octave "
-            f"(letters, digits, _; try {identifier(args.name)!r})"
-        )
+    if args.name is not None and name_problem(args.name) is not None:
+        raise UsageError(f"--name: {args.name[:80]!r}: {name_problem(args.name)}")
     out = _out_folder(args.out)
     print(f"robomodel: deriving the model of {robot.name} ({robot.dof} joints) and choosing "
           "the shortest formulation of each function", file=sys.stderr)  # fmt: skip
-    files = export_files(robot, args.lang, name=args.name)
+    try:
+        files = export_files(robot, args.lang, name=args.name)
+    except (ValueError, OverflowError, ZeroDivisionError) as exc:
+        # a model the code cannot hold (a constant beyond double precision, an overflow)
+        raise UsageError(f"export: {robot.source}: {exc}") from None
     with ResultsFolder(out) as folder:
         for name, text in files.items():
             folder.text(name, text)

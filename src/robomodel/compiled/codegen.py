@@ -253,8 +253,10 @@ _MASS_FROM_COLUMNS = [
     "    e[j] = 1.0;",
     "    k_mass_columns(q, e, col);",
     "    e[j] = 0.0;",
-    "    for (int i = j; i < NDOF; i++)",
-    "        out[i * NDOF + j] = out[j * NDOF + i] = col[i];",
+    "    for (int i = j; i < NDOF; i++) {",
+    "        out[i * NDOF + j] = col[i];",
+    "        out[j * NDOF + i] = col[i];  /* two statements: the same entry where i == j */",
+    "    }",
     "}",
 ]
 

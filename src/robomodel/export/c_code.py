@@ -31,8 +31,11 @@ __all__ = ["c_files"]
 
 
 def _comment(lines: list[str], width: int = 92) -> str:
+    """A C block comment; text from the robot file (names, labels) cannot end it or open
+    another (``*/``, ``/*``) or form a trigraph (``??/``)."""
     body = []
     for line in lines:
+        line = line.replace("*/", "* /").replace("/*", "/ *").replace("??", "? ?")
         body += textwrap.wrap(line, width - 3, subsequent_indent="   ") or [""]
     return "/* " + "\n * ".join(body) + "\n */"
 
