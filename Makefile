@@ -82,8 +82,10 @@ quick: setup
 	$(BIN)/python -m pytest -q -x -m "not slow"
 
 bench: $(STAMP)
+	$(BIN)/python -m pip install --quiet -e '.[test,bench]'
 	$(BIN)/python benchmarks/bench_numeric.py
 	$(BIN)/python benchmarks/bench_derive.py
+	$(BIN)/python benchmarks/bench_export.py
 
 clean:
 	rm -rf $(VENV) build src/*.egg-info .pytest_cache .hypothesis

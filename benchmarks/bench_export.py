@@ -17,7 +17,8 @@ optimized away. Beside it, in ns per call:
   same states (``g++ -std=c++17 -O3 -DNDEBUG``, header-only templates; the model read from a
   URDF of the same robot by ``pinocchio::urdf::buildModel``, joints robomodel does not model
   locked by ``buildReducedModel``). The C++ loop needs Eigen's and urdfdom's headers, which
-  Pinocchio's wheel lacks (``pip install --target DIR cmeel-eigen cmeel-urdfdom-headers``,
+  Pinocchio's wheel lacks (``pip install -e ".[bench]"`` puts them beside its own; or
+  ``pip install --target DIR cmeel-eigen cmeel-urdfdom-headers``,
   then ``--cxx-include DIR/cmeel.prefix/include``); without them, or if it does not build,
   the report says so in one line and goes on with the Python peer.
 
