@@ -75,11 +75,14 @@ lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks conftest.py
 	$(BIN)/ruff format --check src tests benchmarks conftest.py
 
+# -n auto: one pytest worker per CPU (pytest-xdist); the suite takes about 5 minutes on 2 cores
+# instead of 10 in one process. Tests share nothing but the kernel cache, which is safe for
+# concurrent builds (each entry is written whole and renamed into place).
 test: setup lint
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n auto
 
 quick: setup
-	$(BIN)/python -m pytest -q -x -m "not slow"
+	$(BIN)/python -m pytest -q -x -n auto -m "not slow"
 
 bench: $(STAMP)
 	$(BIN)/python -m pip install --quiet -e '.[test,bench]'

@@ -23,7 +23,7 @@ def test_a_signal_keeps_the_history_and_marks_the_folder(tmp_path, mp5_compiled,
     command = [
         sys.executable, "-m", "robomodel.cli", "simulate", "mp5", "--forces",
         "6000*sin(t),1000,700,900,0.01", "--t-end", "100", "--dt", "1e-5", "--no-limits",
-        "--no-progress", "--out", str(out),
+        "--no-progress", "--every", "100", "--out", str(out),
     ]  # fmt: skip
     # the kernels are in the test cache already (mp5_compiled), so the run starts at once
     process = subprocess.Popen(command, stderr=subprocess.PIPE, text=True)
