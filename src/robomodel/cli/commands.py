@@ -299,6 +299,51 @@ def _cmd_dynamics(args: argparse.Namespace) -> None:
         print(f"{key} = {value}")
 
 
+def _cmd_regressor(args: argparse.Namespace) -> None:
+    from robomodel.compiled.base_parameters import base_parameters
+    from robomodel.compiled.regressor import Regressor
+
+    robot = _robot(args)
+    if robot.symbolic_parameters:
+        names = ", ".join(map(str, robot.symbolic_parameters))
+        raise UsageError(f"regressor: give values to {names} (--set)")
+    n = robot.dof
+    q = _vector(args.q, n, "q")
+    qd = _vector(args.qd, n, "qd")
+    qdd = _vector(args.qdd, n, "qdd")
+    qd = np.zeros(n) if qd is None else qd
+    qdd = np.zeros(n) if qdd is None else qdd
+    regressor = Regressor(robot)
+    y = regressor(q, qd, qdd)
+    base = base_parameters(regressor)
+    result = {
+        "robot": robot.name,
+        "q": q.tolist(),
+        "qd": qd.tolist(),
+        "qdd": qdd.tolist(),
+        "Y": y.tolist(),
+        "parameters": list(regressor.names),
+        "units": list(regressor.units),
+        "values": regressor.values.tolist(),
+        "tau": (y @ regressor.values).tolist(),
+        "base": {
+            "count": base.count,
+            "names": list(base.names),
+            "expressions": list(base.expressions),
+            "values": base.values(regressor.values).tolist(),
+        },
+    }
+    if args.json:
+        print(to_json(result, indent=None), end="")
+        return
+    print(f"{robot.name}: {regressor.p} parameters, {base.count} base parameters; "
+          f"tau = Y pi = {result['tau']} (N·m | N)")  # fmt: skip
+    for name, expression, value in zip(
+        base.names, base.expressions, result["base"]["values"], strict=True
+    ):
+        print(f"  {name:>6} = {expression} = {value:.6g}")
+
+
 def _split_forces(text: str) -> list[str]:
     """Split ``"6000*sin(t), 0, atan2(q1, 1)"`` at the commas outside brackets."""
     parts, depth, current = [], 0, []
@@ -566,7 +611,8 @@ def run_command(argv: Sequence[str] | None = None) -> int:
 _COMMANDS = {
     "catalog": _cmd_catalog, "cache": _cmd_cache, "import": _cmd_import,
     "export-urdf": _cmd_export_urdf, "export": _cmd_export, "derive": _cmd_derive, "fk": _cmd_fk,
-    "dynamics": _cmd_dynamics, "simulate": _cmd_simulate, "run": _cmd_run, "reach": _cmd_reach,
+    "dynamics": _cmd_dynamics, "regressor": _cmd_regressor, "simulate": _cmd_simulate,
+    "run": _cmd_run, "reach": _cmd_reach,
     "analytic": _cmd_analytic,
 }  # fmt: skip
 

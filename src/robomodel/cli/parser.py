@@ -146,6 +146,23 @@ def build_parser() -> argparse.ArgumentParser:
                    )  # fmt: skip
     y.add_argument("--json", action="store_true", help="print JSON (default: text)")
 
+    rg = sub.add_parser(
+        "regressor",
+        help="the dynamics as Y(q, qd, qdd) times the parameters, and the base parameters",
+        description="The regressor Y (n x p) with tau = Y pi at one state: per link m, mx, my, "
+        "mz (kg, kg·m), Ixx, Ixy, Iyy, Ixz, Iyz, Izz (kg·m² about O_i in O_i's axes), then "
+        "per joint viscous and Coulomb friction and rotor armature where the file has them; "
+        "and the base parameters, the combinations a motion can reveal, with their exact "
+        "expressions.",
+    )
+    robot_args(rg)
+    rg.add_argument("--q", required=True, metavar="Q1,...,Qn", help="joint values, rad | m")
+    rg.add_argument("--qd", metavar="QD1,...,QDn",
+                    help="joint velocities, rad/s | m/s (default: zero)")  # fmt: skip
+    rg.add_argument("--qdd", metavar="QDD1,...,QDDn",
+                    help="joint accelerations, rad/s² | m/s² (default: zero)")  # fmt: skip
+    rg.add_argument("--json", action="store_true", help="print JSON (default: text)")
+
     def simulation_args(p: argparse.ArgumentParser) -> None:
         p.add_argument("--q0", metavar="Q1,...,Qn",
                        help="initial joint values, rad | m (default: zero)")  # fmt: skip
