@@ -125,3 +125,22 @@ def test_bad_shapes_are_one_clear_error():
     y = Regressor(_robot("mp5"))
     with pytest.raises(ValueError, match=r"qd must have shape \(5,\) or \(N, 5\) like q"):
         y(np.zeros(5), np.zeros(4), np.zeros(5))
+
+
+@pytest.mark.parametrize("key", ["mp5", "puma560", "mp5-drives", "random7", "panda-hand"])
+def test_the_compiled_regressor_is_the_numeric_one(key):
+    """Two algorithms: the C of the symbolic pass in joint frames, and the numeric recursion
+    in link frames, batch and one state."""
+    from robomodel.compiled.regressor_module import compile_regressor
+
+    robot = _robot(key)
+    compiled = compile_regressor(robot)
+    assert compiled.backend == "c"
+    numeric = Regressor(robot)
+    assert compiled.names == numeric.names
+    q, qd, qdd = sample_states(robot.dof, 50, seed=5)
+    batch = compiled(q, qd, qdd)
+    _close(batch, numeric(q, qd, qdd), f"{key} compiled vs numeric", rtol=1e-11)
+    np.testing.assert_array_equal(compiled(q[3], qd[3], qdd[3]), batch[3])
+    with pytest.raises(ValueError, match="qd must have shape"):
+        compiled(q, qd[:10], qdd)

@@ -36,11 +36,11 @@ from robomodel.symbolic.recursive_code import (
     cross,
     drives,
     expand,
+    forward_motions,
     gravity_constants,
     joint_steps,
     matvec,
     scale,
-    transpose,
     unit,
 )
 
@@ -130,41 +130,12 @@ def inverse_dynamics(
     zero: Vector = [sp.Integer(0)] * 3
 
     # Forward pass: velocity (w, v) and acceleration (dw, a) of each body in its F_i.
-    w, v, dw = zero, zero, zero
-    a = scale(-1, g) if gravity else zero
-    trig: list[tuple[sp.Expr, sp.Expr] | None] = []
+    a0 = scale(-1, g) if gravity else zero
+    motions = forward_motions(steps, q, qd, qdd, a0, b)
+    trig = [m.trig for m in motions]
     forces: list[tuple[Vector, Vector]] = []
-    for i, st in enumerate(steps):
-        rt = transpose(st.rot)
-        # Through the constant K_i: ω' = Rᵀ ω, v' = Rᵀ (v + ω × p), the same for (ω̇, a).
-        v = b.vector(matvec(rt, add(v, cross(w, st.pos))))
-        w = b.vector(matvec(rt, w))
-        a = b.vector(matvec(rt, add(a, cross(dw, st.pos))))
-        dw = b.vector(matvec(rt, dw))
-        # Through the joint's own motion E_i(q_i), then add the joint's velocity.
-        axis = unit(st.axis)
-        rate = st.sign * qd[i]
-        if st.revolute:
-            c, s = sp.cos(q[i]), st.sign * sp.sin(q[i])
-            trig.append((c, s))
-            w = axis_rotation(st.axis, c, s, w, inverse=True)
-            v = axis_rotation(st.axis, c, s, v, inverse=True)
-            dw = axis_rotation(st.axis, c, s, dw, inverse=True)
-            a = axis_rotation(st.axis, c, s, a, inverse=True)
-            joint_w = scale(rate, axis)
-            w = b.vector(add(w, joint_w))
-            v = b.vector(v)
-            # a_i = X a_{i-1} + S q̈ + v_i × S q̇ (spatial cross product).
-            dw = b.vector(add(dw, scale(st.sign * qdd[i], axis), cross(w, joint_w)))
-            a = b.vector(add(a, cross(v, joint_w)))
-        else:
-            trig.append(None)
-            shift = scale(st.sign * q[i], axis)
-            w = b.vector(w)
-            v = b.vector(add(v, cross(w, shift), scale(rate, axis)))
-            dw = b.vector(dw)
-            joint_v = scale(rate, axis)
-            a = b.vector(add(a, cross(dw, shift), scale(st.sign * qdd[i], axis), cross(w, joint_v)))
+    for st, motion in zip(steps, motions, strict=True):
+        w, v, dw, a = motion.w, motion.v, motion.dw, motion.a
         # f = I a + v ×* (I v), I = [[Ī, [h]×], [[h]×ᵀ, m]] about F_i's origin.
         h, m, inertia = st.first_moment, st.mass, st.inertia
         p_ang = b.vector(add(matvec(inertia, w), cross(h, v)))

@@ -65,6 +65,8 @@ __all__ = [
     "cross",
     "drives",
     "expand",
+    "forward_motions",
+    "Motion",
     "gravity_constants",
     "joint_steps",
     "matvec",
@@ -334,4 +336,75 @@ def axis_rotation(axis: int, cos: sp.Expr, sin: sp.Expr, x: Vector, inverse: boo
     out = list(x)
     out[i] = cos * x[i] - s * x[j]
     out[j] = s * x[i] + cos * x[j]
+    return out
+
+
+@dataclass(frozen=True)
+class Motion:
+    """The motion of one body in its joint frame ``F_i``, as named expressions.
+
+    Attributes
+    ----------
+    w, v : Vector
+        Angular (rad/s) and linear (m/s) velocity of ``F_i``'s origin.
+    dw, a : Vector
+        Their spatial accelerations (gravity included as an upward acceleration of the base
+        where the caller starts from ``-g``).
+    trig : (sympy.Expr, sympy.Expr) or None
+        ``(cos q_i, sign·sin q_i)`` of a revolute joint (for the backward pass), ``None``
+        for a prismatic one.
+    """
+
+    w: Vector
+    v: Vector
+    dw: Vector
+    a: Vector
+    trig: tuple[sp.Expr, sp.Expr] | None
+
+
+def forward_motions(
+    steps: Sequence[Step],
+    q: Sequence[sp.Expr],
+    qd: Sequence[sp.Expr],
+    qdd: Sequence[sp.Expr],
+    a0: Vector,
+    b: Builder,
+) -> list[Motion]:
+    """The forward pass of the recursive algorithms: every body's velocity and acceleration
+    in its joint frame, from the base (at rest, accelerating with ``a0``) to the tip."""
+    zero: Vector = [sp.Integer(0)] * 3
+    w, v, dw, a = zero, zero, zero, a0
+    out = []
+    for i, st in enumerate(steps):
+        rt = transpose(st.rot)
+        # Through the constant K_i: ω' = Rᵀ ω, v' = Rᵀ (v + ω × p), the same for (ω̇, a).
+        v = b.vector(matvec(rt, add(v, cross(w, st.pos))))
+        w = b.vector(matvec(rt, w))
+        a = b.vector(matvec(rt, add(a, cross(dw, st.pos))))
+        dw = b.vector(matvec(rt, dw))
+        # Through the joint's own motion E_i(q_i), then add the joint's velocity.
+        axis = unit(st.axis)
+        rate = st.sign * qd[i]
+        if st.revolute:
+            c, s = sp.cos(q[i]), st.sign * sp.sin(q[i])
+            trig = (c, s)
+            w = axis_rotation(st.axis, c, s, w, inverse=True)
+            v = axis_rotation(st.axis, c, s, v, inverse=True)
+            dw = axis_rotation(st.axis, c, s, dw, inverse=True)
+            a = axis_rotation(st.axis, c, s, a, inverse=True)
+            joint_w = scale(rate, axis)
+            w = b.vector(add(w, joint_w))
+            v = b.vector(v)
+            # a_i = X a_{i-1} + S q̈ + v_i × S q̇ (spatial cross product).
+            dw = b.vector(add(dw, scale(st.sign * qdd[i], axis), cross(w, joint_w)))
+            a = b.vector(add(a, cross(v, joint_w)))
+        else:
+            trig = None
+            shift = scale(st.sign * q[i], axis)
+            w = b.vector(w)
+            v = b.vector(add(v, cross(w, shift), scale(rate, axis)))
+            dw = b.vector(dw)
+            joint_v = scale(rate, axis)
+            a = b.vector(add(a, cross(dw, shift), scale(st.sign * qdd[i], axis), cross(w, joint_v)))
+        out.append(Motion(w, v, dw, a, trig))
     return out
