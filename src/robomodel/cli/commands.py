@@ -344,6 +344,83 @@ def _cmd_regressor(args: argparse.Namespace) -> None:
         print(f"  {name:>6} = {expression} = {value:.6g}")
 
 
+def _bound(text: str | None, n: int, name: str):
+    """One number for every joint, or one per joint."""
+    if text is None:
+        return None
+    parts = [p for p in text.split(",") if p.strip()]
+    values = _vector(text, len(parts), name.replace("_", "-"))
+    if len(values) not in (1, n):
+        raise UsageError(f"--{name}: one number or {n} (one per joint), got {len(values)}")
+    for v in values:
+        _positive(float(v), name)
+    return float(values[0]) if len(values) == 1 else np.asarray(values, dtype=float)
+
+
+def _cmd_excite(args: argparse.Namespace) -> int:
+    from robomodel.reports.excitation import run_excitation
+
+    robot = _robot(args)
+    if robot.symbolic_parameters:
+        names = ", ".join(map(str, robot.symbolic_parameters))
+        raise UsageError(f"excite: give values to {names} (--set)")
+    _positive(args.duration, "duration")
+    options = {
+        "harmonics": args.harmonics,
+        "periods": args.periods,
+        "samples": args.samples,
+        "velocity": _bound(args.velocity, robot.dof, "velocity"),
+        "acceleration": _bound(args.acceleration, robot.dof, "acceleration"),
+        "q_start": _vector(args.q_start, robot.dof, "q-start"),
+        "rest": not args.no_rest,
+        "seed": args.seed,
+        "starts": args.starts,
+        "max_iterations": args.max_iterations,
+    }
+    out = _out_folder(args.out)
+    formats = () if args.no_plots else ("png", "svg")
+    try:
+
+        def log(message: str) -> None:
+            print(f"robomodel: {message}", file=sys.stderr)
+
+        result = run_excitation(robot, args.duration, out, formats=formats, log=log, **options)
+    except ValueError as exc:
+        raise UsageError(f"excite: {exc}") from None
+    print(f"robomodel: condition number {result.initial_condition:.4g} -> {result.condition:.4g} "
+          f"({result.status}); wrote {out}", file=sys.stderr)  # fmt: skip
+    return 1 if result.status == "interrupted" else 0
+
+
+def _cmd_identify(args: argparse.Namespace) -> None:
+    from robomodel.reports.identification import write_identification
+    from robomodel.studies.identification.estimation import identify
+    from robomodel.studies.identification.measurements import read_measurements
+
+    robot = _robot(args)
+    if robot.symbolic_parameters:
+        names = ", ".join(map(str, robot.symbolic_parameters))
+        raise UsageError(f"identify: give values to {names} (--set)")
+    if args.cutoff is not None:
+        _positive(args.cutoff, "cutoff")
+    if args.decimate is not None and args.decimate < 1:
+        raise UsageError(f"--decimate: a whole number of at least 1, got {args.decimate}")
+    out = _out_folder(args.out)
+    try:
+        data = read_measurements(args.data, dof=robot.dof)
+        print(f"robomodel: {data.size} samples of {robot.dof} joints from {args.data}; "
+              "estimating the base parameters", file=sys.stderr)  # fmt: skip
+        options = {
+            key: getattr(args, key)
+            for key in ("method", "consistent", "friction", "cutoff", "decimate")
+        }
+        result = identify(robot, data, **options)
+    except (OSError, ValueError) as exc:
+        raise UsageError(f"identify: {exc}") from None
+    files = write_identification(result, out, figures=not args.no_plots)
+    print(f"wrote {len(files)} files to {out}", file=sys.stderr)
+
+
 def _split_forces(text: str) -> list[str]:
     """Split ``"6000*sin(t), 0, atan2(q1, 1)"`` at the commas outside brackets."""
     parts, depth, current = [], 0, []
@@ -611,7 +688,9 @@ def run_command(argv: Sequence[str] | None = None) -> int:
 _COMMANDS = {
     "catalog": _cmd_catalog, "cache": _cmd_cache, "import": _cmd_import,
     "export-urdf": _cmd_export_urdf, "export": _cmd_export, "derive": _cmd_derive, "fk": _cmd_fk,
-    "dynamics": _cmd_dynamics, "regressor": _cmd_regressor, "simulate": _cmd_simulate,
+    "dynamics": _cmd_dynamics, "regressor": _cmd_regressor, "excite": _cmd_excite,
+    "identify": _cmd_identify,
+    "simulate": _cmd_simulate,
     "run": _cmd_run, "reach": _cmd_reach,
     "analytic": _cmd_analytic,
 }  # fmt: skip

@@ -163,6 +163,74 @@ def build_parser() -> argparse.ArgumentParser:
                     help="joint accelerations, rad/s² | m/s² (default: zero)")  # fmt: skip
     rg.add_argument("--json", action="store_true", help="print JSON (default: text)")
 
+    exc = sub.add_parser(
+        "excite",
+        help="an excitation trajectory for identification (periodic Fourier series)",
+        description="Optimise periodic finite-Fourier-series joint trajectories for the "
+        "condition number of the stacked base regressor, within the robot file's position "
+        "and velocity limits and an acceleration bound; write trajectory.csv (t, q, qd, qdd), "
+        "excitation.json, figures (with the forces the file's parameters need) and a "
+        "report. Run trajectory.csv on the robot, log its forces, then robomodel identify.",
+    )
+    robot_args(exc)
+    exc.add_argument("--duration", type=float, required=True, metavar="T",
+                     help="the period of the motion, s")  # fmt: skip
+    exc.add_argument("--out", required=True, metavar="DIR", help="the results folder")
+    exc.add_argument("--harmonics", type=int, default=5, metavar="L",
+                     help="harmonics per joint (default: 5)")  # fmt: skip
+    exc.add_argument("--periods", type=int, default=1, metavar="K",
+                     help="periods within --duration: base frequency K/T Hz "
+                     "(default: 1)")  # fmt: skip
+    exc.add_argument("--samples", type=int, default=200,
+                     help="samples per period for the criterion and the limits "
+                     "(default: 200)")  # fmt: skip
+    exc.add_argument("--velocity", metavar="V1,...,Vn",
+                     help="velocity bound, rad/s | m/s, one number or one per joint "
+                     "(default: the file's limits, else 2 rad/s, 0.5 m/s)")  # fmt: skip
+    exc.add_argument("--acceleration", metavar="A1,...,An",
+                     help="acceleration bound, rad/s² | m/s², one number or one per joint "
+                     "(default: 10 rad/s², 2 m/s²)")  # fmt: skip
+    exc.add_argument("--q-start", metavar="Q1,...,Qn",
+                     help="the position the motion starts and ends at, rad | m "
+                     "(default: the middle of each range)")  # fmt: skip
+    exc.add_argument("--no-rest", action="store_true",
+                     help="do not start and end at rest")  # fmt: skip
+    exc.add_argument("--seed", type=int, default=0, help="of the random start (default: 0)")
+    exc.add_argument("--starts", type=int, default=1,
+                     help="random starts; the best is kept (default: 1)")  # fmt: skip
+    exc.add_argument("--max-iterations", type=int, default=100,
+                     help="of the optimiser per start (default: 100)")  # fmt: skip
+    exc.add_argument("--no-plots", action="store_true", help="write no figures")
+
+    idf = sub.add_parser(
+        "identify",
+        help="estimate the base parameters from a log of measured motion and drive forces",
+        description="Read a log (CSV: t, q1..qn, tau1..taun, optionally qd1..qdn, qdd1..qddn; "
+        "SI units), filter and differentiate it where the rates are missing (zero-phase "
+        "Butterworth), estimate the base parameters by least squares with their standard "
+        "deviations, and write identified.json, identified.toml (the robot file corrected as "
+        "little as possible to those estimates), prediction.csv and a report.",
+    )
+    robot_args(idf)
+    idf.add_argument("--data", required=True, metavar="LOG.csv", help="the measured log")
+    idf.add_argument("--out", required=True, metavar="DIR", help="the results folder")
+    idf.add_argument("--method", choices=["ols", "wls"], default="wls",
+                     help="ordinary or weighted (per joint) least squares "
+                     "(default: wls)")  # fmt: skip
+    idf.add_argument("--consistent", action="store_true",
+                     help="physically consistent estimates: positive definite inertias, "
+                     "friction and armature not negative")  # fmt: skip
+    idf.add_argument("--friction", action="store_true",
+                     help="estimate viscous and Coulomb friction also where the file "
+                     "has none")  # fmt: skip
+    idf.add_argument("--cutoff", type=float, metavar="HZ",
+                     help="low-pass cut-off for the log, Hz (default: 2%% of the sampling rate; "
+                     "a few times the highest frequency of the motion)")  # fmt: skip
+    idf.add_argument("--decimate", type=int, metavar="K",
+                     help="fit on every K-th sample (default: rate / (2 cutoff) for a "
+                     "filtered log, else 1)")  # fmt: skip
+    idf.add_argument("--no-plots", action="store_true", help="write no figures")
+
     def simulation_args(p: argparse.ArgumentParser) -> None:
         p.add_argument("--q0", metavar="Q1,...,Qn",
                        help="initial joint values, rad | m (default: zero)")  # fmt: skip

@@ -46,6 +46,7 @@ from __future__ import annotations
 
 import csv
 import math
+import re
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -168,9 +169,15 @@ def _fail(source: str, where: str, reason: str) -> MeasurementError:
     return MeasurementError(f"{source}: {where}: {reason}")
 
 
+def _plain(name: str) -> str:
+    """A header cell without the unit robomodel's own CSV files add: ``q1 [rad]`` → ``q1``
+    (so a trajectory.csv of ``robomodel excite`` with measured forces added reads as a log)."""
+    return re.sub(r"\s*\[[^\]]*\]\s*$", "", name.strip())
+
+
 def _columns(source: str, header: list[str]) -> tuple[dict[str, int], int]:
     """Column name -> index of the columns used, and the joint count n."""
-    names = [h.strip() for h in header]
+    names = [_plain(h) for h in header]
     seen: dict[str, int] = {}
     for k, name in enumerate(names):
         if name in seen:
@@ -242,7 +249,7 @@ def read_measurements(path: str | Path, dof: int | None = None) -> Measurements:
         if present:
             optional[prefix] = names
     used = set(wanted) | {c for names in optional.values() for c in names}
-    extra = [h.strip() for h in header if h.strip() not in used]
+    extra = [_plain(h) for h in header if _plain(h) not in used]
     if extra:
         warnings.warn(f"{source}: ignoring columns {', '.join(extra)}", UserWarning, stacklevel=2)
     if len(body) < MIN_ROWS:

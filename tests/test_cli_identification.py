@@ -1,0 +1,100 @@
+"""``robomodel regressor``, ``excite`` and ``identify`` end to end: an excitation trajectory,
+the forces a "real" robot needs along it, and the identification of that robot from a file
+20 % off — the loop a user runs, through the command line."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import numpy as np
+import pytest
+
+from robomodel.cli import main
+from robomodel.compiled.model import compile_model
+from robomodel.description.robot_file import load_robot
+from robomodel.description.robot_file_writer import write_robot_file
+from robomodel.description.variants import perturbed_robot
+
+pytestmark = pytest.mark.slow  # end-to-end: whole commands
+
+PLANAR = "examples/planar3.toml"
+
+
+def run(capsys, *args):
+    try:
+        code = main([str(a) for a in args])
+    except SystemExit as exc:
+        code = exc.code
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_regressor_json_reproduces_the_inverse_dynamics(capsys):
+    q, qd, qdd = [0.3, -0.4, 0.8], [1.0, 0.5, -0.2], [0.1, 2.0, -1.0]
+    code, out, err = run(capsys, "regressor", PLANAR, "--q", "0.3,-0.4,0.8", "--qd",
+                         "1,0.5,-0.2", "--qdd", "0.1,2,-1", "--json")  # fmt: skip
+    assert code == 0, err
+    result = json.loads(out)
+    y, values = np.array(result["Y"]), np.array(result["values"])
+    tau = compile_model(load_robot(PLANAR)).inverse_dynamics(
+        np.array(q), np.array(qd), np.array(qdd)
+    )
+    np.testing.assert_allclose(y @ values, tau, rtol=1e-12)
+    assert result["base"]["count"] == len(result["base"]["expressions"]) == 15
+    assert "Izz1 - m1/4 - m2/4 - m3/4" in result["base"]["expressions"]
+    assert result["parameters"][:2] == ["m1", "mx1"] and result["units"][0] == "kg"
+
+
+def test_excite_then_identify_recovers_the_robot(capsys, tmp_path):
+    excite = tmp_path / "excite"
+    code, _, err = run(capsys, "excite", PLANAR, "--duration", "6", "--out", excite,
+                       "--harmonics", "3", "--max-iterations", "30", "--no-plots")  # fmt: skip
+    assert code == 0, err
+    assert "condition number" in err
+    summary = json.loads((excite / "excitation.json").read_text())
+    assert summary
+    # The "real" robot is the file; the forces it needs along the trajectory are the log.
+    true = compile_model(load_robot(PLANAR))
+    with (excite / "trajectory.csv").open() as f:
+        rows = list(csv.reader(f))
+    data = np.array(rows[1:], dtype=float)
+    n = 3
+    t, q, qd, qdd = data[:, 0], data[:, 1 : 1 + n], data[:, 1 + n : 1 + 2 * n], data[:, 1 + 2 * n :]
+    tau = true.inverse_dynamics(q, qd, qdd)
+    log = tmp_path / "log.csv"
+    header = rows[0] + [f"tau{i} [N·m]" for i in range(1, n + 1)]
+    with log.open("w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(header)
+        writer.writerows(np.column_stack([t, q, qd, qdd, tau]).tolist())
+    # Start from a file whose masses and inertias are 20 % off.
+    wrong = tmp_path / "wrong.toml"
+    write_robot_file(perturbed_robot(load_robot(PLANAR), [1.2, 0.8, 1.2]), wrong)
+    out = tmp_path / "identified"
+    code, _, err = run(capsys, "identify", wrong, "--data", log, "--out", out, "--no-plots")
+    assert code == 0, err
+    identified = compile_model(load_robot(out / "identified.toml"))
+    rng = np.random.default_rng(4)
+    q2, qd2, qdd2 = rng.uniform(-1.5, 1.5, (3, 50, n))
+    expected = true.inverse_dynamics(q2, qd2, qdd2)
+    got = identified.inverse_dynamics(q2, qd2, qdd2)
+    assert np.max(np.abs(got - expected)) <= 1e-6 * np.max(np.abs(expected))
+    result = json.loads((out / "identified.json").read_text())
+    assert result
+
+
+def test_identify_mistakes_are_one_line(capsys, tmp_path):
+    log = tmp_path / "log.csv"
+    log.write_text("t,q1,q2,q3,tau1,tau2\n0,0,0,0,0,0\n")
+    code, _, err = run(capsys, "identify", PLANAR, "--data", log, "--out", tmp_path / "o")
+    assert code == 2 and len(err.strip().splitlines()) == 1 and "log.csv" in err, err
+    assert not (tmp_path / "o").exists()
+    code, _, err = run(capsys, "identify", PLANAR, "--data", tmp_path / "none.csv", "--out",
+                       tmp_path / "o")  # fmt: skip
+    assert code == 2 and "none.csv" in err and "Traceback" not in err, err
+    code, _, err = run(capsys, "excite", PLANAR, "--duration", "-1", "--out", tmp_path / "e")
+    assert code == 2 and "--duration" in err, err
+    code, _, err = run(capsys, "excite", PLANAR, "--duration", "5", "--acceleration", "1,2",
+                       "--out", tmp_path / "e")  # fmt: skip
+    assert code == 2 and "one number or 3" in err, err
