@@ -4,7 +4,10 @@
 ``robomodel reach ROBOT --to x,y,z --out DIR`` ·
 ``robomodel analytic ROBOT [--controller pd --kp ... --kd ...] [--order N] --out DIR`` ·
 ``robomodel catalog`` · ``robomodel derive ROBOT`` · ``robomodel fk ROBOT --q ...`` ·
-``robomodel dynamics ROBOT --q ... --qd ... [--tau ... | --qdd ...]``
+``robomodel dynamics ROBOT --q ... --qd ... [--tau ... | --qdd ...]`` ·
+``robomodel export ROBOT --lang c|python|octave --out DIR`` · ``robomodel import`` ·
+``robomodel export-urdf`` · and, in :mod:`robomodel.cli.identification`, ``regressor``,
+``excite`` and ``identify``. The checks every verb shares are in :mod:`robomodel.cli.arguments`.
 
 A user mistake (bad file, bad vector, unknown robot) prints one line ``robomodel: error: ...``
 to stderr and exits with status 2; it never shows a traceback.
@@ -21,6 +24,12 @@ from pathlib import Path
 
 import numpy as np
 
+from robomodel.cli.arguments import UsageError
+from robomodel.cli.arguments import out_folder as _out_folder
+from robomodel.cli.arguments import positive as _positive
+from robomodel.cli.arguments import robot_from_args as _robot
+from robomodel.cli.arguments import vector as _vector
+from robomodel.cli.identification import excite_command, identify_command, regressor_command
 from robomodel.cli.parser import build_parser, normalise
 from robomodel.core.files import atomic_write_text
 from robomodel.core.formatting import to_json
@@ -50,57 +59,6 @@ ENERGY_WARNING = 1e-3
 """A relative energy residual above this is said on the terminal: the integration is off."""
 
 
-class UsageError(Exception):
-    """A mistake in the command line; its message is shown as one line."""
-
-
-def _vector(text: str | None, n: int, name: str) -> np.ndarray | None:
-    if text is None:
-        return None
-    parts = [p.strip() for p in text.split(",")]
-    try:
-        values = [float(p) for p in parts]
-    except ValueError:
-        bad = next(p for p in parts if not _is_float(p))
-        raise UsageError(f"--{name}: '{bad}' is not a number") from None
-    if len(values) != n:
-        raise UsageError(f"--{name}: expected {n} comma-separated values, got {len(values)}")
-    if not all(math.isfinite(v) for v in values):
-        raise UsageError(f"--{name}: values must be finite")
-    return np.array(values)
-
-
-def _is_float(text: str) -> bool:
-    try:
-        float(text)
-    except ValueError:
-        return False
-    return True
-
-
-def _settings(args: argparse.Namespace) -> tuple[list[str], dict[str, float]]:
-    text = getattr(args, "symbolic", None) or ""  # only `derive` can keep parameters symbolic
-    symbolic = [s.strip() for s in text.split(",") if s.strip()]
-    values: dict[str, float] = {}
-    for item in args.set or []:
-        for part in item.split(","):
-            if not part.strip():
-                continue
-            if "=" not in part:
-                raise UsageError(f"--set: expected name=value, got '{part}'")
-            key, val = (x.strip() for x in part.split("=", 1))
-            if not _is_float(val) or not math.isfinite(float(val)):
-                raise UsageError(f"--set {key}: '{val}' is not a finite number")
-            values[key] = float(val)
-    return symbolic, values
-
-
-def _robot(args: argparse.Namespace):
-    symbolic, values = _settings(args)
-    chain = {"base": getattr(args, "base", None), "tip": getattr(args, "tip", None)}
-    return load_robot(args.robot, symbolic=symbolic, values=values, **chain)
-
-
 def _movable(robot) -> None:
     """Refuse, in one line, a robot whose mass matrix is singular by construction."""
     from robomodel.description.validation import idle_joints
@@ -113,26 +71,6 @@ def _movable(robot) -> None:
             f"(links {k}..{robot.dof} are empty), so M(q) is singular and the motion undefined; "
             f"give link {k} a mass or an inertia"
         )
-
-
-def _out_folder(out: str | Path) -> Path:
-    """``--out`` as a results folder, checked before any work is done."""
-    from robomodel.reports.results_folder import MARKER
-
-    path = Path(out)
-    if path.exists() and not path.is_dir():
-        raise UsageError(f"--out: {str(path)[:200]} exists and is not a folder")
-    if path.resolve() == Path.cwd().resolve() or path.resolve() in Path.cwd().resolve().parents:
-        raise UsageError(
-            f"--out: {str(path)[:200]} is the current folder or above it; a results folder is "
-            "replaced as a whole: name a folder for it"
-        )
-    if path.is_dir() and not (path / MARKER).exists() and any(path.iterdir()):
-        raise UsageError(
-            f"--out: {str(path)[:200]} holds files robomodel did not write; choose a new or an "
-            "empty folder (a results folder is replaced as a whole)"
-        )
-    return path
 
 
 def _write(text: str, out: str | None) -> None:
@@ -299,128 +237,6 @@ def _cmd_dynamics(args: argparse.Namespace) -> None:
         print(f"{key} = {value}")
 
 
-def _cmd_regressor(args: argparse.Namespace) -> None:
-    from robomodel.compiled.base_parameters import base_parameters
-    from robomodel.compiled.regressor import Regressor
-
-    robot = _robot(args)
-    if robot.symbolic_parameters:
-        names = ", ".join(map(str, robot.symbolic_parameters))
-        raise UsageError(f"regressor: give values to {names} (--set)")
-    n = robot.dof
-    q = _vector(args.q, n, "q")
-    qd = _vector(args.qd, n, "qd")
-    qdd = _vector(args.qdd, n, "qdd")
-    qd = np.zeros(n) if qd is None else qd
-    qdd = np.zeros(n) if qdd is None else qdd
-    regressor = Regressor(robot)
-    y = regressor(q, qd, qdd)
-    base = base_parameters(regressor)
-    result = {
-        "robot": robot.name,
-        "q": q.tolist(),
-        "qd": qd.tolist(),
-        "qdd": qdd.tolist(),
-        "Y": y.tolist(),
-        "parameters": list(regressor.names),
-        "units": list(regressor.units),
-        "values": regressor.values.tolist(),
-        "tau": (y @ regressor.values).tolist(),
-        "base": {
-            "count": base.count,
-            "names": list(base.names),
-            "expressions": list(base.expressions),
-            "values": base.values(regressor.values).tolist(),
-        },
-    }
-    if args.json:
-        print(to_json(result, indent=None), end="")
-        return
-    print(f"{robot.name}: {regressor.p} parameters, {base.count} base parameters; "
-          f"tau = Y pi = {result['tau']} (N·m | N)")  # fmt: skip
-    for name, expression, value in zip(
-        base.names, base.expressions, result["base"]["values"], strict=True
-    ):
-        print(f"  {name:>6} = {expression} = {value:.6g}")
-
-
-def _bound(text: str | None, n: int, name: str):
-    """One number for every joint, or one per joint."""
-    if text is None:
-        return None
-    parts = [p for p in text.split(",") if p.strip()]
-    values = _vector(text, len(parts), name.replace("_", "-"))
-    if len(values) not in (1, n):
-        raise UsageError(f"--{name}: one number or {n} (one per joint), got {len(values)}")
-    for v in values:
-        _positive(float(v), name)
-    return float(values[0]) if len(values) == 1 else np.asarray(values, dtype=float)
-
-
-def _cmd_excite(args: argparse.Namespace) -> int:
-    from robomodel.reports.excitation import run_excitation
-
-    robot = _robot(args)
-    if robot.symbolic_parameters:
-        names = ", ".join(map(str, robot.symbolic_parameters))
-        raise UsageError(f"excite: give values to {names} (--set)")
-    _positive(args.duration, "duration")
-    options = {
-        "harmonics": args.harmonics,
-        "periods": args.periods,
-        "samples": args.samples,
-        "velocity": _bound(args.velocity, robot.dof, "velocity"),
-        "acceleration": _bound(args.acceleration, robot.dof, "acceleration"),
-        "q_start": _vector(args.q_start, robot.dof, "q-start"),
-        "rest": not args.no_rest,
-        "seed": args.seed,
-        "starts": args.starts,
-        "max_iterations": args.max_iterations,
-    }
-    out = _out_folder(args.out)
-    formats = () if args.no_plots else ("png", "svg")
-    try:
-
-        def log(message: str) -> None:
-            print(f"robomodel: {message}", file=sys.stderr)
-
-        result = run_excitation(robot, args.duration, out, formats=formats, log=log, **options)
-    except ValueError as exc:
-        raise UsageError(f"excite: {exc}") from None
-    print(f"robomodel: condition number {result.initial_condition:.4g} -> {result.condition:.4g} "
-          f"({result.status}); wrote {out}", file=sys.stderr)  # fmt: skip
-    return 1 if result.status == "interrupted" else 0
-
-
-def _cmd_identify(args: argparse.Namespace) -> None:
-    from robomodel.reports.identification import write_identification
-    from robomodel.studies.identification.estimation import identify
-    from robomodel.studies.identification.measurements import read_measurements
-
-    robot = _robot(args)
-    if robot.symbolic_parameters:
-        names = ", ".join(map(str, robot.symbolic_parameters))
-        raise UsageError(f"identify: give values to {names} (--set)")
-    if args.cutoff is not None:
-        _positive(args.cutoff, "cutoff")
-    if args.decimate is not None and args.decimate < 1:
-        raise UsageError(f"--decimate: a whole number of at least 1, got {args.decimate}")
-    out = _out_folder(args.out)
-    try:
-        data = read_measurements(args.data, dof=robot.dof)
-        print(f"robomodel: {data.size} samples of {robot.dof} joints from {args.data}; "
-              "estimating the base parameters", file=sys.stderr)  # fmt: skip
-        options = {
-            key: getattr(args, key)
-            for key in ("method", "consistent", "friction", "cutoff", "decimate")
-        }
-        result = identify(robot, data, **options)
-    except (OSError, ValueError) as exc:
-        raise UsageError(f"identify: {exc}") from None
-    files = write_identification(result, out, figures=not args.no_plots)
-    print(f"wrote {len(files)} files to {out}", file=sys.stderr)
-
-
 def _split_forces(text: str) -> list[str]:
     """Split ``"6000*sin(t), 0, atan2(q1, 1)"`` at the commas outside brackets."""
     parts, depth, current = [], 0, []
@@ -445,11 +261,6 @@ def _forces(text: str | None, robot) -> list[str] | None:
     if len(parts) != robot.dof:
         raise UsageError(f"--forces: expected {robot.dof} comma-separated values, got {len(parts)}")
     return parts
-
-
-def _positive(value: float | None, name: str) -> None:
-    if value is not None and not (math.isfinite(value) and value > 0):
-        raise UsageError(f"--{name}: must be a positive number, got {value}")
 
 
 def _simulation_options(args: argparse.Namespace, robot) -> dict:
@@ -688,8 +499,8 @@ def run_command(argv: Sequence[str] | None = None) -> int:
 _COMMANDS = {
     "catalog": _cmd_catalog, "cache": _cmd_cache, "import": _cmd_import,
     "export-urdf": _cmd_export_urdf, "export": _cmd_export, "derive": _cmd_derive, "fk": _cmd_fk,
-    "dynamics": _cmd_dynamics, "regressor": _cmd_regressor, "excite": _cmd_excite,
-    "identify": _cmd_identify,
+    "dynamics": _cmd_dynamics, "regressor": regressor_command, "excite": excite_command,
+    "identify": identify_command,
     "simulate": _cmd_simulate,
     "run": _cmd_run, "reach": _cmd_reach,
     "analytic": _cmd_analytic,
