@@ -80,7 +80,9 @@ def _pinocchio_rank(robot, count=120) -> int:
     return int(np.sum(s > 1e-8 * s[0]))
 
 
-@pytest.mark.parametrize("key", ["mp5", "puma560", "planar3", "stanford", "random7", "panda-hand"])
+@pytest.mark.parametrize(
+    "key", ["mp5", "puma560", "planar3", "stanford", "random7", "panda-hand", "ur5"]
+)
 def test_the_base_count_is_the_rank_of_pinocchios_regressor(key):
     robot = _robot(key)
     y = Regressor(robot)

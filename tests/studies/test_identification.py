@@ -290,3 +290,43 @@ def test_reader_optional_columns_and_extras(tmp_path):
     with pytest.warns(UserWarning, match="ignoring columns temperature"):
         data = read_measurements(path)
     assert data.n == 1 and data.qd[5, 0] == 10 and data.qdd[5, 0] == 15 and data.tau[5, 0] == 2
+
+
+def test_coulomb_friction_from_a_filtered_log_is_unbiased():
+    """τ filtered across each velocity reversal against sign(q̇), a step: the regressor's
+    Coulomb columns go through the same filter, or the friction comes out 5-10 % off."""
+    from dataclasses import replace
+
+    planar = load_robot(PLANAR3)
+    links = tuple(
+        replace(link, joint=replace(link.joint, coulomb=0.2 + 0.1 * k))
+        for k, link in enumerate(planar.links)
+    )
+    robot = replace(planar, links=links)
+    y = Regressor(robot)
+    t = np.arange(0.0, 10.0, 1e-3)
+    q, qd, qdd = fourier(t, 3, seed=1, base=0.1, harmonics=5, amplitude=0.3)
+    tau = y(q, qd, qdd) @ y.values
+    result = identify(robot, measurements_from_arrays(t, q, tau), method="ols", cutoff=4.0)
+    truth = result.base.values(y.values)
+    err = np.abs(result.estimates - truth)
+    assert np.max(err) <= 1e-4 * np.max(np.abs(truth)), np.max(err)
+    coulomb = [k for k, name in enumerate(result.base.names) if name.startswith("fc")]
+    np.testing.assert_allclose(result.estimates[coulomb], [0.2, 0.3, 0.4], rtol=1e-3)
+
+
+def test_a_link_the_file_gives_no_mass_keeps_none():
+    """PUMA 560's first link has no published mass: its mass is in no base parameter, and
+    the identified file keeps it at 0 (it used to be refused as -6e-24 kg)."""
+    robot = load_robot(Path(__file__).resolve().parents[2] / "examples" / "puma560.toml")
+    y = Regressor(robot)
+    t = np.arange(0.0, 4.0, 2e-3)
+    q, qd, qdd = fourier(t, 6, seed=3, base=0.25, harmonics=3, amplitude=0.3)
+    tau = y(q, qd, qdd) @ y.values
+    result = identify(robot, measurements_from_arrays(t, q, tau, qd, qdd), method="ols")
+    assert result.identified.links[0].mass == 0
+    true, identified = compile_model(robot), compile_model(result.identified)
+    q2, qd2, qdd2 = fourier(t[:50], 6, seed=8)
+    expected = true.inverse_dynamics(q2, qd2, qdd2)
+    got = identified.inverse_dynamics(q2, qd2, qdd2)
+    assert np.max(np.abs(got - expected)) <= 1e-6 * np.max(np.abs(expected))

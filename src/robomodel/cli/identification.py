@@ -80,6 +80,13 @@ def excite_command(args: argparse.Namespace) -> int:
         names = ", ".join(map(str, robot.symbolic_parameters))
         raise UsageError(f"excite: give values to {names} (--set)")
     positive(args.duration, "duration")
+    for name in ("seed", "starts", "harmonics", "samples", "periods"):
+        value = getattr(args, name)
+        if value < (0 if name == "seed" else 1):
+            least = "0" if name == "seed" else "1"
+            raise UsageError(f"--{name}: a whole number of at least {least}, got {value}")
+    if args.max_iterations < 0:
+        raise UsageError(f"--max-iterations: 0 or more, got {args.max_iterations}")
     options = {
         "harmonics": args.harmonics,
         "periods": args.periods,
@@ -102,6 +109,12 @@ def excite_command(args: argparse.Namespace) -> int:
         result = run_excitation(robot, args.duration, out, formats=formats, log=log, **options)
     except ValueError as exc:
         raise UsageError(f"excite: {exc}") from None
+    if not result.condition < result.initial_condition:
+        print(f"robomodel: the optimiser did not lower the condition number "
+              f"({result.initial_condition:.4g} -> {result.condition:.4g}): a longer --duration "
+              "or more --harmonics may help; wrote {out} all the same".replace("{out}", str(out)),
+              file=sys.stderr)  # fmt: skip
+        return 1
     print(f"robomodel: condition number {result.initial_condition:.4g} -> {result.condition:.4g} "
           f"({result.status}); wrote {out}", file=sys.stderr)  # fmt: skip
     return 1 if result.status == "interrupted" else 0
@@ -130,7 +143,7 @@ def identify_command(args: argparse.Namespace) -> None:
             for key in ("method", "consistent", "friction", "cutoff", "decimate")
         }
         result = identify(robot, data, **options)
+        files = write_identification(result, out, figures=not args.no_plots)
     except (OSError, ValueError) as exc:
         raise UsageError(f"identify: {exc}") from None
-    files = write_identification(result, out, figures=not args.no_plots)
     print(f"wrote {len(files)} files to {out}", file=sys.stderr)

@@ -376,11 +376,17 @@ def corrected_robot(
     links = []
     for i, link in enumerate(robot.links):
         m, h = values[10 * i], values[10 * i + 1 : 10 * i + 4]
-        if not m > 0:
+        masses = np.abs(values[0 : 10 * regressor.n : 10])
+        massless = sp.sympify(link.mass) == 0 and abs(m) <= 1e-9 * max(float(masses.max()), 1e-300)
+        if massless:
+            # a link the file gives no mass (PUMA 560's first): it stays without one (its
+            # mass is in no base parameter; what is left is rounding)
+            m, h = 0.0, np.zeros(3)
+        elif not m > 0:
             raise ValueError(
                 f"link {i + 1} '{link.name}': identified mass {m:.6g} kg is not positive"
             )
-        c = h / m
+        c = h / m if m > 0 else np.zeros(3)
         ixx, ixy, iyy, ixz, iyz, izz = values[10 * i + 4 : 10 * i + 10]
         about_origin = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
         ic = about_origin - m * (np.dot(c, c) * np.eye(3) - np.outer(c, c))
@@ -427,6 +433,21 @@ def _used_parameters(robot: Robot) -> dict:
         grown = not more <= names
         names |= more
     return {n: v for n, v in params.items() if n in names}
+
+
+def _filtered_coulomb(columns: np.ndarray, regressor: Regressor, prepared: Prepared) -> np.ndarray:
+    """The regressor with its Coulomb columns through the low-pass the torques went through.
+
+    A filtered log's τ holds ``fc·sign(q̇)`` smoothed across every velocity reversal, while
+    ``sign`` of the filtered q̇ is still a step: the two disagree near each reversal, which
+    biased the friction estimates by 5-10 % on noise-free data. :func:`prepare` filters
+    ``sign(q̇)`` over the whole log like τ (parallel filtering of the regressor, Gautier
+    1997); the other columns are smooth functions of the filtered motion already.
+    """
+    out = columns.copy()
+    for i in range(regressor.n):
+        out[:, i, regressor.names.index(f"fc{i + 1}")] = prepared.coulomb[:, i]
+    return out
 
 
 def identify(
@@ -498,7 +519,10 @@ def identify(
         notes.append(
             f"fit on one sample in {step} (the filtered log decimated to about twice its cut-off)"
         )
-    full = base.regressor(y(prepared.q, prepared.qd, prepared.qdd))  # (N, n, b)
+    columns = y(prepared.q, prepared.qd, prepared.qdd)
+    if prepared.coulomb is not None and y.friction:
+        columns = _filtered_coulomb(columns, y, prepared)
+    full = base.regressor(columns)  # (N, n, b)
     w_all, tau_all = full[::step], prepared.tau[::step]
     count, n, b = w_all.shape
     if count * n <= b:
@@ -507,7 +531,13 @@ def identify(
         )
     w, tau = w_all.reshape(-1, b), tau_all.reshape(-1)
     condition = float(np.linalg.cond(w))
-    if not np.isfinite(condition) or condition > 1e8:
+    if not np.isfinite(condition) or condition > 1e12:
+        raise ValueError(
+            f"{prepared.source}: the motion does not excite the base parameters (condition "
+            f"number {condition:.3g} of the stacked regressor): log a motion such as robomodel "
+            "excite plans"
+        )
+    if condition > 1e8:
         notes.append(
             f"the motion excites the base parameters poorly (condition number {condition:.3g})"
         )

@@ -131,6 +131,9 @@ class Prepared:
     rate : float
         The sampling rate, Hz (the mean of the log's).
     source : str
+    coulomb : numpy.ndarray or None
+        ``sign(q̇)`` of the filtered motion through the same low-pass as τ (filtered logs
+        only): the regressor's Coulomb columns, so that they match the filtered torques.
     """
 
     t: np.ndarray
@@ -144,6 +147,7 @@ class Prepared:
     edge: int
     rate: float
     source: str = "<arrays>"
+    coulomb: np.ndarray | None = None
 
     @property
     def size(self) -> int:
@@ -434,6 +438,9 @@ def prepare(
     qd = smooth(data.qd) if data.qd is not None else _first(q, h)
     qdd = smooth(data.qdd) if data.qdd is not None else _second(q, h)
     tau = smooth(data.tau)
+    # Coulomb friction is a step at each reversal in τ, smoothed with it: the regressor's
+    # sign(q̇) columns must see the same filter, over the same samples (parallel filtering).
+    coulomb = smooth(np.sign(qd))
     keep = slice(drop, data.size - drop)
     return Prepared(
         t[keep],
@@ -447,4 +454,5 @@ def prepare(
         drop,
         rate,
         data.source,
+        coulomb[keep],
     )
