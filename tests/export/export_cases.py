@@ -39,6 +39,7 @@ __all__ = [
     "close",
     "compiled",
     "exported",
+    "massless_turntable",
     "oracle",
     "robot",
     "states",
@@ -208,3 +209,34 @@ def compare(key: str, results: list[dict[str, np.ndarray]], where: str) -> None:
             close(got[name], value, f"{where} {key} state {k}: {name} vs compiled model")
         for name, value in pinocchio_expected(key, state).items():
             close(got[name], value, f"{where} {key} state {k}: {name} vs Pinocchio")
+
+
+def massless_turntable() -> Robot:
+    """A massless turntable carrying a point mass on joint 2's arm: at q2 = 0 the mass sits
+    on joint 1's axis, so M is singular there (and only there)."""
+    from robomodel.description.robot_file import parse_robot
+
+    return parse_robot(
+        {
+            "name": "massless turntable",
+            "gravity": [0, 0, -9.81],
+            "links": [
+                {
+                    "name": "turntable",
+                    "joint": "q1",
+                    "transform": "Rz(q1)",
+                    "mass": 0,
+                    "com": [0, 0, 0],
+                    "inertia": [0] * 6,
+                },
+                {
+                    "name": "arm",
+                    "joint": "q2",
+                    "transform": "Rx(q2)",
+                    "mass": 1.5,
+                    "com": [0, 0, 0.5],
+                    "inertia": [0] * 6,
+                },
+            ],
+        }  # fmt: skip
+    )

@@ -10,7 +10,7 @@ import subprocess
 import numpy as np
 import pytest
 from c_library import STRICT, CLibrary, compiler, write_files
-from export_cases import ROBOTS, arguments, compare, exported, states
+from export_cases import ROBOTS, arguments, compare, exported, massless_turntable, states
 
 from robomodel.description.robot_file import parse_robot
 from robomodel.export.c_code import c_files
@@ -135,30 +135,7 @@ def test_the_header_states_units_and_shapes_of_every_function():
 def test_forward_dynamics_reports_a_mass_matrix_that_is_not_positive_definite(tmp_path):
     # A massless turntable carrying a point mass on joint 2's arm: at q2 = 0 the mass sits
     # on joint 1's axis, so M is singular there (and only there).
-    robot = parse_robot(
-        {
-            "name": "massless turntable",
-            "gravity": [0, 0, -9.81],
-            "links": [
-                {
-                    "name": "turntable",
-                    "joint": "q1",
-                    "transform": "Rz(q1)",
-                    "mass": 0,
-                    "com": [0, 0, 0],
-                    "inertia": [0] * 6,
-                },
-                {
-                    "name": "arm",
-                    "joint": "q2",
-                    "transform": "Rx(q2)",
-                    "mass": 1.5,
-                    "com": [0, 0, 0.5],
-                    "inertia": [0] * 6,
-                },
-            ],
-        }  # fmt: skip
-    )
+    robot = massless_turntable()
     model = prepare(robot)
     assert model.name == "massless_turntable"
     lib = CLibrary(model, write_files(c_files(model), tmp_path))

@@ -14,10 +14,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 from c_library import write_files
-from export_cases import ROBOTS, arguments, compare, exported, states
+from export_cases import ROBOTS, arguments, compare, exported, massless_turntable, states
 
 from robomodel.compiled.kernel_plan import plan_kernels
-from robomodel.description.robot_file import parse_robot
 from robomodel.export.interface import FUNCTIONS, ExportModel, prepare
 from robomodel.export.python_code import python_files
 
@@ -134,30 +133,7 @@ def test_wrong_shapes_raise_value_errors_that_name_the_argument(modules):
 def turntable() -> ExportModel:
     """A massless turntable carrying a point mass on joint 2's arm: at q2 = 0 the mass sits
     on joint 1's axis, so M is singular there (and only there)."""
-    robot = parse_robot(
-        {
-            "name": "massless turntable",
-            "gravity": [0, 0, -9.81],
-            "links": [
-                {
-                    "name": "turntable",
-                    "joint": "q1",
-                    "transform": "Rz(q1)",
-                    "mass": 0,
-                    "com": [0, 0, 0],
-                    "inertia": [0] * 6,
-                },
-                {
-                    "name": "arm",
-                    "joint": "q2",
-                    "transform": "Rx(q2)",
-                    "mass": 1.5,
-                    "com": [0, 0, 0.5],
-                    "inertia": [0] * 6,
-                },
-            ],
-        }  # fmt: skip
-    )
+    robot = massless_turntable()
     return prepare(robot)
 
 

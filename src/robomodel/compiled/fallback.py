@@ -21,6 +21,7 @@ from functools import cached_property
 import numpy as np
 import sympy as sp
 
+from robomodel.compiled.kernel_plan import check_numeric
 from robomodel.symbolic.lagrange import SymbolicModel
 
 __all__ = ["NumericModel"]
@@ -36,16 +37,7 @@ class NumericModel:
     """
 
     def __init__(self, model: SymbolicModel) -> None:
-        r = model.robot
-        exprs = [*r.gravity, *r.tool]
-        for link in r.links:
-            exprs += [link.mass, *link.com, *link.inertia, *(f.value for f in link.transform)]
-            j = link.joint
-            exprs += [j.viscous, j.coulomb, j.armature, j.gear_ratio]
-        symbols = set().union(*(sp.sympify(e).free_symbols for e in exprs)) - set(r.q)
-        free = sorted(str(s) for s in symbols)
-        if free:
-            raise ValueError(f"give values for the symbolic parameters first: {', '.join(free)}")
+        check_numeric(model)
         self.model = model
         self.n = model.n
         self._args = (model.q, model.qd)
