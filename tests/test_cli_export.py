@@ -66,11 +66,15 @@ def test_export_c_writes_code_that_builds_strictly_and_passes_its_own_check(caps
     assert make.returncode == 0, make.stderr
     check = subprocess.run(["./example"], cwd=out, capture_output=True, text=True)
     assert check.returncode == 0, check.stdout
-    # Exported again, the folder is replaced as a whole (the build products go with it).
+    # A controller of the user's own beside the exported code, and the build products, stay
+    # when the code is exported again; the export's own files are replaced.
+    (out / "my_controller.c").write_text("int main(void) { return 0; }\n")
+    (out / "Makefile").write_text("# stale\n")
     code, _, err = run(capsys, "export", arm, "--lang", "c", "--out", out, "--name", "arm")
     assert code == 0, err
-    assert {p.name for p in out.iterdir()} == {".robomodel", "arm.h", "arm.c", "example.c",
-                                               "Makefile"}  # fmt: skip
+    names = {p.name for p in out.iterdir()}
+    assert {"my_controller.c", "example", "two_link_arm.c", "arm.h", "arm.c"} <= names
+    assert "stale" not in (out / "Makefile").read_text()
 
 
 def test_export_python_is_a_module_that_computes_the_compiled_model(capsys, tmp_path, arm):
@@ -119,13 +123,21 @@ def test_export_mistakes_are_one_line_and_write_nothing(capsys, tmp_path, arm, e
     assert not out.exists()
 
 
-def test_export_refuses_a_foreign_folder_and_symbolic_parameters(capsys, tmp_path, arm):
-    foreign = tmp_path / "mine"
-    foreign.mkdir()
-    (foreign / "notes.txt").write_text("keep me")
-    code, _, err = run(capsys, "export", arm, "--lang", "c", "--out", foreign)
-    assert code == 2 and "holds files robomodel did not write" in err
-    assert [p.name for p in foreign.iterdir()] == ["notes.txt"]
+def test_export_never_overwrites_a_file_it_did_not_write(capsys, tmp_path, arm):
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "notes.txt").write_text("keep me")
+    (mine / "Makefile").write_text("# my own\n")
+    code, _, err = run(capsys, "export", arm, "--lang", "c", "--out", mine)
+    assert code == 2 and "holds Makefile, which robomodel did not write" in err, err
+    assert sorted(p.name for p in mine.iterdir()) == ["Makefile", "notes.txt"]
+    (mine / "Makefile").unlink()
+    code, _, err = run(capsys, "export", arm, "--lang", "c", "--out", mine)
+    assert code == 0, err
+    assert (mine / "notes.txt").read_text() == "keep me"  # other files are left alone
+
+
+def test_export_refuses_symbolic_parameters(capsys, tmp_path, arm):
     path = tmp_path / "open.toml"
     path.write_text('[parameters]\nl = "symbolic"\n[[links]]\njoint = "q1"\n'
                     'transform = "Rz(q1) Tx(l)"\nmass = 1\n')  # fmt: skip

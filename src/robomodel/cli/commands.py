@@ -135,9 +135,8 @@ def _cmd_export_urdf(args: argparse.Namespace) -> None:
 
 
 def _cmd_export(args: argparse.Namespace) -> None:
-    from robomodel.export import export_files
+    from robomodel.export import export_files, write_export
     from robomodel.export.interface import name_problem
-    from robomodel.reports.results_folder import ResultsFolder
 
     robot = _robot(args)
     if robot.symbolic_parameters:
@@ -145,7 +144,9 @@ def _cmd_export(args: argparse.Namespace) -> None:
         raise UsageError(f"export: the code computes numbers; give values to {names} (--set)")
     if args.name is not None and name_problem(args.name) is not None:
         raise UsageError(f"--name: {args.name[:80]!r}: {name_problem(args.name)}")
-    out = _out_folder(args.out)
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"--out: {str(out)[:200]} exists and is not a folder")
     print(f"robomodel: deriving the model of {robot.name} ({robot.dof} joints) and choosing "
           "the shortest formulation of each function", file=sys.stderr)  # fmt: skip
     try:
@@ -153,10 +154,12 @@ def _cmd_export(args: argparse.Namespace) -> None:
     except (ValueError, OverflowError, ZeroDivisionError) as exc:
         # a model the code cannot hold (a constant beyond double precision, an overflow)
         raise UsageError(f"export: {robot.source}: {exc}") from None
-    with ResultsFolder(out) as folder:
-        for name, text in files.items():
-            folder.text(name, text)
-    print(f"wrote {len(files)} files to {out}: {', '.join(files)}", file=sys.stderr)
+    try:
+        write_export(files, out)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    count = "1 file" if len(files) == 1 else f"{len(files)} files"
+    print(f"wrote {count} to {out}: {', '.join(files)}", file=sys.stderr)
 
 
 def _cmd_derive(args: argparse.Namespace) -> None:

@@ -13,11 +13,17 @@ Examples
 
 from __future__ import annotations
 
+from pathlib import Path
+
+from robomodel.core.files import atomic_write_text
 from robomodel.description.robot import Robot
 
-__all__ = ["LANGUAGES", "export_files"]
+__all__ = ["LANGUAGES", "MANIFEST", "export_files", "write_export"]
 
 LANGUAGES = ("c", "python", "octave")
+
+MANIFEST = ".robomodel-export"
+"""The file in an export's folder that lists what robomodel wrote there."""
 
 
 def export_files(robot: Robot, lang: str, *, name: str | None = None) -> dict[str, str]:
@@ -55,3 +61,34 @@ def export_files(robot: Robot, lang: str, *, name: str | None = None) -> dict[st
     from robomodel.export.octave_code import octave_files
 
     return octave_files(model)
+
+
+def write_export(files: dict[str, str], folder: str | Path) -> list[Path]:
+    """Write an export's files into ``folder``, leaving every other file there alone.
+
+    Code is a place people add their own files to (a controller beside the exported
+    Makefile, its build products), so the folder is never replaced as a whole: each file is
+    written atomically in place, and the folder's :data:`MANIFEST` keeps the names robomodel
+    wrote, so that a later export may replace those — and only those.
+
+    Raises
+    ------
+    ValueError
+        ``folder`` is a file, or holds a file of one of the export's names that robomodel did
+        not write (a Makefile of the user's own): the message names them.
+    """
+    folder = Path(folder)
+    if folder.exists() and not folder.is_dir():
+        raise ValueError(f"--out: {str(folder)[:200]} exists and is not a folder")
+    manifest = folder / MANIFEST
+    ours = set(manifest.read_text(encoding="utf-8").split()) if manifest.is_file() else set()
+    clashes = sorted(name for name in files if (folder / name).exists() and name not in ours)
+    if clashes:
+        raise ValueError(
+            f"--out: {str(folder)[:200]} holds {', '.join(clashes)}, which robomodel did not "
+            "write; choose another folder or move them"
+        )
+    folder.mkdir(parents=True, exist_ok=True)
+    written = [atomic_write_text(folder / name, text) for name, text in files.items()]
+    atomic_write_text(manifest, "\n".join(sorted(ours | set(files))) + "\n")
+    return written
