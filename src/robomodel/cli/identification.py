@@ -53,10 +53,12 @@ def regressor_command(args: argparse.Namespace) -> None:
         return
     print(f"{robot.name}: {regressor.p} parameters, {base.count} base parameters; "
           f"tau = Y pi = {result['tau']} (N·m | N)")  # fmt: skip
+    scale = max(float(np.max(np.abs(result["base"]["values"]), initial=0.0)), 1e-300)
     for name, expression, value in zip(
         base.names, base.expressions, result["base"]["values"], strict=True
     ):
-        print(f"  {name:>6} = {expression} = {value:.6g}")
+        shown = 0.0 if abs(value) <= 1e-12 * scale else value  # rounding, not a value
+        print(f"  {name:>6} = {expression} = {shown:.6g}")
 
 
 def _bound(text: str | None, n: int, name: str):

@@ -174,7 +174,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     robot_args(exc)
     exc.add_argument("--duration", type=float, required=True, metavar="T",
-                     help="the period of the motion, s")  # fmt: skip
+                     help="the length of the motion, s (--periods periods of it)")  # fmt: skip
     exc.add_argument("--out", required=True, metavar="DIR", help="the results folder")
     exc.add_argument("--harmonics", type=int, default=5, metavar="L",
                      help="harmonics per joint (default: 5)")  # fmt: skip

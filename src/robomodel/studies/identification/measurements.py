@@ -173,6 +173,21 @@ def _fail(source: str, where: str, reason: str) -> MeasurementError:
     return MeasurementError(f"{source}: {where}: {reason}")
 
 
+def _least_cutoff(size: int, rate: float) -> float:
+    """The lowest cut-off (Hz) that leaves :data:`MIN_ROWS` of ``size`` samples after the
+    edges of :func:`default_edge` are dropped: ``size - 2 (4 rate / fc + 2) >= MIN_ROWS``."""
+    room = size - MIN_ROWS - 4
+    return 8.0 * rate / room if room > 0 else float("inf")
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
 def _plain(name: str) -> str:
     """A header cell without the unit robomodel's own CSV files add: ``q1 [rad]`` → ``q1``
     (so a trajectory.csv of ``robomodel excite`` with measured forces added reads as a log)."""
@@ -182,6 +197,9 @@ def _plain(name: str) -> str:
 def _columns(source: str, header: list[str]) -> tuple[dict[str, int], int]:
     """Column name -> index of the columns used, and the joint count n."""
     names = [_plain(h) for h in header]
+    if names and all(_is_number(name) for name in names):
+        raise _fail(source, "row 1", "numbers, not a header: the first line must name the "
+                    "columns t, q1..qn, tau1..taun")  # fmt: skip
     seen: dict[str, int] = {}
     for k, name in enumerate(names):
         if name in seen:
@@ -399,6 +417,12 @@ def prepare(
     h = float(np.mean(steps))
     rate = 1.0 / h
     measured = data.qd is not None and data.qdd is not None
+    if (data.qd is None) != (data.qdd is None):
+        warnings.warn(
+            f"{data.source}: {'qd' if data.qd is not None else 'qdd'} columns without "
+            f"{'qdd' if data.qd is not None else 'qd'}: both are derived from the filtered q",
+            stacklevel=2,
+        )
     if measured and cutoff is None and not filter_measured:
         return Prepared(
             t, data.q, data.qd, data.qdd, data.tau, False, None, order, 0, rate, data.source
@@ -424,8 +448,9 @@ def prepare(
             data.source,
             f"{data.size} rows",
             f"too few samples: {2 * drop} are dropped at the ends after filtering at {fc:g} Hz "
-            f"and at least {MIN_ROWS} must remain (a longer log, a higher cut-off, a smaller "
-            "edge)",
+            f"and at least {MIN_ROWS} must remain: a log sampled faster (the robot's control "
+            f"rate), a longer one, or a higher --cutoff (at least "
+            f"{_least_cutoff(data.size, rate):.3g} Hz for {data.size} samples at {rate:.4g} Hz)",
         )
     b, a = butter(order, fc / (0.5 * rate))
     pad = int(math.ceil(rate / fc))
