@@ -98,3 +98,41 @@ def test_identify_mistakes_are_one_line(capsys, tmp_path):
     code, _, err = run(capsys, "excite", PLANAR, "--duration", "5", "--acceleration", "1,2",
                        "--out", tmp_path / "e")  # fmt: skip
     assert code == 2 and "one number or 3" in err, err
+
+
+def test_a_log_of_positions_and_forces_alone_at_the_control_rate(capsys, tmp_path):
+    """The usual log: q and τ only, at the controller's rate (``excite --rate``); the rates
+    are derived by the filter, and the robot still comes back."""
+    excite = tmp_path / "excite"
+    options = ["--rate", "500", "--harmonics", "3", "--max-iterations", "30", "--no-plots"]
+    code, _, err = run(capsys, "excite", PLANAR, "--duration", "8", "--out", excite, *options)
+    assert code == 0, err
+    with (excite / "trajectory.csv").open() as f:
+        rows = list(csv.reader(f))
+    data = np.array(rows[1:], dtype=float)
+    assert len(data) == 8 * 500 + 1 and np.allclose(np.diff(data[:, 0]), 1 / 500)
+    n = 3
+    t, q, qd, qdd = data[:, 0], data[:, 1 : 1 + n], data[:, 1 + n : 1 + 2 * n], data[:, 1 + 2 * n :]
+    tau = compile_model(load_robot(PLANAR)).inverse_dynamics(q, qd, qdd)
+    log = tmp_path / "log.csv"
+    with log.open("w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(["t", "q1", "q2", "q3", "tau1", "tau2", "tau3"])
+        writer.writerows(np.column_stack([t, q, tau]).tolist())
+    wrong = tmp_path / "wrong.toml"
+    write_robot_file(perturbed_robot(load_robot(PLANAR), [1.2, 0.8, 1.2]), wrong)
+    out = tmp_path / "identified"
+    code, _, err = run(capsys, "identify", wrong, "--data", log, "--out", out, "--no-plots")
+    assert code == 0, err
+    result = json.loads((out / "identified.json").read_text())
+    assert result["preparation"]["derived_rates"] is True
+    true, identified = (
+        compile_model(load_robot(PLANAR)),
+        compile_model(load_robot(out / "identified.toml")),
+    )
+    rng = np.random.default_rng(6)
+    q2, qd2, qdd2 = rng.uniform(-1.5, 1.5, (3, 50, n))
+    expected = true.inverse_dynamics(q2, qd2, qdd2)
+    got = identified.inverse_dynamics(q2, qd2, qdd2)
+    # derived rates carry the filter's small error: 1e-3 of the forces, not 1e-6
+    assert np.max(np.abs(got - expected)) <= 1e-3 * np.max(np.abs(expected))

@@ -82,6 +82,7 @@ def excite_command(args: argparse.Namespace) -> int:
         names = ", ".join(map(str, robot.symbolic_parameters))
         raise UsageError(f"excite: give values to {names} (--set)")
     positive(args.duration, "duration")
+    positive(args.rate, "rate")
     for name in ("seed", "starts", "harmonics", "samples", "periods"):
         value = getattr(args, name)
         if value < (0 if name == "seed" else 1):
@@ -108,7 +109,9 @@ def excite_command(args: argparse.Namespace) -> int:
         def log(message: str) -> None:
             print(f"robomodel: {message}", file=sys.stderr)
 
-        result = run_excitation(robot, args.duration, out, formats=formats, log=log, **options)
+        result = run_excitation(
+            robot, args.duration, out, formats=formats, rate=args.rate, log=log, **options
+        )
     except ValueError as exc:
         raise UsageError(f"excite: {exc}") from None
     if not result.condition < result.initial_condition:

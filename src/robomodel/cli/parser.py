@@ -184,6 +184,9 @@ def build_parser() -> argparse.ArgumentParser:
     exc.add_argument("--samples", type=int, default=200,
                      help="samples per period for the criterion and the limits "
                      "(default: 200)")  # fmt: skip
+    exc.add_argument("--rate", type=float, metavar="HZ",
+                     help="write trajectory.csv at this rate, Hz: the robot controller's "
+                     "(default: the --samples per period)")  # fmt: skip
     exc.add_argument("--velocity", metavar="V1,...,Vn",
                      help="velocity bound, rad/s | m/s, one number or one per joint "
                      "(default: the file's limits, else 2 rad/s, 0.5 m/s)")  # fmt: skip

@@ -170,13 +170,19 @@ def _markdown(result: Excitation, summary: dict[str, Any], image: str | None) ->
 
 
 def write_excitation(
-    result: Excitation, out: str | Path, *, formats: Sequence[str] = ("png", "svg")
+    result: Excitation,
+    out: str | Path,
+    *,
+    formats: Sequence[str] = ("png", "svg"),
+    rate: float | None = None,
 ) -> list[Path]:
     """Write ``result`` into the folder ``out`` (created, or an earlier results folder
-    replaced); returns the paths written. ``formats=()`` writes no figures."""
+    replaced); returns the paths written. ``formats=()`` writes no figures; ``rate`` (Hz)
+    samples ``trajectory.csv`` at that rate (default: the optimisation's samples)."""
     summary = excitation_summary(result)
+    trajectory = result.csv(rate=rate)
     with ResultsFolder(out) as folder:
-        folder.text("trajectory.csv", result.csv())
+        folder.text("trajectory.csv", trajectory)
         folder.json("excitation.json", summary)
         if formats:
             folder.figures(excitation_figures(result), formats=formats)
@@ -191,6 +197,7 @@ def run_excitation(
     out: str | Path,
     *,
     formats: Sequence[str] = ("png", "svg"),
+    rate: float | None = None,
     log: Callable[[str], None] = lambda message: None,
     **options: Any,
 ) -> Excitation:
@@ -198,5 +205,5 @@ def run_excitation(
     keywords) written to ``out`` by :func:`write_excitation`: what ``robomodel excite`` does."""
     result = excitation(robot, duration, log=log, **options)
     log("writing the results")
-    write_excitation(result, out, formats=formats)
+    write_excitation(result, out, formats=formats, rate=rate)
     return result

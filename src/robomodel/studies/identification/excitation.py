@@ -47,6 +47,7 @@ True
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -299,16 +300,25 @@ class Excitation:
         (kind ``"excitation"``), for the planning tools (forces, drive report)."""
         return JointTrajectory.from_samples(self.t, self.q, self.qd, self.qdd, kind="excitation")
 
-    def csv(self, *, units: bool = True) -> str:
-        """``t, q1..qn, qd1..qdn, qdd1..qddn`` as CSV text, one row per sample, full
-        precision; with ``units`` each header names its unit (``q1 [rad]``)."""
+    def csv(self, *, units: bool = True, rate: float | None = None) -> str:
+        """``t, q1..qn, qd1..qdn, qdd1..qddn`` as CSV text, full precision; with ``units``
+        each header names its unit (``q1 [rad]``). One row per sample of the optimisation,
+        or, with ``rate`` (Hz), at that rate over the whole duration, from the exact series
+        (the rate a robot's controller runs the motion at)."""
         kinds = [j.kind for j in self.robot.joints]
         unit = {"revolute": ("rad", "rad/s", "rad/s²"), "prismatic": ("m", "m/s", "m/s²")}
         names = ["t [s]" if units else "t"]
         for order, prefix in enumerate(("q", "qd", "qdd")):
             for i, kind in enumerate(kinds, start=1):
                 names.append(f"{prefix}{i} [{unit[kind][order]}]" if units else f"{prefix}{i}")
-        data = np.column_stack([self.t, self.q, self.qd, self.qdd])
+        if rate is None:
+            data = np.column_stack([self.t, self.q, self.qd, self.qdd])
+        else:
+            count = round(self.duration * rate) if math.isfinite(rate) and rate > 0 else -1
+            if not 0 <= count <= 10**7:
+                raise ValueError(f"rate: positive Hz, for at most 10^7 rows; got {rate}")
+            t = np.arange(count + 1) / rate
+            data = np.column_stack([t, *self.at(t)])
         rows = [",".join(repr(float(v)) for v in row) for row in data]
         return "\n".join([",".join(names), *rows]) + "\n"
 
