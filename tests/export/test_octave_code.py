@@ -177,13 +177,17 @@ SYNTAX = {
 @pytest.mark.parametrize("key", ["mp5", "panda"])
 def test_the_files_use_only_syntax_matlab_shares(key):
     files = octave_files(exported(key))
-    assert sorted(files) == sorted(f"{key}_{f.name}.m" for f in FUNCTIONS)
+    assert sorted(files) == sorted([f"{key}_example.m", *(f"{key}_{f.name}.m" for f in FUNCTIONS)])
     for name, text in files.items():
         assert text.isascii(), name
         for what, pattern in SYNTAX.items():
             match = pattern.search(text)
             assert match is None, f"{name}: {what} at {text[match.start() - 40 : match.end()]!r}"
         lines = text.splitlines()
+        if name == f"{key}_example.m":  # a script: an H1 line, no functions
+            assert lines[0].startswith(f"% {key.upper()}_EXAMPLE ")
+            assert not any(line.startswith("function ") for line in lines)
+            continue
         assert re.fullmatch(rf"function \w+ = {name[:-2]}\(\w+(, \w+)*\)", lines[0]), name
         assert lines[1].startswith(f"%{name[:-2].upper()} "), f"{name}: no H1 line"
         # MATLAB: where one function of a file ends with `end`, every one must.
@@ -212,3 +216,10 @@ def test_constants_read_back_in_octave_as_the_same_doubles(octave, tmp_path):
     assert got == [float(v) for v in values], list(zip(texts, got, strict=True))
     with pytest.raises(ValueError, match="beyond double precision"):
         octave_expression(sp.Float("1e400") * x, {x: "x"})
+
+
+def test_the_example_script_runs_and_checks_the_model(octave, tmp_path):
+    model = exported("mp5")
+    folder = write_files(octave_files(model), tmp_path)
+    out = run_octave(octave, folder, "mp5_example\n")
+    assert "forward(inverse(qdd)) - qdd" in out and "tool at" in out, out

@@ -21,8 +21,8 @@ Examples
 >>> from robomodel.description.robot_file import load_robot
 >>> from robomodel.export.interface import prepare
 >>> files = octave_files(prepare(load_robot("mp5")))
->>> len(files), sorted(files)[:2]
-(12, ['mp5_bias.m', 'mp5_coriolis.m'])
+>>> len(files), sorted(files)[:2]      # a file per function, and mp5_example.m
+(13, ['mp5_bias.m', 'mp5_coriolis.m'])
 >>> print(files["mp5_mass_matrix.m"].splitlines()[0])
 function M = mp5_mass_matrix(q)
 >>> "error('mp5_mass_matrix: q must have 5 entries')" in files["mp5_mass_matrix.m"]
@@ -412,6 +412,7 @@ def octave_files(model: ExportModel) -> dict[str, str]:
     Returns
     -------
     dict
+        ``NAME_example.m`` (a script that calls the model and checks it on itself) and
         ``NAME_<function>.m`` for each of :data:`~robomodel.export.interface.FUNCTIONS`: a
         function file with its help text (units and shapes) and the kernels it needs as local
         functions. Arguments are vectors of n entries (SI units: rad | m, rad/s | m/s,
@@ -426,4 +427,40 @@ def octave_files(model: ExportModel) -> dict[str, str]:
         name the code uses.
     """
     kernels = _kernels(model)
-    return {f"{model.name}_{f.name}.m": _file(model, f, kernels) for f in FUNCTIONS}
+    files = {f"{model.name}_{f.name}.m": _file(model, f, kernels) for f in FUNCTIONS}
+    files[f"{model.name}_example.m"] = _example(model)
+    return files
+
+
+def _example(model: ExportModel) -> str:
+    """A script that calls the model and checks it on itself, like the C export's example:
+    forward dynamics of the inverse dynamics gives the acceleration back."""
+    p, n = model.name, model.n
+    q = "; ".join(f"{0.1 * (k + 1):.1f}" for k in range(n))
+    qd = "; ".join(f"{0.2 - 0.1 * k:.1f}" for k in range(n))
+    qdd = "; ".join(f"{0.3 * (-1) ** k:.1f}" for k in range(n))
+    return "\n".join(
+        [
+            f"% {p.upper()}_EXAMPLE  Calls the exported model of {_ascii(model.robot.name)} and "
+            "checks it on itself.",
+            f"%   Run it where the {p}_*.m files are: octave-cli {p}_example.m (or {p}_example",
+            "%   in MATLAB). It prints the forces, M(1,1) and the tool position, and ends with an",
+            "%   error if forward dynamics of the inverse dynamics does not give qdd back.",
+            f"q = [{q}];",
+            f"qd = [{qd}];",
+            f"qdd = [{qdd}];",
+            f"tau = {p}_inverse_dynamics(q, qd, qdd);",
+            f"back = {p}_forward_dynamics(q, qd, tau);",
+            f"M = {p}_mass_matrix(q);",
+            f"T = {p}_tool_frame(q);",
+            "fprintf('tau = M qdd + h (N*m | N):%s\\n', sprintf(' %.6g', tau));",
+            "fprintf('M(1,1) = %.6g\\ntool at (%.6g, %.6g, %.6g) m\\n', M(1, 1), T(1, 4), T(2, 4), "
+            "T(3, 4));",
+            "err = max(abs(back - qdd));",
+            "fprintf('forward(inverse(qdd)) - qdd: %.3g\\n', err);",
+            "if ~(err <= 1e-9 * max(1, max(abs(qdd))))",
+            "  error('the model does not invert itself: %g', err);",
+            "end",
+            "",
+        ]
+    )
