@@ -67,6 +67,7 @@ from robomodel.symbolic.lagrange import SymbolicModel
 __all__ = [
     "NOINLINE_MACRO",
     "c_expression",
+    "c_names",
     "c_statements",
     "force_source",
     "kernel_source",
@@ -134,7 +135,7 @@ class _PairPrinter(_Printer):
         return super()._print_Function(expr)
 
 
-def _variable_names(model: SymbolicModel, t: sp.Symbol | None = None) -> dict[sp.Symbol, str]:
+def c_names(model: SymbolicModel, t: sp.Symbol | None = None) -> dict[sp.Symbol, str]:
     """The C text of every input symbol: ``q[0]``, ``qd[1]``, ``t``, ..."""
     return {
         s: (name if index < 0 else f"{name}[{index}]")
@@ -404,7 +405,7 @@ def kernel_source(model: SymbolicModel, *, recursive: bool | None = None) -> str
         ``frames[(i*4 + r)*4 + c]``; vectors such as ``q``, ``qd``, ``qdd``, ``tau``,
         ``out`` of h and τ have n entries (SI units: rad | m, N·m | N).
     """
-    return plan_source(plan_kernels(model, recursive=recursive), _variable_names(model))
+    return plan_source(plan_kernels(model, recursive=recursive), c_names(model))
 
 
 def _coefficients() -> str:
@@ -461,7 +462,7 @@ def force_source(
     module: str,
 ) -> str:
     """C source of a small module exposing ``Q(t, q, q̇)`` as a capsule for the integrator."""
-    names = _variable_names(model, t)
+    names = c_names(model, t)
     lines = c_statements(Kernel([(("Q", k), e) for k, e in enumerate(exprs)]), names)
     body = "\n".join(f"    {line}" for line in lines)
     return template("force.c").replace("@FORCE@", body).replace("@MODULE@", module)

@@ -24,7 +24,7 @@ from __future__ import annotations
 import math
 import textwrap
 
-from robomodel.compiled.codegen import NOINLINE_MACRO, plan_source, template
+from robomodel.compiled.codegen import NOINLINE_MACRO, c_names, plan_source, template
 from robomodel.export.interface import FUNCTIONS, ExportModel, Function
 
 __all__ = ["c_files"]
@@ -189,11 +189,7 @@ def _wrappers(model: ExportModel) -> str:
 
 def _source(model: ExportModel) -> str:
     plan = model.plan
-    names = {
-        s: (name if index < 0 else f"{name}[{index}]")
-        for s, (name, index) in model.variables.items()
-    }
-    kernels = plan_source(plan, names, pair=False)
+    kernels = plan_source(plan, c_names(model.symbolic), pair=False)
     parts = [
         _comment(
             [
