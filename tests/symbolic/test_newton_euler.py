@@ -128,9 +128,31 @@ def test_size_is_linear_and_smaller_than_christoffel_for_a_skew_arm():
     assert per_link[1] < 1.5 * per_link[0], per_link  # O(n): a fixed cost per link
 
 
+def test_parameters_left_symbolic_stay_symbols_in_the_pass():
+    # A compiled model's run-time parameters: the pass keeps a2 (m) and m5 (kg) as symbols,
+    # and at their values it is the numeric pass to round-off.
+    robot = load_robot("mp5", symbolic=["a2", "m5"])
+    code = inverse_dynamics(robot)
+    a2, m5 = sp.Symbol("a2", real=True), sp.Symbol("m5", real=True)
+    free = set().union(*(sp.sympify(e).free_symbols for _, e in code.definitions))
+    assert {a2, m5} <= free
+    numeric = _function(inverse_dynamics(load_robot("mp5")), load_robot("mp5"))
+    r = robot.resolved()
+    at = sp.lambdify(
+        (r.q, r.qd, r.qdd, (a2, m5)),
+        list(code.tau),
+        modules="math",
+        cse=lambda exprs: (list(code.definitions), exprs),
+    )
+    rng = np.random.default_rng(3)
+    for q, qd, qdd in rng.normal(size=(5, 3, 5)):
+        # mp5.toml's values: a2 = 0.20 m, m5 = 20 kg
+        expected = np.array(numeric(q, qd, qdd))
+        got = np.array(at(q, qd, qdd, (0.2, 20.0)))
+        assert np.allclose(got, expected, rtol=1e-12, atol=1e-9)
+
+
 def test_bad_input_is_refused():
-    with pytest.raises(ValueError, match="a2"):
-        inverse_dynamics(load_robot("mp5", symbolic=["a2"]))
     with pytest.raises(ValueError, match="5 entries"):
         inverse_dynamics(load_robot("mp5"), qdd=[0] * 4)
 

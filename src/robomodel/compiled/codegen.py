@@ -135,11 +135,14 @@ class _PairPrinter(_Printer):
         return super()._print_Function(expr)
 
 
-def c_names(model: SymbolicModel, t: sp.Symbol | None = None) -> dict[sp.Symbol, str]:
-    """The C text of every input symbol: ``q[0]``, ``qd[1]``, ``t``, ..."""
+def c_names(
+    model: SymbolicModel, t: sp.Symbol | None = None, parameters: Sequence[sp.Symbol] = ()
+) -> dict[sp.Symbol, str]:
+    """The C text of every input symbol: ``q[0]``, ``qd[1]``, ``t``, the run-time
+    parameters ``param[0]``, ..."""
     return {
         s: (name if index < 0 else f"{name}[{index}]")
-        for s, (name, index) in variables(model, t).items()
+        for s, (name, index) in variables(model, t, parameters).items()
     }
 
 
@@ -378,7 +381,12 @@ def plan_source(plan: KernelPlan, names: dict[sp.Symbol, str], *, pair: bool = T
     return "\n".join(parts)
 
 
-def kernel_source(model: SymbolicModel, *, recursive: bool | None = None) -> str:
+def kernel_source(
+    model: SymbolicModel,
+    *,
+    recursive: bool | None = None,
+    parameters: Sequence[sp.Symbol] = (),
+) -> str:
     """The C kernels ``k_mass``, ``k_coriolis``, ``k_gravity``, ``k_bias``, ``k_inverse``,
     ``k_tool``, ``k_jacobian``, ``k_frames`` and ``k_potential`` of a numeric model,
     ``k_forward`` and ``k_forward_pair`` where forward dynamics goes by the articulated-body
@@ -395,8 +403,9 @@ def kernel_source(model: SymbolicModel, *, recursive: bool | None = None) -> str
     ----------
     model
         A symbolic model with every parameter numeric.
-    recursive
-        As in :func:`~robomodel.compiled.kernel_plan.plan_kernels`.
+    recursive, parameters
+        As in :func:`~robomodel.compiled.kernel_plan.plan_kernels`: the run-time parameters
+        are read from the module's ``param`` array.
 
     Returns
     -------
@@ -405,7 +414,8 @@ def kernel_source(model: SymbolicModel, *, recursive: bool | None = None) -> str
         ``frames[(i*4 + r)*4 + c]``; vectors such as ``q``, ``qd``, ``qdd``, ``tau``,
         ``out`` of h and τ have n entries (SI units: rad | m, N·m | N).
     """
-    return plan_source(plan_kernels(model, recursive=recursive), c_names(model))
+    plan = plan_kernels(model, recursive=recursive, parameters=parameters)
+    return plan_source(plan, c_names(model, parameters=parameters))
 
 
 def _coefficients() -> str:
@@ -440,14 +450,23 @@ def template(name: str) -> str:
     return resources.files("robomodel.compiled").joinpath("csrc", name).read_text(encoding="utf-8")
 
 
-def module_source(model: SymbolicModel, module: str, *, recursive: bool | None = None) -> str:
+def module_source(
+    model: SymbolicModel,
+    module: str,
+    *,
+    recursive: bool | None = None,
+    parameters: Sequence[sp.Symbol] = (),
+) -> str:
     """The complete C source of the extension module ``module`` for ``model``
-    (``recursive`` as in :func:`kernel_source`); the integrator's statuses and force kinds
-    are the enums of :mod:`robomodel.compiled.integrator`."""
+    (``recursive`` and the run-time ``parameters`` as in :func:`kernel_source`); the
+    integrator's statuses and force kinds are the enums of
+    :mod:`robomodel.compiled.integrator`."""
+    kernels = kernel_source(model, recursive=recursive, parameters=parameters)
     return (
         template("module.c")
         .replace("@NDOF@", str(model.n))
-        .replace("@KERNELS@", kernel_source(model, recursive=recursive))
+        .replace("@NPARAM@", str(len(parameters)))
+        .replace("@KERNELS@", kernels)
         .replace("@CHOLESKY@", template("cholesky_solve.c"))
         .replace("@COEFFICIENTS@", _coefficients())
         .replace("@INTEGRATOR_ENUMS@", c_enums())

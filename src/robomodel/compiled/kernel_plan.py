@@ -138,10 +138,16 @@ def operation_count(
     return Kernel([(("out", k), e) for k, e in enumerate(outputs)], definitions).operations
 
 
-def variables(model: SymbolicModel, t: sp.Symbol | None = None) -> dict[sp.Symbol, Target]:
+def variables(
+    model: SymbolicModel,
+    t: sp.Symbol | None = None,
+    parameters: Sequence[sp.Symbol] = (),
+) -> dict[sp.Symbol, Target]:
     """Where each input symbol is read from: ``q_i → ("q", i-1)``, likewise ``qd``, ``qdd``,
-    ``tau`` (the generalized forces) and, given, the time ``t → ("t", -1)`` (a scalar)."""
-    out: dict[sp.Symbol, Target] = {s: ("q", i) for i, s in enumerate(model.q)}
+    ``tau`` (the generalized forces), given, the time ``t → ("t", -1)`` (a scalar), and the
+    run-time parameters, ``parameters[k] → ("param", k)``."""
+    out: dict[sp.Symbol, Target] = {s: ("param", k) for k, s in enumerate(parameters)}
+    out.update({s: ("q", i) for i, s in enumerate(model.q)})
     out.update({s: ("qd", i) for i, s in enumerate(model.qd)})
     out.update({s: ("qdd", i) for i, s in enumerate(model.qdd)})
     out.update({s: ("tau", i) for i, s in enumerate(model.robot.forces)})
@@ -150,8 +156,9 @@ def variables(model: SymbolicModel, t: sp.Symbol | None = None) -> dict[sp.Symbo
     return out
 
 
-def check_numeric(model: SymbolicModel) -> None:
-    """Refuse a model with a parameter still symbolic (``ValueError`` naming them)."""
+def check_numeric(model: SymbolicModel, parameters: Sequence[sp.Symbol] = ()) -> None:
+    """Refuse a model with a parameter still symbolic, other than the run-time
+    ``parameters`` (``ValueError`` naming them)."""
     r = model.robot
     exprs = [*r.gravity, *r.tool]
     for link in r.links:
@@ -159,6 +166,7 @@ def check_numeric(model: SymbolicModel) -> None:
         j = link.joint
         exprs += [j.viscous, j.coulomb, j.armature, j.gear_ratio]
     symbols = set().union(*(sp.sympify(e).free_symbols for e in exprs)) - set(r.q)
+    symbols -= set(parameters)
     if symbols:
         free = ", ".join(sorted(str(s) for s in symbols))
         raise ValueError(f"give values for the symbolic parameters first: {free}")
@@ -207,6 +215,9 @@ class KernelPlan:
         (n × 4 × 4) and P.
     tool_frame : Kernel or None
         ``A_0n`` times the tool's transform (4 × 4, row-major), where asked for.
+    parameters : tuple of sympy.Symbol
+        The run-time parameters the kernels read (``("param", k)``); empty where every
+        number is folded in.
     """
 
     n: int
@@ -224,10 +235,15 @@ class KernelPlan:
     frames: Kernel
     potential: Kernel
     tool_frame: Kernel | None
+    parameters: tuple[sp.Symbol, ...] = ()
 
 
 def plan_kernels(
-    model: SymbolicModel, *, recursive: bool | None = None, tool_frame: bool = False
+    model: SymbolicModel,
+    *,
+    recursive: bool | None = None,
+    tool_frame: bool = False,
+    parameters: Sequence[sp.Symbol] = (),
 ) -> KernelPlan:
     """Every kernel of a numeric model, each by its fewest-operations formulation.
 
@@ -253,13 +269,19 @@ def plan_kernels(
         ``None`` (default) chooses each by its operation count.
     tool_frame
         Also the tool's 4x4 frame (the extension module takes it from the link frames).
+    parameters
+        Symbols of the robot left for the kernels to read at run time (``("param", k)``,
+        see :func:`variables`), so that one build serves every value of them. The
+        articulated-body algorithm folds its constants as numbers, so forward dynamics
+        then goes by M, h and a Cholesky solve.
 
     Raises
     ------
     ValueError
-        If a parameter of the robot is still symbolic.
+        If a parameter of the robot other than ``parameters`` is still symbolic.
     """
-    check_numeric(model)
+    parameters = tuple(parameters)
+    check_numeric(model, parameters)
     n = model.n
     # A general arm (unexpanded trees) takes everything dynamic from Newton–Euler: its
     # Lagrange M, g and above all the O(n³) Christoffel symbols were most of the derivation
@@ -319,7 +341,7 @@ def plan_kernels(
     else:
         bias_operations = bias.operations
     forward = None
-    if recursive is not False:
+    if recursive is not False and not parameters:
         try:
             aba = articulated_body.forward_dynamics(model.robot, prefix="_f")
         except articulated_body.SingularChainError:
@@ -356,4 +378,5 @@ def plan_kernels(
         ),
         potential=Kernel([(("out", 0), exprs.potential)], defs),
         tool_frame=tool,
+        parameters=parameters,
     )

@@ -24,10 +24,11 @@ array([ 0.  ,  0.  , -9.81,  0.  ,  0.  ])
 
 from __future__ import annotations
 
+import functools
 import sys
 import time
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from types import ModuleType
 
@@ -104,11 +105,23 @@ class CompiledModel:
     are the compiled functions themselves (no Python layer in between), which is what
     makes a single call cheap.
 
+    A model compiled with run-time ``parameters`` (:func:`compile_model`) computes at the
+    values in ``parameter_values``; :meth:`at` gives the same build at other values, without
+    compiling anything.
+
     Attributes
     ----------
     integrator : callable or None
         The module's DOP853/RK4 integrator in C (what :func:`robomodel.studies.simulation.simulate`
         drives), or ``None`` for the Python backend.
+    batch_integrator : callable or None
+        The module's integrator of many runs in one call (what
+        :func:`robomodel.studies.batch.simulate_batch` drives), or ``None``.
+    parameter_names : tuple of str
+        The robot file's parameters that the kernels read at run time (empty: every number
+        folded in).
+    parameter_values : numpy.ndarray, shape (len(parameter_names),)
+        The values this model computes at, in the robot file's units.
     """
 
     def __init__(
@@ -117,31 +130,83 @@ class CompiledModel:
         module: ModuleType | None,
         info: BuildInfo,
         symbolic: SymbolicModel | None = None,
+        *,
+        parameter_names: tuple[str, ...] = (),
+        parameter_values: np.ndarray | None = None,
     ) -> None:
-        self.robot = robot.resolved()
+        self.parameter_names = tuple(parameter_names)
+        self.parameter_values = np.asarray(
+            [] if parameter_values is None else parameter_values, dtype=float
+        ).reshape(len(self.parameter_names))
+        # The robot as computed: with run-time parameters, at this model's values.
+        self.robot = _at_values(robot, self.parameter_names, self.parameter_values)
         self.n = self.robot.dof
         self.info = info
         self._module = module
         self._symbolic = symbolic
         self._coefficients: tuple[np.ndarray, np.ndarray] | None = None
+        self._template = robot
         if module is not None:
-            impl = module
+            impl = module if not self.parameter_names else _Bound(module, self.parameter_values)
         else:
             impl = _PythonKernels(symbolic or SymbolicModel(self.robot, simplify=info.simplify))
-        for name in (
-            "mass_matrix",
-            "coriolis_matrix",
-            "gravity",
-            "bias",
-            "forward_dynamics",
-            "inverse_dynamics",
-            "tool",
-            "jacobian",
-            "frames",
-            "energy",
-        ):
+        for name in KERNELS:
             setattr(self, name, getattr(impl, name))
-        self.integrator = getattr(module, "integrate", None)
+        self.integrator = getattr(impl, "integrate", None)
+        self.batch_integrator = getattr(module, "integrate_batch", None)
+
+    def at(self, values: Mapping[str, float] | Sequence[float] | np.ndarray) -> CompiledModel:
+        """The same build at other values of its run-time parameters.
+
+        Parameters
+        ----------
+        values
+            ``{name: value}`` (names not given keep this model's values) or one value per
+            name of ``parameter_names``, in the robot file's units (m, kg, ...).
+
+        Returns
+        -------
+        CompiledModel
+            Sharing this model's compiled module (nothing is derived or compiled; the
+            Python backend derives the numeric model at the values).
+
+        Raises
+        ------
+        ValueError
+            An unknown name, a wrong number of values or a value that is not finite.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from robomodel.description.robot_file import load_robot
+        >>> model = compile_model(load_robot("mp5"), parameters=["m5"])
+        >>> heavy = model.at({"m5": 30.0})  # kg
+        >>> float(heavy.gravity(np.zeros(5))[2] - model.gravity(np.zeros(5))[2])  # N
+        98.1
+        """
+        names = self.parameter_names
+        if isinstance(values, Mapping):
+            unknown = [k for k in values if k not in names]
+            if unknown:
+                known = ", ".join(names) or "none"
+                raise ValueError(f"no run-time parameter '{unknown[0]}' (this build has: {known})")
+            new = np.array([float(values.get(k, v)) for k, v in zip(names, self.parameter_values)])
+        else:
+            new = np.asarray(values, dtype=float).reshape(-1)
+            if new.size != len(names):
+                raise ValueError(f"expected {len(names)} values ({', '.join(names)}), got {new.size}")
+        if not np.all(np.isfinite(new)):
+            raise ValueError(f"run-time parameters must be finite, got {new.tolist()}")
+        if self._module is None:
+            bound = compile_model(_at_values(self._template, names, new), backend="python")
+            return CompiledModel(bound.robot, None, bound.info, bound.symbolic)
+        return CompiledModel(
+            self._template,
+            self._module,
+            self.info,
+            parameter_names=names,
+            parameter_values=new,
+        )
 
     def friction(self, qd: np.ndarray) -> np.ndarray:
         """The joints' friction ``F(q̇) = viscous q̇ + coulomb sign(q̇)``, N·m | N.
@@ -194,6 +259,7 @@ def compile_model(
     cache: bool = True,
     backend: str = "auto",
     progress: bool | None = None,
+    parameters: Sequence[str] = (),
 ) -> CompiledModel:
     """Compile ``robot``'s model (or load it from the cache).
 
@@ -213,11 +279,18 @@ def compile_model(
         Say on stderr what a build is doing (deriving and generating, compiling; a 6-7 axis
         arm takes seconds); ``None`` (default) says it when stderr is a terminal. A model
         loaded from the cache says nothing.
+    parameters
+        Names of the robot file's parameters to leave as run-time inputs of the kernels:
+        one build then serves every value of them (:meth:`CompiledModel.at`), the other
+        numbers still folded in. The model computes at the file's values until told
+        others. Forward dynamics then goes by M, h and a Cholesky solve (the
+        articulated-body algorithm folds its constants as numbers).
 
     Raises
     ------
     ValueError
-        The robot still has symbolic parameters, or an unknown option.
+        The robot still has symbolic parameters (other than ``parameters``), an unknown
+        option, or an unknown or repeated parameter name.
     robomodel.compiled.kernel_cache.BuildError
         ``backend="c"`` and no compiler works.
     """
@@ -226,17 +299,24 @@ def compile_model(
         raise ValueError(f"backend must be 'auto', 'c' or 'python', not {backend!r}")
     if simplify not in ("auto", "fourier", "none"):
         raise ValueError(f"simplify must be 'auto', 'fourier' or 'none', not {simplify!r}")
-    resolved = robot.resolved()
-    if resolved.symbolic_parameters:
-        names = ", ".join(str(s) for s in resolved.symbolic_parameters)
-        raise ValueError(f"give values for the symbolic parameters first: {names}")
+    names = tuple(parameters)
+    template, values = _runtime_template(robot, names)
+    resolved = template.resolved()
+    symbols = tuple(sp.Symbol(k, real=True) for k in names)
+    left = [s for s in resolved.symbolic_parameters if s not in symbols]
+    if left:
+        free = ", ".join(str(s) for s in left)
+        raise ValueError(f"give values for the symbolic parameters first: {free}")
+    bound = {"parameter_names": names, "parameter_values": values}
     if backend == "python":
-        symbolic = SymbolicModel(resolved, simplify=simplify)
-        info = BuildInfo("python", None, False, 0.0, symbolic.simplify, "asked for")
-        return CompiledModel(resolved, None, info, symbolic)
+        mode = choose_simplify(resolved) if simplify == "auto" else simplify
+        info = BuildInfo("python", None, False, 0.0, mode, "asked for")
+        symbolic = None if names else SymbolicModel(resolved, simplify=simplify)
+        return CompiledModel(template, None, info, symbolic, **bound)
     # The key holds the form asked for ("auto" included), so a cached load decides nothing;
     # the form the build chose is kept in the entry's metadata.
-    key = build.content_key("kernels", simplify, robot_fingerprint(resolved))
+    fingerprint = robot_fingerprint(resolved) + f"\nrun-time parameters {list(names)}"
+    key = build.content_key("kernels", simplify, fingerprint)
     module_name = f"_robomodel_{key}"
     if cache:
         found = build.cached_module(module_name)
@@ -244,23 +324,26 @@ def compile_model(
             mode = build.cached_metadata(module_name).get("simplify", simplify)
             if mode == "auto":  # an entry without its metadata: decide again (cheaply)
                 mode = choose_simplify(resolved)
-            return CompiledModel(resolved, found, BuildInfo("c", module_name, True, 0.0, mode))
+            info = BuildInfo("c", module_name, True, 0.0, mode)
+            return CompiledModel(template, found, info, **bound)
     start = time.perf_counter()
     say = _progress(progress)
-    say(f"building the kernels of {resolved.name} ({resolved.dof} joints): "
+    runtime = f", run-time parameters {', '.join(names)}" if names else ""
+    say(f"building the kernels of {resolved.name} ({resolved.dof} joints{runtime}): "
         "deriving the model and generating C")  # fmt: skip
     symbolic = SymbolicModel(resolved, simplify=simplify)
     mode = symbolic.simplify
     say(f"{'canonical' if mode == 'fourier' else 'general'} form: {symbolic.form_reason}")
     try:
-        source = module_source(symbolic, module_name)
+        source = module_source(symbolic, module_name, parameters=symbols)
         say(f"compiling {len(source) / 1024:.0f} KiB of C "
             f"({time.perf_counter() - start:.1f} s so far)")  # fmt: skip
         module = build.build_module(
             module_name,
             source,
-            info={"robot": resolved.name, "dof": resolved.dof, "simplify": mode},
-        )
+            info={"robot": resolved.name, "dof": resolved.dof, "simplify": mode,
+                  "parameters": list(names)},
+        )  # fmt: skip
     except build.BuildError as exc:
         if backend == "c":
             raise
@@ -272,10 +355,28 @@ def compile_model(
             )
             _warned = True
         info = BuildInfo("python", None, False, time.perf_counter() - start, mode, str(exc))
-        return CompiledModel(resolved, None, info, symbolic)
+        return CompiledModel(template, None, info, None if names else symbolic, **bound)
     info = BuildInfo("c", module_name, False, time.perf_counter() - start, mode)
     say(f"built in {info.seconds:.1f} s; kept in the cache for the next run")
-    return CompiledModel(resolved, module, info, symbolic)
+    return CompiledModel(template, module, info, None if names else symbolic, **bound)
+
+
+def _runtime_template(robot: Robot, names: tuple[str, ...]) -> tuple[Robot, np.ndarray]:
+    """``robot`` with the run-time parameters ``names`` made symbolic, and their values."""
+    if not names:
+        return robot, np.zeros(0)
+    repeated = sorted({k for k in names if names.count(k) > 1})
+    if repeated:
+        raise ValueError(f"run-time parameter '{repeated[0]}' is named twice")
+    template = robot.with_parameters(symbolic=names)  # names an unknown one (DescriptionError)
+    known = robot.parameter_values()
+    values = []
+    for k in names:
+        value = sp.sympify(known.get(sp.Symbol(k, real=True), sp.nan))
+        if value.free_symbols or not value.is_finite:
+            raise ValueError(f"run-time parameter '{k}' needs a numeric value in the robot file")
+        values.append(float(value))
+    return template, np.array(values)
 
 
 def _progress(enabled: bool | None) -> Callable[[str], None]:
@@ -285,6 +386,50 @@ def _progress(enabled: bool | None) -> Callable[[str], None]:
     if not enabled:
         return lambda message: None
     return lambda message: print(f"robomodel: {message}", file=sys.stderr, flush=True)
+
+
+KERNELS = (
+    "mass_matrix",
+    "coriolis_matrix",
+    "gravity",
+    "bias",
+    "forward_dynamics",
+    "inverse_dynamics",
+    "tool",
+    "jacobian",
+    "frames",
+    "energy",
+)
+"""The compiled functions a :class:`CompiledModel` publishes as its methods."""
+
+
+def _at_values(robot: Robot, names: tuple[str, ...], values: np.ndarray) -> Robot:
+    """``robot`` (resolved) with the parameters ``names`` set to ``values``."""
+    if not names:
+        return robot.resolved()
+    exact = {k: sp.Float(float(v)) for k, v in zip(names, values, strict=True)}
+    return robot.with_parameters(values=exact).resolved()
+
+
+class _Bound:
+    """A parametric module's functions at one set of values: each call sets this thread's
+    run-time parameters first (another binding of the same module may have set others)."""
+
+    def __init__(self, module: ModuleType, values: np.ndarray) -> None:
+        self._values = np.ascontiguousarray(values, dtype=float)
+        for name in KERNELS:
+            setattr(self, name, self._bind(module.set_parameters, getattr(module, name)))
+        self.integrate = functools.partial(module.integrate, params=self._values)
+
+    def _bind(self, set_parameters: Callable, fn: Callable) -> Callable:
+        values = self._values
+
+        def call(*args):
+            set_parameters(values)
+            return fn(*args)
+
+        call.__doc__ = fn.__doc__
+        return call
 
 
 class _PythonKernels:

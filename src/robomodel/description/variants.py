@@ -27,7 +27,10 @@ import sympy as sp
 from robomodel.description.expressions import ExpressionError, exact
 from robomodel.description.robot import Robot
 
-__all__ = ["perturbed_robot"]
+__all__ = ["PAYLOAD", "perturbed_robot", "with_payload"]
+
+PAYLOAD = "payload"
+"""The parameter :func:`with_payload` adds: a point mass at the tool point, kg."""
 
 
 def _exact(x: Any, what: str) -> sp.Expr:
@@ -147,3 +150,60 @@ def perturbed_robot(
     if notes:
         description = f"{description} (perturbed: {', '.join(notes)})".strip()
     return replace(robot, links=tuple(links), description=description)
+
+
+def with_payload(robot: Robot, mass: float = 0.0) -> Robot:
+    """``robot`` carrying a point mass at its tool point, as a parameter ``payload`` (kg).
+
+    The last link's mass, centre of mass and inertia become expressions of the parameter
+    (:func:`perturbed_robot` with the payload at the tool point), so that a sweep can vary
+    the payload like any parameter of the robot file, or a compiled model leave it as a
+    run-time input.
+
+    Parameters
+    ----------
+    robot
+        The robot; it must not have a parameter called ``payload`` already.
+    mass
+        The parameter's value, kg, not negative.
+
+    Returns
+    -------
+    Robot
+
+    Examples
+    --------
+    >>> from robomodel.description.robot_file import load_robot
+    >>> carrying = with_payload(load_robot("mp5"), 2.0)
+    >>> carrying.resolved().links[-1].mass  # the gripper's 20 kg and the payload, kg
+    22.0000000000000
+    """
+    if PAYLOAD in robot.parameters:
+        raise ValueError(f"{robot.source}: the robot has a parameter '{PAYLOAD}' of its own")
+    value = _exact(mass, PAYLOAD)
+    if value.is_negative:
+        raise ValueError(f"{PAYLOAD}: must not be negative, got {value}")
+    symbol = sp.Symbol(PAYLOAD, real=True)
+    links = list(robot.links)
+    last = links[-1]
+    m = sp.sympify(last.mass)
+    c = sp.Matrix([sp.sympify(x) for x in last.com])
+    p = robot.tool_matrix()[:3, 3]  # the tool point in O_n, m
+    total = m + symbol
+    c_new = (m * c + symbol * p) / total
+
+    def shift(mass: sp.Expr, d: sp.Matrix) -> sp.Matrix:
+        return mass * ((d.T * d)[0, 0] * sp.eye(3) - d * d.T)
+
+    tensor = last.inertia_matrix + shift(m, c - c_new) + shift(symbol, p - c_new)
+    tensor = tensor.applyfunc(sp.cancel)
+    links[-1] = replace(
+        last,
+        mass=total,
+        com=tuple(sp.cancel(x) for x in c_new),
+        inertia=(tensor[0, 0], tensor[1, 1], tensor[2, 2], tensor[0, 1], tensor[0, 2],
+                 tensor[1, 2]),
+        inertia_frame=(),
+    )  # fmt: skip
+    parameters = {**robot.parameters, PAYLOAD: value}
+    return replace(robot, links=tuple(links), parameters=parameters)

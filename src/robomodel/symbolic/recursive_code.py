@@ -50,6 +50,7 @@ import sympy as sp
 
 from robomodel.description import spatial
 from robomodel.description.robot import Robot
+from robomodel.description.transforms import Elementary, elementary_matrix, transform_matrix
 
 __all__ = [
     "PLANE",
@@ -72,6 +73,7 @@ __all__ = [
     "matvec",
     "scale",
     "skew_rows",
+    "snapped",
     "transpose",
     "unit",
 ]
@@ -168,6 +170,8 @@ def joint_steps(robot: Robot) -> list[Step]:
     ValueError
         A parameter of the robot is still symbolic.
     """
+    if robot.resolved().symbolic_parameters:
+        return _parametric_steps(robot)
     steps = []
     after = np.eye(4)
     for b in spatial.bodies(robot):
@@ -191,6 +195,57 @@ def joint_steps(robot: Robot) -> list[Step]:
             )
         )
         after = b.after
+    return steps
+
+
+def snapped(expr: sp.Expr) -> sp.Expr:
+    """``expr`` with every float in it snapped (:func:`constant`): a number becomes one,
+    an expression of the parameters keeps them."""
+    expr = sp.sympify(expr)
+    if not expr.free_symbols:
+        return constant(float(expr))
+    floats = expr.atoms(sp.Float)
+    return expr.xreplace({f: constant(float(f)) for f in floats}) if floats else expr
+
+
+def _parametric_steps(robot: Robot) -> list[Step]:
+    """:func:`joint_steps` of a robot whose parameters are left as symbols (the run-time
+    parameters of a compiled model): the same constants, as expressions of them.
+
+    The numeric path multiplies the constant factors in floats; here they are multiplied
+    exactly (:func:`robomodel.description.transforms.transform_matrix`) and each entry that
+    holds no parameter is then snapped like a number. The inertia goes to the joint frame
+    directly: with ``O_i = F_i · [R p]``, the centre of mass is ``c_F = R c + p``, the
+    inertia about it ``R I_c Rᵀ`` and about ``F_i``'s origin ``R I_c Rᵀ + m [c_F]× [c_F]×ᵀ``
+    (the parallel-axis theorem), which is ``Xᵀ I X`` of the numeric path.
+    """
+    r = robot.resolved()
+    steps = []
+    after = sp.eye(4)
+    for link in r.links:
+        j = link.joint
+        kind = "R" if j.kind == "revolute" else "T"
+        offset = elementary_matrix(Elementary(kind, j.axis, j.offset))
+        before = transform_matrix(link.transform[: j.position]) * offset
+        k = after * before
+        after = transform_matrix(link.transform[j.position + 1 :])
+        rot, pos = after[:3, :3], after[:3, 3]
+        m = sp.sympify(link.mass)
+        c = rot * sp.Matrix([sp.sympify(v) for v in link.com]) + pos
+        cx = sp.Matrix(skew_rows(list(c)))
+        inertia = rot * link.inertia_matrix * rot.T + m * cx * cx.T
+        steps.append(
+            Step(
+                rot=[[snapped(k[i, col]) for col in range(3)] for i in range(3)],
+                pos=[snapped(k[i, 3]) for i in range(3)],
+                revolute=kind == "R",
+                axis="xyz".index(j.axis),
+                sign=int(j.sign),
+                mass=snapped(m),
+                first_moment=[snapped(m * x) for x in c],
+                inertia=[[snapped(inertia[i, col]) for col in range(3)] for i in range(3)],
+            )
+        )
     return steps
 
 
@@ -225,19 +280,14 @@ class Drive:
 def _number(value: sp.Expr, where: str) -> sp.Expr:
     """A numeric constant as a sympy number: an Integer stays one, anything else a Float."""
     v = sp.sympify(value)
-    if v.free_symbols:
-        names = ", ".join(sorted(map(str, v.free_symbols)))
-        raise ValueError(f"{where}: give values for the symbolic parameters first: {names}")
+    if v.free_symbols:  # a run-time parameter of the compiled model
+        return snapped(v)
     return v if v.is_Integer else sp.Float(float(v))
 
 
 def drives(robot: Robot) -> list[Drive]:
-    """The drive terms of every joint of ``robot`` (resolved), base to tip, as numbers.
-
-    Raises
-    ------
-    ValueError
-        A friction coefficient, armature or gear ratio is still symbolic.
+    """The drive terms of every joint of ``robot`` (resolved), base to tip, as numbers (or
+    expressions of the parameters left symbolic: a compiled model's run-time parameters).
 
     Examples
     --------

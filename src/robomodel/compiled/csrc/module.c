@@ -27,6 +27,15 @@ static inline pair_t pair_sign(pair_t x)
     return (pair_t){(double)((x[0] > 0.0) - (x[0] < 0.0)), (double)((x[1] > 0.0) - (x[1] < 0.0))};
 }
 
+/* ---- run-time parameters ------------------------------------------------------------ */
+/* A model compiled with some of its robot's parameters left symbolic reads them here (the
+ * kernels' `param[k]`): one build serves every value. One copy per thread, so that batches
+ * run in threads at once do not share them. */
+#define NPARAM @NPARAM@
+#if NPARAM > 0
+static __thread double param[NPARAM];
+#endif
+
 /* ---- generated kernels ------------------------------------------------------------- */
 #define ROBOMODEL_NOINLINE __attribute__((noinline))
 @KERNELS@
@@ -330,7 +339,15 @@ static int evaluate_force(forces_t *F, double t, const double *y, double *Q)
         goto error;
     memcpy(PyArray_DATA((PyArrayObject *)q), y, NDOF * sizeof(double));
     memcpy(PyArray_DATA((PyArrayObject *)qd), y + NDOF, NDOF * sizeof(double));
+#if NPARAM > 0
+    /* the callback may evaluate another binding of this module's parameters */
+    double saved[NPARAM];
+    memcpy(saved, param, sizeof saved);
+#endif
     r = PyObject_CallFunction(F->callable, "dOO", t, q, qd);
+#if NPARAM > 0
+    memcpy(param, saved, sizeof saved);
+#endif
     if (r == NULL)
         goto error;
     a = PyArray_FROMANY(r, NPY_DOUBLE, 0, 1, NPY_ARRAY_IN_ARRAY);
@@ -611,6 +628,48 @@ static const double *as_vector(PyObject *obj, PyArrayObject **keep, npy_intp len
     return PyArray_DATA(*keep);
 }
 
+/* Set this thread's run-time parameters from a vector of NPARAM numbers; -1 with an
+ * exception where it is not one. */
+static int set_parameters_from(PyObject *obj)
+{
+    PyArrayObject *a = (PyArrayObject *)PyArray_FROMANY(obj, NPY_DOUBLE, 1, 1,
+                                                        NPY_ARRAY_IN_ARRAY);
+    if (a == NULL)
+        return -1;
+    if (PyArray_SIZE(a) != NPARAM) {
+        PyErr_Format(PyExc_ValueError, "params must have %d entries, got %zd", NPARAM,
+                     (Py_ssize_t)PyArray_SIZE(a));
+        Py_DECREF(a);
+        return -1;
+    }
+#if NPARAM > 0
+    memcpy(param, PyArray_DATA(a), sizeof param);
+#endif
+    Py_DECREF(a);
+    return 0;
+}
+
+static PyObject *py_set_parameters(PyObject *self, PyObject *obj)
+{
+    (void)self;
+    if (set_parameters_from(obj) < 0)
+        return NULL;
+    Py_RETURN_NONE;
+}
+
+static PyObject *py_get_parameters(PyObject *self, PyObject *unused)
+{
+    (void)self;
+    (void)unused;
+    npy_intp dims[1] = {NPARAM};
+    PyObject *a = PyArray_SimpleNew(1, dims, NPY_DOUBLE);
+#if NPARAM > 0
+    if (a != NULL)
+        memcpy(PyArray_DATA((PyArrayObject *)a), param, sizeof param);
+#endif
+    return a;
+}
+
 /* The coefficients of DOP853's dense output over a step of size h from (t, y). */
 static void dense_prepare(forces_t *F, double t, double h, const double *y, const double *ynew,
                           double K[16][NY], double Fd[7][NY])
@@ -738,13 +797,350 @@ static int report_progress(PyObject *progress, double t)
     return STATUS_COMPLETED;
 }
 
+/* What one run is asked to do (see py_integrate for the meaning of each field). */
+typedef struct {
+    const double *y0, *t_eval;
+    npy_intp n_eval;
+    double t_end, rtol, atol, max_step, first_step, dt;
+    int every, progress_steps;
+    Py_ssize_t max_steps, max_samples;
+    PyObject *progress; /* called with the GIL held; unused where progress_steps is 0 */
+} run_spec;
+
+/* How it ended. */
+typedef struct {
+    int status, stiff, every;
+    double t_stop, h_last, hlamb;
+    npy_intp steps, rejected, switches;
+} run_result;
+
+/* One integration from S->y0 over S->t_eval into out: the Python API is used only for a
+ * Python force (F->mode FORCE_PYTHON) and the progress callback, so a run with neither
+ * needs no GIL. -1 where memory runs out. */
+static int integrate_run(const run_spec *S, forces_t *F, limits_t *L, output_t *out,
+                         run_result *R)
+{
+    const double *y0 = S->y0, *t_eval = S->t_eval;
+    npy_intp n_eval = S->n_eval;
+    double t_end = S->t_end, rtol = S->rtol, atol = S->atol, max_step = S->max_step;
+    double first_step = S->first_step, dt = S->dt;
+    int every = S->every, progress_steps = S->progress_steps;
+    Py_ssize_t max_steps = S->max_steps, max_samples = S->max_samples;
+    PyObject *progress = S->progress;
+    npy_intp switches = 0; /* changes of friction mode */
+
+    double t = t_eval[0], y[NY], f[NY], Q[NDOF], Qnew[NDOF];
+    double K[16][NY], ytmp[NY], ynew[NY], scale[NY], e3[NY], e5[NY], ysti[NY];
+    double Fd[7][NY];
+    npy_intp next = 0, steps = 0, rejected = 0;
+    int status = STATUS_COMPLETED;
+    double t_stop = t;
+    /* What the adaptive steps were doing when the run ended: the last accepted step, and
+     * Hairer's stiffness test of DOP853 (h |lambda| estimated from the last two stages at
+     * t + h; above 6.1 in 15 tests, none 6 times in a row below: the step is held at the
+     * method's stability limit, not by its accuracy). */
+    double h_last = 0.0, hlamb = 0.0;
+    int iasti = 0, nonsti = 0, stiff = 0;
+    memcpy(y, y0, sizeof y);
+    if (F->modes) { /* each joint slips the way it moves; one at rest sticks if it can */
+        for (int i = 0; i < NDOF; i++)
+            F->slip[i] = (int)sign_of(y[NDOF + i]);
+        switch_modes(F, t, y);
+    }
+
+    rhs(F, t, y, f, Q);
+    status = F->status ? F->status : check_state(L, y, Q);
+    if (output_push(out, t, y, Q, f))
+        return -1;
+    next = 1;
+    if (status != STATUS_COMPLETED)
+        goto finished;
+
+    if (dt > 0.0) {
+        /* Classical RK4 with the forces held over each step (a sampled controller). */
+        double total_d = ceil((t_end - t) / dt - 1e-9);
+        npy_intp k = 0, total = total_d < 9e18 ? (npy_intp)total_d : (npy_intp)9e18;
+        double t0 = t;
+        /* keep at most max_samples rows: 1 + ceil(kept / every) of the steps it will take */
+        npy_intp kept = max_steps > 0 && max_steps < total ? max_steps : total;
+        if (max_samples > 1 && (kept + every - 1) / every > max_samples - 1)
+            every = (int)fmin((double)((kept + max_samples - 2) / (max_samples - 1)),
+                              2147483647.0);
+        while (k < total) {
+            if (max_steps > 0 && steps >= max_steps) {
+                status = STATUS_STEP_BUDGET;
+                goto finished;
+            }
+            double tn = k + 1 == total ? t_end : t0 + (k + 1) * dt, hstep = tn - t;
+            double k2[NY], k3[NY], k4[NY], Qs[NDOF], yprev[NY], tprev = t;
+            memcpy(yprev, y, sizeof y);
+            memcpy(F->held, Q, sizeof Q);
+            F->hold = 1;
+            for (int i = 0; i < NY; i++) ytmp[i] = y[i] + 0.5 * hstep * f[i];
+            rhs(F, t + 0.5 * hstep, ytmp, k2, Qs);
+            for (int i = 0; i < NY; i++) ytmp[i] = y[i] + 0.5 * hstep * k2[i];
+            rhs(F, t + 0.5 * hstep, ytmp, k3, Qs);
+            for (int i = 0; i < NY; i++) ytmp[i] = y[i] + hstep * k3[i];
+            rhs(F, tn, ytmp, k4, Qs);
+            for (int i = 0; i < NY; i++)
+                y[i] += hstep / 6.0 * (f[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+            F->hold = 0;
+            t = tn;
+            h_last = hstep;
+            k++;
+            steps++;
+            rhs(F, t, y, f, Q);
+            status = F->status ? F->status : check_state(L, y, Q);
+            if (status != STATUS_COMPLETED) {
+                int finite = 1;
+                for (int i = 0; i < NY; i++)
+                    finite &= isfinite(y[i]) != 0;
+                if (!finite) { /* the history ends at the last finite state (kept below) */
+                    t = tprev;
+                    memcpy(y, yprev, sizeof y);
+                    goto finished;
+                }
+            }
+            if ((every <= 1 || k % every == 0 || k == total || status != STATUS_COMPLETED) &&
+                output_push(out, t, y, Q, f))
+                return -1;
+            if (status != STATUS_COMPLETED)
+                goto finished;
+            if (progress_steps > 0 && steps % progress_steps == 0 &&
+                (status = report_progress(progress, t)) != STATUS_COMPLETED)
+                goto finished;
+        }
+        goto finished;
+    }
+
+    /* Adaptive DOP853, step control as in scipy.integrate.DOP853. */
+    double h_abs;
+    for (int i = 0; i < NY; i++)
+        scale[i] = atol + fabs(y[i]) * rtol;
+    if (first_step > 0.0) {
+        h_abs = first_step;
+    } else {
+        double d0 = rms_norm(y, scale), d1 = rms_norm(f, scale), h0, h1, d2;
+        double span = fabs(t_end - t);
+        h0 = (d0 < 1e-5 || d1 < 1e-5) ? 1e-6 : 0.01 * d0 / d1;
+        if (h0 > span) h0 = span;
+        for (int i = 0; i < NY; i++) ytmp[i] = y[i] + h0 * f[i];
+        rhs(F, t + h0, ytmp, K[1], Qnew);
+        for (int i = 0; i < NY; i++) e5[i] = K[1][i] - f[i];
+        d2 = rms_norm(e5, scale) / h0;
+        double dm = d1 > d2 ? d1 : d2;
+        h1 = (d1 <= 1e-15 && d2 <= 1e-15) ? fmax(1e-6, h0 * 1e-3) : pow(0.01 / dm, 1.0 / 8.0);
+        h_abs = fmin(fmin(100 * h0, h1), fmin(span, max_step));
+        /* a failure in this trial step is found again by the real steps */
+        F->status = STATUS_COMPLETED;
+    }
+    while (t < t_end) {
+        double min_step = 10.0 * fabs(nextafter(t, INFINITY) - t);
+        if (h_abs > max_step) h_abs = max_step;
+        if (h_abs < min_step) h_abs = min_step;
+        int accepted = 0, was_rejected = 0, pending = STATUS_COMPLETED;
+        double t_new = t, h = 0.0;
+        while (!accepted) {
+            if (max_steps > 0 && steps + rejected >= max_steps) {
+                status = STATUS_STEP_BUDGET;
+                goto finished;
+            }
+            if (h_abs < min_step) {
+                status = pending != STATUS_COMPLETED ? pending : STATUS_STEP_SIZE_TOO_SMALL;
+                goto finished;
+            }
+            t_new = t + h_abs;
+            if (t_new > t_end) t_new = t_end;
+            h = t_new - t;
+            h_abs = fabs(h);
+            memcpy(K[0], f, sizeof f);
+            for (int s = 1; s < N_STAGES; s++) {
+                for (int i = 0; i < NY; i++) {
+                    double acc = 0.0;
+                    for (int j = 0; j < s; j++) acc += DOP_A[s][j] * K[j][i];
+                    ytmp[i] = y[i] + h * acc;
+                }
+                rhs(F, t + DOP_C[s] * h, ytmp, K[s], Qnew);
+                if (s == N_STAGES - 1) /* the last stage, at t + h: for the stiffness test */
+                    memcpy(ysti, ytmp, sizeof ysti);
+            }
+            for (int i = 0; i < NY; i++) {
+                double acc = 0.0;
+                for (int j = 0; j < N_STAGES; j++) acc += DOP_B[j] * K[j][i];
+                ynew[i] = y[i] + h * acc;
+            }
+            rhs(F, t_new, ynew, K[N_STAGES], Qnew);
+            double n5 = 0.0, n3 = 0.0;
+            for (int i = 0; i < NY; i++) {
+                double a5 = 0.0, a3 = 0.0;
+                for (int j = 0; j <= N_STAGES; j++) {
+                    a5 += DOP_E5[j] * K[j][i];
+                    a3 += DOP_E3[j] * K[j][i];
+                }
+                scale[i] = atol + fmax(fabs(y[i]), fabs(ynew[i])) * rtol;
+                e5[i] = a5 / scale[i];
+                e3[i] = a3 / scale[i];
+                n5 += e5[i] * e5[i];
+                n3 += e3[i] * e3[i];
+            }
+            double err = (n5 == 0.0 && n3 == 0.0) ? 0.0
+                         : fabs(h) * n5 / sqrt((n5 + 0.01 * n3) * NY);
+            if (!isfinite(err) || F->status != STATUS_COMPLETED) {
+                /* A failed stage (singular M, a force that cannot be evaluated): shrink the
+                 * step and retry, which brings the run up to the failure; the step size
+                 * then runs out above and the failure is reported. */
+                if (F->status != STATUS_COMPLETED)
+                    pending = F->status;
+                F->status = STATUS_COMPLETED;
+                h_abs *= 0.2;
+                was_rejected = 1;
+                rejected++;
+                continue;
+            }
+            if (err < 1.0) {
+                double factor = err == 0.0 ? 10.0 : fmin(10.0, 0.9 * pow(err, -1.0 / 8.0));
+                if (was_rejected && factor > 1.0) factor = 1.0;
+                h_abs *= factor;
+                accepted = 1;
+            } else {
+                h_abs *= fmax(0.2, 0.9 * pow(err, -1.0 / 8.0));
+                was_rejected = 1;
+                rejected++;
+            }
+        }
+        steps++;
+        h_last = fabs(h);
+        {
+            double num = 0.0, den = 0.0;
+            for (int i = 0; i < 2 * NDOF; i++) {
+                double d = K[N_STAGES][i] - K[N_STAGES - 1][i];
+                num += d * d;
+                den += (ynew[i] - ysti[i]) * (ynew[i] - ysti[i]);
+            }
+            if (den > 0.0 && isfinite(num)) {
+                hlamb = h_last * sqrt(num / den);
+                if (hlamb > 6.1) {
+                    nonsti = 0;
+                    if (++iasti >= 15)
+                        stiff = 1;
+                } else if (++nonsti == 6) {
+                    iasti = 0;
+                    stiff = 0;
+                }
+            }
+        }
+        status = check_state(L, ynew, Qnew);
+        F->status = STATUS_COMPLETED;
+        int have_dense = 0, event = mode_event(F, ynew, Qnew), switching = 0;
+        double t_last = t_new, ystop[NY], tstop = t_new;
+        if (status != STATUS_COMPLETED || event) {
+            /* Locate the first instant in the step where a limit is crossed or a friction
+             * mode changes: scan the dense output, then bisect, so the history ends at the
+             * limit, or the next step starts in the new mode. */
+            dense_prepare(F, t, h, y, ynew, K, Fd);
+            have_dense = 1;
+            double lo = 0.0, hi = 1.0;
+            for (int k = 1; k <= 32; k++) {
+                if (violates(F, L, t, h, y, Fd, k / 32.0)) {
+                    hi = k / 32.0;
+                    break;
+                }
+                lo = k / 32.0;
+            }
+            for (int k = 0; k < 60 && (hi - lo) * fabs(h) > 1e-15 * (1.0 + fabs(t)); k++) {
+                double mid = 0.5 * (lo + hi);
+                if (violates(F, L, t, h, y, Fd, mid))
+                    hi = mid;
+                else
+                    lo = mid;
+            }
+            if (hi < 1.0) {
+                dense_eval(Fd, y, hi, ystop);
+                tstop = t + hi * h;
+            } else {
+                memcpy(ystop, ynew, sizeof ystop);
+            }
+            double Qs[NDOF];
+            evaluate_force(F, tstop, ystop, Qs);
+            F->status = STATUS_COMPLETED;
+            int again = check_state(L, ystop, Qs); /* fills joint, value, bound */
+            if (again != STATUS_COMPLETED) {
+                status = again;
+            } else if (mode_event(F, ystop, Qs)) { /* first a change of mode: go on */
+                status = STATUS_COMPLETED;
+                switching = 1;
+            }
+            t_last = t + lo * h;
+        }
+        /* Dense output on (t, t_last]: DOP853's 7th-order interpolant. */
+        while (next < n_eval && t_eval[next] <= t_last) {
+            double yi[NY];
+            if (t_eval[next] == t_new) {
+                memcpy(yi, ynew, sizeof yi);
+            } else {
+                if (!have_dense) {
+                    dense_prepare(F, t, h, y, ynew, K, Fd);
+                    have_dense = 1;
+                }
+                dense_eval(Fd, y, (t_eval[next] - t) / h, yi);
+            }
+            if (output_state(out, F, t_eval[next], yi))
+                return -1;
+            next++;
+        }
+        if (status != STATUS_COMPLETED) {
+            t = tstop;
+            if (out->data[(out->rows - 1) * ROW] != t && output_state(out, F, t, ystop))
+                return -1;
+            goto finished;
+        }
+        if (switching) { /* the next step starts at the change, in the new modes */
+            t = tstop;
+            memcpy(y, ystop, sizeof y);
+            switch_modes(F, t, y);
+            switches++;
+            rhs(F, t, y, f, Q);
+            F->status = STATUS_COMPLETED; /* a failure here is met again by the next step */
+        } else {
+            t = t_new;
+            memcpy(y, ynew, sizeof y);
+            memcpy(f, K[N_STAGES], sizeof f);
+        }
+        if (progress_steps > 0 && steps % progress_steps == 0 &&
+            (status = report_progress(progress, t)) != STATUS_COMPLETED)
+            goto finished;
+    }
+
+finished:
+    t_stop = t;
+    /* A run stopped between output times keeps its last state too (the history up to the
+     * stop); a non-finite one is not kept (the last finite row says where it was). */
+    if (status != STATUS_COMPLETED && out->rows > 0 && out->data[(out->rows - 1) * ROW] != t) {
+        int finite = 1;
+        for (int i = 0; i < NY; i++)
+            finite &= isfinite(y[i]) != 0;
+        if (finite && output_state(out, F, t, y))
+            return -1;
+    }
+    R->status = status;
+    R->stiff = stiff;
+    R->every = every;
+    R->t_stop = t_stop;
+    R->h_last = h_last;
+    R->hlamb = hlamb;
+    R->steps = steps;
+    R->rejected = rejected;
+    R->switches = switches;
+    return 0;
+}
+
 static PyObject *py_integrate(PyObject *self, PyObject *args, PyObject *kwargs)
 {
     (void)self;
     static char *kw[] = {"y0", "t_eval", "t_end", "rtol", "atol", "max_step", "first_step",
                          "dt", "every", "force", "force_kind", "lower", "upper", "velocity",
                          "force_limit", "progress", "progress_steps", "max_steps",
-                         "max_samples", "coulomb", NULL};
+                         "max_samples", "coulomb", "params", NULL};
     PyObject *y0_obj, *te_obj, *force_obj, *lo_obj, *up_obj, *ve_obj, *fl_obj, *progress;
     double t_end, rtol, atol, max_step, first_step, dt;
     int force_kind, progress_steps, every;
@@ -754,11 +1150,15 @@ static PyObject *py_integrate(PyObject *self, PyObject *args, PyObject *kwargs)
     /* The joints' Coulomb friction, for the stick and slip of the adaptive steps (None: the
      * right-hand side as the kernels give it, sign(q') and all). */
     PyObject *coulomb_obj = Py_None;
-    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OOddddddiOiOOOOOi|nnO", kw, &y0_obj,
+    /* The run-time parameters for this run (None: those set last in this thread). */
+    PyObject *params_obj = Py_None;
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OOddddddiOiOOOOOi|nnOO", kw, &y0_obj,
                                      &te_obj, &t_end, &rtol, &atol, &max_step, &first_step, &dt,
                                      &every, &force_obj, &force_kind, &lo_obj, &up_obj, &ve_obj,
                                      &fl_obj, &progress, &progress_steps, &max_steps,
-                                     &max_samples, &coulomb_obj))
+                                     &max_samples, &coulomb_obj, &params_obj))
+        return NULL;
+    if (params_obj != Py_None && set_parameters_from(params_obj) < 0)
         return NULL;
     if (every < 1)
         every = 1;
@@ -806,301 +1206,11 @@ static PyObject *py_integrate(PyObject *self, PyObject *args, PyObject *kwargs)
         }
     }
 #endif
-    npy_intp switches = 0; /* changes of friction mode */
-
-    double t = t_eval[0], y[NY], f[NY], Q[NDOF], Qnew[NDOF];
-    double K[16][NY], ytmp[NY], ynew[NY], scale[NY], e3[NY], e5[NY], ysti[NY];
-    double Fd[7][NY];
-    npy_intp next = 0, steps = 0, rejected = 0;
-    int status = STATUS_COMPLETED;
-    double t_stop = t;
-    /* What the adaptive steps were doing when the run ended: the last accepted step, and
-     * Hairer's stiffness test of DOP853 (h |lambda| estimated from the last two stages at
-     * t + h; above 6.1 in 15 tests, none 6 times in a row below: the step is held at the
-     * method's stability limit, not by its accuracy). */
-    double h_last = 0.0, hlamb = 0.0;
-    int iasti = 0, nonsti = 0, stiff = 0;
-    memcpy(y, y0, sizeof y);
-    if (F.modes) { /* each joint slips the way it moves; one at rest sticks if it can */
-        for (int i = 0; i < NDOF; i++)
-            F.slip[i] = (int)sign_of(y[NDOF + i]);
-        switch_modes(&F, t, y);
-    }
-
-    rhs(&F, t, y, f, Q);
-    status = F.status ? F.status : check_state(&L, y, Q);
-    if (output_push(&out, t, y, Q, f))
+    run_spec S = {y0, t_eval, n_eval, t_end, rtol, atol, max_step, first_step, dt,
+                  every, progress_steps, max_steps, max_samples, progress};
+    run_result R;
+    if (integrate_run(&S, &F, &L, &out, &R))
         goto nomemory;
-    next = 1;
-    if (status != STATUS_COMPLETED)
-        goto finished;
-
-    if (dt > 0.0) {
-        /* Classical RK4 with the forces held over each step (a sampled controller). */
-        double total_d = ceil((t_end - t) / dt - 1e-9);
-        npy_intp k = 0, total = total_d < 9e18 ? (npy_intp)total_d : (npy_intp)9e18;
-        double t0 = t;
-        /* keep at most max_samples rows: 1 + ceil(kept / every) of the steps it will take */
-        npy_intp kept = max_steps > 0 && max_steps < total ? max_steps : total;
-        if (max_samples > 1 && (kept + every - 1) / every > max_samples - 1)
-            every = (int)fmin((double)((kept + max_samples - 2) / (max_samples - 1)),
-                              2147483647.0);
-        while (k < total) {
-            if (max_steps > 0 && steps >= max_steps) {
-                status = STATUS_STEP_BUDGET;
-                goto finished;
-            }
-            double tn = k + 1 == total ? t_end : t0 + (k + 1) * dt, hstep = tn - t;
-            double k2[NY], k3[NY], k4[NY], Qs[NDOF], yprev[NY], tprev = t;
-            memcpy(yprev, y, sizeof y);
-            memcpy(F.held, Q, sizeof Q);
-            F.hold = 1;
-            for (int i = 0; i < NY; i++) ytmp[i] = y[i] + 0.5 * hstep * f[i];
-            rhs(&F, t + 0.5 * hstep, ytmp, k2, Qs);
-            for (int i = 0; i < NY; i++) ytmp[i] = y[i] + 0.5 * hstep * k2[i];
-            rhs(&F, t + 0.5 * hstep, ytmp, k3, Qs);
-            for (int i = 0; i < NY; i++) ytmp[i] = y[i] + hstep * k3[i];
-            rhs(&F, tn, ytmp, k4, Qs);
-            for (int i = 0; i < NY; i++)
-                y[i] += hstep / 6.0 * (f[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-            F.hold = 0;
-            t = tn;
-            h_last = hstep;
-            k++;
-            steps++;
-            rhs(&F, t, y, f, Q);
-            status = F.status ? F.status : check_state(&L, y, Q);
-            if (status != STATUS_COMPLETED) {
-                int finite = 1;
-                for (int i = 0; i < NY; i++)
-                    finite &= isfinite(y[i]) != 0;
-                if (!finite) { /* the history ends at the last finite state (kept below) */
-                    t = tprev;
-                    memcpy(y, yprev, sizeof y);
-                    goto finished;
-                }
-            }
-            if ((every <= 1 || k % every == 0 || k == total || status != STATUS_COMPLETED) &&
-                output_push(&out, t, y, Q, f))
-                goto nomemory;
-            if (status != STATUS_COMPLETED)
-                goto finished;
-            if (progress_steps > 0 && steps % progress_steps == 0 &&
-                (status = report_progress(progress, t)) != STATUS_COMPLETED)
-                goto finished;
-        }
-        goto finished;
-    }
-
-    /* Adaptive DOP853, step control as in scipy.integrate.DOP853. */
-    double h_abs;
-    for (int i = 0; i < NY; i++)
-        scale[i] = atol + fabs(y[i]) * rtol;
-    if (first_step > 0.0) {
-        h_abs = first_step;
-    } else {
-        double d0 = rms_norm(y, scale), d1 = rms_norm(f, scale), h0, h1, d2;
-        double span = fabs(t_end - t);
-        h0 = (d0 < 1e-5 || d1 < 1e-5) ? 1e-6 : 0.01 * d0 / d1;
-        if (h0 > span) h0 = span;
-        for (int i = 0; i < NY; i++) ytmp[i] = y[i] + h0 * f[i];
-        rhs(&F, t + h0, ytmp, K[1], Qnew);
-        for (int i = 0; i < NY; i++) e5[i] = K[1][i] - f[i];
-        d2 = rms_norm(e5, scale) / h0;
-        double dm = d1 > d2 ? d1 : d2;
-        h1 = (d1 <= 1e-15 && d2 <= 1e-15) ? fmax(1e-6, h0 * 1e-3) : pow(0.01 / dm, 1.0 / 8.0);
-        h_abs = fmin(fmin(100 * h0, h1), fmin(span, max_step));
-        /* a failure in this trial step is found again by the real steps */
-        F.status = STATUS_COMPLETED;
-    }
-    while (t < t_end) {
-        double min_step = 10.0 * fabs(nextafter(t, INFINITY) - t);
-        if (h_abs > max_step) h_abs = max_step;
-        if (h_abs < min_step) h_abs = min_step;
-        int accepted = 0, was_rejected = 0, pending = STATUS_COMPLETED;
-        double t_new = t, h = 0.0;
-        while (!accepted) {
-            if (max_steps > 0 && steps + rejected >= max_steps) {
-                status = STATUS_STEP_BUDGET;
-                goto finished;
-            }
-            if (h_abs < min_step) {
-                status = pending != STATUS_COMPLETED ? pending : STATUS_STEP_SIZE_TOO_SMALL;
-                goto finished;
-            }
-            t_new = t + h_abs;
-            if (t_new > t_end) t_new = t_end;
-            h = t_new - t;
-            h_abs = fabs(h);
-            memcpy(K[0], f, sizeof f);
-            for (int s = 1; s < N_STAGES; s++) {
-                for (int i = 0; i < NY; i++) {
-                    double acc = 0.0;
-                    for (int j = 0; j < s; j++) acc += DOP_A[s][j] * K[j][i];
-                    ytmp[i] = y[i] + h * acc;
-                }
-                rhs(&F, t + DOP_C[s] * h, ytmp, K[s], Qnew);
-                if (s == N_STAGES - 1) /* the last stage, at t + h: for the stiffness test */
-                    memcpy(ysti, ytmp, sizeof ysti);
-            }
-            for (int i = 0; i < NY; i++) {
-                double acc = 0.0;
-                for (int j = 0; j < N_STAGES; j++) acc += DOP_B[j] * K[j][i];
-                ynew[i] = y[i] + h * acc;
-            }
-            rhs(&F, t_new, ynew, K[N_STAGES], Qnew);
-            double n5 = 0.0, n3 = 0.0;
-            for (int i = 0; i < NY; i++) {
-                double a5 = 0.0, a3 = 0.0;
-                for (int j = 0; j <= N_STAGES; j++) {
-                    a5 += DOP_E5[j] * K[j][i];
-                    a3 += DOP_E3[j] * K[j][i];
-                }
-                scale[i] = atol + fmax(fabs(y[i]), fabs(ynew[i])) * rtol;
-                e5[i] = a5 / scale[i];
-                e3[i] = a3 / scale[i];
-                n5 += e5[i] * e5[i];
-                n3 += e3[i] * e3[i];
-            }
-            double err = (n5 == 0.0 && n3 == 0.0) ? 0.0
-                         : fabs(h) * n5 / sqrt((n5 + 0.01 * n3) * NY);
-            if (!isfinite(err) || F.status != STATUS_COMPLETED) {
-                /* A failed stage (singular M, a force that cannot be evaluated): shrink the
-                 * step and retry, which brings the run up to the failure; the step size
-                 * then runs out above and the failure is reported. */
-                if (F.status != STATUS_COMPLETED)
-                    pending = F.status;
-                F.status = STATUS_COMPLETED;
-                h_abs *= 0.2;
-                was_rejected = 1;
-                rejected++;
-                continue;
-            }
-            if (err < 1.0) {
-                double factor = err == 0.0 ? 10.0 : fmin(10.0, 0.9 * pow(err, -1.0 / 8.0));
-                if (was_rejected && factor > 1.0) factor = 1.0;
-                h_abs *= factor;
-                accepted = 1;
-            } else {
-                h_abs *= fmax(0.2, 0.9 * pow(err, -1.0 / 8.0));
-                was_rejected = 1;
-                rejected++;
-            }
-        }
-        steps++;
-        h_last = fabs(h);
-        {
-            double num = 0.0, den = 0.0;
-            for (int i = 0; i < 2 * NDOF; i++) {
-                double d = K[N_STAGES][i] - K[N_STAGES - 1][i];
-                num += d * d;
-                den += (ynew[i] - ysti[i]) * (ynew[i] - ysti[i]);
-            }
-            if (den > 0.0 && isfinite(num)) {
-                hlamb = h_last * sqrt(num / den);
-                if (hlamb > 6.1) {
-                    nonsti = 0;
-                    if (++iasti >= 15)
-                        stiff = 1;
-                } else if (++nonsti == 6) {
-                    iasti = 0;
-                    stiff = 0;
-                }
-            }
-        }
-        status = check_state(&L, ynew, Qnew);
-        F.status = STATUS_COMPLETED;
-        int have_dense = 0, event = mode_event(&F, ynew, Qnew), switching = 0;
-        double t_last = t_new, ystop[NY], tstop = t_new;
-        if (status != STATUS_COMPLETED || event) {
-            /* Locate the first instant in the step where a limit is crossed or a friction
-             * mode changes: scan the dense output, then bisect, so the history ends at the
-             * limit, or the next step starts in the new mode. */
-            dense_prepare(&F, t, h, y, ynew, K, Fd);
-            have_dense = 1;
-            double lo = 0.0, hi = 1.0;
-            for (int k = 1; k <= 32; k++) {
-                if (violates(&F, &L, t, h, y, Fd, k / 32.0)) {
-                    hi = k / 32.0;
-                    break;
-                }
-                lo = k / 32.0;
-            }
-            for (int k = 0; k < 60 && (hi - lo) * fabs(h) > 1e-15 * (1.0 + fabs(t)); k++) {
-                double mid = 0.5 * (lo + hi);
-                if (violates(&F, &L, t, h, y, Fd, mid))
-                    hi = mid;
-                else
-                    lo = mid;
-            }
-            if (hi < 1.0) {
-                dense_eval(Fd, y, hi, ystop);
-                tstop = t + hi * h;
-            } else {
-                memcpy(ystop, ynew, sizeof ystop);
-            }
-            double Qs[NDOF];
-            evaluate_force(&F, tstop, ystop, Qs);
-            F.status = STATUS_COMPLETED;
-            int again = check_state(&L, ystop, Qs); /* fills joint, value, bound */
-            if (again != STATUS_COMPLETED) {
-                status = again;
-            } else if (mode_event(&F, ystop, Qs)) { /* first a change of mode: go on */
-                status = STATUS_COMPLETED;
-                switching = 1;
-            }
-            t_last = t + lo * h;
-        }
-        /* Dense output on (t, t_last]: DOP853's 7th-order interpolant. */
-        while (next < n_eval && t_eval[next] <= t_last) {
-            double yi[NY];
-            if (t_eval[next] == t_new) {
-                memcpy(yi, ynew, sizeof yi);
-            } else {
-                if (!have_dense) {
-                    dense_prepare(&F, t, h, y, ynew, K, Fd);
-                    have_dense = 1;
-                }
-                dense_eval(Fd, y, (t_eval[next] - t) / h, yi);
-            }
-            if (output_state(&out, &F, t_eval[next], yi))
-                goto nomemory;
-            next++;
-        }
-        if (status != STATUS_COMPLETED) {
-            t = tstop;
-            if (out.data[(out.rows - 1) * ROW] != t && output_state(&out, &F, t, ystop))
-                goto nomemory;
-            goto finished;
-        }
-        if (switching) { /* the next step starts at the change, in the new modes */
-            t = tstop;
-            memcpy(y, ystop, sizeof y);
-            switch_modes(&F, t, y);
-            switches++;
-            rhs(&F, t, y, f, Q);
-            F.status = STATUS_COMPLETED; /* a failure here is met again by the next step */
-        } else {
-            t = t_new;
-            memcpy(y, ynew, sizeof y);
-            memcpy(f, K[N_STAGES], sizeof f);
-        }
-        if (progress_steps > 0 && steps % progress_steps == 0 &&
-            (status = report_progress(progress, t)) != STATUS_COMPLETED)
-            goto finished;
-    }
-
-finished:
-    t_stop = t;
-    /* A run stopped between output times keeps its last state too (the history up to the
-     * stop); a non-finite one is not kept (the last finite row says where it was). */
-    if (status != STATUS_COMPLETED && out.rows > 0 && out.data[(out.rows - 1) * ROW] != t) {
-        int finite = 1;
-        for (int i = 0; i < NY; i++)
-            finite &= isfinite(y[i]) != 0;
-        if (finite && output_state(&out, &F, t, y))
-            goto nomemory;
-    }
     {
         PyObject *ta = array_from(out.data, out.rows, 1, ROW, 0);
         PyObject *ya = array_from(out.data, out.rows, NY, ROW, 1);
@@ -1110,11 +1220,11 @@ finished:
             result = Py_BuildValue(
                 "{s:N,s:N,s:N,s:N,s:i,s:i,s:d,s:d,s:d,s:n,s:n,s:n,s:s,s:d,s:d,s:i,s:i,s:n}",
                 "t", ta,
-                "y", ya, "Q", qa, "qdd", aa, "status", status, "joint", L.joint, "value",
-                L.value, "bound", L.bound, "t_stop", t_stop, "steps", (Py_ssize_t)steps,
-                "rejected", (Py_ssize_t)rejected, "nfev", F.nfev, "message", F.message, "h",
-                h_last, "hlamb", hlamb, "stiff", stiff, "every", every, "switches",
-                (Py_ssize_t)switches);
+                "y", ya, "Q", qa, "qdd", aa, "status", R.status, "joint", L.joint, "value",
+                L.value, "bound", L.bound, "t_stop", R.t_stop, "steps", (Py_ssize_t)R.steps,
+                "rejected", (Py_ssize_t)R.rejected, "nfev", F.nfev, "message", F.message, "h",
+                R.h_last, "hlamb", R.hlamb, "stiff", R.stiff, "every", R.every, "switches",
+                (Py_ssize_t)R.switches);
         else {
             Py_XDECREF(ta);
             Py_XDECREF(ya);
@@ -1128,6 +1238,262 @@ nomemory:
 cleanup:
     free(out.data);
     for (int k = 0; k < 8; k++)
+        Py_XDECREF(keep[k]);
+    return result;
+}
+
+/* A 2-d array of doubles with `cols` columns and `rows` rows (rows < 0: any), or NULL with
+ * an exception naming it. */
+static PyArrayObject *as_matrix(PyObject *obj, npy_intp rows, npy_intp cols, const char *what)
+{
+    PyArrayObject *a = (PyArrayObject *)PyArray_FROMANY(obj, NPY_DOUBLE, 2, 2,
+                                                        NPY_ARRAY_IN_ARRAY);
+    if (a == NULL)
+        return NULL;
+    if (PyArray_DIM(a, 1) != cols || (rows >= 0 && PyArray_DIM(a, 0) != rows)) {
+        PyErr_Format(PyExc_ValueError, "%s must have shape (%zd, %zd), got (%zd, %zd)", what,
+                     (Py_ssize_t)(rows >= 0 ? rows : PyArray_DIM(a, 0)), (Py_ssize_t)cols,
+                     (Py_ssize_t)PyArray_DIM(a, 0), (Py_ssize_t)PyArray_DIM(a, 1));
+        Py_DECREF(a);
+        return NULL;
+    }
+    return a;
+}
+
+/* Many runs in one call: point k starts from y0[k] with the run-time parameters
+ * params[k] and the forces forces[k] (constant) or the compiled force function, each with
+ * its own step control; the same code as integrate(), so each run's result is the one
+ * integrate() gives it alone. The GIL is released for the whole batch. */
+static PyObject *py_integrate_batch(PyObject *self, PyObject *args, PyObject *kwargs)
+{
+    (void)self;
+    static char *kw[] = {"y0", "t_eval", "t_end", "rtol", "atol", "max_step", "first_step",
+                         "dt", "every", "force", "force_kind", "lower", "upper", "velocity",
+                         "force_limit", "max_steps", "max_samples", "coulomb", "params",
+                         NULL};
+    PyObject *y0_obj, *te_obj, *force_obj, *lo_obj, *up_obj, *ve_obj, *fl_obj;
+    PyObject *coulomb_obj = Py_None, *params_obj = Py_None;
+    double t_end, rtol, atol, max_step, first_step, dt;
+    int force_kind, every;
+    Py_ssize_t max_steps = 0, max_samples = 0;
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OOddddddiOiOOOO|nnOO", kw, &y0_obj,
+                                     &te_obj, &t_end, &rtol, &atol, &max_step, &first_step, &dt,
+                                     &every, &force_obj, &force_kind, &lo_obj, &up_obj, &ve_obj,
+                                     &fl_obj, &max_steps, &max_samples, &coulomb_obj,
+                                     &params_obj))
+        return NULL;
+    if (every < 1)
+        every = 1;
+    if (force_kind != FORCE_CONSTANT && force_kind != FORCE_C) {
+        PyErr_SetString(PyExc_ValueError,
+                        "integrate_batch: the forces must be constants or compiled (no Python)");
+        return NULL;
+    }
+    PyArrayObject *keep[9] = {NULL};
+    output_t out = {NULL, 0, 0};
+    PyObject *result = NULL;
+    npy_intp *offsets = NULL;
+    int *status = NULL, *joint = NULL, *stiff = NULL;
+    double *t_stop = NULL, *value = NULL, *bound = NULL, *h_last = NULL, *hlamb = NULL;
+    npy_intp *steps = NULL, *rejected = NULL, *nfev = NULL, *switches = NULL;
+    char (*messages)[512] = NULL;
+    keep[0] = as_matrix(y0_obj, -1, NY, "y0");
+    if (keep[0] == NULL)
+        goto cleanup;
+    npy_intp count = PyArray_DIM(keep[0], 0);
+    const double *y0 = PyArray_DATA(keep[0]);
+    keep[1] = (PyArrayObject *)PyArray_FROMANY(te_obj, NPY_DOUBLE, 1, 1, NPY_ARRAY_IN_ARRAY);
+    if (keep[1] == NULL)
+        goto cleanup;
+    const double *t_eval = PyArray_DATA(keep[1]);
+    npy_intp n_eval = PyArray_SIZE(keep[1]);
+    limits_t L0 = {0};
+    L0.lower = as_vector(lo_obj, &keep[2], NDOF, "lower");
+    L0.upper = L0.lower ? as_vector(up_obj, &keep[3], NDOF, "upper") : NULL;
+    L0.velocity = L0.upper ? as_vector(ve_obj, &keep[4], NDOF, "velocity") : NULL;
+    L0.force = L0.velocity ? as_vector(fl_obj, &keep[5], NDOF, "force_limit") : NULL;
+    if (L0.force == NULL)
+        goto cleanup;
+    const double *constant = NULL;
+    force_fn cfun = NULL;
+    if (force_kind == FORCE_CONSTANT) {
+        keep[6] = as_matrix(force_obj, count, NDOF, "force");
+        if (keep[6] == NULL)
+            goto cleanup;
+        constant = PyArray_DATA(keep[6]);
+    } else {
+        cfun = (force_fn)PyCapsule_GetPointer(force_obj, "robomodel.force");
+        if (cfun == NULL)
+            goto cleanup;
+    }
+    double coulomb[NDOF];
+    int modes = 0;
+    for (int i = 0; i < NDOF; i++)
+        coulomb[i] = 0.0;
+#ifdef ROBOMODEL_FRICTION
+    if (coulomb_obj != Py_None && dt <= 0.0) {
+        const double *c = as_vector(coulomb_obj, &keep[7], NDOF, "coulomb");
+        if (c == NULL)
+            goto cleanup;
+        for (int i = 0; i < NDOF; i++) {
+            coulomb[i] = c[i] > 0.0 ? c[i] : 0.0;
+            modes |= coulomb[i] > 0.0;
+        }
+    }
+#endif
+    const double *params = NULL;
+    if (params_obj != Py_None) {
+        keep[8] = as_matrix(params_obj, count, NPARAM, "params");
+        if (keep[8] == NULL)
+            goto cleanup;
+        params = PyArray_DATA(keep[8]);
+    }
+    offsets = calloc((size_t)count + 1, sizeof *offsets);
+    status = calloc((size_t)count + 1, sizeof *status);
+    joint = calloc((size_t)count + 1, sizeof *joint);
+    stiff = calloc((size_t)count + 1, sizeof *stiff);
+    t_stop = calloc((size_t)count + 1, sizeof *t_stop);
+    value = calloc((size_t)count + 1, sizeof *value);
+    bound = calloc((size_t)count + 1, sizeof *bound);
+    h_last = calloc((size_t)count + 1, sizeof *h_last);
+    hlamb = calloc((size_t)count + 1, sizeof *hlamb);
+    steps = calloc((size_t)count + 1, sizeof *steps);
+    rejected = calloc((size_t)count + 1, sizeof *rejected);
+    nfev = calloc((size_t)count + 1, sizeof *nfev);
+    switches = calloc((size_t)count + 1, sizeof *switches);
+    messages = calloc((size_t)count + 1, sizeof *messages);
+    if (!offsets || !status || !joint || !stiff || !t_stop || !value || !bound || !h_last ||
+        !hlamb || !steps || !rejected || !nfev || !switches || !messages)
+        goto nomemory;
+    int failed = 0;
+#if NPARAM > 0
+    double saved[NPARAM];
+    memcpy(saved, param, sizeof saved);
+#endif
+    Py_BEGIN_ALLOW_THREADS
+    for (npy_intp k = 0; k < count && !failed; k++) {
+#if NPARAM > 0
+        if (params != NULL)
+            memcpy(param, params + k * NPARAM, sizeof param);
+#endif
+        forces_t F;
+        memset(&F, 0, sizeof F);
+        F.mode = force_kind;
+        F.constant = constant != NULL ? constant + k * NDOF : NULL;
+        F.cfun = cfun;
+        memcpy(F.coulomb, coulomb, sizeof coulomb);
+        F.modes = modes;
+        limits_t L = L0;
+        run_spec S = {y0 + k * NY, t_eval, n_eval, t_end, rtol, atol, max_step, first_step,
+                      dt, every, 0, max_steps, max_samples, NULL};
+        run_result R;
+        if (integrate_run(&S, &F, &L, &out, &R)) {
+            failed = 1;
+            break;
+        }
+        offsets[k + 1] = out.rows;
+        status[k] = R.status;
+        joint[k] = L.joint;
+        stiff[k] = R.stiff;
+        t_stop[k] = R.t_stop;
+        value[k] = L.value;
+        bound[k] = L.bound;
+        h_last[k] = R.h_last;
+        hlamb[k] = R.hlamb;
+        steps[k] = R.steps;
+        rejected[k] = R.rejected;
+        nfev[k] = F.nfev;
+        switches[k] = R.switches;
+        memcpy(messages[k], F.message, sizeof F.message);
+    }
+    Py_END_ALLOW_THREADS
+#if NPARAM > 0
+    memcpy(param, saved, sizeof saved);
+#endif
+    if (failed)
+        goto nomemory;
+    {
+        npy_intp dims[1] = {count};
+        PyObject *ta = array_from(out.data, out.rows, 1, ROW, 0);
+        PyObject *ya = array_from(out.data, out.rows, NY, ROW, 1);
+        PyObject *qa = array_from(out.data, out.rows, NDOF, ROW, 1 + NY);
+        PyObject *aa = array_from(out.data, out.rows, NDOF, ROW, 1 + NY + NDOF);
+        npy_intp odims[1] = {count + 1};
+        PyObject *oa = PyArray_SimpleNew(1, odims, NPY_INTP);
+        PyObject *sa = PyArray_SimpleNew(1, dims, NPY_INT);
+        PyObject *ja = PyArray_SimpleNew(1, dims, NPY_INT);
+        PyObject *sti = PyArray_SimpleNew(1, dims, NPY_INT);
+        PyObject *tsa = PyArray_SimpleNew(1, dims, NPY_DOUBLE);
+        PyObject *va = PyArray_SimpleNew(1, dims, NPY_DOUBLE);
+        PyObject *ba = PyArray_SimpleNew(1, dims, NPY_DOUBLE);
+        PyObject *ha = PyArray_SimpleNew(1, dims, NPY_DOUBLE);
+        PyObject *hla = PyArray_SimpleNew(1, dims, NPY_DOUBLE);
+        PyObject *sta = PyArray_SimpleNew(1, dims, NPY_INTP);
+        PyObject *ra = PyArray_SimpleNew(1, dims, NPY_INTP);
+        PyObject *na = PyArray_SimpleNew(1, dims, NPY_INTP);
+        PyObject *swa = PyArray_SimpleNew(1, dims, NPY_INTP);
+        PyObject *ma = PyList_New(count);
+        if (ta && ya && qa && aa && oa && sa && ja && sti && tsa && va && ba && ha && hla &&
+            sta && ra && na && swa && ma) {
+            memcpy(PyArray_DATA((PyArrayObject *)oa), offsets, (count + 1) * sizeof(npy_intp));
+            memcpy(PyArray_DATA((PyArrayObject *)sa), status, count * sizeof(int));
+            memcpy(PyArray_DATA((PyArrayObject *)ja), joint, count * sizeof(int));
+            memcpy(PyArray_DATA((PyArrayObject *)sti), stiff, count * sizeof(int));
+            memcpy(PyArray_DATA((PyArrayObject *)tsa), t_stop, count * sizeof(double));
+            memcpy(PyArray_DATA((PyArrayObject *)va), value, count * sizeof(double));
+            memcpy(PyArray_DATA((PyArrayObject *)ba), bound, count * sizeof(double));
+            memcpy(PyArray_DATA((PyArrayObject *)ha), h_last, count * sizeof(double));
+            memcpy(PyArray_DATA((PyArrayObject *)hla), hlamb, count * sizeof(double));
+            memcpy(PyArray_DATA((PyArrayObject *)sta), steps, count * sizeof(npy_intp));
+            memcpy(PyArray_DATA((PyArrayObject *)ra), rejected, count * sizeof(npy_intp));
+            memcpy(PyArray_DATA((PyArrayObject *)na), nfev, count * sizeof(npy_intp));
+            memcpy(PyArray_DATA((PyArrayObject *)swa), switches, count * sizeof(npy_intp));
+            int ok = 1;
+            for (npy_intp k = 0; k < count && ok; k++) {
+                PyObject *m = PyUnicode_DecodeUTF8(messages[k], strlen(messages[k]), "replace");
+                ok = m != NULL;
+                if (ok)
+                    PyList_SET_ITEM(ma, k, m);
+            }
+            if (ok)
+                result = Py_BuildValue(
+                    "{s:N,s:N,s:N,s:N,s:N,s:N,s:N,s:N,s:N,s:N,s:N,s:N,s:N,s:N,s:N,s:N,s:N,s:N}",
+                    "t", ta, "y", ya, "Q", qa, "qdd", aa, "offsets", oa, "status", sa,
+                    "joint", ja, "stiff", sti, "t_stop", tsa, "value", va, "bound", ba, "h",
+                    ha, "hlamb", hla, "steps", sta, "rejected", ra, "nfev", na, "switches",
+                    swa, "message", ma);
+            else
+                Py_DECREF(ma);
+            if (!ok)
+                ma = NULL;
+        }
+        if (result == NULL) {
+            PyObject *all[] = {ta, ya, qa, aa, oa, sa, ja, sti, tsa, va, ba, ha, hla, sta, ra,
+                               na, swa, ma};
+            for (size_t k = 0; k < sizeof all / sizeof all[0]; k++)
+                Py_XDECREF(all[k]);
+        }
+    }
+    goto cleanup;
+nomemory:
+    PyErr_NoMemory();
+cleanup:
+    free(out.data);
+    free(offsets);
+    free(status);
+    free(joint);
+    free(stiff);
+    free(t_stop);
+    free(value);
+    free(bound);
+    free(h_last);
+    free(hlamb);
+    free(steps);
+    free(rejected);
+    free(nfev);
+    free(switches);
+    free(messages);
+    for (int k = 0; k < 9; k++)
         Py_XDECREF(keep[k]);
     return result;
 }
@@ -1157,6 +1523,13 @@ static PyMethodDef METHODS[] = {
      "energy(q, qd) -> (T, P), (2,) or (N, 2), J"},
     {"integrate", (PyCFunction)(void (*)(void))py_integrate, METH_VARARGS | METH_KEYWORDS,
      "integrate(...) -> dict; see robomodel.studies.simulation"},
+    {"integrate_batch", (PyCFunction)(void (*)(void))py_integrate_batch,
+     METH_VARARGS | METH_KEYWORDS,
+     "integrate_batch(...) -> dict of the runs' rows and outcomes; see robomodel.studies.batch"},
+    {"set_parameters", (PyCFunction)py_set_parameters, METH_O,
+     "set_parameters(p): this thread's run-time parameters, (NPARAM,)"},
+    {"parameters", (PyCFunction)py_get_parameters, METH_NOARGS,
+     "parameters() -> this thread's run-time parameters, (NPARAM,)"},
     {NULL, NULL, 0, NULL},
 };
 
@@ -1169,5 +1542,6 @@ PyMODINIT_FUNC PyInit_@MODULE@(void)
     if (m == NULL)
         return NULL;
     PyModule_AddIntConstant(m, "NDOF", NDOF);
+    PyModule_AddIntConstant(m, "NPARAM", NPARAM);
     return m;
 }
