@@ -181,7 +181,7 @@ class CompiledModel:
         >>> from robomodel.description.robot_file import load_robot
         >>> model = compile_model(load_robot("mp5"), parameters=["m5"])
         >>> heavy = model.at({"m5": 30.0})  # kg
-        >>> float(heavy.gravity(np.zeros(5))[2] - model.gravity(np.zeros(5))[2])  # N
+        >>> round(float(heavy.gravity(np.zeros(5))[2] - model.gravity(np.zeros(5))[2]), 9)  # N
         98.1
         """
         names = self.parameter_names
@@ -190,11 +190,15 @@ class CompiledModel:
             if unknown:
                 known = ", ".join(names) or "none"
                 raise ValueError(f"no run-time parameter '{unknown[0]}' (this build has: {known})")
-            new = np.array([float(values.get(k, v)) for k, v in zip(names, self.parameter_values)])
+            new = np.array(
+                [float(values.get(k, v)) for k, v in zip(names, self.parameter_values, strict=True)]
+            )
         else:
             new = np.asarray(values, dtype=float).reshape(-1)
             if new.size != len(names):
-                raise ValueError(f"expected {len(names)} values ({', '.join(names)}), got {new.size}")
+                raise ValueError(
+                    f"expected {len(names)} values ({', '.join(names)}), got {new.size}"
+                )
         if not np.all(np.isfinite(new)):
             raise ValueError(f"run-time parameters must be finite, got {new.tolist()}")
         if self._module is None:

@@ -176,7 +176,7 @@ def with_payload(robot: Robot, mass: float = 0.0) -> Robot:
     >>> from robomodel.description.robot_file import load_robot
     >>> carrying = with_payload(load_robot("mp5"), 2.0)
     >>> carrying.resolved().links[-1].mass  # the gripper's 20 kg and the payload, kg
-    22.0000000000000
+    22
     """
     if PAYLOAD in robot.parameters:
         raise ValueError(f"{robot.source}: the robot has a parameter '{PAYLOAD}' of its own")

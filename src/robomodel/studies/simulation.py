@@ -58,13 +58,19 @@ from typing import Any
 
 import numpy as np
 
-from robomodel.compiled import kernel_cache
-from robomodel.compiled.forces import compile_forces
 from robomodel.compiled.integrator import ForceKind, Status
 from robomodel.compiled.model import CompiledModel, compile_model
 from robomodel.description.robot import Robot
-from robomodel.studies.forces import Forces, SimulationError, forces_from, lambdified_force
+from robomodel.studies.forces import SimulationError, forces_from, lambdified_force
 from robomodel.studies.python_engine import integrate_python
+from robomodel.studies.run_setup import (
+    MAX_FIXED_STEPS,
+    check_options,
+    integrator_forces,
+    integrator_limits,
+    run_times,
+    step_budget,
+)
 from robomodel.studies.trajectory import Trajectory
 
 __all__ = [
@@ -73,6 +79,7 @@ __all__ = [
     "DEFAULT_MAX_STEPS_PYTHON",
     "MAX_FIXED_STEPS",
     "simulate",
+    "trajectory_from_raw",
 ]
 
 DEFAULT_MAX_STEPS = 10**6
@@ -81,8 +88,6 @@ DEFAULT_MAX_STEPS = 10**6
 DEFAULT_MAX_STEPS_PYTHON = 10**5
 """The same with Python in the loop: a force function or controller called back, or the
 Python engine."""
-MAX_FIXED_STEPS = 10**9
-"""The most steps a fixed step ``dt`` may need when no ``max_steps`` is given."""
 DEFAULT_MAX_SAMPLES = 10**6
 """The most samples a run keeps unless told otherwise (each ``2n + 1`` doubles and more)."""
 # Beyond this the product of two such numbers overflows double precision (1.8e308), as
@@ -102,24 +107,6 @@ def _vector(value, n: int, what: str) -> np.ndarray:
     if not np.all(np.isfinite(v)):
         raise SimulationError(f"{what}: values must be finite")
     return v
-
-
-def _limits(robot: Robot, use: bool) -> tuple[np.ndarray, ...]:
-    n = robot.dof
-    inf = np.full(n, np.inf)
-    if not use:
-        return -inf, inf.copy(), inf.copy(), inf.copy()
-
-    def get(name: str, default: float) -> np.ndarray:
-        vals = [getattr(link.limits, name) for link in robot.links]
-        return np.array([default if v is None else v for v in vals], dtype=float)
-
-    return (
-        get("lower", -np.inf),
-        get("upper", np.inf),
-        get("velocity", np.inf),
-        get("force", np.inf),
-    )
 
 
 class _Progress:
@@ -234,55 +221,21 @@ def simulate(
     model = robot if isinstance(robot, CompiledModel) else compile_model(robot)
     r = model.robot
     n = r.dof
-    if isinstance(t_span, int | float):
-        t0, t1 = 0.0, float(t_span)
-    else:
-        try:
-            t0, t1 = (float(x) for x in t_span)
-        except (TypeError, ValueError):
-            raise SimulationError("t_span: expected t_end or (t0, t_end) in seconds") from None
-    if not (math.isfinite(t0) and math.isfinite(t1)) or t1 <= t0:
-        raise SimulationError(f"t_span: the end time must be after the start ({t0} s), got {t1}")
-    for name, v in (("rtol", rtol), ("atol", atol)):
-        if not (v > 0 and math.isfinite(v)):
-            raise SimulationError(f"{name}: must be a positive number, got {v}")
-    if not max_step > 0:
-        raise SimulationError(f"max_step: must be positive, got {max_step}")
-    if dt is not None and not (dt > 0 and math.isfinite(dt)):
-        raise SimulationError(f"dt: must be a positive step in seconds, got {dt}")
-    if every < 1:
-        raise SimulationError(f"every: must be 1 or more, got {every}")
+    t0, t1, times = run_times(t_span, t_eval, samples, dt, max_samples)
+    check_options(rtol, atol, max_step, dt, every, max_steps, max_samples)
     if engine not in ("auto", "c", "python"):
         raise SimulationError(f"engine: must be 'auto', 'c' or 'python', not {engine!r}")
-    if max_steps is not None and not (isinstance(max_steps, int) and max_steps >= 1):
-        raise SimulationError(f"max_steps: must be a whole number of steps >= 1, got {max_steps}")
-    if not (isinstance(max_samples, int) and max_samples >= 2):
-        raise SimulationError(f"max_samples: must be a whole number >= 2, got {max_samples}")
     q0v, qd0v = _vector(q0, n, "q0"), _vector(qd0, n, "qd0")
     spec = forces_from(forces, r)
-    if t_eval is None:
-        if samples < 2:
-            raise SimulationError(f"samples: need at least 2, got {samples}")
-        times = np.linspace(t0, t1, samples)
-    else:
-        times = np.asarray(t_eval, dtype=float).reshape(-1)
-        if times.size == 0 or np.any(np.diff(times) <= 0) or times[0] < t0 or times[-1] > t1:
-            raise SimulationError("t_eval: times must increase and lie within t_span")
-        if times[0] > t0:
-            times = np.concatenate([[t0], times])
-    if times.size > max_samples and not dt:
-        raise SimulationError(
-            f"samples: {times.size:,} output times, more than max_samples = {max_samples:,}"
-        )
     use_c = model.integrator is not None and engine != "python"
     if engine == "c" and not use_c:
         raise SimulationError("engine: 'c' needs a compiled model (no C compiler was found)")
-    kind, fobj = _c_forces(model, spec) if use_c else (ForceKind.PYTHON, None)
+    kind, fobj = integrator_forces(model, spec) if use_c else (ForceKind.PYTHON, None)
     default = DEFAULT_MAX_STEPS if kind != ForceKind.PYTHON else DEFAULT_MAX_STEPS_PYTHON
     if max_steps is None and not dt:
         max_steps = default
-    budget, keep_every, decimated = _budget(t0, t1, dt, every, max_steps, max_samples)
-    lower, upper, velocity, force_limit = _limits(r, limits)
+    budget, keep_every, decimated = step_budget(t0, t1, dt, every, max_steps, max_samples)
+    lower, upper, velocity, force_limit = integrator_limits(r, limits)
     # The adaptive steps follow the stick and slip of Coulomb friction (a fixed step
     # passes through sign(q̇) as it comes).
     coulomb = np.array([float(j.coulomb) for j in r.joints])
@@ -334,50 +287,12 @@ def simulate(
     finally:
         bar.close()
     wall = time.perf_counter() - start
-    return _trajectory(model, raw, settings, wall)
+    return trajectory_from_raw(model, raw, settings, wall)
 
 
-def _budget(t0: float, t1: float, dt: float | None, every: int, max_steps: int | None,
-            max_samples: int) -> tuple[int, int, str]:  # fmt: skip
-    """The step budget (``max_steps``; None with ``dt``: the steps it needs), the sampling
-    of a fixed step (one sample every so many steps) and, where that was raised to keep
-    within ``max_samples``, a sentence saying so."""
-    if not dt:
-        return max_steps, every, ""
-    if t0 + dt == t0 or t1 + dt == t1:
-        raise SimulationError(
-            f"dt: a step of {dt:g} s cannot advance t from {t0:g} to {t1:g} s in floating point"
-        )
-    needed = math.ceil((t1 - t0) / dt - 1e-9)  # as the integrators count them
-    if max_steps is None and needed > MAX_FIXED_STEPS:
-        raise SimulationError(
-            f"dt: {dt:g} s needs {needed:,} steps from t = {t0:g} to {t1:g} s, more than "
-            f"{MAX_FIXED_STEPS:,} (give max_steps to run that many)"
-        )
-    budget = needed if max_steps is None else max_steps
-    kept = min(needed, budget)
-    keep = max(every, math.ceil(kept / (max_samples - 1)))  # 1 + ceil(kept / keep) samples
-    if keep == every:
-        return budget, every, ""
-    said = f"kept one sample every {keep:,} of {kept:,} steps of {dt:g} s, to stay within "
-    return budget, keep, said + f"{max_samples:,} samples"
-
-
-def _c_forces(model: CompiledModel, spec: Forces) -> tuple[ForceKind, Any]:
-    """The ``force_kind`` and ``force`` arguments of the compiled integrator for ``spec``:
-    constants as they are, expressions compiled to C (lambdified where no compiler
-    works), callables called back."""
-    if spec.kind == "constant":
-        return ForceKind.CONSTANT, spec.value
-    if spec.kind == "expression":
-        try:
-            return ForceKind.C, compile_forces(model, spec.value)
-        except kernel_cache.BuildError:
-            return ForceKind.PYTHON, lambdified_force(model.robot, spec.value)
-    return ForceKind.PYTHON, spec.value
-
-
-def _trajectory(model: CompiledModel, raw: dict, settings: dict, wall: float) -> Trajectory:
+def trajectory_from_raw(model: CompiledModel, raw: dict, settings: dict, wall: float) -> Trajectory:
+    """The :class:`Trajectory` of one run from what the integrator returned (``raw``), with
+    the status explained for people."""
     r, n = model.robot, model.n
     width = 2 * n + 2 if r.has_friction else 2 * n + 1
     y = np.asarray(raw["y"]).reshape(-1, width)
