@@ -49,6 +49,7 @@ __all__ = [
     "required_forces",
     "drive_report",
     "fastest_duration",
+    "force_statistics",
 ]
 
 
@@ -513,6 +514,16 @@ def _within(peak: float, limit: float | None) -> bool:
     return True if limit is None else bool(peak <= limit)
 
 
+def force_statistics(t: np.ndarray, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Each drive's peak ``max |Q|`` over the samples and RMS ``√(∫Q² dt / T)`` (trapezoidal
+    rule; the plain mean over a span of zero), N·m | N, from samples ``t`` (m,), s, and
+    ``tau`` (m, n)."""
+    peak = np.max(np.abs(tau), axis=0)
+    span = t[-1] - t[0]
+    rms = np.sqrt(_trapezoid(tau**2, t, axis=0) / span) if span > 0 else np.sqrt(np.mean(tau**2, 0))
+    return peak, rms
+
+
 def drive_report(model, traj: JointTrajectory, tau: np.ndarray | None = None) -> dict:
     """What each drive must deliver along ``traj``, and whether the robot file allows it.
 
@@ -540,9 +551,7 @@ def drive_report(model, traj: JointTrajectory, tau: np.ndarray | None = None) ->
         raise ValueError(f"tau must have shape {traj.q.shape}, got {tau.shape}")
     links = model.robot.links
     t, qd = traj.t, traj.qd
-    peak_force = np.max(np.abs(tau), axis=0)
-    T = traj.duration
-    rms = np.sqrt(_trapezoid(tau**2, t, axis=0) / T) if T > 0 else np.sqrt(np.mean(tau**2, 0))
+    peak_force, rms = force_statistics(t, tau)
     peak_velocity = np.max(np.abs(qd), axis=0)
     peak_power = np.max(np.abs(tau * qd), axis=0)
     force_ok, velocity_ok, position_ok = [], [], []
@@ -555,7 +564,7 @@ def drive_report(model, traj: JointTrajectory, tau: np.ndarray | None = None) ->
         position_ok.append(low and high)
     joint_ok = [a and b and c for a, b, c in zip(force_ok, velocity_ok, position_ok, strict=True)]
     return {
-        "duration": T,
+        "duration": traj.duration,
         "joints": [link.joint.name for link in links],
         "force_units": [link.joint.force_unit for link in links],
         "peak_force": peak_force.tolist(),

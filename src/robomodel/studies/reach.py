@@ -34,7 +34,7 @@ from robomodel.studies.inverse_kinematics import IKResult, solve_ik, workspace
 from robomodel.studies.simulation import simulate
 from robomodel.studies.trajectory import Trajectory
 
-__all__ = ["ReachResult", "planned_trajectory", "reach", "PROFILES", "CONTROLS"]
+__all__ = ["ReachResult", "planned_trajectory", "reach", "reach_forces", "PROFILES", "CONTROLS"]
 
 PROFILES = ("quintic", "trapezoid", "line")
 CONTROLS = ("none", "computed-torque", "pd")
@@ -109,6 +109,88 @@ def _default_limits(robot: Robot, value, name: str, fallback: float) -> np.ndarr
     return np.array([fallback if v is None else v for v in own] or [fallback] * robot.dof)
 
 
+def reach_forces(
+    model: CompiledModel,
+    target: Sequence[float],
+    *,
+    q_start: Sequence[float] | None = None,
+    duration: float | None = 2.0,
+    fastest: bool = False,
+    profile: str = "quintic",
+    v_max: float | Sequence[float] | None = None,
+    a_max: float | Sequence[float] | None = None,
+    samples: int = 501,
+    log: Callable[[str], None] = lambda m: None,
+) -> tuple[IKResult, dict, planning.JointTrajectory | None, np.ndarray | None]:
+    """The open-loop part of :func:`reach` on a compiled model: inverse kinematics, the
+    planned motion and the forces the drives must create along it (what a sweep computes
+    at each of its points).
+
+    Parameters are those of :func:`reach`.
+
+    Returns
+    -------
+    ik : IKResult
+    summary : dict
+        ``reach.json``'s entries but the closed loop's.
+    plan : JointTrajectory or None
+        ``None`` where the target is out of reach.
+    tau : numpy.ndarray, shape (samples, n), or None
+        The forces along the plan, N·m | N.
+    """
+    if profile not in PROFILES:
+        raise ValueError(f"profile must be one of {', '.join(PROFILES)}, not {profile!r}")
+    robot = model.robot
+    n = model.n
+    target = np.asarray(target, dtype=float).reshape(3)
+    q0 = np.zeros(n) if q_start is None else np.asarray(q_start, dtype=float).reshape(n)
+    log(f"inverse kinematics for the target {target.tolist()} m")
+    ik = solve_ik(model, target, q0=q0)
+    summary: dict[str, Any] = {
+        "robot": robot.name,
+        "target": target.tolist(),
+        "q_start": q0.tolist(),
+        "q_goal": ik.q.tolist(),
+        "reached": [float(x) for x in model.tool(ik.q)],
+        "error": ik.error,
+        "ik": {
+            "reachable": ik.reached,
+            "message": ik.message,
+            "solutions": [s.tolist() for s in ik.solutions],
+            "manipulability": ik.manipulability,
+            "singular": ik.singular,
+            "closest_point": ik.closest_point.tolist(),
+        },
+    }
+    if not ik.reached:
+        summary |= {"duration": None, "peak_force": None, "rms_force": None,
+                    "within_limits": False}  # fmt: skip
+        return ik, summary, None, None
+
+    p_start = model.tool(q0)
+    v = _default_limits(robot, v_max, "velocity", 1.0)
+    a = _default_limits(robot, a_max, "", 2.0)
+    plan_fn = _plan_fn(model, profile, q0, ik.q, p_start, target, v, a, samples)
+    if fastest:
+        log("searching the shortest duration within the drives' limits")
+        duration = planning.fastest_duration(model, plan_fn, lo=0.05, hi=60.0)
+    elif profile == "trapezoid" and duration is None:
+        duration = planning.synchronized_min_duration(q0, ik.q, v, a)
+    log(f"planning a {profile} motion of {duration:.6g} s")
+    plan = plan_fn(float(duration))
+    tau = planning.required_forces(model, plan)
+    report = planning.drive_report(model, plan, tau)
+    summary |= {
+        "profile": profile,
+        "duration": plan.duration,
+        "peak_force": report["peak_force"],
+        "rms_force": report["rms_force"],
+        "within_limits": report["within_limits"],
+        "drives": report,
+    }
+    return ik, summary, plan, tau
+
+
 def reach(
     robot: Robot,
     target: Sequence[float],
@@ -156,55 +238,16 @@ def reach(
     if controller not in CONTROLS:
         raise ValueError(f"control must be one of {', '.join(CONTROLS)}, not {controller!r}")
     model = compile_model(robot)
-    n = model.n
-    target = np.asarray(target, dtype=float).reshape(3)
-    q0 = np.zeros(n) if q_start is None else np.asarray(q_start, dtype=float).reshape(n)
-    log(f"inverse kinematics for the target {target.tolist()} m")
-    ik = solve_ik(model, target, q0=q0)
-    summary: dict[str, Any] = {
-        "robot": robot.name,
-        "target": target.tolist(),
-        "q_start": q0.tolist(),
-        "q_goal": ik.q.tolist(),
-        "reached": [float(x) for x in model.tool(ik.q)],
-        "error": ik.error,
-        "ik": {
-            "reachable": ik.reached,
-            "message": ik.message,
-            "solutions": [s.tolist() for s in ik.solutions],
-            "manipulability": ik.manipulability,
-            "singular": ik.singular,
-            "closest_point": ik.closest_point.tolist(),
-        },
-    }
+    ik, summary, plan, tau = reach_forces(
+        model, target, q_start=q_start, duration=duration, fastest=fastest, profile=profile,
+        v_max=v_max, a_max=a_max, samples=samples, log=log,
+    )  # fmt: skip
+    target = np.asarray(summary["target"])
     cloud = workspace(model, samples=4000)
-    if not ik.reached:
-        summary |= {"duration": None, "peak_force": None, "rms_force": None,
-                    "within_limits": False}  # fmt: skip
+    if plan is None:
         return ReachResult(ik, summary, target, cloud)
-
-    p_start = model.tool(q0)
-    v = _default_limits(robot, v_max, "velocity", 1.0)
-    a = _default_limits(robot, a_max, "", 2.0)
-    plan_fn = _plan_fn(model, profile, q0, ik.q, p_start, target, v, a, samples)
-    if fastest:
-        log("searching the shortest duration within the drives' limits")
-        duration = planning.fastest_duration(model, plan_fn, lo=0.05, hi=60.0)
-    elif profile == "trapezoid" and duration is None:
-        duration = planning.synchronized_min_duration(q0, ik.q, v, a)
-    log(f"planning a {profile} motion of {duration:.6g} s")
-    plan = plan_fn(float(duration))
-    tau = planning.required_forces(model, plan)
-    report = planning.drive_report(model, plan, tau)
     planned = planned_trajectory(model, plan, tau)
-    summary |= {
-        "profile": profile,
-        "duration": plan.duration,
-        "peak_force": report["peak_force"],
-        "rms_force": report["rms_force"],
-        "within_limits": report["within_limits"],
-        "drives": report,
-    }
+    q0 = np.asarray(summary["q_start"])
     closed = None
     if controller != "none":
         log(f"simulating the closed loop ({controller}, mass mismatch {mismatch:g} %)")
