@@ -138,9 +138,10 @@ class CompiledModel:
         self.parameter_values = np.asarray(
             [] if parameter_values is None else parameter_values, dtype=float
         ).reshape(len(self.parameter_names))
-        # The robot as computed: with run-time parameters, at this model's values.
-        self.robot = _at_values(robot, self.parameter_names, self.parameter_values)
-        self.n = self.robot.dof
+        # The robot as computed (with run-time parameters, at this model's values) is made
+        # on first use: binding other values (`at`) must cost microseconds, not sympy's ms.
+        self._robot: Robot | None = None if self.parameter_names else robot.resolved()
+        self.n = robot.dof
         self.info = info
         self._module = module
         self._symbolic = symbolic
@@ -154,6 +155,13 @@ class CompiledModel:
             setattr(self, name, getattr(impl, name))
         self.integrator = getattr(impl, "integrate", None)
         self.batch_integrator = getattr(module, "integrate_batch", None)
+
+    @property
+    def robot(self) -> Robot:
+        """The robot this model computes (resolved; at ``parameter_values``)."""
+        if self._robot is None:
+            self._robot = _at_values(self._template, self.parameter_names, self.parameter_values)
+        return self._robot
 
     def at(self, values: Mapping[str, float] | Sequence[float] | np.ndarray) -> CompiledModel:
         """The same build at other values of its run-time parameters.

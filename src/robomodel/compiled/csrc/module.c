@@ -1297,6 +1297,9 @@ static PyObject *py_integrate_batch(PyObject *self, PyObject *args, PyObject *kw
     double *t_stop = NULL, *value = NULL, *bound = NULL, *h_last = NULL, *hlamb = NULL;
     npy_intp *steps = NULL, *rejected = NULL, *nfev = NULL, *switches = NULL;
     char (*messages)[512] = NULL;
+    /* Each run's tool point at its last sample, and T, P at its first and last, in the
+     * run's parameters: what a sweep's metrics need and only the run can give cheaply. */
+    double *tool_end = NULL, *energy_start = NULL, *energy_end = NULL;
     keep[0] = as_matrix(y0_obj, -1, NY, "y0");
     if (keep[0] == NULL)
         goto cleanup;
@@ -1362,8 +1365,12 @@ static PyObject *py_integrate_batch(PyObject *self, PyObject *args, PyObject *kw
     nfev = calloc((size_t)count + 1, sizeof *nfev);
     switches = calloc((size_t)count + 1, sizeof *switches);
     messages = calloc((size_t)count + 1, sizeof *messages);
+    tool_end = calloc(3 * (size_t)count + 1, sizeof *tool_end);
+    energy_start = calloc(2 * (size_t)count + 1, sizeof *energy_start);
+    energy_end = calloc(2 * (size_t)count + 1, sizeof *energy_end);
     if (!offsets || !status || !joint || !stiff || !t_stop || !value || !bound || !h_last ||
-        !hlamb || !steps || !rejected || !nfev || !switches || !messages)
+        !hlamb || !steps || !rejected || !nfev || !switches || !messages || !tool_end ||
+        !energy_start || !energy_end)
         goto nomemory;
     int failed = 0;
 #if NPARAM > 0
@@ -1392,6 +1399,16 @@ static PyObject *py_integrate_batch(PyObject *self, PyObject *args, PyObject *kw
             break;
         }
         offsets[k + 1] = out.rows;
+        {
+            const double *first = out.data + offsets[k] * ROW + 1;
+            const double *last = out.data + (out.rows - 1) * ROW + 1;
+            const double *in[2] = {first, first + NDOF};
+            w_energy(in, energy_start + 2 * k);
+            in[0] = last;
+            in[1] = last + NDOF;
+            w_energy(in, energy_end + 2 * k);
+            k_tool(last, tool_end + 3 * k);
+        }
         status[k] = R.status;
         joint[k] = L.joint;
         stiff[k] = R.stiff;
@@ -1433,8 +1450,11 @@ static PyObject *py_integrate_batch(PyObject *self, PyObject *args, PyObject *kw
         PyObject *na = PyArray_SimpleNew(1, dims, NPY_INTP);
         PyObject *swa = PyArray_SimpleNew(1, dims, NPY_INTP);
         PyObject *ma = PyList_New(count);
+        PyObject *tea = array_from(tool_end, count, 3, 3, 0);
+        PyObject *esa = array_from(energy_start, count, 2, 2, 0);
+        PyObject *eea = array_from(energy_end, count, 2, 2, 0);
         if (ta && ya && qa && aa && oa && sa && ja && sti && tsa && va && ba && ha && hla &&
-            sta && ra && na && swa && ma) {
+            sta && ra && na && swa && ma && tea && esa && eea) {
             memcpy(PyArray_DATA((PyArrayObject *)oa), offsets, (count + 1) * sizeof(npy_intp));
             memcpy(PyArray_DATA((PyArrayObject *)sa), status, count * sizeof(int));
             memcpy(PyArray_DATA((PyArrayObject *)ja), joint, count * sizeof(int));
@@ -1457,11 +1477,13 @@ static PyObject *py_integrate_batch(PyObject *self, PyObject *args, PyObject *kw
             }
             if (ok)
                 result = Py_BuildValue(
-                    "{s:N,s:N,s:N,s:N,s:N,s:N,s:N,s:N,s:N,s:N,s:N,s:N,s:N,s:N,s:N,s:N,s:N,s:N}",
+                    "{s:N,s:N,s:N,s:N,s:N,s:N,s:N,s:N,s:N,s:N,s:N,s:N,s:N,s:N,s:N,s:N,s:N,s:N,"
+                    "s:N,s:N,s:N}",
                     "t", ta, "y", ya, "Q", qa, "qdd", aa, "offsets", oa, "status", sa,
                     "joint", ja, "stiff", sti, "t_stop", tsa, "value", va, "bound", ba, "h",
                     ha, "hlamb", hla, "steps", sta, "rejected", ra, "nfev", na, "switches",
-                    swa, "message", ma);
+                    swa, "message", ma, "tool_end", tea, "energy_start", esa, "energy_end",
+                    eea);
             else
                 Py_DECREF(ma);
             if (!ok)
@@ -1469,7 +1491,7 @@ static PyObject *py_integrate_batch(PyObject *self, PyObject *args, PyObject *kw
         }
         if (result == NULL) {
             PyObject *all[] = {ta, ya, qa, aa, oa, sa, ja, sti, tsa, va, ba, ha, hla, sta, ra,
-                               na, swa, ma};
+                               na, swa, ma, tea, esa, eea};
             for (size_t k = 0; k < sizeof all / sizeof all[0]; k++)
                 Py_XDECREF(all[k]);
         }
@@ -1493,6 +1515,9 @@ cleanup:
     free(nfev);
     free(switches);
     free(messages);
+    free(tool_end);
+    free(energy_start);
+    free(energy_end);
     for (int k = 0; k < 9; k++)
         Py_XDECREF(keep[k]);
     return result;

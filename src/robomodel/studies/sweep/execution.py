@@ -1,0 +1,148 @@
+"""Where a sweep's chunks run: on this machine's cores through Dask's local scheduler, or on
+an existing Dask cluster (``distributed``), each chunk one task.
+
+:func:`run_chunks` hands every finished chunk to a callback as it comes (the results
+writer keeps it at once, so an interrupted sweep keeps what it did). Locally, a sweep that
+simulates runs in threads (the batch integrator releases the GIL); one that reaches, in
+processes (inverse kinematics is numpy in Python, which holds it). On a cluster the sweep is
+sent to every worker once, and each worker builds the compiled model once
+(:func:`robomodel.studies.sweep.points.sweep_model`). A chunk whose task fails (a worker
+lost, robomodel missing there) records the error for its points, and the sweep goes on.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+from robomodel.studies.sweep.points import evaluate_chunk
+from robomodel.studies.sweep.sampling import SweepError
+from robomodel.studies.sweep.spec import SweepSpec
+
+__all__ = ["chunk_size", "failed_chunk", "run_chunks"]
+
+Done = Callable[[range, dict], None]
+
+
+def chunk_size(spec: SweepSpec, points: int, workers: int) -> int:
+    """Points per task: large enough that a task is a batch (256 simulations, 16 reaches),
+    small enough that every worker gets several."""
+    largest = 256 if spec.mode == "forces" else 16
+    return max(1, min(largest, math.ceil(points / (4 * max(workers, 1)))))
+
+
+def failed_chunk(spec: SweepSpec, rows: dict[str, np.ndarray], error: BaseException) -> dict:
+    """The result columns of a chunk whose task failed: its inputs, ``status`` ``error`` and
+    the reason."""
+    count = len(rows["point"])
+    out = {c: np.full(count, np.nan) for c in spec.columns()}
+    out |= rows
+    out["status"] = np.full(count, "error", dtype=object)
+    out["message"] = np.full(count, f"{type(error).__name__}: {error}", dtype=object)
+    return {c: out[c] for c in spec.columns()}
+
+
+def _rows(table: dict[str, np.ndarray], chunk: range) -> dict[str, np.ndarray]:
+    return {k: v[chunk.start : chunk.stop] for k, v in table.items()}
+
+
+def run_chunks(
+    spec: SweepSpec,
+    table: dict[str, np.ndarray],
+    chunks: Sequence[range],
+    done: Done,
+    *,
+    scheduler: str = "local",
+    workers: int | None = None,
+) -> None:
+    """Compute ``chunks`` of the points in ``table`` and call ``done(chunk, columns)`` for
+    each as it finishes (in the calling thread).
+
+    Parameters
+    ----------
+    spec
+        The sweep.
+    table
+        Every point's inputs (:func:`robomodel.studies.sweep.spec.inputs_table`).
+    chunks
+        The chunks to compute (ranges of rows of ``table``).
+    done
+        Called once per chunk with its result columns.
+    scheduler
+        ``"local"`` (this machine, Dask's local scheduler; ``workers`` threads or processes,
+        default one per core) or the address of a Dask scheduler, ``tcp://HOST:PORT``.
+    workers
+        Local workers; for a cluster, unused (its workers are what it has).
+
+    Raises
+    ------
+    SweepError
+        No scheduler answers at the address, or bad options.
+    """
+    if not chunks:
+        return
+    if scheduler == "local":
+        _local(spec, table, chunks, done, workers or os.cpu_count() or 1)
+    elif "://" in scheduler:
+        _distributed(spec, table, chunks, done, scheduler)
+    else:
+        raise SweepError(
+            f"--scheduler: 'local' or a Dask address tcp://HOST:PORT, not '{scheduler}'"
+        )
+
+
+def _local(spec, table, chunks, done: Done, workers: int) -> None:
+    if workers < 1:
+        raise SweepError(f"--workers: must be at least 1, got {workers}")
+    if workers == 1:  # nothing to schedule
+        for chunk in chunks:
+            rows = _rows(table, chunk)
+            done(chunk, evaluate_chunk(spec, rows))
+        return
+    import dask
+    from dask.callbacks import Callback
+
+    tasks = {f"chunk-{i}": chunk for i, chunk in enumerate(chunks)}
+    graph = {key: (evaluate_chunk, spec, _rows(table, chunk)) for key, chunk in tasks.items()}
+
+    def finished(key, result, dsk, state, worker_id) -> None:
+        done(tasks[key], result)
+
+    threads = spec.mode == "forces"
+    get = dask.threaded.get if threads else dask.multiprocessing.get
+    with Callback(posttask=finished):
+        get(graph, list(tasks), num_workers=workers)
+
+
+def _distributed(spec, table, chunks, done: Done, address: str) -> None:
+    try:
+        from distributed import Client, as_completed
+    except ImportError:  # pragma: no cover - a dependency of robomodel
+        raise SweepError("--scheduler: the 'distributed' package is not installed") from None
+    try:
+        client = Client(address, timeout="10s", set_as_default=False)
+    except (OSError, TimeoutError) as exc:
+        raise SweepError(
+            f"--scheduler {address}: no Dask scheduler answers there ({exc})"
+        ) from None
+    try:
+        if not client.scheduler_info().get("workers"):
+            client.wait_for_workers(1, timeout=30)
+        shared = client.scatter(spec, broadcast=True)
+        futures = {}
+        for chunk in chunks:
+            rows = _rows(table, chunk)
+            future = client.submit(evaluate_chunk, shared, rows, pure=False)
+            futures[future] = (chunk, rows)
+        for future in as_completed(futures):
+            chunk, rows = futures.pop(future)
+            try:
+                result = future.result()
+            except Exception as exc:  # noqa: BLE001 - the chunk's points record it
+                result = failed_chunk(spec, rows, exc)
+            done(chunk, result)
+    finally:
+        client.close()

@@ -1,0 +1,158 @@
+"""One chunk of a sweep's points, computed: the task a worker runs.
+
+:func:`evaluate_chunk` takes the sweep and the inputs of some of its points and returns
+their result columns. The compiled model (one build with the swept parameters as run-time
+inputs) is kept per process (:func:`sweep_model`), so a worker compiles, or loads from its
+disk cache, once for the whole sweep. Simulating, the chunk is one call of the compiled
+batch integrator (:func:`robomodel.studies.batch.simulate_batch`); reaching, each point is
+:func:`robomodel.studies.reach.reach_forces` on the model bound to its parameters. A point
+that fails records its error in ``status`` and ``message``, and the others go on.
+"""
+
+from __future__ import annotations
+
+import threading
+
+import numpy as np
+
+from robomodel.compiled.integrator import Status
+from robomodel.compiled.model import CompiledModel, compile_model, robot_fingerprint
+from robomodel.studies.batch import simulate_batch
+from robomodel.studies.reach import reach_forces
+from robomodel.studies.sweep.spec import SweepSpec
+
+__all__ = ["evaluate_chunk", "sweep_model"]
+
+_models: dict[str, CompiledModel] = {}
+_lock = threading.Lock()
+
+
+def sweep_model(spec: SweepSpec) -> CompiledModel:
+    """The sweep's compiled model, built (or loaded from the disk cache) once per process."""
+    template = spec.template()
+    key = robot_fingerprint(template.with_parameters(symbolic=spec.names).resolved())
+    key += f"\n{spec.names}"
+    with _lock:  # two threads of one worker must not both build it
+        model = _models.get(key)
+        if model is None:
+            model = compile_model(template, parameters=spec.names, progress=False)
+            if model.batch_integrator is None and spec.mode == "forces":
+                raise RuntimeError("a sweep needs a C compiler for its batch integrator")
+            _models[key] = model
+    return model
+
+
+def evaluate_chunk(spec: SweepSpec, inputs: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """The result columns of the points in ``inputs`` (``spec.columns()``, in that order).
+
+    Parameters
+    ----------
+    spec
+        The sweep.
+    inputs
+        Some rows of :func:`robomodel.studies.sweep.spec.inputs_table`.
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        Every column of ``spec.columns()``, one entry per point; ``status`` and ``message``
+        hold text, the rest numbers (NaN where a point has none).
+    """
+    model = sweep_model(spec)
+    count = len(inputs["point"])
+    params = np.column_stack([inputs[k] for k in spec.names]) if spec.names else None
+    out = {c: np.full(count, np.nan) for c in spec.columns()}
+    out |= {k: np.asarray(v) for k, v in inputs.items()}
+    out["status"] = np.full(count, "", dtype=object)
+    out["message"] = np.full(count, "", dtype=object)
+    if spec.mode == "forces":
+        _simulated(spec, model, params, out)
+    else:
+        targets = np.column_stack([inputs["x"], inputs["y"], inputs["z"]])
+        for k in range(count):
+            bound = model.at(params[k]) if params is not None else model
+            try:
+                _reached(spec, bound, targets[k], out, k)
+            except Exception as exc:  # noqa: BLE001 - a failed point is recorded, not fatal
+                out["status"][k] = "error"
+                out["message"][k] = f"{type(exc).__name__}: {exc}"
+    return {c: out[c] for c in spec.columns()}
+
+
+def _simulated(spec: SweepSpec, model: CompiledModel, params, out: dict) -> None:
+    """Every point of the chunk simulated in one batch; the metrics over each run's samples,
+    for all runs at once (the per-run Python of a loop would cost more than the runs)."""
+    n = model.n
+    runs = simulate_batch(
+        model, list(spec.forces), spec.t_end, spec.q0, spec.qd0, params=params,
+        samples=spec.samples, max_samples=max(spec.samples, 2),
+    )  # fmt: skip
+    raw = runs.raw
+    offsets = np.asarray(raw["offsets"])
+    start, last = offsets[:-1], offsets[1:] - 1
+    t, y = raw["t"], raw["y"]
+    tau = np.asarray(raw["Q"]).reshape(len(t), n)
+    # peak |Q| and RMS √(∫Q² dt / T) by the trapezoidal rule within each run
+    peak = np.maximum.reduceat(np.abs(tau), start, axis=0)
+    squares = tau**2
+    pieces = np.zeros_like(squares)
+    pieces[1:] = 0.5 * (squares[1:] + squares[:-1]) * np.diff(t)[:, None]
+    pieces[start] = 0.0  # a run's first row closes no interval
+    span = t[last] - t[start]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        rms = np.sqrt(np.add.reduceat(pieces, start, axis=0) / span[:, None])
+    rms = np.where(span[:, None] > 0, rms, np.sqrt(np.abs(squares[last])))
+    for j in range(n):
+        _column(out, f"peak_Q{j + 1}", peak[:, j])
+        _column(out, f"rms_Q{j + 1}", rms[:, j])
+        _column(out, f"q{j + 1}_final", y[last, j])
+        _column(out, f"qd{j + 1}_final", y[last, n + j])
+    tool = np.asarray(raw["tool_end"])
+    for k, axis in enumerate("xyz"):
+        _column(out, f"{axis}_final", tool[:, k])
+    if "energy_residual" in out:
+        work = y[last, 2 * n] - (y[last, 2 * n + 1] if y.shape[1] > 2 * n + 1 else 0.0)
+        change = np.sum(raw["energy_end"], axis=1) - np.sum(raw["energy_start"], axis=1)
+        out["energy_residual"][:] = work - change
+    for k, code in enumerate(np.asarray(raw["status"])):
+        status = Status(int(code))
+        out["status"][k] = status.text
+        if status != Status.COMPLETED:  # rare: the explained message costs milliseconds
+            out["message"][k] = runs.trajectory(k).message
+
+
+def _column(out: dict, name: str, values: np.ndarray) -> None:
+    if name in out:
+        out[name][:] = values
+
+
+def _reached(spec: SweepSpec, model: CompiledModel, target, out: dict, k: int) -> None:
+    """One point: inverse kinematics, the planned motion, the drive forces along it."""
+    ik, summary, plan, tau = reach_forces(
+        model, target, q_start=spec.q0, duration=spec.t_end, samples=spec.samples
+    )
+    out["status"][k] = "reached" if plan is not None else "unreachable"
+    out["message"][k] = "" if plan is not None else ik.message
+    if "tool_error" in out:
+        out["tool_error"][k] = summary["error"]
+    if plan is None:
+        return
+    _put(out, "peak_Q", k, summary["peak_force"])
+    _put(out, "rms_Q", k, summary["rms_force"])
+    _final(out, k, plan.q[-1], plan.qd[-1], model.tool(plan.q[-1]))
+
+
+def _put(out: dict, prefix: str, k: int, values) -> None:
+    for j, v in enumerate(values, start=1):
+        column = out.get(f"{prefix}{j}")
+        if column is not None:
+            column[k] = v
+
+
+def _final(out: dict, k: int, q, qd, tool) -> None:
+    for j, (a, b) in enumerate(zip(q, qd, strict=True), start=1):
+        if f"q{j}_final" in out:
+            out[f"q{j}_final"][k] = a
+            out[f"qd{j}_final"][k] = b
+    if "x_final" in out:
+        out["x_final"][k], out["y_final"][k], out["z_final"][k] = tool

@@ -1,0 +1,229 @@
+"""What a sweep computes: :class:`SweepSpec`, checked once, and its table of inputs.
+
+A sweep either **simulates** every point under the same forces (expressions or constants,
+``--forces``) for ``t_end`` seconds, or **reaches**: at every point the gripper is moved to
+each target (``--reach x,y,z``, or ``--targets workspace``: targets drawn from the reachable
+workspace) along a planned motion of ``t_end`` seconds, and the drive forces it needs are
+measured (:func:`robomodel.studies.reach.reach_forces`). The inputs of a point are the swept
+parameters' values and, when reaching, the target; its metrics are listed in
+:data:`METRICS`.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from robomodel.core.formatting import to_json
+from robomodel.description.robot import Robot
+from robomodel.description.variants import PAYLOAD, with_payload
+from robomodel.studies.sweep.sampling import ParameterRange, SweepError, sample_points
+
+__all__ = ["METRICS", "SweepSpec", "chunks", "inputs_table", "metric_columns", "targets_of"]
+
+METRICS = {
+    "peak_force": "the largest |Q| of each drive over the samples, N·m | N",
+    "rms_force": "each drive's RMS force √(∫Q² dt / T), N·m | N",
+    "final_state": "q and q̇ at the end (reaching: the goal configuration), and the tool "
+    "point x, y, z there, m",
+    "tool_error": "reaching: the distance of the tool point from the target at the goal, m",
+    "energy_residual": "simulating: the drives' work less friction's, minus the change of "
+    "T + P, at the end, J (zero up to the integration error)",
+    "status": "how the point ended: completed, a limit, unreachable, error: ...",
+}
+"""Every metric a sweep can record, with what it means."""
+
+ONLY = {"tool_error": "reach", "energy_residual": "forces"}
+
+
+def metric_columns(metric: str, n: int) -> list[str]:
+    """The result columns of ``metric`` for a robot of ``n`` joints."""
+    joints = range(1, n + 1)
+    if metric == "peak_force":
+        return [f"peak_Q{j}" for j in joints]
+    if metric == "rms_force":
+        return [f"rms_Q{j}" for j in joints]
+    if metric == "final_state":
+        return [f"q{j}_final" for j in joints] + [f"qd{j}_final" for j in joints] + [
+            "x_final", "y_final", "z_final"]  # fmt: skip
+    if metric == "status":
+        return ["status", "message"]
+    return [metric]
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """A sweep, checked.
+
+    Attributes
+    ----------
+    robot : Robot
+        The robot as its file (and ``--set``) gives it.
+    ranges : tuple of ParameterRange
+        The swept parameters.
+    sample : {"grid", "lhs", "random"}
+    points : int or None
+        Points of ``lhs`` and ``random``.
+    seed : int
+        Of ``lhs``, ``random`` and the workspace targets.
+    forces : tuple of str or None
+        Simulating: one expression (or number) per joint, N·m | N.
+    targets : tuple of (x, y, z)
+        Reaching: targets in ``O_0``, m.
+    workspace_targets : int
+        Reaching: this many more targets drawn from the reachable workspace at the
+        robot file's values.
+    t_end : float
+        The simulated span, or the duration of each planned motion, s.
+    samples : int
+        Samples per run (the metrics are taken over them).
+    q0, qd0 : tuple of float or None
+        The start (default rest at zero), rad | m and rad/s | m/s.
+    metrics : tuple of str or None
+        From :data:`METRICS`; default every one that applies; ``status`` is always
+        recorded.
+    """
+
+    robot: Robot
+    ranges: tuple[ParameterRange, ...]
+    sample: str = "grid"
+    points: int | None = None
+    seed: int = 0
+    forces: tuple[str, ...] | None = None
+    targets: tuple[tuple[float, float, float], ...] = ()
+    workspace_targets: int = 0
+    t_end: float = 1.0
+    samples: int = 201
+    q0: tuple[float, ...] | None = None
+    qd0: tuple[float, ...] | None = None
+    metrics: tuple[str, ...] | None = None
+
+    def __post_init__(self) -> None:
+        names = [r.name for r in self.ranges]
+        known = set(self.robot.parameters) | {PAYLOAD}
+        for name in names:
+            if name not in known:
+                from robomodel.description.expressions import did_you_mean
+
+                hint = did_you_mean(name, sorted(known))
+                have = ", ".join(sorted(self.robot.parameters)) or "none"
+                raise SweepError(
+                    f"--param {name}: {self.robot.source} has no parameter '{name}'{hint} "
+                    f"(its parameters: {have}; 'payload' adds a mass at the tool point, kg)"
+                )
+        reaching = bool(self.targets) or self.workspace_targets > 0
+        if (self.forces is None) == (not reaching):
+            raise SweepError("give either --forces (simulate each point) or --reach/--targets")
+        if self.forces is not None and len(self.forces) != self.robot.dof:
+            raise SweepError(
+                f"--forces: expected {self.robot.dof} values (one per joint), "
+                f"got {len(self.forces)}"
+            )
+        if not (math.isfinite(self.t_end) and self.t_end > 0):
+            raise SweepError(f"--t-end: must be a positive time in seconds, got {self.t_end}")
+        if self.samples < 2:
+            raise SweepError(f"--samples: need at least 2, got {self.samples}")
+        if self.workspace_targets < 0:
+            raise SweepError("--target-count: must not be negative")
+        if self.metrics is None:
+            chosen = tuple(m for m in METRICS if ONLY.get(m, self.mode) == self.mode)
+            object.__setattr__(self, "metrics", chosen)
+        for metric in self.metrics:
+            if metric not in METRICS:
+                raise SweepError(
+                    f"--metrics: no metric '{metric}' (there are: {', '.join(METRICS)})"
+                )
+            if ONLY.get(metric, self.mode) != self.mode:
+                what = "--reach or --targets" if ONLY[metric] == "reach" else "--forces"
+                raise SweepError(f"--metrics {metric}: needs {what}")
+        if "status" not in self.metrics:
+            object.__setattr__(self, "metrics", (*self.metrics, "status"))
+        sample_points(self.ranges, self.sample, points=self.points, seed=self.seed)  # checks
+
+    @property
+    def mode(self) -> str:
+        """``"forces"`` (simulate each point) or ``"reach"``."""
+        return "forces" if self.forces is not None else "reach"
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """The swept parameters, in column order."""
+        return tuple(r.name for r in self.ranges)
+
+    def template(self) -> Robot:
+        """The robot whose compiled model the sweep runs: ``payload`` added where swept."""
+        if PAYLOAD in self.names and PAYLOAD not in self.robot.parameters:
+            return with_payload(self.robot, 0.0)
+        return self.robot
+
+    def parameter_values(self) -> np.ndarray:
+        """The sampled parameter values, ``(K, len(names))``."""
+        return sample_points(self.ranges, self.sample, points=self.points, seed=self.seed)
+
+    def columns(self) -> list[str]:
+        """Every result column: the point, its inputs, then its metrics."""
+        inputs = ["point", *self.names] + (["x", "y", "z"] if self.mode == "reach" else [])
+        metrics = [c for m in self.metrics for c in metric_columns(m, self.robot.dof)]
+        return inputs + metrics
+
+    def describe(self) -> dict:
+        """The sweep as JSON-ready data (``sweep.json``)."""
+        return {
+            "robot": self.robot.name,
+            "source": str(self.robot.source),
+            "mode": self.mode,
+            "parameters": [
+                {"name": r.name, "lo": r.lo, "hi": r.hi, "count": r.count} for r in self.ranges
+            ],
+            "sample": self.sample,
+            "points": self.points,
+            "seed": self.seed,
+            "forces": list(self.forces) if self.forces is not None else None,
+            "targets": [list(t) for t in self.targets],
+            "workspace_targets": self.workspace_targets,
+            "t_end": self.t_end,
+            "samples": self.samples,
+            "q0": list(self.q0) if self.q0 is not None else None,
+            "qd0": list(self.qd0) if self.qd0 is not None else None,
+            "metrics": list(self.metrics),
+        }
+
+    def key(self, robot_text: str) -> str:
+        """A hash of the sweep and of the robot (``robot_text``: its fingerprint), the same
+        exactly when the same points would give the same results: what a restarted sweep
+        checks before it keeps the points already done."""
+        text = to_json(self.describe()) + "\n" + robot_text
+        return hashlib.sha256(text.encode()).hexdigest()[:20]
+
+
+def targets_of(spec: SweepSpec, workspace_points: np.ndarray | None) -> np.ndarray:
+    """The reach targets, ``(T, 3)`` m: those given, then the workspace's."""
+    given = np.array(spec.targets, dtype=float).reshape(-1, 3)
+    if workspace_points is None:
+        return given
+    return np.vstack([given, np.asarray(workspace_points, dtype=float).reshape(-1, 3)])
+
+
+def inputs_table(spec: SweepSpec, targets: np.ndarray | None) -> dict[str, np.ndarray]:
+    """Every point's inputs: ``point`` (0, 1, ...), the parameters, and when reaching the
+    target ``x, y, z`` (every parameter point with every target, parameters outermost)."""
+    values = spec.parameter_values()
+    if spec.mode == "reach":
+        t = np.asarray(targets, dtype=float).reshape(-1, 3)
+        values = np.repeat(values, len(t), axis=0)
+        t = np.tile(t, (len(values) // max(len(t), 1), 1))
+    table: dict[str, np.ndarray] = {"point": np.arange(len(values))}
+    for k, name in enumerate(spec.names):
+        table[name] = values[:, k]
+    if spec.mode == "reach":
+        table |= {"x": t[:, 0], "y": t[:, 1], "z": t[:, 2]}
+    return table
+
+
+def chunks(count: int, size: int) -> Sequence[range]:
+    """The points ``0..count-1`` in consecutive chunks of ``size`` (the last shorter)."""
+    return [range(i, min(i + size, count)) for i in range(0, count, size)]
