@@ -44,6 +44,7 @@ __all__ = [
     "energy_figure",
     "forces_figure",
     "joint_figures",
+    "new_figure",
     "save_figures",
     "tool_figures",
 ]
@@ -61,11 +62,14 @@ _PLANES = {"xy": (0, 1), "xz": (0, 2), "yz": (1, 2)}
 Overlay = tuple[str, np.ndarray, np.ndarray]
 
 
-def _figure(width: float = 6.4, height: float = 4.0) -> Figure:
-    """A new figure on its own Agg canvas (not known to pyplot)."""
+def new_figure(width: float = 6.4, height: float = 4.0) -> Figure:
+    """A new figure on its own Agg canvas (not known to pyplot), inches."""
     fig = Figure(figsize=(width, height), layout="constrained")
     FigureCanvasAgg(fig)
     return fig
+
+
+_figure = new_figure
 
 
 def _units(kind: str) -> tuple[str, str, str, str]:

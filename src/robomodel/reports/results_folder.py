@@ -131,6 +131,19 @@ class ResultsFolder:
         self.files.append(path)
         return path
 
+    def remove(self, name: str) -> None:
+        """Take back a file written into the folder (a sweep's partial chunks once they are
+        merged); a name it did not write is refused."""
+        target = self.path / name
+        if target not in self.files:
+            raise ValueError(f"{name} was not written into this folder")
+        target.unlink()
+        self.files.remove(target)
+
+    def adopt(self, name: str, source: Path) -> Path:
+        """Copy a file written by an earlier run (``source``) into the folder as ``name``."""
+        return self.bytes(name, Path(source).read_bytes())
+
     def bytes(self, name: str, data: bytes) -> Path:
         """Write ``name`` (relative to the folder) with ``data``."""
         target = self.path / name

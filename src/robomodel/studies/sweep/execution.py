@@ -24,7 +24,7 @@ from robomodel.studies.sweep.spec import SweepSpec
 
 __all__ = ["chunk_size", "failed_chunk", "run_chunks"]
 
-Done = Callable[[range, dict], None]
+Done = Callable[[Sequence[int], dict], None]
 
 
 def chunk_size(spec: SweepSpec, points: int, workers: int) -> int:
@@ -45,14 +45,15 @@ def failed_chunk(spec: SweepSpec, rows: dict[str, np.ndarray], error: BaseExcept
     return {c: out[c] for c in spec.columns()}
 
 
-def _rows(table: dict[str, np.ndarray], chunk: range) -> dict[str, np.ndarray]:
-    return {k: v[chunk.start : chunk.stop] for k, v in table.items()}
+def _rows(table: dict[str, np.ndarray], chunk: Sequence[int]) -> dict[str, np.ndarray]:
+    index = np.asarray(chunk, dtype=int)
+    return {k: v[index] for k, v in table.items()}
 
 
 def run_chunks(
     spec: SweepSpec,
     table: dict[str, np.ndarray],
-    chunks: Sequence[range],
+    chunks: Sequence[Sequence[int]],
     done: Done,
     *,
     scheduler: str = "local",
@@ -68,7 +69,7 @@ def run_chunks(
     table
         Every point's inputs (:func:`robomodel.studies.sweep.spec.inputs_table`).
     chunks
-        The chunks to compute (ranges of rows of ``table``).
+        The chunks to compute (each the rows of ``table`` it holds: a range or an array).
     done
         Called once per chunk with its result columns.
     scheduler

@@ -21,17 +21,23 @@ from robomodel.studies.batch import simulate_batch
 from robomodel.studies.reach import reach_forces
 from robomodel.studies.sweep.spec import SweepSpec
 
-__all__ = ["evaluate_chunk", "sweep_model"]
+__all__ = ["evaluate_chunk", "model_key", "sweep_model"]
 
 _models: dict[str, CompiledModel] = {}
 _lock = threading.Lock()
 
 
+def model_key(spec: SweepSpec) -> str:
+    """The text that identifies the sweep's model: the robot's fingerprint with the swept
+    parameters left symbolic, and their names."""
+    template = spec.template().with_parameters(symbolic=spec.names)
+    return robot_fingerprint(template.resolved()) + f"\nrun-time parameters {list(spec.names)}"
+
+
 def sweep_model(spec: SweepSpec) -> CompiledModel:
     """The sweep's compiled model, built (or loaded from the disk cache) once per process."""
     template = spec.template()
-    key = robot_fingerprint(template.with_parameters(symbolic=spec.names).resolved())
-    key += f"\n{spec.names}"
+    key = model_key(spec)
     with _lock:  # two threads of one worker must not both build it
         model = _models.get(key)
         if model is None:

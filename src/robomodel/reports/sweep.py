@@ -1,0 +1,324 @@
+"""The files of ``robomodel sweep`` (and ``robomodel sizing``): :func:`write_sweep` runs a
+sweep and writes it into one folder.
+
+* ``results.parquet`` and ``results.csv`` — one row per point: ``point``, its inputs (the
+  swept parameters, reaching also the target ``x, y, z`` in m), then its metrics
+  (:data:`robomodel.studies.sweep.METRICS`: ``peak_Q1..`` and ``rms_Q1..`` N·m | N,
+  ``q1_final..``, ``qd1_final..``, ``x_final..``, ``tool_error`` m, ``energy_residual`` J,
+  ``status`` and ``message``); a CSV field left empty is a number the point has not;
+* ``sweep.json`` — the sweep as asked, the counts of each status, the timing, and per
+  drive the largest force any point needed and where;
+* ``report.md`` and ``report.html`` with ``figures/`` (:mod:`robomodel.reports.sweep_figures`).
+
+Points are kept as their chunks finish (``chunks/`` while the sweep runs): a sweep stopped
+by Ctrl-C or SIGTERM leaves its folder marked incomplete with what it computed, and the same
+sweep started again into the same folder computes only the points still missing. A folder
+holding another sweep (other parameters, forces, robot) is replaced when the new one ends.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import sys
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from robomodel.reports.results_folder import ResultsFolder
+from robomodel.reports.sweep_figures import OK, sweep_figures
+from robomodel.studies.sweep import SweepSpec, chunk_size, model_key, prepare, run_chunks
+
+__all__ = ["SweepOutcome", "read_results", "write_sweep"]
+
+RESULTS = "results.parquet"
+SWEEP = "sweep.json"
+CHUNKS = "chunks"
+
+
+@dataclass
+class SweepOutcome:
+    """What :func:`write_sweep` did.
+
+    Attributes
+    ----------
+    path : Path
+        The results folder.
+    points, computed, kept : int
+        All points; those computed now; those found done in the folder.
+    statuses : dict of str to int
+        How many points ended each way.
+    seconds : float
+        The time the computed points took (without building the model).
+    summary : dict
+        What ``sweep.json`` holds.
+    files : list of Path
+    """
+
+    path: Path
+    points: int
+    computed: int
+    kept: int
+    statuses: dict[str, int]
+    seconds: float
+    summary: dict
+    files: list[Path] = field(default_factory=list)
+
+
+def _table_bytes(columns: dict[str, np.ndarray]) -> bytes:
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    arrays = {}
+    for name, values in columns.items():
+        if name in ("status", "message"):
+            arrays[name] = pa.array([str(v) for v in values], type=pa.string())
+        elif name == "point":
+            arrays[name] = pa.array(np.asarray(values, dtype=np.int64))
+        else:
+            arrays[name] = pa.array(np.asarray(values, dtype=float))
+    sink = io.BytesIO()
+    pq.write_table(pa.table(arrays), sink)
+    return sink.getvalue()
+
+
+def read_results(path: str | Path) -> dict[str, np.ndarray]:
+    """The columns of a sweep's ``results.parquet`` (or of one of its chunks)."""
+    import pyarrow.parquet as pq
+
+    table = pq.read_table(path)
+    out = {}
+    for name in table.column_names:
+        values = table.column(name).to_numpy(zero_copy_only=False)
+        out[name] = values.astype(object) if name in ("status", "message") else values
+    return out
+
+
+def _csv_text(columns: dict[str, np.ndarray]) -> str:
+    names = list(columns)
+    sink = io.StringIO()
+    writer = csv.writer(sink, lineterminator="\n")
+    writer.writerow(names)
+    data = [columns[k] for k in names]
+    for row in zip(*data, strict=True):
+        writer.writerow(
+            [
+                v if isinstance(v, str) else "" if not math.isfinite(v) else repr(float(v))
+                if not isinstance(v, np.integer | int) else int(v)
+                for v in row
+            ]
+        )  # fmt: skip
+    return sink.getvalue()
+
+
+def _merge(parts: list[dict[str, np.ndarray]], columns: list[str]) -> dict[str, np.ndarray]:
+    merged = {c: np.concatenate([p[c] for p in parts]) for c in columns}
+    order = np.argsort(merged["point"], kind="stable")
+    return {c: v[order] for c, v in merged.items()}
+
+
+def _previous(out: Path, key: str) -> list[Path]:
+    """The result files of the same sweep already in ``out`` (none if it holds another)."""
+    try:
+        earlier = json.loads((out / SWEEP).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return []
+    if earlier.get("key") != key:
+        return []
+    if (out / RESULTS).is_file():
+        return [out / RESULTS]
+    return sorted((out / CHUNKS).glob("*.parquet"))
+
+
+def _summary(spec: SweepSpec, robot, results: dict) -> dict:
+    """Per drive, the largest peak and RMS force of the points that finished, where, and
+    the robot file's force limit."""
+    ok = np.isin(results["status"], OK)
+    inputs = [c for c in ("point", *spec.names, "x", "y", "z") if c in results]
+    drives = []
+    for j, joint in enumerate(robot.joints):
+        entry = {"joint": joint.name, "unit": joint.force_unit,
+                 "force_limit": robot.links[j].limits.force}  # fmt: skip
+        for metric in ("peak", "rms"):
+            column = f"{metric}_Q{j + 1}"
+            if column not in results:
+                continue
+            values = np.where(ok, results[column], np.nan)
+            if not np.any(np.isfinite(values)):
+                continue
+            k = int(np.nanargmax(values))
+            entry[f"largest_{metric}_force"] = float(values[k])
+            entry[f"at_{metric}"] = {c: results[c][k].item() for c in inputs}
+        limit = entry["force_limit"]
+        if limit is not None and "largest_peak_force" in entry:
+            entry["within_limit"] = bool(entry["largest_peak_force"] <= limit)
+        drives.append(entry)
+    return {"drives": drives}
+
+
+def _markdown(spec, robot, outcome: SweepOutcome, figures: Sequence[str], extra: str) -> str:
+    s = outcome.summary
+    lines = [f"# Sweep of {robot.name}", ""]
+    what = "simulated for" if spec.mode == "forces" else "reaching each target in"
+    lines += [f"{outcome.points:,} points, each {what} {spec.t_end:g} s "
+              f"({spec.samples} samples); {s['timing']['points_per_second']:,.0f} points/s "
+              f"on {s['timing']['workers']} ({s['timing']['scheduler']}).", ""]  # fmt: skip
+    if spec.ranges:
+        lines += ["| parameter | from | to | values |", "|---|---|---|---|"]
+        for r in spec.ranges:
+            values = r.count if spec.sample == "grid" else f"{spec.points} ({spec.sample})"
+            lines.append(f"| {r.name} | {r.lo:g} | {r.hi:g} | {values} |")
+        lines.append("")
+    if spec.forces is not None:
+        lines += [f"Forces (N·m | N): `{', '.join(spec.forces)}`.", ""]
+    counts = ", ".join(f"{v:,} {k}" for k, v in sorted(outcome.statuses.items()))
+    lines += [f"Points: {counts}.", ""]
+    lines += ["| drive | largest peak force | at | largest RMS force | limit |",
+              "|---|---|---|---|---|"]  # fmt: skip
+    for d in s["drives"]:
+        if "largest_peak_force" not in d:
+            continue
+        at = ", ".join(f"{k} = {v:.4g}" for k, v in d["at_peak"].items() if k != "point")
+        rms = d.get("largest_rms_force")
+        limit = "none" if d["force_limit"] is None else f"{d['force_limit']:g}"
+        lines.append(f"| {d['joint']} | {d['largest_peak_force']:.4g} {d['unit']} | {at} | "
+                     f"{'' if rms is None else f'{rms:.4g}'} | {limit} |")  # fmt: skip
+    lines.append("")
+    if extra:
+        lines += [extra, ""]
+    for name in figures:
+        lines += [f"![{name}](figures/{name}.png)", ""]
+    lines += ["Every point's inputs and metrics: `results.parquet`, `results.csv`."]
+    return "\n".join(lines) + "\n"
+
+
+def write_sweep(
+    spec: SweepSpec,
+    out: str | Path,
+    *,
+    scheduler: str = "local",
+    workers: int | None = None,
+    progress: bool | None = None,
+    formats: Sequence[str] = ("png", "svg"),
+    log: Callable[[str], None] = lambda m: None,
+    report_extra: Callable[[SweepSpec, object, dict], str] | None = None,
+) -> SweepOutcome:
+    """Run ``spec`` and write its folder ``out`` (see the module's text).
+
+    Parameters
+    ----------
+    spec
+        The sweep.
+    out
+        The results folder: new, empty, or an earlier robomodel results folder (the same
+        sweep's is resumed).
+    scheduler, workers
+        Where the points run (:func:`robomodel.studies.sweep.run_chunks`).
+    progress
+        A progress bar over the points on stderr; default when stderr is a terminal.
+    report_extra
+        A section more for the report, made from ``(spec, robot, results)`` (``sizing``).
+
+    Returns
+    -------
+    SweepOutcome
+    """
+    out = Path(out)
+    log("building the model once for the whole sweep (the swept parameters as inputs)")
+    model, table = prepare(spec)
+    robot = model.robot
+    key = spec.key(model_key(spec))
+    total = len(table["point"])
+    kept_files = _previous(out, key)
+    columns = spec.columns()
+    parts = [read_results(p) for p in kept_files]
+    done = np.zeros(total, dtype=bool)
+    for part in parts:
+        done[np.asarray(part["point"], dtype=int)] = True
+    remaining = np.flatnonzero(~done)
+    count = workers or 1
+    if scheduler == "local" and workers is None:
+        import os
+
+        count = os.cpu_count() or 1
+    size = chunk_size(spec, len(remaining), count)
+    todo = [remaining[i : i + size] for i in range(0, len(remaining), size)]
+    if kept_files:
+        log(f"{int(done.sum()):,} of {total:,} points already in {out}; computing the rest")
+    bar = _bar(total, int(done.sum()), progress)
+    statuses: dict[str, int] = {}
+    start = time.perf_counter()
+    with ResultsFolder(out) as folder:
+        folder.json(SWEEP, {"key": key, "complete": False, "sweep": spec.describe()})
+        chunk_names = [folder.adopt(f"{CHUNKS}/kept-{i:06d}.parquet", p).name
+                       for i, p in enumerate(kept_files)]  # fmt: skip
+
+        def finished(points: np.ndarray, result: dict) -> None:
+            name = f"{CHUNKS}/points-{int(points[0]):09d}.parquet"
+            folder.bytes(name, _table_bytes(result))
+            chunk_names.append(Path(name).name)
+            parts.append(result)
+            bar(len(points))
+
+        try:
+            run_chunks(spec, table, todo, finished, scheduler=scheduler, workers=workers)
+        finally:
+            bar(0, close=True)
+        seconds = time.perf_counter() - start
+        results = _merge(parts, columns) if parts else {c: np.array([]) for c in columns}
+        for name in chunk_names:
+            folder.remove(f"{CHUNKS}/{name}")
+        for s in results["status"]:
+            statuses[str(s)] = statuses.get(str(s), 0) + 1
+        folder.bytes(RESULTS, _table_bytes(results))
+        folder.text("results.csv", _csv_text(results))
+        computed = len(remaining)
+        summary = {
+            "key": key,
+            "complete": True,
+            "sweep": spec.describe(),
+            "points": total,
+            "statuses": statuses,
+            "timing": {
+                "computed_points": computed,
+                "kept_points": total - computed,
+                "seconds": seconds,
+                "points_per_second": computed / seconds if seconds > 0 else 0.0,
+                "scheduler": scheduler,
+                "workers": f"{count} local workers" if scheduler == "local" else "the cluster",
+            },
+        } | _summary(spec, robot, results)
+        folder.remove(SWEEP)
+        folder.json(SWEEP, summary)
+        outcome = SweepOutcome(folder.target, total, computed, total - computed, statuses,
+                               seconds, summary)  # fmt: skip
+        figs = sweep_figures(spec, robot, results) if total else {}
+        folder.figures(figs, formats=formats)
+        extra = report_extra(spec, robot, results) if report_extra else ""
+        folder.report(_markdown(spec, robot, outcome, list(figs), extra),
+                      title=f"sweep of {robot.name}")  # fmt: skip
+    outcome.files = folder.files
+    return outcome
+
+
+def _bar(total: int, initial: int, enabled: bool | None) -> Callable[..., None]:
+    """A progress bar over the points (quiet when stderr is not a terminal)."""
+    if enabled is None:
+        enabled = sys.stderr.isatty()
+    if not enabled:
+        return lambda k, close=False: None
+    from tqdm import tqdm
+
+    bar = tqdm(total=total, initial=initial, unit="point", desc="sweep", leave=False)
+
+    def update(k: int, close: bool = False) -> None:
+        bar.update(k)
+        if close:
+            bar.close()
+
+    return update
