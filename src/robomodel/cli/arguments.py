@@ -13,6 +13,8 @@ from robomodel.description.robot_file import load_robot
 
 __all__ = [
     "UsageError",
+    "forces_list",
+    "split_forces",
     "is_float",
     "out_folder",
     "positive",
@@ -97,3 +99,30 @@ def out_folder(out: str | Path) -> Path:
 def positive(value: float | None, name: str) -> None:
     if value is not None and not (math.isfinite(value) and value > 0):
         raise UsageError(f"--{name}: must be a positive number, got {value}")
+
+
+def split_forces(text: str) -> list[str]:
+    """Split ``"6000*sin(t), 0, atan2(q1, 1)"`` at the commas outside brackets."""
+    parts, depth, current = [], 0, []
+    for ch in text:
+        if ch in "([":
+            depth += 1
+        elif ch in ")]":
+            depth -= 1
+        if ch == "," and depth == 0:
+            parts.append("".join(current).strip())
+            current = []
+        else:
+            current.append(ch)
+    parts.append("".join(current).strip())
+    return parts
+
+
+def forces_list(text: str | None, robot) -> list[str] | None:
+    """``--forces`` as one text per joint (None where not given)."""
+    if text is None:
+        return None
+    parts = split_forces(text)
+    if len(parts) != robot.dof:
+        raise UsageError(f"--forces: expected {robot.dof} comma-separated values, got {len(parts)}")
+    return parts

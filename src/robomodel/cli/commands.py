@@ -24,13 +24,14 @@ from pathlib import Path
 
 import numpy as np
 
-from robomodel.cli.arguments import UsageError
+from robomodel.cli.arguments import UsageError, forces_list
 from robomodel.cli.arguments import out_folder as _out_folder
 from robomodel.cli.arguments import positive as _positive
 from robomodel.cli.arguments import robot_from_args as _robot
 from robomodel.cli.arguments import vector as _vector
 from robomodel.cli.identification import excite_command, identify_command, regressor_command
 from robomodel.cli.parser import build_parser, normalise
+from robomodel.cli.sweep import sizing_command, sweep_command
 from robomodel.core.files import atomic_write_text
 from robomodel.core.formatting import to_json
 from robomodel.description.expressions import ExpressionError
@@ -240,32 +241,6 @@ def _cmd_dynamics(args: argparse.Namespace) -> None:
         print(f"{key} = {value}")
 
 
-def _split_forces(text: str) -> list[str]:
-    """Split ``"6000*sin(t), 0, atan2(q1, 1)"`` at the commas outside brackets."""
-    parts, depth, current = [], 0, []
-    for ch in text:
-        if ch in "([":
-            depth += 1
-        elif ch in ")]":
-            depth -= 1
-        if ch == "," and depth == 0:
-            parts.append("".join(current).strip())
-            current = []
-        else:
-            current.append(ch)
-    parts.append("".join(current).strip())
-    return parts
-
-
-def _forces(text: str | None, robot) -> list[str] | None:
-    if text is None:
-        return None
-    parts = _split_forces(text)
-    if len(parts) != robot.dof:
-        raise UsageError(f"--forces: expected {robot.dof} comma-separated values, got {len(parts)}")
-    return parts
-
-
 def _simulation_options(args: argparse.Namespace, robot) -> dict:
     for name in ("t_end", "rtol", "atol", "dt"):
         _positive(getattr(args, name, None), name.replace("_", "-"))
@@ -290,7 +265,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 
     robot = _robot(args)
     _movable(robot)
-    forces = _forces(args.forces, robot)
+    forces = forces_list(args.forces, robot)
     options = _simulation_options(args, robot)
     out = _out_folder(args.out) if args.out else None
     traj = simulate(
@@ -330,7 +305,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     args.robot = args.robot or "mp5"
     robot = _robot(args)
     _movable(robot)
-    forces = _forces(args.forces, robot)
+    forces = forces_list(args.forces, robot)
     if forces is None:
         if robot.name != "mp5" or robot.dof != 5:
             raise UsageError("--forces: give the generalized forces for this robot")
@@ -503,7 +478,7 @@ _COMMANDS = {
     "catalog": _cmd_catalog, "cache": _cmd_cache, "import": _cmd_import,
     "export-urdf": _cmd_export_urdf, "export": _cmd_export, "derive": _cmd_derive, "fk": _cmd_fk,
     "dynamics": _cmd_dynamics, "regressor": regressor_command, "excite": excite_command,
-    "identify": identify_command,
+    "identify": identify_command, "sweep": sweep_command, "sizing": sizing_command,
     "simulate": _cmd_simulate,
     "run": _cmd_run, "reach": _cmd_reach,
     "analytic": _cmd_analytic,

@@ -322,6 +322,103 @@ def build_parser() -> argparse.ArgumentParser:
                    help="simulated link masses off the model's, %% (default: 0)")  # fmt: skip
     h.add_argument("--out", required=True, metavar="FOLDER", help="folder to write")
 
+    def scale_args(p: argparse.ArgumentParser) -> None:
+        p.add_argument("--out", required=True, metavar="DIR",
+                       help="the results folder (the same sweep in it is resumed)")  # fmt: skip
+        p.add_argument("--scheduler", default="local", metavar="local|ADDRESS",
+                       help="where the points run: this machine's cores (default) or a Dask "
+                       "scheduler, e.g. tcp://10.0.0.5:8786")  # fmt: skip
+        p.add_argument("--workers", type=int, metavar="N",
+                       help="local workers (default: one per core)")  # fmt: skip
+        p.add_argument("--seed", type=int, default=0,
+                       help="of random and Latin-hypercube points and of workspace targets "
+                       "(default: 0)")  # fmt: skip
+        p.add_argument("--q0", metavar="Q1,...,Qn",
+                       help="the start of every run, rad | m (default: zero)")  # fmt: skip
+        p.add_argument(
+            "--samples",
+            type=int,
+            default=201,
+            metavar="N",
+            help="samples per run; the metrics are taken over them (default: 201)",
+        )
+        bar = p.add_mutually_exclusive_group()
+        bar.add_argument("--progress", dest="progress", action="store_true", default=None,
+                         help="show a progress bar (default: on a terminal)")  # fmt: skip
+        bar.add_argument("--no-progress", dest="progress", action="store_false",
+                         help="never show a progress bar")  # fmt: skip
+
+    sw = sub.add_parser(
+        "sweep",
+        help="a parameter study: simulate or reach at every point of a parameter grid",
+        description="Vary parameters of the robot file (and 'payload', a mass at the tool "
+        "point, kg) over a grid, a Latin hypercube or random points, with one compiled model "
+        "for the whole sweep; at every point simulate under --forces, or move the gripper to "
+        "each target and measure the drive forces. Writes results.parquet and results.csv "
+        "(one row per point: inputs, then metrics), sweep.json and a report with figures.",
+    )
+    robot_args(sw)
+    sw.add_argument("--param", action="append", default=[], metavar="NAME=LO:HI:N",
+                    help="a swept parameter, its units; N grid values (default 5); "
+                    "repeatable")  # fmt: skip
+    sw.add_argument("--sample", choices=["grid", "lhs", "random"], default="grid",
+                    help="grid of the --param values, Latin hypercube or uniform random "
+                    "points (default: grid)")  # fmt: skip
+    sw.add_argument("--points", type=int, metavar="K",
+                    help="points of --sample lhs or random")  # fmt: skip
+    what = sw.add_mutually_exclusive_group(required=True)
+    what.add_argument("--forces", metavar="Q1,...,Qn",
+                      help="simulate every point under these forces: numbers (N·m | N) or "
+                      "expressions of t, q1.., qd1..")  # fmt: skip
+    what.add_argument(
+        "--reach",
+        action="append",
+        metavar="X,Y,Z",
+        help="reach this target in O0, m, from every point; repeatable",
+    )
+    what.add_argument("--targets", choices=["workspace"],
+                      help="reach targets drawn from the reachable workspace")  # fmt: skip
+    sw.add_argument("--target-count", type=int, default=100, metavar="M",
+                    help="with --targets workspace: how many (default: 100)")  # fmt: skip
+    sw.add_argument("--t-end", type=float, default=1.0,
+                    help="simulated time, or the duration of each planned motion, s "
+                    "(default: 1)")  # fmt: skip
+    sw.add_argument(
+        "--qd0",
+        metavar="QD1,...,QDn",
+        help="with --forces: initial velocities, rad/s | m/s (default: 0)",
+    )
+    sw.add_argument("--rtol", type=float, default=1e-10,
+                    help="relative tolerance of the integrator (default: 1e-10)")  # fmt: skip
+    sw.add_argument("--atol", type=float, default=1e-12,
+                    help="absolute tolerance of the integrator (default: 1e-12)")  # fmt: skip
+    sw.add_argument(
+        "--metrics",
+        metavar="NAMES",
+        help="peak_force, rms_force, final_state, tool_error (reaching), "
+        "energy_residual (simulating), status (default: all that apply)",
+    )
+    scale_args(sw)
+
+    sz = sub.add_parser(
+        "sizing",
+        help="which drive force each joint needs over a workspace and payload range",
+        description="A sweep preset: move the gripper to targets drawn from the reachable "
+        "workspace with every payload (a mass at the tool point) in the range, along planned "
+        "motions of --duration, and report each drive's largest peak and RMS force per "
+        "payload, where it occurs and whether the robot file's force limit holds.",
+    )
+    robot_args(sz)
+    sz.add_argument("--payload", required=True, metavar="LO:HI[:N]",
+                    help="payload range, kg (N values, default 5)")  # fmt: skip
+    sz.add_argument("--target-count", type=int, default=200, metavar="M",
+                    help="workspace targets (default: 200)")  # fmt: skip
+    sz.add_argument("--duration", type=float, default=2.0,
+                    help="the time of each motion, s (default: 2)")  # fmt: skip
+    sz.add_argument("--param", action="append", default=[], metavar="NAME=LO:HI:N",
+                    help="other parameters to vary as well; repeatable")  # fmt: skip
+    scale_args(sz)
+
     a = sub.add_parser(
         "analytic",
         help="approximate analytic solutions by the method of polynomial transformations",

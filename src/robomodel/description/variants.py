@@ -25,7 +25,7 @@ import numpy as np
 import sympy as sp
 
 from robomodel.description.expressions import ExpressionError, exact
-from robomodel.description.robot import Robot
+from robomodel.description.robot import Link, Robot
 
 __all__ = ["PAYLOAD", "perturbed_robot", "with_payload"]
 
@@ -41,6 +41,30 @@ def _exact(x: Any, what: str) -> sp.Expr:
         return exact(x)
     except (TypeError, ValueError, ExpressionError) as exc:
         raise ValueError(f"{what}: expected a finite number, got {x!r} ({exc})") from None
+
+
+def _with_point_mass(link: Link, mass: sp.Expr, at: sp.Matrix, tidy) -> Link:
+    """``link`` carrying a point ``mass`` at ``at`` (in its frame ``O_i``, m): the mass adds,
+    the centre of mass moves to ``(m c + m_p p) / (m + m_p)`` and the inertia about it
+    follows from the parallel-axis theorem; ``tidy`` simplifies each entry."""
+    m = sp.sympify(link.mass)
+    c = sp.Matrix([sp.sympify(x) for x in link.com])
+    total = m + mass
+    c_new = ((m * c + mass * at) / total).applyfunc(tidy)
+
+    def shift(mass: sp.Expr, d: sp.Matrix) -> sp.Matrix:
+        return mass * ((d.T * d)[0, 0] * sp.eye(3) - d * d.T)
+
+    tensor = link.inertia_matrix + shift(m, c - c_new) + shift(mass, at - c_new)
+    tensor = tensor.applyfunc(tidy)
+    return replace(
+        link,
+        mass=total,
+        com=tuple(c_new),
+        inertia=(tensor[0, 0], tensor[1, 1], tensor[2, 2], tensor[0, 1], tensor[0, 2],
+                 tensor[1, 2]),
+        inertia_frame=(),  # the tensor is in O_i's axes now
+    )  # fmt: skip
 
 
 def perturbed_robot(
@@ -116,30 +140,7 @@ def perturbed_robot(
             )
         )
     if mp != 0:
-        last = links[-1]
-        m = sp.sympify(last.mass)
-        c = sp.Matrix([sp.sympify(x) for x in last.com])
-        total = m + mp
-        c_new = ((m * c + mp * p) / total).applyfunc(sp.simplify)
-
-        def shift(mass: sp.Expr, d: sp.Matrix) -> sp.Matrix:
-            return mass * ((d.T * d)[0, 0] * sp.eye(3) - d * d.T)
-
-        tensor = last.inertia_matrix + shift(m, c - c_new) + shift(mp, p - c_new)
-        tensor = tensor.applyfunc(sp.simplify)
-        links[-1] = replace(
-            last,
-            mass=total,
-            com=tuple(c_new),
-            inertia=(
-                tensor[0, 0],
-                tensor[1, 1],
-                tensor[2, 2],
-                tensor[0, 1],
-                tensor[0, 2],
-                tensor[1, 2],
-            ),
-        )
+        links[-1] = _with_point_mass(links[-1], mp, p, sp.simplify)
     notes = []
     if any(f != 1 for f in factors):
         same = all(f == factors[0] for f in factors)
@@ -184,26 +185,7 @@ def with_payload(robot: Robot, mass: float = 0.0) -> Robot:
     if value.is_negative:
         raise ValueError(f"{PAYLOAD}: must not be negative, got {value}")
     symbol = sp.Symbol(PAYLOAD, real=True)
-    links = list(robot.links)
-    last = links[-1]
-    m = sp.sympify(last.mass)
-    c = sp.Matrix([sp.sympify(x) for x in last.com])
-    p = robot.tool_matrix()[:3, 3]  # the tool point in O_n, m
-    total = m + symbol
-    c_new = (m * c + symbol * p) / total
-
-    def shift(mass: sp.Expr, d: sp.Matrix) -> sp.Matrix:
-        return mass * ((d.T * d)[0, 0] * sp.eye(3) - d * d.T)
-
-    tensor = last.inertia_matrix + shift(m, c - c_new) + shift(symbol, p - c_new)
-    tensor = tensor.applyfunc(sp.cancel)
-    links[-1] = replace(
-        last,
-        mass=total,
-        com=tuple(sp.cancel(x) for x in c_new),
-        inertia=(tensor[0, 0], tensor[1, 1], tensor[2, 2], tensor[0, 1], tensor[0, 2],
-                 tensor[1, 2]),
-        inertia_frame=(),
-    )  # fmt: skip
+    at = robot.tool_matrix()[:3, 3]  # the tool point in O_n, m
+    links = [*robot.links[:-1], _with_point_mass(robot.links[-1], symbol, at, sp.cancel)]
     parameters = {**robot.parameters, PAYLOAD: value}
     return replace(robot, links=tuple(links), parameters=parameters)

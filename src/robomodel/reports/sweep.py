@@ -34,7 +34,7 @@ from robomodel.reports.results_folder import ResultsFolder
 from robomodel.reports.sweep_figures import OK, sweep_figures
 from robomodel.studies.sweep import SweepSpec, chunk_size, model_key, prepare, run_chunks
 
-__all__ = ["SweepOutcome", "read_results", "write_sweep"]
+__all__ = ["SweepOutcome", "read_results", "sizing_section", "write_sweep"]
 
 RESULTS = "results.parquet"
 SWEEP = "sweep.json"
@@ -195,6 +195,35 @@ def _markdown(spec, robot, outcome: SweepOutcome, figures: Sequence[str], extra:
         lines += [f"![{name}](figures/{name}.png)", ""]
     lines += ["Every point's inputs and metrics: `results.parquet`, `results.csv`."]
     return "\n".join(lines) + "\n"
+
+
+def sizing_section(spec: SweepSpec, robot, results: dict) -> str:
+    """The report's sizing table: per payload, each drive's largest peak force over the
+    targets reached, and how many were (Markdown)."""
+    if "payload" not in results or "peak_Q1" not in results:
+        return ""
+    ok = np.isin(results["status"], OK)
+    units = [j.force_unit for j in robot.joints]
+    head = " | ".join(f"{j.name} ({u})" for j, u in zip(robot.joints, units, strict=True))
+    lines = ["## Drive sizing", "",
+             "The largest peak force each drive needs to reach the targets, per payload "
+             "(a point mass at the tool point):", "",
+             f"| payload (kg) | targets reached | {head} |",
+             "|---|---|" + "---|" * robot.dof]  # fmt: skip
+    for value in np.unique(results["payload"]):
+        mine = results["payload"] == value
+        here = mine & ok
+        peaks = []
+        for j in range(robot.dof):
+            column = np.where(here, results[f"peak_Q{j + 1}"], np.nan)
+            peaks.append(f"{np.nanmax(column):.4g}" if np.any(np.isfinite(column)) else "")
+        lines.append(f"| {value:g} | {int(here.sum())} of {int(mine.sum())} | "
+                     f"{' | '.join(peaks)} |")  # fmt: skip
+    limits = [link.limits.force for link in robot.links]
+    if any(v is not None for v in limits):
+        shown = " | ".join("none" if v is None else f"{v:g}" for v in limits)
+        lines.append(f"| force limit | | {shown} |")
+    return "\n".join(lines)
 
 
 def write_sweep(

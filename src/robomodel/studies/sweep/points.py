@@ -91,7 +91,7 @@ def _simulated(spec: SweepSpec, model: CompiledModel, params, out: dict) -> None
     n = model.n
     runs = simulate_batch(
         model, list(spec.forces), spec.t_end, spec.q0, spec.qd0, params=params,
-        samples=spec.samples, max_samples=max(spec.samples, 2),
+        samples=spec.samples, max_samples=max(spec.samples, 2), rtol=spec.rtol, atol=spec.atol,
     )  # fmt: skip
     raw = runs.raw
     offsets = np.asarray(raw["offsets"])

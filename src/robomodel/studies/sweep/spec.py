@@ -86,6 +86,8 @@ class SweepSpec:
     metrics : tuple of str or None
         From :data:`METRICS`; default every one that applies; ``status`` is always
         recorded.
+    rtol, atol : float
+        Simulating: the integrator's tolerances, as in ``robomodel simulate``.
     """
 
     robot: Robot
@@ -101,6 +103,8 @@ class SweepSpec:
     q0: tuple[float, ...] | None = None
     qd0: tuple[float, ...] | None = None
     metrics: tuple[str, ...] | None = None
+    rtol: float = 1e-10
+    atol: float = 1e-12
 
     def __post_init__(self) -> None:
         names = [r.name for r in self.ranges]
@@ -125,8 +129,18 @@ class SweepSpec:
             )
         if not (math.isfinite(self.t_end) and self.t_end > 0):
             raise SweepError(f"--t-end: must be a positive time in seconds, got {self.t_end}")
-        if self.samples < 2:
-            raise SweepError(f"--samples: need at least 2, got {self.samples}")
+        if not 2 <= self.samples <= 10**6:
+            raise SweepError(f"--samples: need 2 to 1,000,000 per run, got {self.samples}")
+        for name in ("rtol", "atol"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise SweepError(f"--{name}: must be a positive number, got {value}")
+        for name in ("q0", "qd0"):
+            value = getattr(self, name)
+            if value is not None and len(value) != self.robot.dof:
+                raise SweepError(
+                    f"--{name}: expected {self.robot.dof} values (one per joint), got {len(value)}"
+                )
         if self.workspace_targets < 0:
             raise SweepError("--target-count: must not be negative")
         if self.metrics is None:
@@ -190,6 +204,8 @@ class SweepSpec:
             "q0": list(self.q0) if self.q0 is not None else None,
             "qd0": list(self.qd0) if self.qd0 is not None else None,
             "metrics": list(self.metrics),
+            "rtol": self.rtol if self.mode == "forces" else None,
+            "atol": self.atol if self.mode == "forces" else None,
         }
 
     def key(self, robot_text: str) -> str:
