@@ -50,7 +50,9 @@ def _with_point_mass(link: Link, mass: sp.Expr, at: sp.Matrix, tidy) -> Link:
     m = sp.sympify(link.mass)
     c = sp.Matrix([sp.sympify(x) for x in link.com])
     total = m + mass
-    c_new = ((m * c + mass * at) / total).applyfunc(tidy)
+    # a massless link (a URDF's flange): the point mass alone sets the centre of mass, also
+    # where it is a parameter that may be 0 (no 0/0 in the kernels)
+    c_new = at if m == 0 else ((m * c + mass * at) / total).applyfunc(tidy)
 
     def shift(mass: sp.Expr, d: sp.Matrix) -> sp.Matrix:
         return mass * ((d.T * d)[0, 0] * sp.eye(3) - d * d.T)
