@@ -161,8 +161,7 @@ def test_the_symbolic_steps_equal_the_numeric_ones():
     robot = load_robot("examples/planar3.toml")
     names = list(robot.parameters)
     symbolic = joint_steps(robot.with_parameters(symbolic=names))
-    values = {sp.Symbol(k, real=True): v for k, v in
-              ((str(s), robot.parameter_values()[s]) for s in robot.parameter_values())}  # fmt: skip
+    values = robot.parameter_values()  # symbol -> value, m and kg
     for a, b in zip(joint_steps(robot), symbolic, strict=True):
         for field in ("pos", "first_moment"):
             for x, y in zip(getattr(a, field), getattr(b, field), strict=True):
