@@ -140,9 +140,12 @@ def test_each_simulated_point_is_simulate_with_its_values_set(simulated):
 def test_serial_and_dask_local_give_identical_results(simulated):
     spec, table, whole = simulated
     for workers in (1, 2):
-        got = {}
-        run_chunks(spec, table, chunks(len(table["point"]), 5),
-                   lambda c, r: got.__setitem__(int(c[0]), r), workers=workers)  # fmt: skip
+        got: dict[int, dict] = {}
+
+        def keep(chunk, result, got=got) -> None:
+            got[int(chunk[0])] = result
+
+        run_chunks(spec, table, chunks(len(table["point"]), 5), keep, workers=workers)
         merged = {c: np.concatenate([got[k][c] for k in sorted(got)]) for c in spec.columns()}
         for c in spec.columns():
             if c in ("status", "message"):
