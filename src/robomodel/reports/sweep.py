@@ -258,8 +258,7 @@ def write_sweep(
     SweepOutcome
     """
     out = Path(out)
-    log("building the model once for the whole sweep (the swept parameters as inputs)")
-    model, table = prepare(spec)
+    model, table = prepare(spec, progress=progress)
     robot = model.robot
     key = spec.key(model_key(spec))
     total = len(table["point"])

@@ -61,13 +61,16 @@ __all__ = [
 ]
 
 
-def prepare(spec: SweepSpec) -> tuple[CompiledModel, dict[str, np.ndarray]]:
-    """The sweep's compiled model (built or loaded once) and every point's inputs.
+def prepare(
+    spec: SweepSpec, *, progress: bool | None = None
+) -> tuple[CompiledModel, dict[str, np.ndarray]]:
+    """The sweep's compiled model (built or loaded once; ``progress`` as in
+    :func:`robomodel.compiled.model.compile_model`) and every point's inputs.
 
     Workspace targets are tool points of random configurations within the joint limits,
     at the robot file's values of the parameters (``spec.seed``).
     """
-    model = sweep_model(spec)
+    model = sweep_model(spec, progress=progress)
     drawn = None
     if spec.mode == "reach" and spec.workspace_targets:
         drawn = workspace(model, samples=spec.workspace_targets, seed=spec.seed)

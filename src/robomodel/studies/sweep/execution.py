@@ -98,7 +98,11 @@ def run_chunks(
 def _local(spec, table, chunks, done: Done, workers: int) -> None:
     if workers < 1:
         raise SweepError(f"--workers: must be at least 1, got {workers}")
-    if workers == 1:  # nothing to schedule
+    threads = spec.mode == "forces"
+    points = sum(len(chunk) for chunk in chunks)
+    # Reaching runs in processes, each of which starts Python and loads the model (a second
+    # or two): for a few points one process is faster.
+    if workers == 1 or len(chunks) == 1 or (not threads and points < 16 * workers):
         for chunk in chunks:
             rows = _rows(table, chunk)
             done(chunk, evaluate_chunk(spec, rows))
@@ -112,7 +116,6 @@ def _local(spec, table, chunks, done: Done, workers: int) -> None:
     def finished(key, result, dsk, state, worker_id) -> None:
         done(tasks[key], result)
 
-    threads = spec.mode == "forces"
     get = dask.threaded.get if threads else dask.multiprocessing.get
     with Callback(posttask=finished):
         get(graph, list(tasks), num_workers=workers)

@@ -19,6 +19,7 @@ from robomodel.compiled.integrator import Status
 from robomodel.compiled.model import CompiledModel, compile_model, robot_fingerprint
 from robomodel.studies.batch import simulate_batch
 from robomodel.studies.reach import reach_forces
+from robomodel.studies.sweep.sampling import SweepError
 from robomodel.studies.sweep.spec import SweepSpec
 
 __all__ = ["evaluate_chunk", "model_key", "sweep_model"]
@@ -34,16 +35,30 @@ def model_key(spec: SweepSpec) -> str:
     return robot_fingerprint(template.resolved()) + f"\nrun-time parameters {list(spec.names)}"
 
 
-def sweep_model(spec: SweepSpec) -> CompiledModel:
-    """The sweep's compiled model, built (or loaded from the disk cache) once per process."""
+def sweep_model(spec: SweepSpec, *, progress: bool | None = False) -> CompiledModel:
+    """The sweep's compiled model, built (or loaded from the disk cache) once per process
+    (``progress``: say what a build does, as :func:`compile_model`).
+
+    Raises
+    ------
+    SweepError
+        Simulating without a C compiler (the batch integrator is compiled), or parameters
+        the model cannot take as inputs.
+    """
     template = spec.template()
     key = model_key(spec)
     with _lock:  # two threads of one worker must not both build it
         model = _models.get(key)
         if model is None:
-            model = compile_model(template, parameters=spec.names, progress=False)
+            try:
+                model = compile_model(template, parameters=spec.names, progress=progress)
+            except ValueError as exc:
+                raise SweepError(f"--param: {exc}") from None
             if model.batch_integrator is None and spec.mode == "forces":
-                raise RuntimeError("a sweep needs a C compiler for its batch integrator")
+                raise SweepError(
+                    "--forces: simulating a sweep needs a C compiler (the batch integrator "
+                    "is compiled); none works here"
+                )
             _models[key] = model
     return model
 
