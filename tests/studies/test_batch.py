@@ -10,6 +10,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+import sympy as sp
 from drives import with_drives
 
 from robomodel.compiled.model import compile_model
@@ -136,3 +137,30 @@ def test_what_a_batch_refuses(mp5_parametric):
         simulate_batch(mp5_parametric, FORCES, -1.0)
     with pytest.raises(SimulationError, match="expected 5"):
         simulate_batch(mp5_parametric, [1, 2], 1.0)
+
+
+def test_a_swept_friction_is_each_run_s_own():
+    # Coulomb and viscous friction as run-time parameters, one of them swept through zero:
+    # the stick and slip of each run follows its own coefficient, and a run whose friction
+    # is zero keeps the friction-work state the kernels carry.
+    robot = with_drives(load_robot("mp5"), seed=2, joints=(0,), armature=False)
+    j = robot.links[0].joint
+    params = {"c1": j.coulomb, "v1": j.viscous}
+    joint = replace(j, coulomb=sp.Symbol("c1", real=True), viscous=sp.Symbol("v1", real=True))
+    link = replace(robot.links[0], joint=joint)
+    robot = replace(robot, links=(link, *robot.links[1:]),
+                    parameters={**robot.parameters, **params})  # fmt: skip
+    model = compile_model(robot, parameters=["c1", "v1"])
+    values = np.array([[0.0, 0.0], [0.5, 0.2], [3.0, 1.0]])  # N·m, N·m·s/rad
+    forces = ["2*sin(5*t)", 0, 700, 0, 0]
+    start_speed = [0.1, 0, 0, 0, 0]  # rad/s: the column comes to rest against 3 N·m within the run
+    runs = simulate_batch(model, forces, 0.6, qd0=start_speed, params=values, samples=31)
+    for k in range(3):
+        alone = simulate(model.at(values[k]), forces, 0.6, qd0=start_speed, samples=31,
+                         progress=False)  # fmt: skip
+        assert_same_run(runs, k, alone)
+        c1, v1 = values[k]
+        folded = simulate(robot.with_parameters(values={"c1": c1, "v1": v1}), forces, 0.6,
+                          qd0=start_speed, samples=31, progress=False)  # fmt: skip
+        assert np.max(np.abs(alone.q - folded.q)) < 1e-9  # rad | m
+    assert runs.raw["switches"][2] > 0 and runs.raw["switches"][0] == 0

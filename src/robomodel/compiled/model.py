@@ -157,6 +157,24 @@ class CompiledModel:
         self.batch_integrator = getattr(module, "integrate_batch", None)
 
     @property
+    def carries_friction_work(self) -> bool:
+        """Whether the integrator's state carries the work of friction ``W_f`` after q, q̇
+        and the drives' work ``W`` (2n + 2 entries, else 2n + 1): where the kernels were
+        built with friction, also at values of run-time parameters that make it zero."""
+        if self._module is not None:
+            return int(getattr(self._module, "NY", 2 * self.n + 1)) == 2 * self.n + 2
+        return self.robot.has_friction
+
+    @property
+    def parametric_robot(self) -> Robot:
+        """The robot with the run-time parameters left as symbols (resolved): what the
+        kernels were built from."""
+        names = self.parameter_names
+        return (
+            self._template.with_parameters(symbolic=names) if names else self._template
+        ).resolved()
+
+    @property
     def robot(self) -> Robot:
         """The robot this model computes (resolved; at ``parameter_values``)."""
         if self._robot is None:

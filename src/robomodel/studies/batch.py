@@ -30,6 +30,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+import sympy as sp
 
 from robomodel.compiled.integrator import ForceKind, Status
 from robomodel.compiled.model import CompiledModel
@@ -215,9 +216,7 @@ def simulate_batch(
         max_samples,
     )  # fmt: skip
     lower, upper, velocity, force_limit = integrator_limits(r, limits)
-    coulomb = np.array([float(j.coulomb) for j in r.joints])
-    coulomb = coulomb if np.any(coulomb > 0) and not dt else None
-    works = np.zeros((count, 2 if r.has_friction else 1))
+    works = np.zeros((count, 2 if model.carries_friction_work else 1))
     y0 = np.ascontiguousarray(np.hstack([q, qd, works]))
     settings = {
         "integrator": f"RK4, fixed step {dt} s, forces held over each step" if dt else "DOP853",
@@ -233,12 +232,55 @@ def simulate_batch(
     }
     if decimated:
         settings["decimated"] = decimated
-    start = time.perf_counter()
-    raw = model.batch_integrator(
-        y0=y0, t_eval=times, t_end=t1, rtol=rtol, atol=atol, max_step=max_step,
-        first_step=0.0, dt=dt or 0.0, every=keep_every, force=fobj, force_kind=kind,
-        lower=lower, upper=upper, velocity=velocity, force_limit=force_limit,
-        max_steps=budget, max_samples=max_samples, coulomb=coulomb,
-        params=p if width else None,
+    options = dict(
+        t_eval=times, t_end=t1, rtol=rtol, atol=atol, max_step=max_step, first_step=0.0,
+        dt=dt or 0.0, every=keep_every, force_kind=kind, lower=lower, upper=upper,
+        velocity=velocity, force_limit=force_limit, max_steps=budget, max_samples=max_samples,
     )  # fmt: skip
+    start = time.perf_counter()
+    if dt or not _coulomb_varies(model):
+        coulomb = _coulomb(r) if not dt else None
+        raw = model.batch_integrator(
+            y0=y0, force=fobj, coulomb=coulomb, params=p if width else None, **options
+        )
+    else:
+        # The adaptive steps follow each run's own stick and slip: a swept Coulomb friction
+        # takes one call per run (still in C), each with its run's coefficients.
+        raws = [
+            model.batch_integrator(
+                y0=y0[k : k + 1],
+                force=fobj[k : k + 1] if kind == ForceKind.CONSTANT else fobj,
+                coulomb=_coulomb(model.at(p[k]).robot),
+                params=p[k : k + 1],
+                **options,
+            )  # fmt: skip
+            for k in range(count)
+        ]
+        raw = _joined(raws)
     return BatchResult(model, p, raw, settings, time.perf_counter() - start)
+
+
+def _coulomb(robot) -> np.ndarray | None:
+    """The joints' Coulomb friction (N·m | N) for the integrator's stick and slip, or None
+    where there is none."""
+    coulomb = np.array([float(j.coulomb) for j in robot.joints])
+    return coulomb if np.any(coulomb > 0) else None
+
+
+def _coulomb_varies(model: CompiledModel) -> bool:
+    """Whether a run-time parameter is in a joint's Coulomb friction."""
+    if not model.parameter_names:
+        return False
+    symbols = {sp.Symbol(k, real=True) for k in model.parameter_names}
+    return any(sp.sympify(j.coulomb).free_symbols & symbols for j in model.parametric_robot.joints)
+
+
+def _joined(raws: list[dict]) -> dict:
+    """The results of several batch calls as one's."""
+    out = {key: np.concatenate([r[key] for r in raws]) for key in raws[0] if key not in
+           ("offsets", "message")}  # fmt: skip
+    rows = np.cumsum([0] + [len(r["t"]) for r in raws])
+    out["offsets"] = np.concatenate([[0], *(r["offsets"][1:] + base for r, base in
+                                            zip(raws, rows, strict=False))])  # fmt: skip
+    out["message"] = [m for r in raws for m in r["message"]]
+    return out

@@ -242,7 +242,7 @@ def simulate(
     coulomb = coulomb if np.any(coulomb > 0) and not dt else None
     # The works W and, with friction, W_f start at zero (the compiled integrator carries W_f
     # exactly where the robot has friction, as its kernels were generated).
-    y0 = np.concatenate([q0v, qd0v, [0.0, 0.0] if r.has_friction else [0.0]])
+    y0 = np.concatenate([q0v, qd0v, [0.0, 0.0] if model.carries_friction_work else [0.0]])
     settings = {
         "integrator": f"RK4, fixed step {dt} s, forces held over each step" if dt else "DOP853",
         "rtol": None if dt else rtol,
@@ -294,10 +294,10 @@ def trajectory_from_raw(model: CompiledModel, raw: dict, settings: dict, wall: f
     """The :class:`Trajectory` of one run from what the integrator returned (``raw``), with
     the status explained for people."""
     r, n = model.robot, model.n
-    width = 2 * n + 2 if r.has_friction else 2 * n + 1
+    width = 2 * n + 2 if model.carries_friction_work else 2 * n + 1
     y = np.asarray(raw["y"]).reshape(-1, width)
     q, qd, work = y[:, :n], y[:, n : 2 * n], y[:, 2 * n]
-    friction_work = y[:, 2 * n + 1] if r.has_friction else None
+    friction_work = y[:, 2 * n + 1] if model.carries_friction_work else None
     qdd = np.asarray(raw["qdd"]).reshape(-1, n)
     tau = np.asarray(raw["Q"]).reshape(-1, n)
     with np.errstate(all="ignore"):  # a state that overflowed keeps its inf and nan

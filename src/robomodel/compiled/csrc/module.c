@@ -1568,5 +1568,6 @@ PyMODINIT_FUNC PyInit_@MODULE@(void)
         return NULL;
     PyModule_AddIntConstant(m, "NDOF", NDOF);
     PyModule_AddIntConstant(m, "NPARAM", NPARAM);
+    PyModule_AddIntConstant(m, "NY", NY);
     return m;
 }
