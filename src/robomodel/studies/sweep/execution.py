@@ -127,7 +127,7 @@ def _distributed(spec, table, chunks, done: Done, address: str) -> None:
     except ImportError:  # pragma: no cover - a dependency of robomodel
         raise SweepError("--scheduler: the 'distributed' package is not installed") from None
     try:
-        client = Client(address, timeout="10s", set_as_default=False)
+        client = Client(address, timeout="5s", set_as_default=False)
     except (OSError, TimeoutError) as exc:
         raise SweepError(
             f"--scheduler {address}: no Dask scheduler answers there ({exc})"
@@ -141,7 +141,7 @@ def _distributed(spec, table, chunks, done: Done, address: str) -> None:
             rows = _rows(table, chunk)
             future = client.submit(evaluate_chunk, shared, rows, pure=False)
             futures[future] = (chunk, rows)
-        for future in as_completed(futures):
+        for future in as_completed(futures, loop=client.loop):
             chunk, rows = futures.pop(future)
             try:
                 result = future.result()
