@@ -165,7 +165,7 @@ class CompiledModel:
             return int(getattr(self._module, "NY", 2 * self.n + 1)) == 2 * self.n + 2
         return self.robot.has_friction
 
-    @property
+    @functools.cached_property
     def parametric_robot(self) -> Robot:
         """The robot with the run-time parameters left as symbols (resolved): what the
         kernels were built from."""

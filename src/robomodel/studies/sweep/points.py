@@ -16,7 +16,7 @@ import threading
 import numpy as np
 
 from robomodel.compiled.integrator import Status
-from robomodel.compiled.model import CompiledModel, compile_model, robot_fingerprint
+from robomodel.compiled.model import CompiledModel, compile_model
 from robomodel.studies.batch import simulate_batch
 from robomodel.studies.reach import reach_forces
 from robomodel.studies.sweep.sampling import SweepError
@@ -30,9 +30,8 @@ _lock = threading.Lock()
 
 def model_key(spec: SweepSpec) -> str:
     """The text that identifies the sweep's model: the robot's fingerprint with the swept
-    parameters left symbolic, and their names."""
-    template = spec.template().with_parameters(symbolic=spec.names)
-    return robot_fingerprint(template.resolved()) + f"\nrun-time parameters {list(spec.names)}"
+    parameters left symbolic, and their names (:attr:`SweepSpec.model_key`)."""
+    return spec.model_key
 
 
 def sweep_model(spec: SweepSpec, *, progress: bool | None = False) -> CompiledModel:
@@ -135,11 +134,11 @@ def _simulated(spec: SweepSpec, model: CompiledModel, params, out: dict) -> None
         work = y[last, 2 * n] - (y[last, 2 * n + 1] if y.shape[1] > 2 * n + 1 else 0.0)
         change = np.sum(raw["energy_end"], axis=1) - np.sum(raw["energy_start"], axis=1)
         out["energy_residual"][:] = work - change
-    for k, code in enumerate(np.asarray(raw["status"])):
-        status = Status(int(code))
-        out["status"][k] = status.text
-        if status != Status.COMPLETED:  # rare: the explained message costs milliseconds
-            out["message"][k] = runs.trajectory(k).message
+    codes = np.asarray(raw["status"])
+    out["status"][:] = Status.COMPLETED.text
+    for k in np.flatnonzero(codes != Status.COMPLETED):  # the explanation costs milliseconds
+        stopped = runs.trajectory(int(k))  # its status as simulate says it (an overflow...)
+        out["status"][k], out["message"][k] = stopped.status, stopped.message
 
 
 def _column(out: dict, name: str, values: np.ndarray) -> None:

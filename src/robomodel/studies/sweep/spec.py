@@ -15,9 +15,11 @@ import hashlib
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
+from robomodel.compiled.model import robot_fingerprint
 from robomodel.core.formatting import to_json
 from robomodel.description.robot import Robot
 from robomodel.description.variants import PAYLOAD, with_payload
@@ -173,6 +175,14 @@ class SweepSpec:
         if PAYLOAD in self.names and PAYLOAD not in self.robot.parameters:
             return with_payload(self.robot, 0.0)
         return self.robot
+
+    @cached_property
+    def model_key(self) -> str:
+        """The text that identifies the sweep's compiled model: the robot's fingerprint with
+        the swept parameters left symbolic, and their names (computed once: every chunk a
+        worker runs looks its model up by it)."""
+        template = self.template().with_parameters(symbolic=self.names)
+        return robot_fingerprint(template.resolved()) + f"\nrun-time parameters {list(self.names)}"
 
     def parameter_values(self) -> np.ndarray:
         """The sampled parameter values, ``(K, len(names))``."""
