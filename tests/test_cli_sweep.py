@@ -141,3 +141,31 @@ def test_a_sweep_needs_forces_or_targets(tmp_path, capsys):
     assert stop.value.code == 2
     err = capsys.readouterr().err
     assert "one of the arguments --forces --reach --targets is required" in err
+
+
+def test_points_whose_task_failed_are_computed_again(tmp_path, capsys, monkeypatch):
+    # a chunk lost with its worker records 'error' for its points; the same sweep again
+    # computes those, and keeps the others
+    real = sweep_module.execution.evaluate_chunk
+    calls = []
+
+    def lose_the_second(spec, rows):
+        calls.append(1)
+        if len(calls) == 2:
+            return sweep_module.failed_chunk(spec, rows, ConnectionError("worker lost"))
+        return real(spec, rows)
+
+    monkeypatch.setattr(sweep_module.execution, "evaluate_chunk", lose_the_second)
+    out = tmp_path / "sweep"
+    status, printed, _ = run([*SWEEP, "--out", str(out), "--workers", "1"], capsys)
+    assert status == 0 and "error" in printed
+    lost = read_results(out / "results.parquet")
+    failed = [k for k, s in enumerate(lost["status"]) if s == "error"]
+    assert failed and lost["message"][failed[0]] == "ConnectionError: worker lost"
+    monkeypatch.setattr(sweep_module.execution, "evaluate_chunk", real)
+    status, printed, _ = run([*SWEEP, "--out", str(out), "--workers", "1"], capsys)
+    assert status == 0 and f"{len(failed)} computed" in printed and "12 completed" in printed
+    again = read_results(out / "results.parquet")
+    assert again["point"].tolist() == list(range(12))
+    kept = [k for k in range(12) if k not in failed]
+    assert np.array_equal(again["q3_final"][kept], lost["q3_final"][kept])

@@ -140,10 +140,6 @@ class ResultsFolder:
         target.unlink()
         self.files.remove(target)
 
-    def adopt(self, name: str, source: Path) -> Path:
-        """Copy a file written by an earlier run (``source``) into the folder as ``name``."""
-        return self.bytes(name, Path(source).read_bytes())
-
     def bytes(self, name: str, data: bytes) -> Path:
         """Write ``name`` (relative to the folder) with ``data``."""
         target = self.path / name

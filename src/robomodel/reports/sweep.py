@@ -117,9 +117,18 @@ def _csv_text(columns: dict[str, np.ndarray]) -> str:
 
 
 def _merge(parts: list[dict[str, np.ndarray]], columns: list[str]) -> dict[str, np.ndarray]:
+    """The parts' rows in the order of their points, each point once (the first)."""
     merged = {c: np.concatenate([p[c] for p in parts]) for c in columns}
-    order = np.argsort(merged["point"], kind="stable")
-    return {c: v[order] for c, v in merged.items()}
+    _, first = np.unique(merged["point"], return_index=True)  # sorted by point
+    return {c: v[first] for c, v in merged.items()}
+
+
+def _kept(path: Path) -> dict[str, np.ndarray]:
+    """An earlier run's rows worth keeping: not those whose task failed (a worker lost),
+    which a resumed sweep computes again."""
+    part = read_results(path)
+    keep = np.array([s != "error" for s in part["status"]], dtype=bool)
+    return {c: v[keep] for c, v in part.items()}
 
 
 def _previous(out: Path, key: str) -> list[Path]:
@@ -264,16 +273,18 @@ def write_sweep(
     total = len(table["point"])
     kept_files = _previous(out, key)
     columns = spec.columns()
-    parts = [read_results(p) for p in kept_files]
+    parts = [_kept(p) for p in kept_files]
     done = np.zeros(total, dtype=bool)
     for part in parts:
         done[np.asarray(part["point"], dtype=int)] = True
     remaining = np.flatnonzero(~done)
+    # the workers the chunks are cut for: a cluster's are not known before it answers, so
+    # small sweeps are cut for 16 (a chunk of a large one is a full batch either way)
     count = workers or 1
-    if scheduler == "local" and workers is None:
+    if workers is None:
         import os
 
-        count = os.cpu_count() or 1
+        count = (os.cpu_count() or 1) if scheduler == "local" else 16
     size = chunk_size(spec, len(remaining), count)
     todo = [remaining[i : i + size] for i in range(0, len(remaining), size)]
     if kept_files:
@@ -283,8 +294,8 @@ def write_sweep(
     start = time.perf_counter()
     with ResultsFolder(out) as folder:
         folder.json(SWEEP, {"key": key, "complete": False, "sweep": spec.describe()})
-        chunk_names = [folder.adopt(f"{CHUNKS}/kept-{i:06d}.parquet", p).name
-                       for i, p in enumerate(kept_files)]  # fmt: skip
+        chunk_names = [folder.bytes(f"{CHUNKS}/kept-{i:06d}.parquet", _table_bytes(part)).name
+                       for i, part in enumerate(parts)]  # fmt: skip
 
         def finished(points: np.ndarray, result: dict) -> None:
             name = f"{CHUNKS}/points-{int(points[0]):09d}.parquet"

@@ -26,8 +26,9 @@ __all__ = ["METHODS", "ParameterRange", "SweepError", "sample_points"]
 
 METHODS = ("grid", "lhs", "random")
 
-MAX_POINTS = 10**8
-"""The most points a sweep may have (a grid multiplies up quickly)."""
+MAX_POINTS = 10**7
+"""The most points a sweep may have (a grid multiplies up quickly; the results of ten million
+points, some 30 numbers each, take 2.4 GB of memory when they are merged)."""
 
 
 class SweepError(ValueError):
