@@ -5,8 +5,9 @@ the workspace.
   the first two swept parameters of a grid (the largest over the others and over the
   targets), a scatter coloured by the force for Latin-hypercube and random points, a curve
   for one parameter;
-* ``final_state`` (simulating) — the same for where the forces take each joint at the end
-  (under given forces the peak force is the forces');
+* ``final_state`` (simulating) — the same for where the forces take each joint at the end,
+  and ``peak_force`` too where the forces depend on the state (constant forces or forces
+  of time alone have the same peaks at every point);
 * ``workspace_force`` (reaching) — the targets in space, coloured by the peak force each
   drive needs to reach them (the largest over the parameters), one panel per drive.
 
@@ -139,6 +140,11 @@ def sweep_figures(spec: SweepSpec, robot: Robot, results: dict) -> dict[str, Fig
     figures = {}
     if spec.mode == "forces":
         made = {"final_state": _parameter_figure(spec, robot, results, "q_final")}
+        peaks = [results.get(f"peak_Q{j + 1}") for j in range(robot.dof)]
+        ok = np.isin(results["status"], OK)
+        if any(p is not None and np.ptp(np.nan_to_num(p[ok])) > 0 for p in peaks if ok.any()):
+            # forces that depend on the state (a damper, a spring): their peaks vary too
+            made["peak_force"] = _parameter_figure(spec, robot, results)
     elif "peak_Q1" in results:
         made = {
             "peak_force": _parameter_figure(spec, robot, results),
