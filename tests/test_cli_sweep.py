@@ -169,3 +169,23 @@ def test_points_whose_task_failed_are_computed_again(tmp_path, capsys, monkeypat
     assert again["point"].tolist() == list(range(12))
     kept = [k for k in range(12) if k not in failed]
     assert np.array_equal(again["q3_final"][kept], lost["q3_final"][kept])
+
+
+def test_a_point_is_robomodel_simulate_with_set(tmp_path, capsys):
+    # the command a user would compare against: simulate --set with the point's values
+    out = tmp_path / "sweep"
+    assert run([*SWEEP, "--out", str(out), "--workers", "1"], capsys)[0] == 0
+    results = read_results(out / "results.parquet")
+    k = 7
+    values = f"m5={float(results['m5'][k])!r},a4={float(results['a4'][k])!r}"
+    alone = tmp_path / "alone"
+    status, _, err = run(["simulate", "mp5", "--set", values, "--forces",
+                          "10*sin(t),5,800,sin(3*t),0", "--t-end", "0.5", "--samples", "21",
+                          "--out", str(alone), "--no-plots", "--no-progress"], capsys)  # fmt: skip
+    assert status == 0, err
+    with (alone / "trajectory.csv").open() as f:
+        last = list(csv.DictReader(f))[-1]
+    for j in range(1, 6):
+        assert results[f"q{j}_final"][k] == pytest.approx(float(last[f"q{j}"]), abs=1e-10)
+        assert results[f"qd{j}_final"][k] == pytest.approx(float(last[f"qd{j}"]), abs=1e-10)
+    assert results["z_final"][k] == pytest.approx(float(last["z"]), abs=1e-10)
