@@ -118,12 +118,16 @@ def test_sizing_reports_each_drive_per_payload(tmp_path, capsys):
     [
         (["--param", "m6=1:2:2"], "no parameter 'm6'"),
         (["--param", "m5=1:2:x"], "N must be a whole number"),
+        (["--param", "m4=-5:40:3"], "m4 = -5: mp5.toml: link 4 'wrist', field 'mass': must not"),
         (["--sample", "lhs"], "--points"),
         (["--metrics", "tool_error"], "tool_error: needs --reach"),
         (["--scheduler", "nowhere"], "'local' or a Dask address"),
         (["--workers", "0"], "--workers: must be at least 1"),
         (["--q0", "1,2"], "q0"),
         (["--samples", "1"], "--samples"),
+        (["--set", "m5=3"], "--set m5: the parameter is also swept"),
+        (["--param", "payload=-1:2:3"], "a mass must not be negative"),
+        (["--metrics", "peak_forces"], "did you mean 'peak_force'"),
     ],
 )
 def test_mistakes_are_one_line(tmp_path, capsys, args, message):
@@ -189,3 +193,34 @@ def test_a_point_is_robomodel_simulate_with_set(tmp_path, capsys):
         assert results[f"q{j}_final"][k] == pytest.approx(float(last[f"q{j}"]), abs=1e-10)
         assert results[f"qd{j}_final"][k] == pytest.approx(float(last[f"qd{j}"]), abs=1e-10)
     assert results["z_final"][k] == pytest.approx(float(last["z"]), abs=1e-10)
+
+
+def test_needs_beyond_the_limits_are_said(tmp_path, capsys):
+    # planar3's drives are limited to 40, 20 and 5 N·m and 3, 3, 4 rad/s: 3 kg moved in 1 s
+    # needs more, which the console, the report and sweep.json say
+    out = tmp_path / "sizing"
+    args = ["sizing", "examples/planar3.toml", "--payload", "0:3:2", "--target-count", "6",
+            "--duration", "1", "--samples", "101", "--out", str(out), "--workers", "1",
+            "--no-progress"]  # fmt: skip
+    status, _, err = run(args, capsys)
+    assert status == 0, err
+    assert "warning: q3 needs" in err and "beyond its force limit 5 N·m" in err
+    report = (out / "report.md").read_text()
+    assert "**5 N·m: exceeded**" in report and "Beyond the robot file's limits" in report
+    drives = json.loads((out / "sweep.json").read_text())["drives"]
+    assert drives[2]["within_limit"] is False
+    results = read_results(out / "results.parquet")
+    assert set(results["within_limits"].tolist()) <= {0.0, 1.0}
+    heavy = results["payload"] == 3
+    assert np.all(results["within_limits"][heavy] == 0.0)
+    assert np.all(results["peak_qd1"] > 0)  # rad/s
+
+
+def test_a_sweep_where_no_point_finishes_says_so(tmp_path, capsys):
+    status, printed, err = run(["sweep", "mp5", "--param", "m5=5:40:2", "--reach", "5,5,5",
+                                "--out", str(tmp_path / "x"), "--workers", "1",
+                                "--no-progress"], capsys)  # fmt: skip
+    assert status == 1
+    assert "2 points: 2 unreachable" in printed
+    assert "no point finished" in err
+    assert "No point finished" in (tmp_path / "x" / "report.md").read_text()

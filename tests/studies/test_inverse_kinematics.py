@@ -10,7 +10,7 @@ import pytest
 from robots import random_robot, random_robot_data
 
 from robomodel.compiled.model import compile_model
-from robomodel.description.robot_file import parse_robot
+from robomodel.description.robot_file import load_robot, parse_robot
 from robomodel.studies.inverse_kinematics import (
     joint_bounds,
     manipulability,
@@ -201,3 +201,15 @@ def test_workspace_mp5_lies_in_the_annulus(mp5):
     assert radius.max() <= A2 + A5 + 1e-12
     assert radius.max() > 0.39
     assert np.abs(points[:, 2] - HEIGHT).max() <= 1.0 + 1e-12
+
+
+def test_a_joint_limited_to_two_turns_takes_the_value_nearest_the_start():
+    # UR5's joints are limited to ±2π: every pose has two values of each; the solver may
+    # land on the far one, which a planned motion would then swing through (a user's sizing
+    # of the UR5 found q2 = -5.175 rad where +1.108 rad gives the same pose)
+    model = compile_model(load_robot("examples/ur5.toml"))
+    ik = solve_ik(model, [-0.2102, 0.1883, -0.7353])  # m
+    assert ik.reached
+    assert np.all(np.abs(ik.q) <= np.pi + 1e-12)  # rad, from q0 = 0
+    for s in ik.solutions:
+        assert np.all(np.abs(s) <= np.pi + 1e-12)

@@ -335,12 +335,16 @@ def build_parser() -> argparse.ArgumentParser:
                        "(default: 0)")  # fmt: skip
         p.add_argument("--q0", metavar="Q1,...,Qn",
                        help="the start of every run, rad | m (default: zero)")  # fmt: skip
+        p.add_argument("--payload-at", metavar="X,Y,Z",
+                       help="where a swept payload sits in the last link's frame, m "
+                       "(default: the tool point)")  # fmt: skip
         p.add_argument(
             "--samples",
             type=int,
-            default=201,
+            default=501,
             metavar="N",
-            help="samples per run; the metrics are taken over them (default: 201)",
+            help="samples per run; the metrics are taken over them (default: 501, as "
+            "robomodel reach)",
         )
         bar = p.add_mutually_exclusive_group()
         bar.add_argument("--progress", dest="progress", action="store_true", default=None,

@@ -17,9 +17,16 @@ def _tuple(values) -> tuple[float, ...] | None:
 
 def _run(args: argparse.Namespace, spec_of, *, extra=None) -> int:
     """Build the spec (``spec_of(robot)``), run it, say in one line what was written."""
+    from robomodel.cli.arguments import settings
     from robomodel.reports.sweep import write_sweep
     from robomodel.studies.sweep import SweepError
 
+    swept = {text.partition("=")[0].strip() for text in getattr(args, "param", [])}
+    if args.command == "sizing":
+        swept.add("payload")
+    both = sorted(swept & set(settings(args)[1]))
+    if both:
+        raise UsageError(f"--set {both[0]}: the parameter is also swept (--param); give one")
     robot = robot_from_args(args)
     if robot.symbolic_parameters:
         names = ", ".join(map(str, robot.symbolic_parameters))
@@ -43,11 +50,24 @@ def _run(args: argparse.Namespace, spec_of, *, extra=None) -> int:
         raise UsageError(str(exc)) from None
     except ValueError as exc:  # the model cannot take the parameters as inputs
         raise UsageError(f"{args.command}: {exc}") from None
+    from robomodel.reports.sweep import limit_warnings
+    from robomodel.reports.sweep_figures import OK
+
     counts = ", ".join(f"{v:,} {k}" for k, v in sorted(outcome.statuses.items()))
-    rate = outcome.summary["timing"]["points_per_second"]
     kept = f" ({outcome.kept:,} kept from before)" if outcome.kept else ""
-    print(f"{outcome.points:,} points{kept}: {counts}; {outcome.computed:,} computed in "
-          f"{outcome.seconds:.2f} s ({rate:,.0f} points/s); wrote {outcome.path}")  # fmt: skip
+    noun = "point" if outcome.points == 1 else "points"
+    if outcome.computed:
+        rate = outcome.computed / outcome.seconds if outcome.seconds > 0 else 0.0
+        work = f"{outcome.computed:,} computed in {outcome.seconds:.2f} s ({rate:,.0f} points/s)"
+    else:
+        work = "0 computed"
+    print(f"{outcome.points:,} {noun}{kept}: {counts}; {work}; wrote {outcome.path}")
+    for warning in limit_warnings(outcome.summary):
+        print(f"robomodel: warning: {warning}", file=sys.stderr)
+    if not any(k in OK for k in outcome.statuses):
+        print("robomodel: no point finished: each point's reason is in results.csv (message)",
+              file=sys.stderr)  # fmt: skip
+        return 1
     return 0
 
 
@@ -83,6 +103,7 @@ def sweep_command(args: argparse.Namespace) -> int:
             metrics=metrics,
             rtol=args.rtol,
             atol=args.atol,
+            payload_at=_tuple(vector(args.payload_at, 3, "payload-at")),
         )
 
     if args.qd0 is not None and args.forces is None:
@@ -109,6 +130,7 @@ def sizing_command(args: argparse.Namespace) -> int:
             t_end=args.duration,
             samples=args.samples,
             q0=_tuple(vector(args.q0, robot.dof, "q0")),
+            payload_at=_tuple(vector(args.payload_at, 3, "payload-at")),
         )
 
     return _run(args, spec_of, extra=sizing_section)

@@ -155,8 +155,9 @@ def perturbed_robot(
     return replace(robot, links=tuple(links), description=description)
 
 
-def with_payload(robot: Robot, mass: float = 0.0) -> Robot:
-    """``robot`` carrying a point mass at its tool point, as a parameter ``payload`` (kg).
+def with_payload(robot: Robot, mass: float = 0.0, at: Sequence[float] | None = None) -> Robot:
+    """``robot`` carrying a point mass at its tool point (or at ``at``), as a parameter
+    ``payload`` (kg).
 
     The last link's mass, centre of mass and inertia become expressions of the parameter
     (:func:`perturbed_robot` with the payload at the tool point), so that a sweep can vary
@@ -169,6 +170,8 @@ def with_payload(robot: Robot, mass: float = 0.0) -> Robot:
         The robot; it must not have a parameter called ``payload`` already.
     mass
         The parameter's value, kg, not negative.
+    at
+        Where the mass sits in the last link's frame ``O_n``, m (3,); default the tool point.
 
     Returns
     -------
@@ -187,7 +190,12 @@ def with_payload(robot: Robot, mass: float = 0.0) -> Robot:
     if value.is_negative:
         raise ValueError(f"{PAYLOAD}: must not be negative, got {value}")
     symbol = sp.Symbol(PAYLOAD, real=True)
-    at = robot.tool_matrix()[:3, 3]  # the tool point in O_n, m
-    links = [*robot.links[:-1], _with_point_mass(robot.links[-1], symbol, at, sp.cancel)]
+    if at is None:
+        where = robot.tool_matrix()[:3, 3]  # the tool point in O_n, m
+    elif len(at) != 3:
+        raise ValueError(f"{PAYLOAD}: its place needs 3 coordinates (m), got {len(at)}")
+    else:
+        where = sp.Matrix([_exact(x, f"{PAYLOAD} place") for x in at])
+    links = [*robot.links[:-1], _with_point_mass(robot.links[-1], symbol, where, sp.cancel)]
     parameters = {**robot.parameters, PAYLOAD: value}
     return replace(robot, links=tuple(links), parameters=parameters)

@@ -18,10 +18,8 @@ holding another sweep (other parameters, forces, robot) is replaced when the new
 
 from __future__ import annotations
 
-import csv
 import io
 import json
-import math
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -34,7 +32,7 @@ from robomodel.reports.results_folder import ResultsFolder
 from robomodel.reports.sweep_figures import OK, sweep_figures
 from robomodel.studies.sweep import SweepSpec, chunk_size, model_key, prepare, run_chunks
 
-__all__ = ["SweepOutcome", "read_results", "sizing_section", "write_sweep"]
+__all__ = ["SweepOutcome", "limit_warnings", "read_results", "sizing_section", "write_sweep"]
 
 RESULTS = "results.parquet"
 SWEEP = "sweep.json"
@@ -99,20 +97,23 @@ def read_results(path: str | Path) -> dict[str, np.ndarray]:
     return out
 
 
-def _csv_text(columns: dict[str, np.ndarray]) -> str:
-    names = list(columns)
-    sink = io.StringIO()
-    writer = csv.writer(sink, lineterminator="\n")
-    writer.writerow(names)
-    data = [columns[k] for k in names]
-    for row in zip(*data, strict=True):
-        writer.writerow(
-            [
-                v if isinstance(v, str) else "" if not math.isfinite(v) else repr(float(v))
-                if not isinstance(v, np.integer | int) else int(v)
-                for v in row
-            ]
-        )  # fmt: skip
+def _csv_bytes(columns: dict[str, np.ndarray]) -> bytes:
+    """The columns as CSV (pyarrow: every number in its shortest exact digits, a missing
+    one as an empty field, text quoted)."""
+    import pyarrow as pa
+    import pyarrow.csv as pc
+
+    arrays = {}
+    for name, values in columns.items():
+        if name in ("status", "message"):
+            arrays[name] = pa.array([str(v) for v in values], type=pa.string())
+        elif name == "point":
+            arrays[name] = pa.array(np.asarray(values, dtype=np.int64))
+        else:
+            numbers = np.asarray(values, dtype=float)
+            arrays[name] = pa.array(numbers, mask=~np.isfinite(numbers))
+    sink = io.BytesIO()
+    pc.write_csv(pa.table(arrays), sink)
     return sink.getvalue()
 
 
@@ -151,21 +152,28 @@ def _summary(spec: SweepSpec, robot, results: dict) -> dict:
     inputs = [c for c in ("point", *spec.names, "x", "y", "z") if c in results]
     drives = []
     for j, joint in enumerate(robot.joints):
-        entry = {"joint": joint.name, "unit": joint.force_unit,
-                 "force_limit": robot.links[j].limits.force}  # fmt: skip
-        for metric in ("peak", "rms"):
-            column = f"{metric}_Q{j + 1}"
+        limits = robot.links[j].limits
+        entry = {"joint": joint.name, "unit": joint.force_unit, "force_limit": limits.force,
+                 "velocity_unit": f"{joint.unit}/s", "velocity_limit": limits.velocity}  # fmt: skip
+        for metric, column in (("peak", f"peak_Q{j + 1}"), ("rms", f"rms_Q{j + 1}"),
+                               ("peak_velocity", f"peak_qd{j + 1}")):  # fmt: skip
             if column not in results:
                 continue
             values = np.where(ok, results[column], np.nan)
             if not np.any(np.isfinite(values)):
                 continue
             k = int(np.nanargmax(values))
-            entry[f"largest_{metric}_force"] = float(values[k])
+            name = (
+                "largest_peak_velocity" if metric == "peak_velocity" else f"largest_{metric}_force"
+            )
+            entry[name] = float(values[k])
             entry[f"at_{metric}"] = {c: results[c][k].item() for c in inputs}
         limit = entry["force_limit"]
         if limit is not None and "largest_peak_force" in entry:
             entry["within_limit"] = bool(entry["largest_peak_force"] <= limit)
+        limit = entry["velocity_limit"]
+        if limit is not None and "largest_peak_velocity" in entry:
+            entry["within_velocity_limit"] = bool(entry["largest_peak_velocity"] <= limit)
         drives.append(entry)
     return {"drives": drives}
 
@@ -187,17 +195,33 @@ def _markdown(spec, robot, outcome: SweepOutcome, figures: Sequence[str], extra:
         lines += [f"Forces (N·m | N): `{', '.join(spec.forces)}`.", ""]
     counts = ", ".join(f"{v:,} {k}" for k, v in sorted(outcome.statuses.items()))
     lines += [f"Points: {counts}.", ""]
-    lines += ["| drive | largest peak force | at | largest RMS force | limit |",
-              "|---|---|---|---|---|"]  # fmt: skip
+    lines += ["| drive | largest peak force | at | largest RMS force | force limit | "
+              "largest speed | velocity limit |", "|---|---|---|---|---|---|---|"]  # fmt: skip
     for d in s["drives"]:
         if "largest_peak_force" not in d:
             continue
         at = ", ".join(f"{k} = {v:.4g}" for k, v in d["at_peak"].items() if k != "point")
         rms = d.get("largest_rms_force")
-        limit = "none" if d["force_limit"] is None else f"{d['force_limit']:g}"
+        rms = "" if rms is None else f"{rms:.4g} {d['unit']}"
+        limit = "none" if d["force_limit"] is None else f"{d['force_limit']:g} {d['unit']}"
+        if d.get("within_limit") is False:
+            limit = f"**{limit}: exceeded**"
+        speed = d.get("largest_peak_velocity")
+        speed = "" if speed is None else f"{speed:.4g} {d['velocity_unit']}"
+        vlimit = d["velocity_limit"]
+        vlimit = "none" if vlimit is None else f"{vlimit:g} {d['velocity_unit']}"
+        if d.get("within_velocity_limit") is False:
+            vlimit = f"**{vlimit}: exceeded**"
         lines.append(f"| {d['joint']} | {d['largest_peak_force']:.4g} {d['unit']} | {at} | "
-                     f"{'' if rms is None else f'{rms:.4g}'} | {limit} |")  # fmt: skip
+                     f"{rms} | {limit} | {speed} | {vlimit} |")  # fmt: skip
     lines.append("")
+    warnings = limit_warnings(s)
+    if warnings:
+        lines += ["**Beyond the robot file's limits:** " + "; ".join(warnings) + ".", ""]
+    finished = sum(v for k, v in outcome.statuses.items() if k in OK)
+    if not finished:
+        lines += ["**No point finished**: see `message` in `results.csv` for each point's "
+                  "reason.", ""]  # fmt: skip
     if extra:
         lines += [extra, ""]
     for name in figures:
@@ -207,31 +231,48 @@ def _markdown(spec, robot, outcome: SweepOutcome, figures: Sequence[str], extra:
 
 
 def sizing_section(spec: SweepSpec, robot, results: dict) -> str:
-    """The report's sizing table: per payload, each drive's largest peak force over the
-    targets reached, and how many were (Markdown)."""
+    """The report's sizing tables: per payload, each drive's largest peak and RMS force
+    over the targets reached (a force beyond the file's limit marked), how many were, and
+    the drives the payload does not load (it sits on their axes) (Markdown)."""
     if "payload" not in results or "peak_Q1" not in results:
         return ""
     ok = np.isin(results["status"], OK)
-    units = [j.force_unit for j in robot.joints]
-    head = " | ".join(f"{j.name} ({u})" for j, u in zip(robot.joints, units, strict=True))
-    lines = ["## Drive sizing", "",
-             "The largest peak force each drive needs to reach the targets, per payload "
-             "(a point mass at the tool point):", "",
-             f"| payload (kg) | targets reached | {head} |",
-             "|---|---|" + "---|" * robot.dof]  # fmt: skip
-    for value in np.unique(results["payload"]):
-        mine = results["payload"] == value
-        here = mine & ok
-        peaks = []
-        for j in range(robot.dof):
-            column = np.where(here, results[f"peak_Q{j + 1}"], np.nan)
-            peaks.append(f"{np.nanmax(column):.4g}" if np.any(np.isfinite(column)) else "")
-        lines.append(f"| {value:g} | {int(here.sum())} of {int(mine.sum())} | "
-                     f"{' | '.join(peaks)} |")  # fmt: skip
     limits = [link.limits.force for link in robot.links]
-    if any(v is not None for v in limits):
-        shown = " | ".join("none" if v is None else f"{v:g}" for v in limits)
-        lines.append(f"| force limit | | {shown} |")
+    head = " | ".join(f"{j.name} ({j.force_unit})" for j in robot.joints)
+    lines = ["## Drive sizing", "",
+             "The largest peak force each drive needs to reach the targets, per payload (a "
+             "point mass at the tool point; bold: beyond the robot file's force limit), then "
+             "the largest RMS force (what heats a motor):", ""]  # fmt: skip
+    unloaded = []
+    for metric in ("peak", "rms"):
+        lines += [f"| payload (kg) | targets reached | {head} |", "|---|---|" + "---|" * robot.dof]
+        per_joint = [[] for _ in range(robot.dof)]
+        for value in np.unique(results["payload"]):
+            mine = results["payload"] == value
+            here = mine & ok
+            cells = []
+            for j in range(robot.dof):
+                column = np.where(here, results[f"{metric}_Q{j + 1}"], np.nan)
+                if not np.any(np.isfinite(column)):
+                    cells.append("")
+                    continue
+                need = float(np.nanmax(column))
+                per_joint[j].append(need)
+                beyond = metric == "peak" and limits[j] is not None and need > limits[j]
+                cells.append(f"**{need:.4g}**" if beyond else f"{need:.4g}")
+            lines.append(f"| {value:g} | {int(here.sum())} of {int(mine.sum())} | "
+                         f"{' | '.join(cells)} |")  # fmt: skip
+        if metric == "peak" and any(v is not None for v in limits):
+            shown = " | ".join("none" if v is None else f"{v:g}" for v in limits)
+            lines.append(f"| force limit | | {shown} |")
+        lines.append("")
+        if metric == "peak":
+            unloaded = [robot.joints[j].name for j, needs in enumerate(per_joint)
+                        if len(needs) > 1 and np.ptp(needs) <= 1e-9 * max(needs)]  # fmt: skip
+    if unloaded:
+        lines += [f"The payload does not change what {', '.join(unloaded)} need: it sits on "
+                  "their axes (the tool point). A payload held away from the tool point loads "
+                  "them too: give its place with --payload-at.", ""]  # fmt: skip
     return "\n".join(lines)
 
 
@@ -287,6 +328,9 @@ def write_sweep(
         count = (os.cpu_count() or 1) if scheduler == "local" else 16
     size = chunk_size(spec, len(remaining), count)
     todo = [remaining[i : i + size] for i in range(0, len(remaining), size)]
+    if kept_files == [out / RESULTS] and done.all():
+        log(f"{out} holds this sweep, complete: nothing to compute")
+        return _unchanged(out, total)
     if kept_files:
         log(f"{int(done.sum()):,} of {total:,} points already in {out}; computing the rest")
     bar = _bar(total, int(done.sum()), progress)
@@ -314,8 +358,9 @@ def write_sweep(
             folder.remove(f"{CHUNKS}/{name}")
         for s in results["status"]:
             statuses[str(s)] = statuses.get(str(s), 0) + 1
+        log(f"writing {total:,} points' results, the figures and the report")
         folder.bytes(RESULTS, _table_bytes(results))
-        folder.text("results.csv", _csv_text(results))
+        folder.bytes("results.csv", _csv_bytes(results))
         computed = len(remaining)
         summary = {
             "key": key,
@@ -343,6 +388,29 @@ def write_sweep(
                       title=f"sweep of {robot.name}")  # fmt: skip
     outcome.files = folder.files
     return outcome
+
+
+def _unchanged(out: Path, total: int) -> SweepOutcome:
+    """The outcome of a sweep found complete in ``out`` (its files left as they are)."""
+    summary = json.loads((out / SWEEP).read_text(encoding="utf-8"))
+    files = sorted(p for p in out.rglob("*") if p.is_file() and not p.name.startswith("."))
+    return SweepOutcome(out.resolve(), total, 0, total, dict(summary.get("statuses", {})), 0.0,
+                        summary, files)  # fmt: skip
+
+
+def limit_warnings(summary: dict) -> list[str]:
+    """One sentence per drive whose largest need is beyond the robot file's limit."""
+    out = []
+    for d in summary.get("drives", []):
+        at = ", ".join(f"{k} = {v:.4g}" for k, v in d.get("at_peak", {}).items() if k != "point")
+        if d.get("within_limit") is False:
+            out.append(f"{d['joint']} needs {d['largest_peak_force']:.4g} {d['unit']} ({at}), "
+                       f"beyond its force limit {d['force_limit']:g} {d['unit']}")  # fmt: skip
+        if d.get("within_velocity_limit") is False:
+            out.append(f"{d['joint']} moves at up to {d['largest_peak_velocity']:.4g} "
+                       f"{d['velocity_unit']}, beyond its velocity limit "
+                       f"{d['velocity_limit']:g} {d['velocity_unit']}")  # fmt: skip
+    return out
 
 
 def _bar(total: int, initial: int, enabled: bool | None) -> Callable[..., None]:

@@ -43,6 +43,18 @@ def _label(robot: Robot, j: int, column: str = "peak_Q") -> str:
     return f"{joint.name} at the end ({joint.unit})"
 
 
+def _scale(values: np.ndarray, column: str) -> dict:
+    """Colours from 0 for a force magnitude (a constant 0 is not shown as -0.1 .. 0.1)."""
+    if column != "peak_Q":
+        return {}
+    top = np.nanmax(values) if np.any(np.isfinite(values)) else 0.0
+    return {"vmin": 0.0, "vmax": top if top > 0 else 1.0}
+
+
+def _axis(name: str) -> str:
+    return "payload (kg)" if name == "payload" else name
+
+
 def _column(column: str, j: int) -> str:
     return f"peak_Q{j + 1}" if column == "peak_Q" else f"q{j + 1}_final"
 
@@ -76,7 +88,7 @@ def _parameter_figure(
         if len(names) == 1:
             keys, best = _largest_by(results[names[0]].reshape(-1, 1), peak)
             ax.plot(keys[:, 0], best, "o-", markersize=3)
-            ax.set_xlabel(names[0])
+            ax.set_xlabel(_axis(names[0]))
             ax.set_ylabel(label)
             ax.grid(True)
             continue
@@ -86,12 +98,15 @@ def _parameter_figure(
             xs, ys = np.unique(keys[:, 0]), np.unique(keys[:, 1])
             image = np.full((len(ys), len(xs)), np.nan)
             image[np.searchsorted(ys, keys[:, 1]), np.searchsorted(xs, keys[:, 0])] = best
-            shown = ax.pcolormesh(xs, ys, image, shading="nearest", cmap="viridis")
+            # rasterized: a 500 x 400 grid as vectors is a 190 MB SVG
+            shown = ax.pcolormesh(xs, ys, image, shading="nearest", cmap="viridis",
+                                  rasterized=True, **_scale(best, column))  # fmt: skip
         else:
-            shown = ax.scatter(x, y, c=peak, s=12, cmap="viridis")
+            shown = ax.scatter(x, y, c=peak, s=12, cmap="viridis", rasterized=len(x) > 2000,
+                               **_scale(peak, column))  # fmt: skip
         fig.colorbar(shown, ax=ax, label=label)
-        ax.set_xlabel(names[0])
-        ax.set_ylabel(names[1])
+        ax.set_xlabel(_axis(names[0]))
+        ax.set_ylabel(_axis(names[1]))
     others = f"; largest over {', '.join(names[2:])}" if len(names) > 2 else ""
     targets = "; largest over the targets" if spec.mode == "reach" else ""
     what = "peak drive force" if column == "peak_Q" else "where the forces take each joint"
@@ -112,11 +127,13 @@ def _workspace_figure(spec: SweepSpec, robot: Robot, results: dict) -> Figure | 
         peak = np.where(ok, results[f"peak_Q{j + 1}"], np.nan)
         keys, best = _largest_by(points, peak)
         reached = np.isfinite(best)
-        shown = ax.scatter(*keys[reached].T, c=best[reached], s=10, cmap="plasma")
+        colours = _scale(best[reached], "peak_Q")
+        shown = ax.scatter(*keys[reached].T, c=best[reached], s=10, cmap="plasma",
+                           rasterized=len(keys) > 2000, **colours)  # fmt: skip
         if np.any(~reached):
             ax.scatter(*keys[~reached].T, marker="x", color="grey", s=10, label="not reached")
             ax.legend(loc="upper left", fontsize="small")
-        fig.colorbar(shown, ax=ax, shrink=0.7, label=_label(robot, j))
+        fig.colorbar(shown, ax=ax, shrink=0.7, pad=0.12, label=_label(robot, j))
         ax.set_xlabel("x (m)")
         ax.set_ylabel("y (m)")
         ax.set_zlabel("z (m)")

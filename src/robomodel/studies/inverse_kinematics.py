@@ -134,11 +134,26 @@ def _sampling_box(model: CompiledModel) -> tuple[np.ndarray, np.ndarray]:
     return lo, hi
 
 
-def _wrappable(model: CompiledModel) -> np.ndarray:
-    """Joints whose value may be shifted by 2π: revolute joints with neither limit."""
-    lower, upper = joint_bounds(model)
-    kinds = np.array([j.kind == "revolute" for j in model.robot.joints])
-    return kinds & ~np.isfinite(lower) & ~np.isfinite(upper)
+def _revolute(model: CompiledModel) -> np.ndarray:
+    """Which joints are revolute (their values may be shifted by 2π)."""
+    return np.array([j.kind == "revolute" for j in model.robot.joints])
+
+
+def _nearest_turn(q, q0, lower, upper, revolute) -> np.ndarray:
+    """``q`` with each revolute joint turned by whole turns 2πk to the value nearest ``q0``
+    within its limits: the same tool pose, the shortest motion from ``q0`` (a joint limited
+    to ±2π has two values for every pose; the solver may land on the far one)."""
+    q = np.array(q, dtype=float)
+    turns = 2 * np.pi * np.arange(-3, 4)
+    for i in np.flatnonzero(revolute):
+        if not (np.isfinite(lower[i]) or np.isfinite(upper[i])):
+            q[i] = q0[i] + (q[i] - q0[i] + np.pi) % (2 * np.pi) - np.pi
+            continue
+        candidates = q[i] + turns
+        inside = candidates[(candidates >= lower[i]) & (candidates <= upper[i])]
+        if inside.size:
+            q[i] = inside[np.argmin(np.abs(inside - q0[i]))]
+    return q
 
 
 def manipulability(model: CompiledModel, q) -> float:
@@ -309,7 +324,8 @@ def solve_ik(
     and then the best end points are refined by :func:`scipy.optimize.least_squares`
     (trust-region reflective, bounded) and damped Gauss–Newton steps, so that an unreachable
     target still gets the nearest reachable point. Revolute joints without limits are
-    wrapped to within π of ``q0``; joints with limits stay inside ``[lower, upper]``.
+    wrapped to within π of ``q0``; joints with limits stay inside ``[lower, upper]``, turned
+    by whole turns to the value nearest ``q0`` there.
 
     Parameters
     ----------
@@ -365,7 +381,7 @@ def solve_ik(
     if q0.shape != (n,):
         raise ValueError(f"q0 must have {n} entries, got shape {q0.shape}")
     q0 = np.clip(q0, lower, upper)
-    wrap = _wrappable(model)
+    revolute = _revolute(model)
     task = _Task(model, target, rotation)
 
     lo, hi = _sampling_box(model)
@@ -377,7 +393,7 @@ def solve_ik(
         if round_ > 0:  # nothing reached yet: fresh random starts
             initial = [rng.uniform(lo, hi) for _ in range(starts)]
         for q in _batched_lm(task, np.array(initial), lower, upper, tol, max_iter):
-            q = np.where(wrap, q0 + (q - q0 + np.pi) % (2 * np.pi) - np.pi, q)
+            q = _nearest_turn(q, q0, lower, upper, revolute)
             r = task.residual(q)
             found.append((float(r @ r), float(np.linalg.norm(q - q0)), q))
         if any(_reaches(task, f[2], tol) for f in found):
@@ -399,7 +415,7 @@ def solve_ik(
                 max_nfev=max_iter,
             )
             q = _polish(task, np.clip(fit.x, lower, upper), lower, upper)
-            q = np.where(wrap, q0 + (q - q0 + np.pi) % (2 * np.pi) - np.pi, q)
+            q = _nearest_turn(q, q0, lower, upper, revolute)
             r = task.residual(q)
             if float(r @ r) < found[k][0]:
                 found[k] = (float(r @ r), float(np.linalg.norm(q - q0)), q)

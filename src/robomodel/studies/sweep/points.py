@@ -122,8 +122,10 @@ def _simulated(spec: SweepSpec, model: CompiledModel, params, out: dict) -> None
     with np.errstate(invalid="ignore", divide="ignore"):
         rms = np.sqrt(np.add.reduceat(pieces, start, axis=0) / span[:, None])
     rms = np.where(span[:, None] > 0, rms, np.sqrt(np.abs(squares[last])))
+    speed = np.maximum.reduceat(np.abs(y[:, n : 2 * n]), start, axis=0)
     for j in range(n):
         _column(out, f"peak_Q{j + 1}", peak[:, j])
+        _column(out, f"peak_qd{j + 1}", speed[:, j])
         _column(out, f"rms_Q{j + 1}", rms[:, j])
         _column(out, f"q{j + 1}_final", y[last, j])
         _column(out, f"qd{j + 1}_final", y[last, n + j])
@@ -159,6 +161,9 @@ def _reached(spec: SweepSpec, model: CompiledModel, target, out: dict, k: int) -
         return
     _put(out, "peak_Q", k, summary["peak_force"])
     _put(out, "rms_Q", k, summary["rms_force"])
+    _put(out, "peak_qd", k, summary["drives"]["peak_velocity"])
+    if "within_limits" in out:
+        out["within_limits"][k] = float(bool(summary["within_limits"]))
     _final(out, k, plan.q[-1], plan.qd[-1], model.tool(plan.q[-1]))
 
 

@@ -12,7 +12,9 @@ parameters' values and, when reaching, the target; its metrics are listed in
 from __future__ import annotations
 
 import hashlib
+import itertools
 import math
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property
@@ -22,6 +24,8 @@ import numpy as np
 from robomodel.compiled.model import robot_fingerprint
 from robomodel.core.formatting import to_json
 from robomodel.description.robot import Robot
+from robomodel.description.transforms import DescriptionError
+from robomodel.description.validation import RobotFileError, validate_values
 from robomodel.description.variants import PAYLOAD, with_payload
 from robomodel.studies.sweep.sampling import ParameterRange, SweepError, sample_points
 
@@ -30,6 +34,9 @@ __all__ = ["METRICS", "SweepSpec", "chunks", "inputs_table", "metric_columns", "
 METRICS = {
     "peak_force": "the largest |Q| of each drive over the samples, N·m | N",
     "rms_force": "each drive's RMS force √(∫Q² dt / T), N·m | N",
+    "peak_velocity": "the largest |q̇| of each joint over the samples, rad/s | m/s",
+    "within_limits": "reaching: 1 where every drive keeps the robot file's force, velocity "
+    "and position limits along the motion, else 0",
     "final_state": "q and q̇ at the end (reaching: the goal configuration), and the tool "
     "point x, y, z there, m",
     "tool_error": "reaching: the distance of the tool point from the target at the goal, m",
@@ -39,7 +46,7 @@ METRICS = {
 }
 """Every metric a sweep can record, with what it means."""
 
-ONLY = {"tool_error": "reach", "energy_residual": "forces"}
+ONLY = {"tool_error": "reach", "within_limits": "reach", "energy_residual": "forces"}
 
 
 def metric_columns(metric: str, n: int) -> list[str]:
@@ -49,6 +56,8 @@ def metric_columns(metric: str, n: int) -> list[str]:
         return [f"peak_Q{j}" for j in joints]
     if metric == "rms_force":
         return [f"rms_Q{j}" for j in joints]
+    if metric == "peak_velocity":
+        return [f"peak_qd{j}" for j in joints]
     if metric == "final_state":
         return [f"q{j}_final" for j in joints] + [f"qd{j}_final" for j in joints] + [
             "x_final", "y_final", "z_final"]  # fmt: skip
@@ -90,6 +99,9 @@ class SweepSpec:
         recorded.
     rtol, atol : float
         Simulating: the integrator's tolerances, as in ``robomodel simulate``.
+    payload_at : (x, y, z) or None
+        Where a swept ``payload`` sits in the last link's frame ``O_n``, m; default the tool
+        point.
     """
 
     robot: Robot
@@ -101,12 +113,13 @@ class SweepSpec:
     targets: tuple[tuple[float, float, float], ...] = ()
     workspace_targets: int = 0
     t_end: float = 1.0
-    samples: int = 201
+    samples: int = 501
     q0: tuple[float, ...] | None = None
     qd0: tuple[float, ...] | None = None
     metrics: tuple[str, ...] | None = None
     rtol: float = 1e-10
     atol: float = 1e-12
+    payload_at: tuple[float, float, float] | None = None
 
     def __post_init__(self) -> None:
         names = [r.name for r in self.ranges]
@@ -121,6 +134,7 @@ class SweepSpec:
                     f"--param {name}: {self.robot.source} has no parameter '{name}'{hint} "
                     f"(its parameters: {have}; 'payload' adds a mass at the tool point, kg)"
                 )
+        self._check_values()
         reaching = bool(self.targets) or self.workspace_targets > 0
         if (self.forces is None) == (not reaching):
             raise SweepError("give either --forces (simulate each point) or --reach/--targets")
@@ -129,6 +143,11 @@ class SweepSpec:
                 f"--forces: expected {self.robot.dof} values (one per joint), "
                 f"got {len(self.forces)}"
             )
+        if self.payload_at is not None and PAYLOAD not in names:
+            raise SweepError("--payload-at: needs a swept payload (--param payload=LO:HI:N)")
+        for r in self.ranges:
+            if r.name == PAYLOAD and PAYLOAD not in self.robot.parameters and r.lo < 0:
+                raise SweepError(f"--param payload: a mass must not be negative, got {r.lo:g} kg")
         if not (math.isfinite(self.t_end) and self.t_end > 0):
             raise SweepError(f"--t-end: must be a positive time in seconds, got {self.t_end}")
         if not 2 <= self.samples <= 10**6:
@@ -150,8 +169,11 @@ class SweepSpec:
             object.__setattr__(self, "metrics", chosen)
         for metric in self.metrics:
             if metric not in METRICS:
+                from robomodel.description.expressions import did_you_mean
+
+                hint = did_you_mean(metric, list(METRICS))
                 raise SweepError(
-                    f"--metrics: no metric '{metric}' (there are: {', '.join(METRICS)})"
+                    f"--metrics: no metric '{metric}'{hint} (there are: {', '.join(METRICS)})"
                 )
             if ONLY.get(metric, self.mode) != self.mode:
                 what = "--reach or --targets" if ONLY[metric] == "reach" else "--forces"
@@ -159,6 +181,26 @@ class SweepSpec:
         if "status" not in self.metrics:
             object.__setattr__(self, "metrics", (*self.metrics, "status"))
         sample_points(self.ranges, self.sample, points=self.points, seed=self.seed)  # checks
+
+    def _check_values(self) -> None:
+        """The robot file's checks (masses not negative, inertias physical, ...) at the
+        corners of the swept box (at each range's ends where there are many parameters),
+        as ``--set`` applies them to one value."""
+        ranges = [r for r in self.ranges if r.name in self.robot.parameters]
+        if len(ranges) <= 6:
+            corners = [dict(zip([r.name for r in ranges], c, strict=True))
+                       for c in itertools.product(*[(r.lo, r.hi) for r in ranges])]  # fmt: skip
+        else:
+            corners = [{r.name: v} for r in ranges for v in (r.lo, r.hi)]
+        for values in corners:
+            try:
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore")  # the file's own warnings were given
+                    validate_values(self.robot.with_parameters(values=values))
+            except (RobotFileError, DescriptionError) as exc:
+                at = ", ".join(f"{k} = {v:g}" for k, v in values.items())
+                reason = str(exc).splitlines()[0]
+                raise SweepError(f"--param: at {at}: {reason}") from None
 
     @property
     def mode(self) -> str:
@@ -173,7 +215,7 @@ class SweepSpec:
     def template(self) -> Robot:
         """The robot whose compiled model the sweep runs: ``payload`` added where swept."""
         if PAYLOAD in self.names and PAYLOAD not in self.robot.parameters:
-            return with_payload(self.robot, 0.0)
+            return with_payload(self.robot, 0.0, at=self.payload_at)
         return self.robot
 
     @cached_property
@@ -214,6 +256,7 @@ class SweepSpec:
             "q0": list(self.q0) if self.q0 is not None else None,
             "qd0": list(self.qd0) if self.qd0 is not None else None,
             "metrics": list(self.metrics),
+            "payload_at": list(self.payload_at) if self.payload_at is not None else None,
             "rtol": self.rtol if self.mode == "forces" else None,
             "atol": self.atol if self.mode == "forces" else None,
         }
