@@ -224,3 +224,24 @@ def test_a_sweep_where_no_point_finishes_says_so(tmp_path, capsys):
     assert "2 points: 2 unreachable" in printed
     assert "no point finished" in err
     assert "No point finished" in (tmp_path / "x" / "report.md").read_text()
+
+
+def test_a_chunk_that_fails_locally_is_recorded_and_the_sweep_goes_on(tmp_path, capsys,
+                                                                       monkeypatch):  # fmt: skip
+    real = sweep_module.execution.evaluate_chunk
+    calls = []
+
+    def fail_the_second(spec, rows):
+        calls.append(1)
+        if len(calls) == 2:
+            raise MemoryError("Unable to allocate 488. MiB")
+        return real(spec, rows)
+
+    monkeypatch.setattr(sweep_module.execution, "evaluate_chunk", fail_the_second)
+    out = tmp_path / "sweep"
+    status, printed, err = run([*SWEEP, "--out", str(out), "--workers", "1"], capsys)
+    assert status == 0, err
+    results = read_results(out / "results.parquet")
+    failed = [m for m in results["message"] if m]
+    assert failed and all(m == "MemoryError: Unable to allocate 488. MiB" for m in failed)
+    assert "completed" in set(results["status"])

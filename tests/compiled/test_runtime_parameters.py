@@ -131,26 +131,37 @@ def test_random_arms_with_arbitrary_angles(seed):
 
 
 def test_each_thread_has_its_own_values():
-    # Two threads evaluate two bindings at once, many times: neither sees the other's.
+    # One thread integrates a batch at m5 = 5 kg without the GIL while another evaluates the
+    # same module at m5 = 50 kg over and over: without the per-thread array the batch would
+    # compute with the other's values part of the time (checked: it does, with a plain
+    # static array).
+    from robomodel.studies.batch import simulate_batch
+
     model = compile_model(load_robot("mp5"), parameters=["m5"])
-    q = np.zeros((200, 5))
-    expected = {m: compile_model(load_robot("mp5", values={"m5": m})).gravity(q)
-                for m in (5.0, 50.0)}  # fmt: skip
-    errors = []
+    forces = ["10*sin(t)", "5", "800", "sin(3*t)", "0"]
+    light = np.full((256, 1), 5.0)  # kg
+    expected = simulate_batch(model, forces, 2.0, params=light, samples=11).raw["y"]
+    heavy, q = model.at([50.0]), np.zeros((20, 5))
+    gravity = heavy.gravity(q)
+    barrier, got, seen = threading.Barrier(2), {}, []
 
-    def work(m5: float) -> None:
-        bound = model.at([m5])
-        for _ in range(300):
-            if not np.array_equal(bound.gravity(q), expected[m5]):
-                errors.append(m5)
-                return
+    def batch() -> None:
+        barrier.wait()
+        got["y"] = simulate_batch(model, forces, 2.0, params=light, samples=11).raw["y"]
 
-    threads = [threading.Thread(target=work, args=(m,)) for m in (5.0, 50.0)]
+    def other() -> None:
+        barrier.wait()
+        while "y" not in got:
+            seen.append(np.array_equal(heavy.gravity(q), gravity))
+
+    threads = [threading.Thread(target=batch), threading.Thread(target=other)]
     for t in threads:
         t.start()
     for t in threads:
         t.join()
-    assert errors == []
+    assert len(seen) > 10  # the two ran at once
+    assert all(seen)
+    assert np.array_equal(got["y"], expected)
 
 
 def test_the_symbolic_steps_equal_the_numeric_ones():

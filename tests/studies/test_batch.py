@@ -6,6 +6,7 @@ and what simulate refuses, a batch refuses."""
 from __future__ import annotations
 
 import threading
+import time
 from dataclasses import replace
 
 import numpy as np
@@ -104,20 +105,26 @@ def test_a_run_stopped_at_a_limit_keeps_its_status_and_the_others_go_on():
 
 
 def test_two_batches_in_two_threads_give_their_own_results(mp5_parametric):
-    # The batch integrator releases the GIL and keeps each thread's parameters apart.
-    params = {k: np.column_stack([np.linspace(5 + k, 40, 64), np.full(64, 0.3)]) for k in (0, 1)}
-    expected = {k: simulate_batch(mp5_parametric, FORCES, 0.5, params=params[k],
+    # The batch integrator releases the GIL and keeps each thread's parameters apart: two
+    # batches started together (a barrier), each long enough to overlap the other.
+    params = {k: np.column_stack([np.linspace(5 + 20 * k, 40, 256), np.full(256, 0.3)])
+              for k in (0, 1)}  # fmt: skip
+    expected = {k: simulate_batch(mp5_parametric, FORCES, 2.0, params=params[k],
                                   samples=11).raw["y"] for k in (0, 1)}  # fmt: skip
-    got = {}
+    barrier, got, spans = threading.Barrier(2), {}, {}
 
     def work(k: int) -> None:
-        got[k] = simulate_batch(mp5_parametric, FORCES, 0.5, params=params[k], samples=11).raw["y"]
+        barrier.wait()
+        start = time.perf_counter()
+        got[k] = simulate_batch(mp5_parametric, FORCES, 2.0, params=params[k], samples=11).raw["y"]
+        spans[k] = (start, time.perf_counter())
 
     threads = [threading.Thread(target=work, args=(k,)) for k in (0, 1)]
     for t in threads:
         t.start()
     for t in threads:
         t.join()
+    assert max(s for s, _ in spans.values()) < min(e for _, e in spans.values())  # overlapped
     for k in (0, 1):
         assert np.array_equal(got[k], expected[k])
 

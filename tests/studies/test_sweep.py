@@ -5,6 +5,8 @@ on; mistakes are refused naming the option."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -206,3 +208,24 @@ def test_workspace_targets_are_reachable_and_repeat_with_the_seed(mp5_robot):
     result = evaluate_chunk(spec, table)
     assert set(result["status"]) == {"reached"}
     assert np.max(result["tool_error"]) < 1e-9  # m
+
+
+def test_a_point_whose_values_make_no_robot_is_an_error_the_others_go_on(tmp_path):
+    # The hand's mass (w - 1)^2 - 0.05 kg is positive at both ends of w = 0..2 but negative
+    # near w = 1: the corners pass the file's checks, the points inside do not.
+    text = Path("examples/planar3.toml").read_text()
+    text = text.replace("r = 0.02", "r = 0.02\nw = 0.0").replace(
+        'mass = "m3"', 'mass = "(w - 1)^2 - 0.05"'
+    )
+    (tmp_path / "p3.toml").write_text(text)
+    robot = load_robot(tmp_path / "p3.toml")
+    spec = SweepSpec(robot, (ParameterRange.parse("w=0:2:5"),), forces=("0", "0", "0"),
+                     t_end=0.2, samples=11, q0=(-1.5, 0.0, 0.0))  # fmt: skip
+    _, table = prepare(spec)
+    result = evaluate_chunk(spec, table)
+    assert list(result["status"]) == ["completed", "completed", "error", "completed", "completed"]
+    assert "link 3 'hand': mass must not be negative (got -0.05)" in result["message"][2]
+    assert np.isnan(result["q1_final"][2]) and np.isfinite(result["q1_final"][1])
+    # the rows of the good points are those the sweep gives without the bad one
+    alone = evaluate_chunk(spec, {k: v[[0, 1]] for k, v in table.items()})
+    assert np.array_equal(alone["q1_final"], result["q1_final"][:2])

@@ -468,6 +468,7 @@ def normalise(argv: Sequence[str]) -> list[str]:
     """Let vectors start with a minus sign: ``--q -0.1,0.2`` as well as ``--q=-0.1,0.2``."""
     vector_options = {"--q", "--qd", "--qdd", "--tau", "--forces", "--q0", "--qd0", "--to"}
     vector_options |= {"--from", "--reference", "--kp", "--kd", "--about"}
+    vector_options |= {"--reach", "--payload", "--payload-at", "--param"}
     out, items = [], list(argv)
     i = 0
     while i < len(items):

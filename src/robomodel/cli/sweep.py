@@ -15,8 +15,9 @@ def _tuple(values) -> tuple[float, ...] | None:
     return None if values is None else tuple(float(v) for v in values)
 
 
-def _run(args: argparse.Namespace, spec_of, *, extra=None) -> int:
-    """Build the spec (``spec_of(robot)``), run it, say in one line what was written."""
+def _run(args: argparse.Namespace, spec_of, *, extra=None, options=None) -> int:
+    """Build the spec (``spec_of(robot)``), run it, say in one line what was written
+    (``options``: the sweep's option names as this verb calls them)."""
     from robomodel.cli.arguments import settings
     from robomodel.reports.sweep import write_sweep
     from robomodel.studies.sweep import SweepError
@@ -47,7 +48,10 @@ def _run(args: argparse.Namespace, spec_of, *, extra=None) -> int:
             log=log, report_extra=extra,
         )  # fmt: skip
     except SweepError as exc:
-        raise UsageError(str(exc)) from None
+        message = str(exc)
+        for sweep_name, own in (options or {}).items():
+            message = message.replace(sweep_name, own)
+        raise UsageError(message) from None
     except ValueError as exc:  # the model cannot take the parameters as inputs
         raise UsageError(f"{args.command}: {exc}") from None
     from robomodel.reports.sweep import limit_warnings
@@ -108,6 +112,8 @@ def sweep_command(args: argparse.Namespace) -> int:
 
     if args.qd0 is not None and args.forces is None:
         raise UsageError("--qd0: a planned motion starts at rest (only with --forces)")
+    if args.targets == "workspace" and args.target_count < 1:
+        raise UsageError(f"--target-count: need at least 1 target, got {args.target_count}")
     return _run(args, spec_of)
 
 
@@ -133,4 +139,9 @@ def sizing_command(args: argparse.Namespace) -> int:
             payload_at=_tuple(vector(args.payload_at, 3, "payload-at")),
         )
 
-    return _run(args, spec_of, extra=sizing_section)
+    return _run(
+        args,
+        spec_of,
+        extra=sizing_section,
+        options={"--param payload": "--payload", "--t-end": "--duration"},
+    )

@@ -227,9 +227,9 @@ class CompiledModel:
                 )
         if not np.all(np.isfinite(new)):
             raise ValueError(f"run-time parameters must be finite, got {new.tolist()}")
-        if self._module is None:
-            bound = compile_model(_at_values(self._template, names, new), backend="python")
-            return CompiledModel(bound.robot, None, bound.info, bound.symbolic)
+        if self._module is None:  # the Python kernels derive the model at the values
+            return CompiledModel(self._template, None, self.info, parameter_names=names,
+                                 parameter_values=new)  # fmt: skip
         return CompiledModel(
             self._template,
             self._module,

@@ -128,7 +128,8 @@ class ResultsFolder:
         return f"<ResultsFolder {self.target}: {len(self.files)} files>"
 
     def _keep(self, path: Path) -> Path:
-        self.files.append(path)
+        if path not in self.files:  # a file written again (a sweep's summary) is listed once
+            self.files.append(path)
         return path
 
     def remove(self, name: str) -> None:

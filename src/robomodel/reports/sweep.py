@@ -18,6 +18,7 @@ holding another sweep (other parameters, forces, robot) is replaced when the new
 
 from __future__ import annotations
 
+import hashlib
 import io
 import json
 import sys
@@ -30,7 +31,7 @@ import numpy as np
 
 from robomodel.reports.results_folder import ResultsFolder
 from robomodel.reports.sweep_figures import OK, sweep_figures
-from robomodel.studies.sweep import SweepSpec, chunk_size, model_key, prepare, run_chunks
+from robomodel.studies.sweep import SweepSpec, chunk_size, prepare, run_chunks
 
 __all__ = ["SweepOutcome", "limit_warnings", "read_results", "sizing_section", "write_sweep"]
 
@@ -140,7 +141,7 @@ def _previous(out: Path, key: str) -> list[Path]:
         return []
     if earlier.get("key") != key:
         return []
-    if (out / RESULTS).is_file():
+    if earlier.get("complete") and (out / RESULTS).is_file():
         return [out / RESULTS]
     return sorted((out / CHUNKS).glob("*.parquet"))
 
@@ -310,7 +311,8 @@ def write_sweep(
     out = Path(out)
     model, table = prepare(spec, progress=progress)
     robot = model.robot
-    key = spec.key(model_key(spec))
+    inputs = hashlib.sha256(b"".join(np.ascontiguousarray(v).tobytes() for v in table.values()))
+    key = spec.key(inputs.hexdigest())
     total = len(table["point"])
     kept_files = _previous(out, key)
     columns = spec.columns()
@@ -354,8 +356,6 @@ def write_sweep(
             bar(0, close=True)
         seconds = time.perf_counter() - start
         results = _merge(parts, columns) if parts else {c: np.array([]) for c in columns}
-        for name in chunk_names:
-            folder.remove(f"{CHUNKS}/{name}")
         for s in results["status"]:
             statuses[str(s)] = statuses.get(str(s), 0) + 1
         log(f"writing {total:,} points' results, the figures and the report")
@@ -377,8 +377,9 @@ def write_sweep(
                 "workers": f"{count} local workers" if scheduler == "local" else "the cluster",
             },
         } | _summary(spec, robot, results)
-        folder.remove(SWEEP)
-        folder.json(SWEEP, summary)
+        folder.json(SWEEP, summary)  # the results in place first, then the chunks go
+        for name in chunk_names:
+            folder.remove(f"{CHUNKS}/{name}")
         outcome = SweepOutcome(folder.target, total, computed, total - computed, statuses,
                                seconds, summary)  # fmt: skip
         figs = sweep_figures(spec, robot, results) if total else {}

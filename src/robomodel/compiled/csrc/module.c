@@ -1453,6 +1453,7 @@ static PyObject *py_integrate_batch(PyObject *self, PyObject *args, PyObject *kw
         PyObject *tea = array_from(tool_end, count, 3, 3, 0);
         PyObject *esa = array_from(energy_start, count, 2, 2, 0);
         PyObject *eea = array_from(energy_end, count, 2, 2, 0);
+        int built = 0; /* Py_BuildValue was called: it owns every "N" object, also failing */
         if (ta && ya && qa && aa && oa && sa && ja && sti && tsa && va && ba && ha && hla &&
             sta && ra && na && swa && ma && tea && esa && eea) {
             memcpy(PyArray_DATA((PyArrayObject *)oa), offsets, (count + 1) * sizeof(npy_intp));
@@ -1475,7 +1476,8 @@ static PyObject *py_integrate_batch(PyObject *self, PyObject *args, PyObject *kw
                 if (ok)
                     PyList_SET_ITEM(ma, k, m);
             }
-            if (ok)
+            if (ok) {
+                built = 1;
                 result = Py_BuildValue(
                     "{s:N,s:N,s:N,s:N,s:N,s:N,s:N,s:N,s:N,s:N,s:N,s:N,s:N,s:N,s:N,s:N,s:N,s:N,"
                     "s:N,s:N,s:N}",
@@ -1484,12 +1486,12 @@ static PyObject *py_integrate_batch(PyObject *self, PyObject *args, PyObject *kw
                     ha, "hlamb", hla, "steps", sta, "rejected", ra, "nfev", na, "switches",
                     swa, "message", ma, "tool_end", tea, "energy_start", esa, "energy_end",
                     eea);
-            else
+            } else {
                 Py_DECREF(ma);
-            if (!ok)
                 ma = NULL;
+            }
         }
-        if (result == NULL) {
+        if (!built) {
             PyObject *all[] = {ta, ya, qa, aa, oa, sa, ja, sti, tsa, va, ba, ha, hla, sta, ra,
                                na, swa, ma, tea, esa, eea};
             for (size_t k = 0; k < sizeof all / sizeof all[0]; k++)

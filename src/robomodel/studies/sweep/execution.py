@@ -22,16 +22,31 @@ from robomodel.studies.sweep.points import evaluate_chunk
 from robomodel.studies.sweep.sampling import SweepError
 from robomodel.studies.sweep.spec import SweepSpec
 
-__all__ = ["chunk_size", "failed_chunk", "run_chunks"]
+__all__ = ["ROWS_PER_CHUNK", "chunk_size", "evaluate_or_record", "failed_chunk", "run_chunks"]
 
 Done = Callable[[Sequence[int], dict], None]
 
 
+ROWS_PER_CHUNK = 2_000_000
+"""The most samples a chunk's runs keep together (some 50 doubles each, 0.8 GB)."""
+
+
 def chunk_size(spec: SweepSpec, points: int, workers: int) -> int:
     """Points per task: large enough that a task is a batch (256 simulations, 16 reaches),
-    small enough that every worker gets several."""
+    small enough that every worker gets several and that a chunk's samples fit in memory
+    (:data:`ROWS_PER_CHUNK`)."""
     largest = 256 if spec.mode == "forces" else 16
+    largest = min(largest, max(1, ROWS_PER_CHUNK // spec.samples))
     return max(1, min(largest, math.ceil(points / (4 * max(workers, 1)))))
+
+
+def evaluate_or_record(spec: SweepSpec, rows: dict[str, np.ndarray]) -> dict:
+    """:func:`evaluate_chunk`, or, where it fails as a whole (memory, a bug), the error
+    recorded for its points: the sweep goes on and keeps what it did."""
+    try:
+        return evaluate_chunk(spec, rows)
+    except Exception as exc:  # noqa: BLE001 - recorded per point, as a lost worker's chunk
+        return failed_chunk(spec, rows, exc)
 
 
 def failed_chunk(spec: SweepSpec, rows: dict[str, np.ndarray], error: BaseException) -> dict:
@@ -101,17 +116,17 @@ def _local(spec, table, chunks, done: Done, workers: int) -> None:
     threads = spec.mode == "forces"
     points = sum(len(chunk) for chunk in chunks)
     # Reaching runs in processes, each of which starts Python and loads the model (a second
-    # or two): for a few points one process is faster.
-    if workers == 1 or len(chunks) == 1 or (not threads and points < 16 * workers):
+    # or two, some hundred points' work): for fewer points one process is faster.
+    if workers == 1 or len(chunks) == 1 or (not threads and points < 200 * workers):
         for chunk in chunks:
             rows = _rows(table, chunk)
-            done(chunk, evaluate_chunk(spec, rows))
+            done(chunk, evaluate_or_record(spec, rows))
         return
     import dask
     from dask.callbacks import Callback
 
     tasks = {f"chunk-{i}": chunk for i, chunk in enumerate(chunks)}
-    graph = {key: (evaluate_chunk, spec, _rows(table, chunk)) for key, chunk in tasks.items()}
+    graph = {key: (evaluate_or_record, spec, _rows(table, chunk)) for key, chunk in tasks.items()}
 
     def finished(key, result, dsk, state, worker_id) -> None:
         done(tasks[key], result)

@@ -14,6 +14,7 @@ from __future__ import annotations
 import threading
 
 import numpy as np
+import sympy as sp
 
 from robomodel.compiled.integrator import Status
 from robomodel.compiled.model import CompiledModel, compile_model
@@ -53,10 +54,11 @@ def sweep_model(spec: SweepSpec, *, progress: bool | None = False) -> CompiledMo
                 model = compile_model(template, parameters=spec.names, progress=progress)
             except ValueError as exc:
                 raise SweepError(f"--param: {exc}") from None
-            if model.batch_integrator is None and spec.mode == "forces":
+            if model.batch_integrator is None:
                 raise SweepError(
-                    "--forces: simulating a sweep needs a C compiler (the batch integrator "
-                    "is compiled); none works here"
+                    "a sweep needs a C compiler (its batch integrator and run-time "
+                    "parameters are compiled; the Python kernels would derive the model "
+                    "again at every point); none works here"
                 )
             _models[key] = model
     return model
@@ -81,10 +83,18 @@ def evaluate_chunk(spec: SweepSpec, inputs: dict[str, np.ndarray]) -> dict[str, 
     model = sweep_model(spec)
     count = len(inputs["point"])
     params = np.column_stack([inputs[k] for k in spec.names]) if spec.names else None
-    out = {c: np.full(count, np.nan) for c in spec.columns()}
-    out |= {k: np.asarray(v) for k, v in inputs.items()}
-    out["status"] = np.full(count, "", dtype=object)
-    out["message"] = np.full(count, "", dtype=object)
+    bad = _invalid_points(spec, model, params) if params is not None else {}
+    if bad:  # computed without them: no numbers for a robot that cannot be
+        good = np.array([k not in bad for k in range(count)])
+        out = _empty(spec, inputs, count)
+        if good.any():
+            part = evaluate_chunk(spec, {k: np.asarray(v)[good] for k, v in inputs.items()})
+            for c in spec.columns():
+                out[c][good] = part[c]
+        for k, reason in bad.items():
+            out["status"][k], out["message"][k] = "error", reason
+        return out
+    out = _empty(spec, inputs, count)
     if spec.mode == "forces":
         _simulated(spec, model, params, out)
     else:
@@ -97,6 +107,76 @@ def evaluate_chunk(spec: SweepSpec, inputs: dict[str, np.ndarray]) -> dict[str, 
                 out["status"][k] = "error"
                 out["message"][k] = f"{type(exc).__name__}: {exc}"
     return {c: out[c] for c in spec.columns()}
+
+
+def _empty(spec: SweepSpec, inputs: dict, count: int) -> dict[str, np.ndarray]:
+    """The result columns of ``count`` points: their inputs, the rest NaN and empty text."""
+    out = {c: np.full(count, np.nan) for c in spec.columns()}
+    out |= {k: np.asarray(v) for k, v in inputs.items()}
+    out["status"] = np.full(count, "", dtype=object)
+    out["message"] = np.full(count, "", dtype=object)
+    return out
+
+
+_checks: dict[str, list] = {}
+
+
+def _physical_checks(spec: SweepSpec, model: CompiledModel) -> list:
+    """``(what, kind, function of the swept values)`` for every mass, inertia and drive
+    coefficient of the robot that a swept parameter changes (numpy functions: a chunk's
+    points are checked at once)."""
+    key = spec.model_key
+    if key not in _checks:
+        symbols = [sp.Symbol(k, real=True) for k in spec.names]
+        wanted = set(symbols)
+        checks = []
+        for i, link in enumerate(model.parametric_robot.links, start=1):
+            where = f"link {i} '{link.name}'"
+            j = link.joint
+            quantities = [(f"{where}: mass", "mass", link.mass),
+                          (f"{where}: inertia", "inertia", link.inertia_matrix),
+                          (f"joint {j.name}: viscous friction", "coefficient", j.viscous),
+                          (f"joint {j.name}: Coulomb friction", "coefficient", j.coulomb),
+                          (f"joint {j.name}: armature", "coefficient", j.armature),
+                          (f"joint {j.name}: gear ratio", "ratio", j.gear_ratio)]  # fmt: skip
+            for what, kind, expr in quantities:
+                # the 9 entries of an inertia as a list: lambdify makes no ragged array of it
+                expr = list(sp.Matrix(expr)) if kind == "inertia" else sp.sympify(expr)
+                free = (set().union(*(sp.sympify(e).free_symbols for e in expr))
+                        if kind == "inertia" else expr.free_symbols)  # fmt: skip
+                if free & wanted:
+                    checks.append((what, kind, sp.lambdify(symbols, expr, "numpy")))
+        _checks[key] = checks
+    return _checks[key]
+
+
+def _invalid_points(spec: SweepSpec, model: CompiledModel, params: np.ndarray) -> dict[int, str]:
+    """The points whose values make a robot that cannot be (a negative mass, an inertia
+    that is not positive semi-definite, a negative friction...), as the robot file's
+    checks say of one value (``--set``), with the reason."""
+    bad: dict[int, str] = {}
+    columns = [params[:, k] for k in range(params.shape[1])]
+    for what, kind, function in _physical_checks(spec, model):
+        with np.errstate(all="ignore"):
+            value = function(*columns)
+        if kind == "inertia":
+            tensor = np.stack([np.broadcast_to(np.asarray(e, dtype=float), (len(params),))
+                               for e in value], axis=-1)  # fmt: skip
+            tensor = tensor.reshape(-1, 3, 3)
+            scale = np.maximum(1.0, np.max(np.abs(tensor), axis=(1, 2)))
+            finite = np.all(np.isfinite(tensor), axis=(1, 2))
+            lowest = np.full(len(params), -np.inf)
+            lowest[finite] = np.linalg.eigvalsh(tensor[finite])[:, 0]
+            failing = lowest < -1e-9 * scale
+            reason = "is not positive semi-definite (kg·m²)"
+        else:
+            value = np.broadcast_to(np.asarray(value, dtype=float), (len(params),))
+            failing = ~(value > 0) if kind == "ratio" else ~(value >= 0)
+            reason = "must be positive" if kind == "ratio" else "must not be negative"
+        for k in np.flatnonzero(failing):
+            shown = "" if kind == "inertia" else f" (got {float(value[k]):g})"
+            bad.setdefault(int(k), f"{what} {reason}{shown} at these values")
+    return bad
 
 
 def _simulated(spec: SweepSpec, model: CompiledModel, params, out: dict) -> None:

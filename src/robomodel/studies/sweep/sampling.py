@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["METHODS", "ParameterRange", "SweepError", "sample_points"]
+__all__ = ["MAX_POINTS", "METHODS", "ParameterRange", "SweepError", "sample_points"]
 
 METHODS = ("grid", "lhs", "random")
 

@@ -27,7 +27,12 @@ from robomodel.description.robot import Robot
 from robomodel.description.transforms import DescriptionError
 from robomodel.description.validation import RobotFileError, validate_values
 from robomodel.description.variants import PAYLOAD, with_payload
-from robomodel.studies.sweep.sampling import ParameterRange, SweepError, sample_points
+from robomodel.studies.sweep.sampling import (
+    MAX_POINTS,
+    ParameterRange,
+    SweepError,
+    sample_points,
+)
 
 __all__ = ["METRICS", "SweepSpec", "chunks", "inputs_table", "metric_columns", "targets_of"]
 
@@ -164,6 +169,8 @@ class SweepSpec:
                 )
         if self.workspace_targets < 0:
             raise SweepError("--target-count: must not be negative")
+        if self.sample != "grid" and not self.ranges:
+            raise SweepError(f"--sample {self.sample}: needs a parameter to sample (--param)")
         if self.metrics is None:
             chosen = tuple(m for m in METRICS if ONLY.get(m, self.mode) == self.mode)
             object.__setattr__(self, "metrics", chosen)
@@ -180,7 +187,13 @@ class SweepSpec:
                 raise SweepError(f"--metrics {metric}: needs {what}")
         if "status" not in self.metrics:
             object.__setattr__(self, "metrics", (*self.metrics, "status"))
-        sample_points(self.ranges, self.sample, points=self.points, seed=self.seed)  # checks
+        values = sample_points(self.ranges, self.sample, points=self.points, seed=self.seed)
+        targets = len(self.targets) + self.workspace_targets if self.mode == "reach" else 1
+        if len(values) * targets > MAX_POINTS:
+            raise SweepError(
+                f"the sweep has {len(values):,} parameter points x {targets:,} targets, more "
+                f"than {MAX_POINTS:,} points"
+            )
 
     def _check_values(self) -> None:
         """The robot file's checks (masses not negative, inertias physical, ...) at the
@@ -261,12 +274,22 @@ class SweepSpec:
             "atol": self.atol if self.mode == "forces" else None,
         }
 
-    def key(self, robot_text: str) -> str:
-        """A hash of the sweep and of the robot (``robot_text``: its fingerprint), the same
-        exactly when the same points would give the same results: what a restarted sweep
-        checks before it keeps the points already done."""
-        text = to_json(self.describe()) + "\n" + robot_text
-        return hashlib.sha256(text.encode()).hexdigest()[:20]
+    def key(self, *texts: str) -> str:
+        """A hash of the sweep, of everything in the robot that a point's result depends on
+        (its model with the swept parameters left symbolic, its numbers at the file's values,
+        where the workspace targets are drawn, and its joint limits, which stop runs), of
+        robomodel's version and source, and of ``texts`` (the inputs): the same exactly when
+        the same points would give the same results, what a restarted sweep checks before it
+        keeps the points already done."""
+        from robomodel.compiled import kernel_cache
+        from robomodel.core.version import __version__
+
+        template = self.template()
+        limits = [link.limits for link in template.links]
+        parts = [to_json(self.describe()), self.model_key,
+                 robot_fingerprint(template.resolved()), repr(limits), __version__,
+                 kernel_cache.source_digest(), *texts]  # fmt: skip
+        return hashlib.sha256("\n".join(parts).encode()).hexdigest()[:20]
 
 
 def targets_of(spec: SweepSpec, workspace_points: np.ndarray | None) -> np.ndarray:
