@@ -37,6 +37,7 @@ _API = {
     "load_robot": "robomodel.description.robot_file",
     "parse_robot": "robomodel.description.robot_file",
     "perturbed_robot": "robomodel.description.variants",
+    "with_payload": "robomodel.description.variants",
     "SymbolicModel": "robomodel.symbolic.lagrange",
     "closed_forms": "robomodel.symbolic.reductions",
     "render": "robomodel.symbolic.printing",
@@ -44,6 +45,9 @@ _API = {
     "compile_model": "robomodel.compiled.model",
     "NumericModel": "robomodel.compiled.fallback",
     "simulate": "robomodel.studies.simulation",
+    "simulate_batch": "robomodel.studies.batch",
+    "SweepSpec": "robomodel.studies.sweep",
+    "ParameterRange": "robomodel.studies.sweep",
     "Trajectory": "robomodel.studies.trajectory",
     "solve_ik": "robomodel.studies.inverse_kinematics",
     "reach": "robomodel.studies.reach",
@@ -52,6 +56,7 @@ _API = {
     "run_reach": "robomodel.reports.reach",
     "write_analytic": "robomodel.reports.analytic",
     "write_simulation": "robomodel.reports.simulate",
+    "write_sweep": "robomodel.reports.sweep",
     "run_study": "robomodel.paper.study",
 }
 
