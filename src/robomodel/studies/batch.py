@@ -23,6 +23,7 @@ Examples
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from collections.abc import Sequence
@@ -199,18 +200,10 @@ def simulate_batch(
     if per_run:
         kind, fobj, text = ForceKind.CONSTANT, _rows(forces, count, n, "forces"), ["per run"]
     else:
-        spec = forces_from(forces, r)
-        if spec.kind not in ("constant", "expression"):
-            raise SimulationError(
-                "forces: a batch takes constants or expressions (a Python function or a "
-                "controller runs one simulation at a time: use simulate)"
-            )
-        kind, fobj = integrator_forces(model, spec)
-        if kind == ForceKind.PYTHON:
-            raise SimulationError("forces: the expressions could not be compiled to C")
+        texts = _texts(forces)
+        kind, fobj, text = _compiled_forces(model, texts) if texts else _forces(model, forces)
         if kind == ForceKind.CONSTANT:
             fobj = _rows(fobj, count, n, "forces")
-        text = list(spec.text)
     budget, keep_every, decimated = step_budget(
         t0, t1, dt, every, DEFAULT_MAX_STEPS if max_steps is None and not dt else max_steps,
         max_samples,
@@ -258,6 +251,34 @@ def simulate_batch(
         ]
         raw = _joined(raws)
     return BatchResult(model, p, raw, settings, time.perf_counter() - start)
+
+
+def _forces(model: CompiledModel, forces: Any) -> tuple[ForceKind, Any, list[str]]:
+    """The integrator's ``force_kind`` and ``force`` for ``forces``, and their text."""
+    spec = forces_from(forces, model.robot)
+    if spec.kind not in ("constant", "expression"):
+        raise SimulationError(
+            "forces: a batch takes constants or expressions (a Python function or a "
+            "controller runs one simulation at a time: use simulate)"
+        )
+    kind, fobj = integrator_forces(model, spec)
+    if kind == ForceKind.PYTHON:
+        raise SimulationError("forces: the expressions could not be compiled to C")
+    return kind, fobj, list(spec.text)
+
+
+def _texts(forces: Any) -> tuple[str, ...] | None:
+    """``forces`` as a tuple of texts where it is one (numbers and strings), else None."""
+    if isinstance(forces, list | tuple) and all(isinstance(f, str | int | float) for f in forces):
+        return tuple(str(f) for f in forces)
+    return None
+
+
+@functools.lru_cache(maxsize=64)
+def _compiled_forces(model: CompiledModel, texts: tuple[str, ...]):
+    """:func:`_forces` of the same texts once per model: a sweep hands every chunk the same
+    forces, whose parsing and loading was a twentieth of a chunk's time."""
+    return _forces(model, list(texts))
 
 
 def _coulomb(robot) -> np.ndarray | None:
