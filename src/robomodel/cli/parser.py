@@ -234,6 +234,13 @@ def build_parser() -> argparse.ArgumentParser:
                      "filtered log, else 1)")  # fmt: skip
     idf.add_argument("--no-plots", action="store_true", help="write no figures")
 
+    def progress_args(p: argparse.ArgumentParser) -> None:
+        bar = p.add_mutually_exclusive_group()
+        bar.add_argument("--progress", dest="progress", action="store_true", default=None,
+                         help="show a progress bar (default: on a terminal)")  # fmt: skip
+        bar.add_argument("--no-progress", dest="progress", action="store_false",
+                         help="never show a progress bar")  # fmt: skip
+
     def simulation_args(p: argparse.ArgumentParser) -> None:
         p.add_argument("--q0", metavar="Q1,...,Qn",
                        help="initial joint values, rad | m (default: zero)")  # fmt: skip
@@ -245,11 +252,7 @@ def build_parser() -> argparse.ArgumentParser:
                        help="absolute tolerance of the integrator (default: 1e-12)")  # fmt: skip
         p.add_argument("--samples", type=int, metavar="N",
                        help="output samples over the run (default: 1001; run: 2001)")  # fmt: skip
-        bar = p.add_mutually_exclusive_group()
-        bar.add_argument("--progress", dest="progress", action="store_true", default=None,
-                         help="show a progress bar (default: on a terminal)")  # fmt: skip
-        bar.add_argument("--no-progress", dest="progress", action="store_false",
-                         help="never show a progress bar")  # fmt: skip
+        progress_args(p)
 
     s = sub.add_parser(
         "simulate",
@@ -346,11 +349,7 @@ def build_parser() -> argparse.ArgumentParser:
             help="samples per run; the metrics are taken over them (default: 501, as "
             "robomodel reach)",
         )
-        bar = p.add_mutually_exclusive_group()
-        bar.add_argument("--progress", dest="progress", action="store_true", default=None,
-                         help="show a progress bar (default: on a terminal)")  # fmt: skip
-        bar.add_argument("--no-progress", dest="progress", action="store_false",
-                         help="never show a progress bar")  # fmt: skip
+        progress_args(p)
 
     sw = sub.add_parser(
         "sweep",

@@ -69,9 +69,10 @@ class SweepOutcome:
     files: list[Path] = field(default_factory=list)
 
 
-def _table_bytes(columns: dict[str, np.ndarray]) -> bytes:
+def _arrow_table(columns: dict[str, np.ndarray]):
+    """The columns as a pyarrow table: ``point`` whole numbers, ``status`` and ``message``
+    text, every other column doubles with a missing value (NaN) as null."""
     import pyarrow as pa
-    import pyarrow.parquet as pq
 
     arrays = {}
     for name, values in columns.items():
@@ -80,9 +81,17 @@ def _table_bytes(columns: dict[str, np.ndarray]) -> bytes:
         elif name == "point":
             arrays[name] = pa.array(np.asarray(values, dtype=np.int64))
         else:
-            arrays[name] = pa.array(np.asarray(values, dtype=float))
+            numbers = np.asarray(values, dtype=float)
+            arrays[name] = pa.array(numbers, mask=~np.isfinite(numbers))
+    return pa.table(arrays)
+
+
+def _table_bytes(columns: dict[str, np.ndarray]) -> bytes:
+    """The columns as Parquet."""
+    import pyarrow.parquet as pq
+
     sink = io.BytesIO()
-    pq.write_table(pa.table(arrays), sink)
+    pq.write_table(_arrow_table(columns), sink)
     return sink.getvalue()
 
 
@@ -101,20 +110,10 @@ def read_results(path: str | Path) -> dict[str, np.ndarray]:
 def _csv_bytes(columns: dict[str, np.ndarray]) -> bytes:
     """The columns as CSV (pyarrow: every number in its shortest exact digits, a missing
     one as an empty field, text quoted)."""
-    import pyarrow as pa
     import pyarrow.csv as pc
 
-    arrays = {}
-    for name, values in columns.items():
-        if name in ("status", "message"):
-            arrays[name] = pa.array([str(v) for v in values], type=pa.string())
-        elif name == "point":
-            arrays[name] = pa.array(np.asarray(values, dtype=np.int64))
-        else:
-            numbers = np.asarray(values, dtype=float)
-            arrays[name] = pa.array(numbers, mask=~np.isfinite(numbers))
     sink = io.BytesIO()
-    pc.write_csv(pa.table(arrays), sink)
+    pc.write_csv(_arrow_table(columns), sink)
     return sink.getvalue()
 
 

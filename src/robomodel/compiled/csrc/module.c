@@ -670,6 +670,29 @@ static PyObject *py_get_parameters(PyObject *self, PyObject *unused)
     return a;
 }
 
+/* The integrator's stops from the four vectors of n (NULL with an exception where one is
+ * not); keep[0..3] own the arrays. */
+static int limits_from(PyObject *lo, PyObject *up, PyObject *ve, PyObject *fl,
+                       PyArrayObject **keep, limits_t *L)
+{
+    memset(L, 0, sizeof *L);
+    L->lower = as_vector(lo, &keep[0], NDOF, "lower");
+    L->upper = L->lower ? as_vector(up, &keep[1], NDOF, "upper") : NULL;
+    L->velocity = L->upper ? as_vector(ve, &keep[2], NDOF, "velocity") : NULL;
+    L->force = L->velocity ? as_vector(fl, &keep[3], NDOF, "force_limit") : NULL;
+    return L->force == NULL ? -1 : 0;
+}
+
+/* The output times: keep owns the array; NULL with an exception where they are not. */
+static const double *times_from(PyObject *obj, PyArrayObject **keep, npy_intp *count)
+{
+    *keep = (PyArrayObject *)PyArray_FROMANY(obj, NPY_DOUBLE, 1, 1, NPY_ARRAY_IN_ARRAY);
+    if (*keep == NULL)
+        return NULL;
+    *count = PyArray_SIZE(*keep);
+    return PyArray_DATA(*keep);
+}
+
 /* The coefficients of DOP853's dense output over a step of size h from (t, y). */
 static void dense_prepare(forces_t *F, double t, double h, const double *y, const double *ynew,
                           double K[16][NY], double Fd[7][NY])
@@ -1168,17 +1191,12 @@ static PyObject *py_integrate(PyObject *self, PyObject *args, PyObject *kwargs)
     const double *y0 = as_vector(y0_obj, &keep[0], NY, "y0");
     if (y0 == NULL)
         goto cleanup;
-    keep[1] = (PyArrayObject *)PyArray_FROMANY(te_obj, NPY_DOUBLE, 1, 1, NPY_ARRAY_IN_ARRAY);
-    if (keep[1] == NULL)
+    npy_intp n_eval = 0;
+    const double *t_eval = times_from(te_obj, &keep[1], &n_eval);
+    if (t_eval == NULL)
         goto cleanup;
-    const double *t_eval = PyArray_DATA(keep[1]);
-    npy_intp n_eval = PyArray_SIZE(keep[1]);
-    limits_t L = {0};
-    L.lower = as_vector(lo_obj, &keep[2], NDOF, "lower");
-    L.upper = L.lower ? as_vector(up_obj, &keep[3], NDOF, "upper") : NULL;
-    L.velocity = L.upper ? as_vector(ve_obj, &keep[4], NDOF, "velocity") : NULL;
-    L.force = L.velocity ? as_vector(fl_obj, &keep[5], NDOF, "force_limit") : NULL;
-    if (L.force == NULL)
+    limits_t L;
+    if (limits_from(lo_obj, up_obj, ve_obj, fl_obj, &keep[2], &L))
         goto cleanup;
 
     forces_t F;
@@ -1305,17 +1323,12 @@ static PyObject *py_integrate_batch(PyObject *self, PyObject *args, PyObject *kw
         goto cleanup;
     npy_intp count = PyArray_DIM(keep[0], 0);
     const double *y0 = PyArray_DATA(keep[0]);
-    keep[1] = (PyArrayObject *)PyArray_FROMANY(te_obj, NPY_DOUBLE, 1, 1, NPY_ARRAY_IN_ARRAY);
-    if (keep[1] == NULL)
+    npy_intp n_eval = 0;
+    const double *t_eval = times_from(te_obj, &keep[1], &n_eval);
+    if (t_eval == NULL)
         goto cleanup;
-    const double *t_eval = PyArray_DATA(keep[1]);
-    npy_intp n_eval = PyArray_SIZE(keep[1]);
-    limits_t L0 = {0};
-    L0.lower = as_vector(lo_obj, &keep[2], NDOF, "lower");
-    L0.upper = L0.lower ? as_vector(up_obj, &keep[3], NDOF, "upper") : NULL;
-    L0.velocity = L0.upper ? as_vector(ve_obj, &keep[4], NDOF, "velocity") : NULL;
-    L0.force = L0.velocity ? as_vector(fl_obj, &keep[5], NDOF, "force_limit") : NULL;
-    if (L0.force == NULL)
+    limits_t L0;
+    if (limits_from(lo_obj, up_obj, ve_obj, fl_obj, &keep[2], &L0))
         goto cleanup;
     const double *constant = NULL;
     force_fn cfun = NULL;
