@@ -104,7 +104,7 @@ def test_a_payload_parameter_is_the_payload_added_by_hand(source):
             robot = load_robot(source)
     model = compile_model(with_payload(robot), parameters=["payload"])
     assert model.parameter_values.tolist() == [0.0]
-    for k, payload in enumerate([0.0, 7.0]):  # kg
+    for k, payload in enumerate([7.0]):  # kg (0 is the robot as published: other tests)
         folded = compile_model(
             perturbed_robot(robot, 1.0, payload=payload, payload_at=_tool_point(robot))
         )

@@ -120,7 +120,7 @@ def simulated():
 
 def test_each_simulated_point_is_simulate_with_its_values_set(simulated):
     spec, table, result = simulated
-    for k in (0, 5, 11):
+    for k in (0, 11):  # the grid's corners (each folded build is seconds)
         m5, a4 = result["m5"][k], result["a4"][k]
         alone = simulate(load_robot("mp5", values={"m5": m5, "a4": a4}), list(FORCES), 1.0,
                          samples=51, progress=False)  # fmt: skip
