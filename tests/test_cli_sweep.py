@@ -49,6 +49,8 @@ def test_a_sweep_writes_its_results_and_report(tmp_path, capsys):
     assert [d["joint"] for d in summary["drives"]] == ["q1", "q2", "q3", "q4", "q5"]
     assert (out / "figures" / "final_state.png").stat().st_size > 1000
     assert "![final_state](figures/final_state.png)" in (out / "report.md").read_text()
+    page = (out / "report.html").read_text()
+    assert "data:image/png;base64," in page and "figures/" not in page.split("<body")[-1]
 
 
 def test_a_stopped_sweep_resumes_and_ends_as_if_never_stopped(tmp_path, capsys, monkeypatch):
