@@ -30,7 +30,7 @@ import numpy as np
 from robomodel.compiled.model import CompiledModel
 from robomodel.studies.inverse_kinematics import workspace
 from robomodel.studies.sweep.execution import chunk_size, failed_chunk, run_chunks
-from robomodel.studies.sweep.points import evaluate_chunk, model_key, sweep_model
+from robomodel.studies.sweep.points import evaluate_chunk, sweep_model
 from robomodel.studies.sweep.sampling import METHODS, ParameterRange, SweepError, sample_points
 from robomodel.studies.sweep.spec import (
     METRICS,
@@ -53,7 +53,6 @@ __all__ = [
     "failed_chunk",
     "inputs_table",
     "metric_columns",
-    "model_key",
     "prepare",
     "run_chunks",
     "sample_points",

@@ -23,16 +23,10 @@ from robomodel.studies.reach import reach_forces
 from robomodel.studies.sweep.sampling import SweepError
 from robomodel.studies.sweep.spec import SweepSpec
 
-__all__ = ["evaluate_chunk", "model_key", "sweep_model"]
+__all__ = ["evaluate_chunk", "sweep_model"]
 
 _models: dict[str, CompiledModel] = {}
 _lock = threading.Lock()
-
-
-def model_key(spec: SweepSpec) -> str:
-    """The text that identifies the sweep's model: the robot's fingerprint with the swept
-    parameters left symbolic, and their names (:attr:`SweepSpec.model_key`)."""
-    return spec.model_key
 
 
 def sweep_model(spec: SweepSpec, *, progress: bool | None = False) -> CompiledModel:
@@ -46,7 +40,7 @@ def sweep_model(spec: SweepSpec, *, progress: bool | None = False) -> CompiledMo
         the model cannot take as inputs.
     """
     template = spec.template()
-    key = model_key(spec)
+    key = spec.model_key
     with _lock:  # two threads of one worker must not both build it
         model = _models.get(key)
         if model is None:
