@@ -9,7 +9,7 @@ import numpy as np
 import sympy as sp
 from scipy.integrate._ivp import dop853_coefficients as dop
 
-from robomodel.compiled.codegen import c_expression, kernel_source, module_source
+from robomodel.compiled.codegen import c_expression, kernel_source, module_source, runtime_source
 
 x, y = sp.symbols("x y", real=True)
 
@@ -38,14 +38,27 @@ def _array(source: str, name: str) -> np.ndarray:
     return np.array([float(v) for v in re.findall(r"[-+0-9.e]+", m.group(1))])
 
 
-def test_dop853_coefficients_are_scipys_exactly(mp5_symbolic):
-    source = module_source(mp5_symbolic, "_robomodel_probe")
-    for name, ref in (("DOP_A", dop.A), ("DOP_B", dop.B), ("DOP_C", dop.C), ("DOP_E3", dop.E3),
-                      ("DOP_E5", dop.E5), ("DOP_D", dop.D)):  # fmt: skip
+def test_dop853_coefficients_are_scipys_exactly():
+    # Their one home is csrc/dop853_coefficients.h; scipy's (private) module is the oracle.
+    source = runtime_source("_robomodel_runtime_probe")
+    references = {"DOP_A": dop.A, "DOP_B": dop.B, "DOP_C": dop.C}
+    references |= {"DOP_E3": dop.E3, "DOP_E5": dop.E5, "DOP_D": dop.D}
+    for name, ref in references.items():
         assert np.array_equal(_array(source, name), np.asarray(ref, dtype=float).ravel()), name
-    for marker in ("@NDOF@", "@KERNELS@", "@COEFFICIENTS@", "@MODULE@"):
-        assert marker not in source
+    assert f"#define N_STAGES {dop.N_STAGES}\n" in source
+    assert f"#define N_STAGES_EXTENDED {dop.N_STAGES_EXTENDED}\n" in source
+    assert not re.search(r"@[A-Z_]+@", source)  # every marker filled in
+    assert "PyInit__robomodel_runtime_probe" in source
+
+
+def test_a_robots_module_holds_its_kernels_and_their_table_only(mp5_symbolic):
+    source = module_source(mp5_symbolic, "_robomodel_probe")
+    assert not re.search(r"@[A-Z_]+@", source)
     assert "PyInit__robomodel_probe" in source
+    assert "static const robomodel_kernels TABLE" in source
+    # the runtime's parts are not pasted into a robot's module
+    for runtime_part in ("integrate_run", "DOP_A", "py_integrate", "numpy/arrayobject.h"):
+        assert runtime_part not in source
 
 
 def test_kernels_of_mp5_are_small_and_read_only_the_joint_arrays(mp5_symbolic):

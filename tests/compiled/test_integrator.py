@@ -11,12 +11,11 @@ import numpy as np
 import pytest
 from robots import random_robot_data
 
-from robomodel.compiled.codegen import module_source
+from robomodel.compiled.codegen import runtime_source
 from robomodel.compiled.integrator import ForceKind, Status, c_enum, c_enums
 from robomodel.compiled.model import compile_model
-from robomodel.description.robot_file import load_robot, parse_robot
+from robomodel.description.robot_file import parse_robot
 from robomodel.studies.simulation import simulate
-from robomodel.symbolic.lagrange import SymbolicModel
 
 # What Trajectory.status has always said (tests, result files and reports read these).
 TEXTS = {
@@ -64,10 +63,12 @@ def test_c_names_are_distinct_and_prefixed():
 
 
 def test_template_takes_its_enums_from_the_module():
-    template = resources.files("robomodel.compiled").joinpath("csrc", "module.c").read_text()
+    csrc = resources.files("robomodel.compiled").joinpath("csrc")
+    template = csrc.joinpath("runtime.c").read_text()
     assert "@INTEGRATOR_ENUMS@" in template
-    assert _enum_members(template) == {}  # nothing typed by hand
-    source = module_source(SymbolicModel(load_robot("pendulum2")), "_robomodel_test")
+    for part in ("runtime.c", "runtime_bindings.c", "runtime_integrator.c", "runtime_batch.c"):
+        assert _enum_members(csrc.joinpath(part).read_text()) == {}  # nothing typed by hand
+    source = runtime_source("_robomodel_test")
     assert "@INTEGRATOR_ENUMS@" not in source
     assert c_enums() in source
     members = _enum_members(source)

@@ -26,6 +26,7 @@ from robomodel.compiled import kernel_cache as build
 from robomodel.compiled.codegen import module_source, operation_count
 from robomodel.compiled.fallback import NumericModel
 from robomodel.compiled.newton_euler import Chain
+from robomodel.compiled.runtime import bind
 from robomodel.description.robot import Robot
 from robomodel.description.robot_file import load_robot, parse_robot
 from robomodel.symbolic.articulated_body import AbaCode, SingularChainError, forward_dynamics
@@ -168,7 +169,7 @@ def test_compiled_aba_reports_a_singular_state_and_batches_exactly(tmp_path):
     name = "_robomodel_test_aba_singular"
     source = module_source(model, name, recursive=True)
     assert "#define ROBOMODEL_ABA 1" in source
-    m = build.build_module(name, source, tmp_path)
+    m = bind(build.build_module(name, source, tmp_path))
     with pytest.raises(ValueError, match="not positive definite at this state"):
         m.forward_dynamics(np.zeros(2), np.zeros(2), np.ones(2))
     rng = np.random.default_rng(9)

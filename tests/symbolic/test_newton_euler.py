@@ -26,6 +26,7 @@ from robomodel.compiled import kernel_cache as build
 from robomodel.compiled.codegen import module_source, operation_count
 from robomodel.compiled.model import compile_model
 from robomodel.compiled.newton_euler import Chain
+from robomodel.compiled.runtime import bind
 from robomodel.description.robot import Robot
 from robomodel.description.robot_file import load_robot
 from robomodel.symbolic.lagrange import SymbolicModel
@@ -184,7 +185,7 @@ def test_forced_newton_euler_kernels_agree_with_the_default(tmp_path):
     robot = robot_of("mp5")
     model = SymbolicModel(robot)
     name = "_robomodel_test_rnea_mp5"
-    forced = build.build_module(name, module_source(model, name, recursive=True), tmp_path)
+    forced = bind(build.build_module(name, module_source(model, name, recursive=True), tmp_path))
     default = compile_model(robot)
     rng = np.random.default_rng(5)
     q, qd, qdd = (rng.uniform(-2, 2, (21, 5)) for _ in range(3))  # pairs, and one alone

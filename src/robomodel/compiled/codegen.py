@@ -30,9 +30,10 @@ batches (``pair_t``: two doubles in one SSE2 register, lane by lane, so results 
 identical): the scalar kernel is limited by the number of arithmetic instructions, and
 pairs halve it, ~1.6x faster per state on the 7-link arm.
 
-The kernels are pasted into the template ``csrc/module.c``, which adds the Cholesky solve,
-batch loops, the Python bindings and the DOP853 integrator (coefficients copied from scipy,
-not retyped).
+The kernels are pasted into the template ``csrc/kernels.c``, which adds the Cholesky solve
+where forward dynamics needs it and publishes them as one table (``csrc/kernel_table.h``).
+The bindings, batch loops and the DOP853 integrator are the runtime's, a module of their own
+compiled once per robomodel version (:func:`runtime_source`).
 
 Examples
 --------
@@ -50,7 +51,6 @@ import re
 from collections.abc import Sequence
 from importlib import resources
 
-import numpy as np
 import sympy as sp
 from sympy.printing.c import C99CodePrinter
 
@@ -74,6 +74,7 @@ __all__ = [
     "module_source",
     "operation_count",
     "plan_source",
+    "runtime_source",
     "template",
 ]
 
@@ -118,7 +119,7 @@ class _PairPrinter(_Printer):
     register: each operation then does two states at once, lane by lane with IEEE
     results identical to the scalar code. Numbers are printed as doubles (a scalar operand
     is applied to both lanes); ``cos`` and ``sin`` go lane by lane (``pair_cos`` in
-    ``csrc/module.c``)."""
+    ``csrc/kernels.c``)."""
 
     def _print_Integer(self, expr: sp.Integer) -> str:
         value = int(expr)
@@ -418,33 +419,6 @@ def kernel_source(
     return plan_source(plan, c_names(model, parameters=parameters))
 
 
-def _coefficients() -> str:
-    from scipy.integrate._ivp import dop853_coefficients as c
-
-    def array(name: str, values: np.ndarray) -> str:
-        values = np.asarray(values, dtype=float)
-        if values.ndim == 1:
-            body = ", ".join(repr(float(v)) for v in values)
-            return f"static const double {name}[{values.size}] = {{{body}}};"
-        rows = ",\n    ".join("{" + ", ".join(repr(float(v)) for v in row) + "}" for row in values)
-        return (
-            f"static const double {name}[{values.shape[0]}][{values.shape[1]}] = {{\n    {rows}}};"
-        )
-
-    return "\n".join(
-        [
-            f"#define N_STAGES {c.N_STAGES}",
-            f"#define N_STAGES_EXTENDED {c.N_STAGES_EXTENDED}",
-            array("DOP_A", c.A),
-            array("DOP_B", c.B),
-            array("DOP_C", c.C),
-            array("DOP_E3", c.E3),
-            array("DOP_E5", c.E5),
-            array("DOP_D", c.D),
-        ]
-    )
-
-
 def template(name: str) -> str:
     """The text of the C template ``csrc/<name>``."""
     return resources.files("robomodel.compiled").joinpath("csrc", name).read_text(encoding="utf-8")
@@ -457,18 +431,41 @@ def module_source(
     recursive: bool | None = None,
     parameters: Sequence[sp.Symbol] = (),
 ) -> str:
-    """The complete C source of the extension module ``module`` for ``model``
-    (``recursive`` and the run-time ``parameters`` as in :func:`kernel_source`); the
-    integrator's statuses and force kinds are the enums of
-    :mod:`robomodel.compiled.integrator`."""
+    """The complete C source of the extension module ``module`` of ``model``: its kernels
+    (``recursive`` and the run-time ``parameters`` as in :func:`kernel_source`) and their
+    table (``csrc/kernel_table.h``), published as the capsule ``kernels``. The bindings and
+    the integrator are the runtime's (:func:`runtime_source`), compiled once for every
+    robot; :func:`robomodel.compiled.runtime.bind` joins the two."""
     kernels = kernel_source(model, recursive=recursive, parameters=parameters)
     return (
-        template("module.c")
+        template("kernels.c")
+        .replace("@KERNEL_TABLE@", template("kernel_table.h"))
         .replace("@NDOF@", str(model.n))
         .replace("@NPARAM@", str(len(parameters)))
         .replace("@KERNELS@", kernels)
         .replace("@CHOLESKY@", template("cholesky_solve.c"))
-        .replace("@COEFFICIENTS@", _coefficients())
+        .replace("@MODULE@", module)
+    )
+
+
+def runtime_source(module: str) -> str:
+    """The complete C source of the runtime extension ``module``: what every robot's
+    kernels share (the bindings of one state or a batch, the DOP853 / RK4 integrator, many
+    runs in one call), from ``csrc/runtime*.c``, the table's header, the one Cholesky
+    solve, the DOP853 coefficients (``csrc/dop853_coefficients.h``) and the integrator's
+    statuses and force kinds (the enums of :mod:`robomodel.compiled.integrator`).
+
+    >>> "PyInit__robomodel_runtime_probe" in runtime_source("_robomodel_runtime_probe")
+    True
+    """
+    return (
+        template("runtime.c")
+        .replace("@BINDINGS@", template("runtime_bindings.c"))
+        .replace("@INTEGRATOR@", template("runtime_integrator.c"))
+        .replace("@BATCH@", template("runtime_batch.c"))
+        .replace("@KERNEL_TABLE@", template("kernel_table.h"))
+        .replace("@CHOLESKY@", template("cholesky_solve.c"))
+        .replace("@COEFFICIENTS@", template("dop853_coefficients.h"))
         .replace("@INTEGRATOR_ENUMS@", c_enums())
         .replace("@MODULE@", module)
     )

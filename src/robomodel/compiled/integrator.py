@@ -2,7 +2,7 @@
 (:class:`Status`) and how the forces are handed over (:class:`ForceKind`).
 
 Both are defined here once. :func:`c_enums` renders them as C ``enum`` declarations, which
-:func:`robomodel.compiled.codegen.module_source` pastes into the template ``csrc/module.c``
+:func:`robomodel.compiled.codegen.runtime_source` pastes into the runtime ``csrc/runtime.c``
 (marker ``@INTEGRATOR_ENUMS@``), so the numbers the C code returns and the ones Python reads
 cannot drift apart. A member's C name is its class prefix and its name: ``STATUS_COMPLETED``,
 ``FORCE_CONSTANT``.

@@ -94,14 +94,14 @@ _digest: str | None = None
 
 
 def source_files(root: Path | None = None) -> list[Path]:
-    """Every source file (``.py``, ``.c``) of :data:`KERNEL_PACKAGES` below ``root`` (default
-    the installed ``robomodel`` package), sorted."""
+    """Every source file (``.py``, ``.c``, ``.h``) of :data:`KERNEL_PACKAGES` below ``root``
+    (default the installed ``robomodel`` package), sorted."""
     root = _PACKAGE_ROOT if root is None else Path(root)
     return sorted(
         p
         for package in KERNEL_PACKAGES
         for p in (root / package).rglob("*")
-        if p.suffix in (".py", ".c") and "__pycache__" not in p.parts and p.is_file()
+        if p.suffix in (".py", ".c", ".h") and "__pycache__" not in p.parts and p.is_file()
     )
 
 
@@ -231,15 +231,17 @@ def compiler() -> list[str] | None:
     return None
 
 
-def content_key(*parts: str) -> str:
+def content_key(*parts: str, sources: bool = True) -> str:
     """A hash of everything a build depends on: ``parts`` (what is being built), the package
-    version, :func:`source_digest`, this Python's ABI, numpy and the compiler flags."""
+    version, :func:`source_digest` (``sources=False``: not it, for a build whose ``parts``
+    hold its whole source, such as the runtime), this Python's ABI, numpy and the compiler
+    flags."""
     from robomodel.core.version import __version__
 
     h = hashlib.sha256()
     for p in (
         __version__,
-        source_digest(),
+        source_digest() if sources else "",
         sys.implementation.cache_tag or "",
         sysconfig.get_config_var("EXT_SUFFIX") or "",
         np.__version__,
@@ -491,6 +493,8 @@ def _label(info: dict) -> str:
     """What an entry was built for, in at most :data:`LABEL_WIDTH` characters."""
     if info.get("robot"):
         return _shorten(str(info["robot"]), LABEL_WIDTH)
+    if info.get("runtime"):
+        return "robomodel's runtime (integrator and bindings)"
     forces = info.get("forces")
     if isinstance(forces, list):
         return _list_label("forces: ", [" ".join(str(f).split()) for f in forces])

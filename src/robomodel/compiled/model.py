@@ -24,6 +24,7 @@ array([ 0.  ,  0.  , -9.81,  0.  ,  0.  ])
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import sys
 import time
@@ -36,39 +37,64 @@ import numpy as np
 import sympy as sp
 
 from robomodel.compiled import kernel_cache as build
+from robomodel.compiled import runtime
 from robomodel.compiled.codegen import module_source
 from robomodel.compiled.fallback import NumericModel
 from robomodel.description.robot import Robot
 from robomodel.symbolic.lagrange import SymbolicModel, choose_simplify
 
-__all__ = ["CompiledModel", "compile_model", "robot_fingerprint"]
+__all__ = ["NOT_IN_KERNELS", "CompiledModel", "compile_model", "robot_fingerprint"]
 
 _warned = False
 
 
+# The fields of the description that no kernel depends on: text for people, the joints'
+# limits (inputs of the integrator, not of the kernels) and what ``resolved()`` has already
+# put in place (the parameters). Every other field is in the fingerprint, a field added
+# later too: forgetting one can only cost a rebuild, never hand back stale kernels.
+NOT_IN_KERNELS = frozenset(
+    {
+        ("Robot", "name"),
+        ("Robot", "description"),
+        ("Robot", "source"),
+        ("Robot", "parameters"),
+        ("Link", "limits"),
+        ("Joint", "label"),
+        ("Joint", "direction"),
+    }
+)
+
+
 def robot_fingerprint(robot: Robot) -> str:
-    """A canonical text of everything in ``robot`` that the dynamics depend on."""
-    r = robot.resolved()
-    parts = [f"gravity {[sp.srepr(sp.sympify(g)) for g in r.gravity]}"]
-    parts.append(f"tool {[sp.srepr(sp.sympify(t)) for t in r.tool]}")
-    factors = lambda fs: [(f.kind, f.axis, sp.srepr(sp.sympify(f.value))) for f in fs]  # noqa: E731
-    parts.append(f"tool frame {factors(r.tool_transform)}")
-    parts += [f"frame {f.name} {f.parent} {factors(f.transform)}" for f in r.frames]
-    for link in r.links:
-        j = link.joint
-        transform = [(f.kind, f.axis, sp.srepr(sp.sympify(f.value))) for f in link.transform]
-        parts.append(
-            f"link {link.name} joint {j.name} {j.kind} {j.axis} {j.position} {j.sign} "
-            f"{sp.srepr(sp.sympify(j.offset))} "
-            f"transform {transform} "
-            f"mass {sp.srepr(sp.sympify(link.mass))} "
-            f"com {[sp.srepr(sp.sympify(c)) for c in link.com]} "
-            f"inertia {[sp.srepr(sp.sympify(i)) for i in link.inertia]} "
-            f"inertia frame {factors(link.inertia_frame)} "
-            f"drive {[sp.srepr(sp.sympify(v)) for v in (j.viscous, j.coulomb)]} "
-            f"{[sp.srepr(sp.sympify(v)) for v in (j.armature, j.gear_ratio)]}"
+    """A canonical text of everything in ``robot`` that the dynamics depend on: every field
+    of its dataclasses (links, joints, transforms, frames ...) except
+    :data:`NOT_IN_KERNELS`, numbers as sympy's ``srepr``.
+
+    >>> from robomodel.description.robot_file import load_robot
+    >>> robot_fingerprint(load_robot("mp5")).startswith("Robot(links=(Link(name=")
+    True
+    """
+    return _canonical(robot.resolved())
+
+
+def _canonical(value: object) -> str:
+    """The text of a description's value: dataclasses field by field, sequences item by
+    item, numbers and expressions exactly."""
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        cls = type(value).__name__
+        fields = (
+            f"{f.name}={_canonical(getattr(value, f.name))}"
+            for f in dataclasses.fields(value)
+            if (cls, f.name) not in NOT_IN_KERNELS
         )
-    return "\n".join(parts)
+        return f"{cls}({', '.join(fields)})"
+    if isinstance(value, tuple | list):
+        return "(" + ", ".join(_canonical(v) for v in value) + ")"
+    if isinstance(value, Mapping):
+        return "{" + ", ".join(f"{k!r}: {_canonical(v)}" for k, v in sorted(value.items())) + "}"
+    if isinstance(value, str | bool) or value is None:
+        return repr(value)
+    return sp.srepr(sp.sympify(value))
 
 
 @dataclass(frozen=True)
@@ -101,9 +127,9 @@ class CompiledModel:
     ``F_i = viscous_i q̇_i + coulomb_i sign(q̇_i)`` in h and the inverse and forward dynamics;
     C and g are the rigid body's.
 
-    Forward dynamics raises ``ValueError`` where M is not positive definite. The methods
-    are the compiled functions themselves (no Python layer in between), which is what
-    makes a single call cheap.
+    Forward dynamics raises ``ValueError`` where M is not positive definite. Each method is
+    one call of the compiled function (the robot's kernel through the runtime,
+    :mod:`robomodel.compiled.runtime`), which is what makes a single call cheap.
 
     A model compiled with run-time ``parameters`` (:func:`compile_model`) computes at the
     values in ``parameter_values``; :meth:`at` gives the same build at other values, without
@@ -111,12 +137,6 @@ class CompiledModel:
 
     Attributes
     ----------
-    integrator : callable or None
-        The module's DOP853/RK4 integrator in C (what :func:`robomodel.studies.simulation.simulate`
-        drives), or ``None`` for the Python backend.
-    batch_integrator : callable or None
-        The module's integrator of many runs in one call (what
-        :func:`robomodel.studies.batch.simulate_batch` drives), or ``None``.
     parameter_names : tuple of str
         The robot file's parameters that the kernels read at run time (empty: every number
         folded in).
@@ -147,14 +167,80 @@ class CompiledModel:
         self._symbolic = symbolic
         self._coefficients: tuple[np.ndarray, np.ndarray] | None = None
         self._template = robot
+        # The kernels: the compiled module bound to the runtime at this model's values, or
+        # the Python fallback with the same methods.
         if module is not None:
-            impl = module if not self.parameter_names else _Bound(module, self.parameter_values)
+            values = self.parameter_values if self.parameter_names else None
+            self._kernels = runtime.bind(module, values)
         else:
-            impl = _PythonKernels(symbolic or SymbolicModel(self.robot, simplify=info.simplify))
-        for name in KERNELS:
-            setattr(self, name, getattr(impl, name))
-        self.integrator = getattr(impl, "integrate", None)
-        self.batch_integrator = getattr(module, "integrate_batch", None)
+            self._kernels = _PythonKernels(
+                symbolic or SymbolicModel(self.robot, simplify=info.simplify)
+            )
+
+    def mass_matrix(self, q: np.ndarray) -> np.ndarray:
+        """M(q), kg·m² | kg; ``q`` (n,) or (N, n) → (n, n) or (N, n, n)."""
+        return self._kernels.mass_matrix(q)
+
+    def coriolis_matrix(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """C(q, q̇) (Christoffel), so that C q̇ is the velocity terms of h, N·m·s | N·s;
+        (n, n) or (N, n, n)."""
+        return self._kernels.coriolis_matrix(q, qd)
+
+    def gravity(self, q: np.ndarray) -> np.ndarray:
+        """g(q), N·m | N; (n,) or (N, n)."""
+        return self._kernels.gravity(q)
+
+    def bias(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """h = C(q, q̇) q̇ + g(q) + F(q̇), N·m | N; (n,) or (N, n)."""
+        return self._kernels.bias(q, qd)
+
+    def forward_dynamics(self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        """q̈ = M⁻¹ (τ − h), rad/s² | m/s²; (n,) or (N, n).
+
+        Raises
+        ------
+        ValueError
+            Where M is not positive definite (the message names the state of a batch).
+        """
+        return self._kernels.forward_dynamics(q, qd, tau)
+
+    def inverse_dynamics(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+        """τ = M q̈ + h, the generalized forces Q, N·m | N; (n,) or (N, n)."""
+        return self._kernels.inverse_dynamics(q, qd, qdd)
+
+    def tool(self, q: np.ndarray) -> np.ndarray:
+        """The gripper point in O_0, m; (3,) or (N, 3)."""
+        return self._kernels.tool(q)
+
+    def jacobian(self, q: np.ndarray) -> np.ndarray:
+        """The geometric Jacobian of the gripper point (rows: linear, then angular velocity,
+        in O_0); (6, n) or (N, 6, n)."""
+        return self._kernels.jacobian(q)
+
+    def frames(self, q: np.ndarray) -> np.ndarray:
+        """The link frames A_0i (homogeneous, m); (n, 4, 4) or (N, n, 4, 4)."""
+        return self._kernels.frames(q)
+
+    def energy(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """(T, P): the kinetic and potential energy, J; (2,) or (N, 2)."""
+        return self._kernels.energy(q, qd)
+
+    @property
+    def integrator(self) -> Callable[..., dict] | None:
+        """The DOP853/RK4 integrator in C (what :func:`robomodel.studies.simulation.simulate`
+        drives), or ``None`` for the Python backend."""
+        return None if self._module is None else self._kernels.integrate
+
+    @property
+    def batch_integrator(self) -> Callable[..., dict] | None:
+        """The integrator of many runs in one call (what
+        :func:`robomodel.studies.batch.simulate_batch` drives), or ``None``."""
+        return None if self._module is None else self._kernels.integrate_batch
+
+    @property
+    def module(self) -> ModuleType | None:
+        """The robot's compiled module (its kernels' table), or ``None`` for Python."""
+        return self._module
 
     @property
     def carries_friction_work(self) -> bool:
@@ -162,7 +248,7 @@ class CompiledModel:
         and the drives' work ``W`` (2n + 2 entries, else 2n + 1): where the kernels were
         built with friction, also at values of run-time parameters that make it zero."""
         if self._module is not None:
-            return int(getattr(self._module, "NY", 2 * self.n + 1)) == 2 * self.n + 2
+            return bool(self._kernels.has_friction)
         return self.robot.has_friction
 
     @functools.cached_property
@@ -348,6 +434,16 @@ def compile_model(
     fingerprint = robot_fingerprint(resolved) + f"\nrun-time parameters {list(names)}"
     key = build.content_key("kernels", simplify, fingerprint)
     module_name = f"_robomodel_{key}"
+    say = _progress(progress)
+    try:
+        runtime.runtime_module(say)  # built once per version; the kernels need it
+    except build.BuildError as exc:
+        if backend == "c":
+            raise
+        mode = choose_simplify(resolved) if simplify == "auto" else simplify
+        return _python_fallback(
+            exc, template, BuildInfo("python", None, False, 0.0, mode), None, bound
+        )
     if cache:
         found = build.cached_module(module_name)
         if found is not None:
@@ -357,9 +453,8 @@ def compile_model(
             info = BuildInfo("c", module_name, True, 0.0, mode)
             return CompiledModel(template, found, info, **bound)
     start = time.perf_counter()
-    say = _progress(progress)
-    runtime = f", run-time parameters {', '.join(names)}" if names else ""
-    say(f"building the kernels of {resolved.name} ({resolved.dof} joints{runtime}): "
+    runtime_text = f", run-time parameters {', '.join(names)}" if names else ""
+    say(f"building the kernels of {resolved.name} ({resolved.dof} joints{runtime_text}): "
         "deriving the model and generating C")  # fmt: skip
     symbolic = SymbolicModel(resolved, simplify=simplify)
     mode = symbolic.simplify
@@ -377,18 +472,31 @@ def compile_model(
     except build.BuildError as exc:
         if backend == "c":
             raise
-        if not _warned:
-            warnings.warn(
-                f"robomodel: {exc}; using the slower Python kernels (sympy lambdify)",
-                RuntimeWarning,
-                stacklevel=2,
-            )
-            _warned = True
-        info = BuildInfo("python", None, False, time.perf_counter() - start, mode, str(exc))
-        return CompiledModel(template, None, info, None if names else symbolic, **bound)
+        info = BuildInfo("python", None, False, time.perf_counter() - start, mode)
+        return _python_fallback(exc, template, info, None if names else symbolic, bound)
     info = BuildInfo("c", module_name, False, time.perf_counter() - start, mode)
     say(f"built in {info.seconds:.1f} s; kept in the cache for the next run")
     return CompiledModel(template, module, info, None if names else symbolic, **bound)
+
+
+def _python_fallback(
+    error: build.BuildError,
+    template: Robot,
+    info: BuildInfo,
+    symbolic: SymbolicModel | None,
+    bound: dict,
+) -> CompiledModel:
+    """The Python kernels where no C build works, said once per process."""
+    global _warned
+    if not _warned:
+        warnings.warn(
+            f"robomodel: {error}; using the slower Python kernels (sympy lambdify)",
+            RuntimeWarning,
+            stacklevel=3,
+        )
+        _warned = True
+    info = dataclasses.replace(info, reason=str(error))
+    return CompiledModel(template, None, info, symbolic, **bound)
 
 
 def _runtime_template(robot: Robot, names: tuple[str, ...]) -> tuple[Robot, np.ndarray]:
@@ -418,48 +526,12 @@ def _progress(enabled: bool | None) -> Callable[[str], None]:
     return lambda message: print(f"robomodel: {message}", file=sys.stderr, flush=True)
 
 
-KERNELS = (
-    "mass_matrix",
-    "coriolis_matrix",
-    "gravity",
-    "bias",
-    "forward_dynamics",
-    "inverse_dynamics",
-    "tool",
-    "jacobian",
-    "frames",
-    "energy",
-)
-"""The compiled functions a :class:`CompiledModel` publishes as its methods."""
-
-
 def _at_values(robot: Robot, names: tuple[str, ...], values: np.ndarray) -> Robot:
     """``robot`` (resolved) with the parameters ``names`` set to ``values``."""
     if not names:
         return robot.resolved()
     exact = {k: sp.Float(float(v)) for k, v in zip(names, values, strict=True)}
     return robot.with_parameters(values=exact).resolved()
-
-
-class _Bound:
-    """A parametric module's functions at one set of values: each call sets this thread's
-    run-time parameters first (another binding of the same module may have set others)."""
-
-    def __init__(self, module: ModuleType, values: np.ndarray) -> None:
-        self._values = np.ascontiguousarray(values, dtype=float)
-        for name in KERNELS:
-            setattr(self, name, self._bind(module.set_parameters, getattr(module, name)))
-        self.integrate = functools.partial(module.integrate, params=self._values)
-
-    def _bind(self, set_parameters: Callable, fn: Callable) -> Callable:
-        values = self._values
-
-        def call(*args):
-            set_parameters(values)
-            return fn(*args)
-
-        call.__doc__ = fn.__doc__
-        return call
 
 
 class _PythonKernels:

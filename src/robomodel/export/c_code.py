@@ -164,7 +164,7 @@ def _wrappers(model: ExportModel) -> str:
             k_bias(q, qd, h);
             for (int i = 0; i < NDOF; i++)
                 qdd[i] = tau[i] - h[i];
-            return cholesky_solve(M, qdd);"""
+            return cholesky_solve(M, qdd, NDOF);"""
         )
         forward = textwrap.indent(forward, "    ")
     bodies = {

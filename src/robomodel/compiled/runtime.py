@@ -1,0 +1,93 @@
+"""The runtime: what every compiled robot shares, built once per robomodel version.
+
+A robot's extension module holds only its generated kernels and one table of them
+(``csrc/kernel_table.h``: the joints, the run-time parameters, flags such as friction, and a
+pointer per kernel), published as the capsule ``kernels``. Everything that does not depend on
+the robot — the bindings that call a kernel on one state or a batch, the DOP853 / RK4
+integrator with its guardrails, friction modes and dense output, the batch driver — is this
+one module, compiled from ``csrc/runtime*.c`` the first time it is needed and kept in the
+kernel cache beside the robots' entries (:mod:`robomodel.compiled.kernel_cache`). Its cache
+key is its own source, the package version, Python's ABI, numpy and the compiler flags: an
+edit of the derivation or of a robot leaves it alone.
+
+:func:`bind` joins the two: a ``Kernels`` object whose methods are the compiled functions
+(``mass_matrix``, ..., ``energy``, ``integrate``, ``integrate_batch``), computing at the
+run-time parameters it was bound with.
+
+Examples
+--------
+>>> import numpy as np
+>>> from robomodel.compiled.model import compile_model
+>>> from robomodel.description.robot_file import load_robot
+>>> model = compile_model(load_robot("mp5"))
+>>> kernels = bind(model.module)
+>>> kernels.ndof, kernels.ny  # joints; the integrator's state q, q', W
+(5, 11)
+>>> kernels.gravity(np.zeros(5)).round(2)  # N·m | N
+array([  0. ,   0. , 686.7,   0. ,   0. ])
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from types import ModuleType
+from typing import Any
+
+import numpy as np
+
+from robomodel.compiled import kernel_cache as build
+from robomodel.compiled.codegen import runtime_source
+
+__all__ = ["RUNTIME_PREFIX", "bind", "runtime_module"]
+
+RUNTIME_PREFIX = "_robomodel_runtime_"
+_MARKER = "@RUNTIME_MODULE@"  # the module's name in the text that makes its key
+
+
+_loaded: ModuleType | None = None  # one runtime per process, whichever folder it came from
+
+
+def runtime_module(progress: Callable[[str], None] | None = None) -> ModuleType:
+    """The runtime extension, built on first use and loaded from the kernel cache after.
+
+    Parameters
+    ----------
+    progress
+        Told, in one line, when the runtime is being built (seconds, once per version).
+
+    Raises
+    ------
+    robomodel.compiled.kernel_cache.BuildError
+        No C compiler works, or the cache cannot be written.
+    """
+    global _loaded
+    if _loaded is None:
+        # The key is the source itself (with a placeholder for its own name): only an edit
+        # of the runtime's C or of the integrator's enums builds it again.
+        key = build.content_key("runtime", runtime_source(_MARKER), sources=False)
+        name = f"{RUNTIME_PREFIX}{key}"
+        found = build.cached_module(name)
+        if found is None:
+            if progress is not None:
+                progress("building robomodel's runtime (integrator, bindings; once per version)")
+            found = build.build_module(name, runtime_source(name), info={"runtime": True})
+        _loaded = found
+    return _loaded
+
+
+def bind(module: ModuleType, values: np.ndarray | None = None) -> Any:
+    """A robot's compiled ``module`` bound to the runtime, at the run-time parameters
+    ``values`` (shape ``(nparam,)``; ``None``: those set last in this thread).
+
+    Returns
+    -------
+    Kernels
+        The runtime's object with the methods ``mass_matrix(q)``, ``coriolis_matrix(q,
+        qd)``, ``gravity(q)``, ``bias(q, qd)``, ``forward_dynamics(q, qd, tau)``,
+        ``inverse_dynamics(q, qd, qdd)``, ``tool(q)``, ``jacobian(q)``, ``frames(q)``,
+        ``energy(q, qd)`` (one state ``(n,)`` or a batch ``(N, n)``), ``integrate(**options)``,
+        ``integrate_batch(**options)``, ``set_parameters(p)``, ``parameters()``, and the
+        attributes ``ndof``, ``nparam``, ``ny`` and ``has_friction``.
+    """
+    values = None if values is None else np.ascontiguousarray(values, dtype=float)
+    return runtime_module().Kernels(module.kernels, values)
