@@ -1,15 +1,13 @@
-import sys
-from pathlib import Path
+"""Session fixtures of the tests. The helper modules beside this file (``robots``,
+``cli_runner``...) are importable by name: pyproject.toml's ``pythonpath`` puts tests/ on the
+path."""
 
-sys.path.insert(0, str(Path(__file__).parent))
+import pytest
 
-
-import pytest  # noqa: E402
-
-from robomodel.compiled.model import CompiledModel, compile_model  # noqa: E402
-from robomodel.description.robot import Robot  # noqa: E402
-from robomodel.description.robot_file import load_robot  # noqa: E402
-from robomodel.symbolic.lagrange import SymbolicModel  # noqa: E402
+from robomodel.compiled.model import CompiledModel, compile_model
+from robomodel.description.robot import Robot
+from robomodel.description.robot_file import load_robot
+from robomodel.symbolic.lagrange import SymbolicModel
 
 
 # The seed paper's robot, derived and compiled once per test session for every test that
