@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import pytest
+from repo_paths import EXAMPLES
 
 from robomodel.cli import main
 
@@ -58,7 +59,7 @@ def test_a_massless_tip_says_why_the_mass_matrix_is_singular(capsys, tmp_path, v
         (["simulate", "mp5", "--forces=sqrt(-1),0,0,0,0", "--t-end", "0.1"], "not a real number"),
         (["simulate", "mp5", "--forces=0,0,0,0,0", "--samples", "1000000000"], "--samples"),
         (["simulate", "mp5", "--forces=0,0,0,0,0", "--dt", "1e-300"], "cannot advance"),
-        (["analytic", "examples/planar3.toml", "--about", "0,0,0", "--out", "{tmp}/a"],
+        (["analytic", "{examples}/planar3.toml", "--about", "0,0,0", "--out", "{tmp}/a"],
          "--about: q* = (0, 0, 0) rad is not an equilibrium"),
         (["reach", "mp5", "--to", "0.2,0.3,0.7", "--duration", "1e-300", "--out", "{tmp}/r"],
          "--duration: at least"),
@@ -67,7 +68,10 @@ def test_a_massless_tip_says_why_the_mass_matrix_is_singular(capsys, tmp_path, v
     ],
 )  # fmt: skip
 def test_bad_arguments_are_one_line(capsys, tmp_path, args, expected):
-    line = error_line(capsys, *[a.replace("{tmp}", str(tmp_path)) for a in args])
+    line = error_line(
+        capsys,
+        *[a.replace("{tmp}", str(tmp_path)).replace("{examples}", str(EXAMPLES)) for a in args],
+    )
     assert expected in line
     assert len(line) < 400
 

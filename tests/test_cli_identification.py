@@ -9,6 +9,7 @@ import json
 
 import numpy as np
 import pytest
+from repo_paths import EXAMPLES
 
 from robomodel.cli import main
 from robomodel.compiled.model import compile_model
@@ -18,7 +19,7 @@ from robomodel.description.variants import perturbed_robot
 
 pytestmark = pytest.mark.slow  # end-to-end: whole commands
 
-PLANAR = "examples/planar3.toml"
+PLANAR = EXAMPLES / "planar3.toml"
 
 
 def run(capsys, *args):

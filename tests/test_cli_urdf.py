@@ -8,6 +8,7 @@ import tomllib
 
 import numpy as np
 import pytest
+from repo_paths import EXAMPLES
 
 from robomodel.cli import main
 from robomodel.compiled.newton_euler import Chain
@@ -118,13 +119,13 @@ def test_import_refuses_a_file_that_is_not_urdf(capsys):
 def test_export_urdf_loads_in_pinocchio_with_the_same_dynamics(capsys, tmp_path):
     pin = pytest.importorskip("pinocchio")
     out_path = tmp_path / "planar3.urdf"
-    code, _, err = run(capsys, "export-urdf", "examples/planar3.toml", "-o", out_path)
+    code, _, err = run(capsys, "export-urdf", EXAMPLES / "planar3.toml", "-o", out_path)
     assert code == 0, err
     model = pin.buildModelFromUrdf(str(out_path))
     model.gravity.linear[:] = [0.0, -9.81, 0.0]
     data = model.createData()
     q = np.array([0.3, -0.5, 1.1])
-    ours = Chain.from_robot(load_robot("examples/planar3.toml"))
+    ours = Chain.from_robot(load_robot(EXAMPLES / "planar3.toml"))
     np.testing.assert_allclose(pin.crba(model, data, q), ours.mass_matrix(q), atol=1e-13)
 
 
@@ -165,5 +166,5 @@ def test_a_warning_is_one_line(capsys, tmp_path):
 
 
 def test_tip_on_a_toml_file_is_refused(capsys):
-    code, _, err = run(capsys, "fk", "examples/planar3.toml", "--tip", "hand", "--q", "0,0,0")
+    code, _, err = run(capsys, "fk", EXAMPLES / "planar3.toml", "--tip", "hand", "--q", "0,0,0")
     assert code == 2 and "--base and --tip choose a chain of a URDF file" in err

@@ -10,6 +10,7 @@ import threading
 import numpy as np
 import pytest
 import sympy as sp
+from repo_paths import EXAMPLES
 from robots import random_robot_data
 from urdf_arms import urdf_path
 
@@ -93,7 +94,7 @@ def _tool_point(robot) -> list[float]:
     return [float(x) for x in robot.resolved().tool_matrix()[:3, 3]]
 
 
-@pytest.mark.parametrize("source", ["examples/puma560.toml", "panda-hand"])
+@pytest.mark.parametrize("source", ["puma560.toml", "panda-hand"])  # examples/, a URDF
 def test_a_payload_parameter_is_the_payload_added_by_hand(source):
     # the general form (Newton-Euler kernels with the payload a symbol), against
     # perturbed_robot's numeric payload at the tool point, which folds every number
@@ -101,7 +102,7 @@ def test_a_payload_parameter_is_the_payload_added_by_hand(source):
         robot = load_robot(urdf_path("panda-hand"), tip="panda_hand")
     else:
         with pytest.warns(UserWarning):  # PUMA's published inertias, as the file says
-            robot = load_robot(source)
+            robot = load_robot(EXAMPLES / source)
     model = compile_model(with_payload(robot), parameters=["payload"])
     assert model.parameter_values.tolist() == [0.0]
     for k, payload in enumerate([7.0]):  # kg (0 is the robot as published: other tests)
@@ -169,7 +170,7 @@ def test_the_symbolic_steps_equal_the_numeric_ones():
     # numeric ones at the file's values.
     from robomodel.symbolic.recursive_code import joint_steps
 
-    robot = load_robot("examples/planar3.toml")
+    robot = load_robot(EXAMPLES / "planar3.toml")
     names = list(robot.parameters)
     symbolic = joint_steps(robot.with_parameters(symbolic=names))
     values = robot.parameter_values()  # symbol -> value, m and kg

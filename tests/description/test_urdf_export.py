@@ -13,6 +13,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 import sympy as sp
+from repo_paths import EXAMPLES
 
 from robomodel.compiled.newton_euler import Chain
 from robomodel.description import spatial
@@ -110,8 +111,8 @@ transform = "Tz(0.1) Rx(pi/2)"
 ROBOTS = [
     "mp5",
     *(["pendulum2"] if "pendulum2" in catalog_names() else []),
-    "examples/puma560.toml",
-    "examples/stanford.toml",
+    "puma560.toml",  # in examples/
+    "stanford.toml",
     "skewed",
 ]
 
@@ -122,6 +123,8 @@ def robot(request, tmp_path) -> Robot:
         path = tmp_path / "skewed.toml"
         path.write_text(SKEWED, encoding="utf-8")
         return load_robot(path)
+    if request.param.endswith(".toml"):
+        return load_robot(EXAMPLES / request.param)
     return load_robot(request.param)
 
 
@@ -232,7 +235,7 @@ def _physical(robot: Robot) -> Robot:
 def test_mujoco_refuses_an_inertia_no_real_body_has():
     mj = _mujoco()
     with pytest.raises(ValueError, match="(?i)inertia"):
-        mj.MjModel.from_xml_string(_export(load_robot("examples/puma560.toml")))
+        mj.MjModel.from_xml_string(_export(load_robot(EXAMPLES / "puma560.toml")))
 
 
 def test_mujoco_loads_it_with_the_same_mass_matrix_and_bias(robot):
@@ -366,7 +369,7 @@ def test_joint_types_names_and_numbers(tmp_path):
 
 
 def test_names_are_made_unique():
-    names = urdf_names(load_robot("examples/stanford.toml"))  # its link 1 is called "base"
+    names = urdf_names(load_robot(EXAMPLES / "stanford.toml"))  # its link 1 is called "base"
     assert names.links[0] == "base" and names.base == "base_2"
     assert names.tool is None and names.tip == "flange"
     pendulum = load_robot("pendulum2")
@@ -384,7 +387,7 @@ def test_names_are_made_unique():
 
 
 def test_write_urdf_writes_the_text(tmp_path):
-    robot = load_robot("examples/puma560.toml")
+    robot = load_robot(EXAMPLES / "puma560.toml")
     out = write_urdf(robot, tmp_path / "puma.urdf")
     assert out.read_text(encoding="utf-8") == urdf_text(robot)
     assert [p.name for p in tmp_path.iterdir()] == ["puma.urdf"]  # no temporary left behind
@@ -427,7 +430,7 @@ def test_what_urdf_cannot_hold_is_warned_about():
 
 
 def test_a_robot_urdf_can_hold_gives_no_warning():
-    robot = load_robot("examples/kr5.toml")  # (PUMA 560 has rotors, Stanford an unlimited slide)
+    robot = load_robot(EXAMPLES / "kr5.toml")  # (PUMA 560 has rotors, Stanford an unlimited slide)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         urdf_text(robot)

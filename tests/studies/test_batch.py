@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 import sympy as sp
 from drives import with_drives
+from repo_paths import EXAMPLES
 
 from robomodel.compiled.model import compile_model
 from robomodel.description.robot import Limits
@@ -65,7 +66,7 @@ def test_runs_equal_simulate_with_the_values_set(mp5_parametric):
 
 def test_constant_forces_per_run_and_fixed_steps():
     with pytest.warns(UserWarning):
-        puma = compile_model(load_robot("examples/puma560.toml"))
+        puma = compile_model(load_robot(EXAMPLES / "puma560.toml"))
     forces = np.array([[0.0] * 6, [5.0, 40.0, 10.0, 0.0, 0.5, 0.0], [-3.0, 0, 0, 1, 0, 0]])
     for dt in (None, 1e-3):
         runs = simulate_batch(puma, forces, 0.3, samples=31, dt=dt)

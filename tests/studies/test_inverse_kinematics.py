@@ -7,6 +7,7 @@ import tomllib
 
 import numpy as np
 import pytest
+from repo_paths import EXAMPLES
 from robots import random_robot, random_robot_data
 
 from robomodel.compiled.model import compile_model
@@ -207,7 +208,7 @@ def test_a_joint_limited_to_two_turns_takes_the_value_nearest_the_start():
     # UR5's joints are limited to ±2π: every pose has two values of each; the solver may
     # land on the far one, which a planned motion would then swing through (a user's sizing
     # of the UR5 found q2 = -5.175 rad where +1.108 rad gives the same pose)
-    model = compile_model(load_robot("examples/ur5.toml"))
+    model = compile_model(load_robot(EXAMPLES / "ur5.toml"))
     ik = solve_ik(model, [-0.2102, 0.1883, -0.7353])  # m
     assert ik.reached
     assert np.all(np.abs(ik.q) <= np.pi + 1e-12)  # rad, from q0 = 0

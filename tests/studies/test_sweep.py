@@ -5,12 +5,11 @@ on; mistakes are refused naming the option."""
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from repo_paths import EXAMPLES
 
 from robomodel.compiled.model import compile_model
 from robomodel.description.robot_file import load_robot
@@ -213,7 +212,7 @@ def test_workspace_targets_are_reachable_and_repeat_with_the_seed(mp5_robot):
 def test_a_point_whose_values_make_no_robot_is_an_error_the_others_go_on(tmp_path):
     # The hand's mass (w - 1)^2 - 0.05 kg is positive at both ends of w = 0..2 but negative
     # near w = 1: the corners pass the file's checks, the points inside do not.
-    text = Path("examples/planar3.toml").read_text()
+    text = (EXAMPLES / "planar3.toml").read_text()
     text = text.replace("r = 0.02", "r = 0.02\nw = 0.0").replace(
         'mass = "m3"', 'mass = "(w - 1)^2 - 0.05"'
     )
