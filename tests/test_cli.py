@@ -3,26 +3,20 @@
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
+from cli_runner import run_cli
+from repo_paths import EXAMPLES
 
-from robomodel.cli import main
 from robomodel.compiled.newton_euler import Chain
 from robomodel.description.robot_file import catalog_path, load_robot
 
 pytestmark = pytest.mark.slow  # end-to-end: whole commands and studies
 
 
-def run(capsys, *args):
-    code = main(list(args))
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
-def test_fk_json(capsys):
-    code, out, _ = run(capsys, "fk", "mp5", "--q", "0.1,0.2,0.3,0.4,0.5", "--json")
+def test_fk_json():
+    code, out, _ = run_cli("fk", "mp5", "--q", "0.1,0.2,0.3,0.4,0.5", "--json")
     assert code == 0
     data = json.loads(out)
     assert set(data) == {"robot", "q", "frames", "tool", "tool_frame", "named_frames"}
@@ -33,10 +27,9 @@ def test_fk_json(capsys):
     assert np.allclose(data["tool"], frames[-1][:3, 3], atol=1e-12)
 
 
-def test_dynamics_json_with_leading_minus(capsys):
+def test_dynamics_json_with_leading_minus():
     q = "-0.1,0.2,0.3,0.4,0.5"
-    code, out, _ = run(
-        capsys,
+    code, out, _ = run_cli(
         "dynamics",
         "mp5",
         f"--q={q}",
@@ -60,7 +53,7 @@ def test_dynamics_json_with_leading_minus(capsys):
     assert np.allclose(data["tau"], chain.bias(qv, qdv), atol=1e-10)
 
 
-def test_fk_and_dynamics_answer_from_the_compiled_cache(capsys, tmp_path, monkeypatch):
+def test_fk_and_dynamics_answer_from_the_compiled_cache(tmp_path, monkeypatch):
     # A robot with decimal angles as files write them (1.57079632679, 0.943): the verbs use
     # the compiled, cached kernels, so a second call derives nothing.
     from robomodel.symbolic import lagrange
@@ -94,7 +87,7 @@ inertia = [0.004, 0.004, 0.002, 0.0, 0.0, 0.0]
     )
     args = ["dynamics", str(robot_file), "--q", "0.3,-0.2,0.5", "--qd", "1,-1,0.5"]
     args += ["--tau", "1,2,3", "--json"]
-    code, out, _ = run(capsys, *args)
+    code, out, _ = run_cli(*args)
     assert code == 0
     first = json.loads(out)
     chain = Chain.from_robot(load_robot(robot_file))
@@ -107,28 +100,28 @@ inertia = [0.004, 0.004, 0.002, 0.0, 0.0, 0.0]
         raise AssertionError("derived the model again instead of using the cached kernels")
 
     monkeypatch.setattr(lagrange.SymbolicModel, "__init__", no_derivation)
-    code, out, _ = run(capsys, *args)
+    code, out, _ = run_cli(*args)
     assert code == 0 and json.loads(out) == first
-    code, out, _ = run(capsys, "fk", str(robot_file), "--q", "0.3,-0.2,0.5", "--json")
+    code, out, _ = run_cli("fk", str(robot_file), "--q", "0.3,-0.2,0.5", "--json")
     assert code == 0
     assert np.allclose(json.loads(out)["frames"], chain.frames(q), rtol=0, atol=1e-12)
 
 
-def test_derive_of_a_dh_arm_with_decimal_angles_is_the_named_form(capsys):
+def test_derive_of_a_dh_arm_with_decimal_angles_is_the_named_form():
     # PUMA 560 as its DH table is published, angles as decimals: the automatic choice takes
     # the general form (the canonical one took minutes) and prints its named intermediates.
-    puma = str(Path(__file__).resolve().parents[1] / "examples" / "puma560.toml")
-    code, out, _ = run(capsys, "derive", puma)
+    puma = EXAMPLES / "puma560.toml"
+    code, out, _ = run_cli("derive", puma)
     assert code == 0
     assert "# Named intermediate results" in out and "M_11 = " in out
-    code, out, _ = run(capsys, "derive", puma, "--format", "json")
+    code, out, _ = run_cli("derive", puma, "--format", "json")
     data = json.loads(out)
     assert data["robot"] == "puma560" and len(data["outputs"]) > 20
 
 
-def test_derive_writes_a_file(capsys, tmp_path):
+def test_derive_writes_a_file(tmp_path):
     out = tmp_path / "mp5.json"
-    code, _, err = run(capsys, "derive", "mp5", "--format", "json", "--out", str(out))
+    code, _, err = run_cli("derive", "mp5", "--format", "json", "--out", str(out))
     assert code == 0 and "wrote" in err
     assert json.loads(out.read_text())["robot"] == "mp5"
     assert not list(tmp_path.glob(".*.tmp"))
@@ -147,19 +140,16 @@ def test_derive_writes_a_file(capsys, tmp_path):
         (["simulate", "mp5", "--forces", "0,0,0,0,0", "--samples", "1e20"], "invalid int"),
     ],
 )
-def test_user_mistakes_are_one_line(capsys, args, message):
-    try:
-        code, out, err = run(capsys, *args)
-    except SystemExit as exc:  # argparse's own mistakes exit from inside main
-        code, (_, err) = exc.code, capsys.readouterr()
+def test_user_mistakes_are_one_line(args, message):
+    code, _, err = run_cli(*args)  # argparse's own refusals included
     assert code == 2
     assert message in err and err.count("\n") == 1 and "Traceback" not in err
 
 
-def test_bad_robot_file(capsys, tmp_path):
+def test_bad_robot_file(tmp_path):
     path = tmp_path / "bad.toml"
     path.write_text('[[links]]\njoint = "q1"\ntransform = "Rz(q1)"\nmass = -1\n')
-    code, _, err = run(capsys, "derive", str(path))
+    code, _, err = run_cli("derive", str(path))
     assert code == 2 and "bad.toml" in err and "mass" in err
 
 
@@ -167,12 +157,10 @@ def test_bad_robot_file(capsys, tmp_path):
 COLUMNS = "t,q1,q2,q3,q4,q5,qd1,qd2,qd3,qd4,qd5,qdd1,qdd2,qdd3,qdd4,qdd5,Q1,Q2,Q3,Q4,Q5,x,y,z"
 
 
-def test_simulate_writes_the_trajectory_summary_and_plots(capsys, tmp_path):
+def test_simulate_writes_the_trajectory_summary_and_plots(tmp_path):
     out = tmp_path / "sim"
-    code, _, err = run(
-        capsys, "simulate", "mp5", "--forces", "10,5,700,2,0.01", "--t-end", "2",
-        "--samples", "21", "--q0", "-0.1,0,0,0,0", "--out", str(out),
-    )  # fmt: skip
+    code, _, err = run_cli("simulate", "mp5", "--forces", "10,5,700,2,0.01", "--t-end", "2",
+                           "--samples", "21", "--q0", "-0.1,0,0,0,0", "--out", out)  # fmt: skip
     assert code == 0, err
     lines = (out / "trajectory.csv").read_text().splitlines()
     assert lines[0] == COLUMNS and len(lines) == 22
@@ -191,24 +179,22 @@ def test_simulate_writes_the_trajectory_summary_and_plots(capsys, tmp_path):
     assert "wrote" in err
 
 
-def test_simulate_with_expressions_and_fixed_step_prints_json(capsys):
-    code, out, _ = run(
-        capsys, "simulate", "mp5", "--forces", "6000*sin(t),1000,700,-10*qd4,0.01",
-        "--t-end", "0.5", "--dt", "0.01", "--no-progress",
-    )  # fmt: skip
+def test_simulate_with_expressions_and_fixed_step_prints_json():
+    code, out, _ = run_cli("simulate", "mp5", "--forces", "6000*sin(t),1000,700,-10*qd4,0.01",
+                           "--t-end", "0.5", "--dt", "0.01", "--no-progress")  # fmt: skip
     assert code == 0
     summary = json.loads(out)
     assert summary["samples"] == 51 and summary["settings"]["dt"] == 0.01
     assert summary["settings"]["forces"][0] == "6000*sin(t)"
 
 
-def test_simulate_stopped_by_a_limit_exits_1(capsys, tmp_path):
+def test_simulate_stopped_by_a_limit_exits_1(tmp_path):
     text = tmp_path / "r.toml"
     toml = catalog_path("mp5").read_text(encoding="utf-8")
     toml = toml.replace('name = "rack"', 'name = "rack"\nlimits = { velocity = 1.0 }', 1)
     text.write_text(toml)
-    code, _, err = run(capsys, "simulate", str(text), "--forces", "10,5,700,2,0.01",
-                       "--t-end", "5", "--out", str(tmp_path / "o"))  # fmt: skip
+    code, _, err = run_cli("simulate", str(text), "--forces", "10,5,700,2,0.01",
+                           "--t-end", "5", "--out", str(tmp_path / "o"))  # fmt: skip
     assert code == 1
     assert "velocity" in err and "q2" in err
     assert (tmp_path / "o" / "trajectory.csv").exists()
@@ -226,16 +212,16 @@ def test_simulate_stopped_by_a_limit_exits_1(capsys, tmp_path):
         (["run", "--robot", "mp5", "--t-end", "-3"], "--t-end"),
     ],
 )
-def test_simulate_and_run_mistakes_are_one_line(capsys, args, message):
-    code, _, err = run(capsys, *args)
+def test_simulate_and_run_mistakes_are_one_line(args, message):
+    code, _, err = run_cli(*args)
     assert code == 2
     assert message in err and len(err.strip().splitlines()) == 1 and "Traceback" not in err
 
 
-def test_run_writes_the_paper_study(capsys, tmp_path):
+def test_run_writes_the_paper_study(tmp_path):
     out = tmp_path / "study"
-    code, stdout, err = run(
-        capsys, "run", "--t-end", "1", "--samples", "51", "--out", str(out), "--no-progress"
+    code, stdout, err = run_cli(
+        "run", "--t-end", "1", "--samples", "51", "--out", str(out), "--no-progress"
     )
     assert code == 0, err
     assert stdout.strip().endswith("report.html")
@@ -265,24 +251,24 @@ def test_run_writes_the_paper_study(capsys, tmp_path):
     assert "The paper's method, applied honestly" in report
 
 
-def test_cache_lists_and_clears(capsys, tmp_path, monkeypatch):
+def test_cache_lists_and_clears(tmp_path, monkeypatch):
     monkeypatch.setenv("ROBOMODEL_CACHE_DIR", str(tmp_path))
-    code, _, _ = run(capsys, "dynamics", "mp5", "--q", "0,0,0,0,0", "--json")
+    code, _, _ = run_cli("dynamics", "mp5", "--q", "0,0,0,0,0", "--json")
     assert code == 0
     from robomodel.compiled.model import compile_model
 
     compile_model(load_robot("mp5"))
-    code, out, _ = run(capsys, "cache")
+    code, out, _ = run_cli("cache")
     assert code == 0 and "1 compiled models" in out and "mp5" in out
-    code, out, _ = run(capsys, "cache", "--clear")
+    code, out, _ = run_cli("cache", "--clear")
     assert code == 0 and "removed 1" in out
     assert not list(tmp_path.glob("_robomodel_*"))
 
 
-def test_analytic_writes_the_normal_form_and_the_comparison(capsys, tmp_path):
+def test_analytic_writes_the_normal_form_and_the_comparison(tmp_path):
     out = tmp_path / "pend"
-    code, _, err = run(capsys, "analytic", "pendulum2", "--q0", "0.2,0.1", "--order", "5",
-                       "--t-end", "3", "--out", str(out))  # fmt: skip
+    code, _, err = run_cli("analytic", "pendulum2", "--q0", "0.2,0.1", "--order", "5",
+                           "--t-end", "3", "--out", str(out))  # fmt: skip
     assert code == 0, err
     assert "q1, q2: the method applies (frequencies" in err
     for name in ("analytic.json", "normal_form.md", "normal_form.tex", "normal_form.m",
@@ -299,10 +285,10 @@ def test_analytic_writes_the_normal_form_and_the_comparison(capsys, tmp_path):
     assert (out / "figures" / "backbone_q1_q2.svg").exists()
 
 
-def test_analytic_paper_case_is_not_applicable_and_exits_1(capsys, tmp_path):
+def test_analytic_paper_case_is_not_applicable_and_exits_1(tmp_path):
     out = tmp_path / "paper"
-    code, _, err = run(capsys, "analytic", "mp5", "--forces", "6000,1000,700,900,0.01",
-                       "--order", "3", "--t-end", "1", "--out", str(out))  # fmt: skip
+    code, _, err = run_cli("analytic", "mp5", "--forces", "6000,1000,700,900,0.01",
+                           "--order", "3", "--t-end", "1", "--out", str(out))  # fmt: skip
     assert code == 1
     assert "q1, q2, q4: not applicable: no equilibrium" in err
     report = (out / "report.md").read_text()
@@ -322,7 +308,7 @@ def test_analytic_paper_case_is_not_applicable_and_exits_1(capsys, tmp_path):
         (["--order", "40"], "order 40 is too high for a group of 3 coupled joints"),
     ],
 )
-def test_analytic_mistakes_are_one_line(capsys, tmp_path, args, message):
-    code, _, err = run(capsys, "analytic", "mp5", *args, "--out", str(tmp_path / "x"))
+def test_analytic_mistakes_are_one_line(tmp_path, args, message):
+    code, _, err = run_cli("analytic", "mp5", *args, "--out", str(tmp_path / "x"))
     assert code == 2
     assert message in err and err.count("\n") == 1

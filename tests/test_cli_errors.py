@@ -3,9 +3,8 @@
 from __future__ import annotations
 
 import pytest
+from cli_runner import run_cli
 from repo_paths import EXAMPLES
-
-from robomodel.cli import main
 
 pytestmark = pytest.mark.slow  # end-to-end: whole commands
 
@@ -23,9 +22,8 @@ mass = 0
 """
 
 
-def error_line(capsys, *args) -> str:
-    code = main([str(a) for a in args])
-    _, err = capsys.readouterr()
+def error_line(*args) -> str:
+    code, _, err = run_cli(*args)
     assert code == 2, err
     lines = [line for line in err.splitlines() if line.startswith("robomodel: error: ")]
     assert len(lines) == 1, err
@@ -41,13 +39,13 @@ def error_line(capsys, *args) -> str:
         ["run", "--forces", "0,0", "--t-end", "0.1"],
     ],
 )
-def test_a_massless_tip_says_why_the_mass_matrix_is_singular(capsys, tmp_path, verb):
+def test_a_massless_tip_says_why_the_mass_matrix_is_singular(tmp_path, verb):
     path = tmp_path / "massless.toml"
     path.write_text(MASSLESS_TIP)
     args = [verb[0], *(["--robot"] if verb[0] == "run" else []), path, *verb[1:]]
     if verb[0] == "run":
         args += ["--out", tmp_path / "out"]
-    line = error_line(capsys, *args)
+    line = error_line(*args)
     assert "joint q2 moves no mass, inertia or rotor" in line and "M(q) is singular" in line
     assert not (tmp_path / "out").exists()
 
@@ -67,18 +65,17 @@ def test_a_massless_tip_says_why_the_mass_matrix_is_singular(capsys, tmp_path, v
          "--every"),
     ],
 )  # fmt: skip
-def test_bad_arguments_are_one_line(capsys, tmp_path, args, expected):
+def test_bad_arguments_are_one_line(tmp_path, args, expected):
     line = error_line(
-        capsys,
         *[a.replace("{tmp}", str(tmp_path)).replace("{examples}", str(EXAMPLES)) for a in args],
     )
     assert expected in line
     assert len(line) < 400
 
 
-def test_out_is_never_the_current_folder(capsys, tmp_path, monkeypatch):
+def test_out_is_never_the_current_folder(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    line = error_line(capsys, "simulate", "mp5", "--forces=0,0,0,0,0", "--t-end", "0.1",
+    line = error_line("simulate", "mp5", "--forces=0,0,0,0,0", "--t-end", "0.1",
                       "--out", ".")  # fmt: skip
     assert "is the current folder or above it" in line
     assert list(tmp_path.iterdir()) == []

@@ -9,8 +9,8 @@ import sys
 
 import numpy as np
 import pytest
+from cli_runner import run_cli
 
-from robomodel.cli import main
 from robomodel.compiled.frames import frame_placements
 from robomodel.compiled.model import compile_model
 from robomodel.description.robot_file import load_robot
@@ -38,15 +38,6 @@ ARM = """<robot name="Two-link arm">
 """
 
 
-def run(capsys, *args):
-    try:
-        code = main([str(a) for a in args])
-    except SystemExit as exc:  # argparse's own refusals end the process with status 2
-        code = exc.code
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
 @pytest.fixture
 def arm(tmp_path):
     path = tmp_path / "twolink.urdf"
@@ -54,9 +45,9 @@ def arm(tmp_path):
     return path
 
 
-def test_export_c_writes_code_that_builds_strictly_and_passes_its_own_check(capsys, tmp_path, arm):
+def test_export_c_writes_code_that_builds_strictly_and_passes_its_own_check(tmp_path, arm):
     out = tmp_path / "code"
-    code, _, err = run(capsys, "export", arm, "--lang", "c", "--out", out)
+    code, _, err = run_cli("export", arm, "--lang", "c", "--out", out)
     assert code == 0, err
     assert "wrote 4 files" in err and "two_link_arm.h" in err
     names = {p.name for p in out.iterdir()}
@@ -70,16 +61,16 @@ def test_export_c_writes_code_that_builds_strictly_and_passes_its_own_check(caps
     # when the code is exported again; the export's own files are replaced.
     (out / "my_controller.c").write_text("int main(void) { return 0; }\n")
     (out / "Makefile").write_text("# stale\n")
-    code, _, err = run(capsys, "export", arm, "--lang", "c", "--out", out, "--name", "arm")
+    code, _, err = run_cli("export", arm, "--lang", "c", "--out", out, "--name", "arm")
     assert code == 0, err
     names = {p.name for p in out.iterdir()}
     assert {"my_controller.c", "example", "two_link_arm.c", "arm.h", "arm.c"} <= names
     assert "stale" not in (out / "Makefile").read_text()
 
 
-def test_export_python_is_a_module_that_computes_the_compiled_model(capsys, tmp_path, arm):
+def test_export_python_is_a_module_that_computes_the_compiled_model(tmp_path, arm):
     out = tmp_path / "py"
-    code, _, err = run(capsys, "export", arm, "--lang", "python", "--out", out)
+    code, _, err = run_cli("export", arm, "--lang", "python", "--out", out)
     assert code == 0, err
     spec = importlib.util.spec_from_file_location("two_link_arm_cli", out / "two_link_arm.py")
     module = importlib.util.module_from_spec(spec)
@@ -98,9 +89,9 @@ def test_export_python_is_a_module_that_computes_the_compiled_model(capsys, tmp_
     assert "numpy" in sys.modules
 
 
-def test_export_octave_writes_one_file_per_function(capsys, tmp_path, arm):
+def test_export_octave_writes_one_file_per_function(tmp_path, arm):
     out = tmp_path / "m"
-    code, _, err = run(capsys, "export", arm, "--lang", "octave", "--out", out)
+    code, _, err = run_cli("export", arm, "--lang", "octave", "--out", out)
     assert code == 0, err
     files = {p.name for p in out.glob("*.m")}
     assert "two_link_arm_mass_matrix.m" in files and "two_link_arm_forward_dynamics.m" in files
@@ -116,30 +107,30 @@ def test_export_octave_writes_one_file_per_function(capsys, tmp_path, arm):
         (["--lang", "c", "--name", "example"], "the C export's example.c has that name"),
     ],
 )
-def test_export_mistakes_are_one_line_and_write_nothing(capsys, tmp_path, arm, extra, message):
+def test_export_mistakes_are_one_line_and_write_nothing(tmp_path, arm, extra, message):
     out = tmp_path / "code"
-    code, _, err = run(capsys, "export", arm, "--out", out, *extra)
+    code, _, err = run_cli("export", arm, "--out", out, *extra)
     assert code == 2 and message in err and len(err.strip().splitlines()) == 1, err
     assert not out.exists()
 
 
-def test_export_never_overwrites_a_file_it_did_not_write(capsys, tmp_path, arm):
+def test_export_never_overwrites_a_file_it_did_not_write(tmp_path, arm):
     mine = tmp_path / "mine"
     mine.mkdir()
     (mine / "notes.txt").write_text("keep me")
     (mine / "Makefile").write_text("# my own\n")
-    code, _, err = run(capsys, "export", arm, "--lang", "c", "--out", mine)
+    code, _, err = run_cli("export", arm, "--lang", "c", "--out", mine)
     assert code == 2 and "holds Makefile, which robomodel did not write" in err, err
     assert sorted(p.name for p in mine.iterdir()) == ["Makefile", "notes.txt"]
     (mine / "Makefile").unlink()
-    code, _, err = run(capsys, "export", arm, "--lang", "c", "--out", mine)
+    code, _, err = run_cli("export", arm, "--lang", "c", "--out", mine)
     assert code == 0, err
     assert (mine / "notes.txt").read_text() == "keep me"  # other files are left alone
 
 
-def test_export_refuses_symbolic_parameters(capsys, tmp_path, arm):
+def test_export_refuses_symbolic_parameters(tmp_path, arm):
     path = tmp_path / "open.toml"
     path.write_text('[parameters]\nl = "symbolic"\n[[links]]\njoint = "q1"\n'
                     'transform = "Rz(q1) Tx(l)"\nmass = 1\n')  # fmt: skip
-    code, _, err = run(capsys, "export", path, "--lang", "c", "--out", tmp_path / "x")
+    code, _, err = run_cli("export", path, "--lang", "c", "--out", tmp_path / "x")
     assert code == 2 and "give values to l (--set)" in err and not (tmp_path / "x").exists()

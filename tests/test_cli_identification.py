@@ -9,9 +9,9 @@ import json
 
 import numpy as np
 import pytest
+from cli_runner import run_cli
 from repo_paths import EXAMPLES
 
-from robomodel.cli import main
 from robomodel.compiled.model import compile_model
 from robomodel.description.robot_file import load_robot
 from robomodel.description.robot_file_writer import write_robot_file
@@ -22,19 +22,10 @@ pytestmark = pytest.mark.slow  # end-to-end: whole commands
 PLANAR = EXAMPLES / "planar3.toml"
 
 
-def run(capsys, *args):
-    try:
-        code = main([str(a) for a in args])
-    except SystemExit as exc:
-        code = exc.code
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
-def test_regressor_json_reproduces_the_inverse_dynamics(capsys):
+def test_regressor_json_reproduces_the_inverse_dynamics():
     q, qd, qdd = [0.3, -0.4, 0.8], [1.0, 0.5, -0.2], [0.1, 2.0, -1.0]
-    code, out, err = run(capsys, "regressor", PLANAR, "--q", "0.3,-0.4,0.8", "--qd",
-                         "1,0.5,-0.2", "--qdd", "0.1,2,-1", "--json")  # fmt: skip
+    code, out, err = run_cli("regressor", PLANAR, "--q", "0.3,-0.4,0.8", "--qd",
+                             "1,0.5,-0.2", "--qdd", "0.1,2,-1", "--json")  # fmt: skip
     assert code == 0, err
     result = json.loads(out)
     y, values = np.array(result["Y"]), np.array(result["values"])
@@ -47,10 +38,10 @@ def test_regressor_json_reproduces_the_inverse_dynamics(capsys):
     assert result["parameters"][:2] == ["m1", "mx1"] and result["units"][0] == "kg"
 
 
-def test_excite_then_identify_recovers_the_robot(capsys, tmp_path):
+def test_excite_then_identify_recovers_the_robot(tmp_path):
     excite = tmp_path / "excite"
-    code, _, err = run(capsys, "excite", PLANAR, "--duration", "6", "--out", excite,
-                       "--harmonics", "3", "--max-iterations", "30", "--no-plots")  # fmt: skip
+    code, _, err = run_cli("excite", PLANAR, "--duration", "6", "--out", excite,
+                           "--harmonics", "3", "--max-iterations", "30", "--no-plots")  # fmt: skip
     assert code == 0, err
     assert "condition number" in err
     summary = json.loads((excite / "excitation.json").read_text())
@@ -73,7 +64,7 @@ def test_excite_then_identify_recovers_the_robot(capsys, tmp_path):
     wrong = tmp_path / "wrong.toml"
     write_robot_file(perturbed_robot(load_robot(PLANAR), [1.2, 0.8, 1.2]), wrong)
     out = tmp_path / "identified"
-    code, _, err = run(capsys, "identify", wrong, "--data", log, "--out", out, "--no-plots")
+    code, _, err = run_cli("identify", wrong, "--data", log, "--out", out, "--no-plots")
     assert code == 0, err
     identified = compile_model(load_robot(out / "identified.toml"))
     rng = np.random.default_rng(4)
@@ -85,28 +76,28 @@ def test_excite_then_identify_recovers_the_robot(capsys, tmp_path):
     assert result
 
 
-def test_identify_mistakes_are_one_line(capsys, tmp_path):
+def test_identify_mistakes_are_one_line(tmp_path):
     log = tmp_path / "log.csv"
     log.write_text("t,q1,q2,q3,tau1,tau2\n0,0,0,0,0,0\n")
-    code, _, err = run(capsys, "identify", PLANAR, "--data", log, "--out", tmp_path / "o")
+    code, _, err = run_cli("identify", PLANAR, "--data", log, "--out", tmp_path / "o")
     assert code == 2 and len(err.strip().splitlines()) == 1 and "log.csv" in err, err
     assert not (tmp_path / "o").exists()
-    code, _, err = run(capsys, "identify", PLANAR, "--data", tmp_path / "none.csv", "--out",
-                       tmp_path / "o")  # fmt: skip
+    code, _, err = run_cli("identify", PLANAR, "--data", tmp_path / "none.csv", "--out",
+                           tmp_path / "o")  # fmt: skip
     assert code == 2 and "none.csv" in err and "Traceback" not in err, err
-    code, _, err = run(capsys, "excite", PLANAR, "--duration", "-1", "--out", tmp_path / "e")
+    code, _, err = run_cli("excite", PLANAR, "--duration", "-1", "--out", tmp_path / "e")
     assert code == 2 and "--duration" in err, err
-    code, _, err = run(capsys, "excite", PLANAR, "--duration", "5", "--acceleration", "1,2",
-                       "--out", tmp_path / "e")  # fmt: skip
+    code, _, err = run_cli("excite", PLANAR, "--duration", "5", "--acceleration", "1,2",
+                           "--out", tmp_path / "e")  # fmt: skip
     assert code == 2 and "one number or 3" in err, err
 
 
-def test_a_log_of_positions_and_forces_alone_at_the_control_rate(capsys, tmp_path):
+def test_a_log_of_positions_and_forces_alone_at_the_control_rate(tmp_path):
     """The usual log: q and τ only, at the controller's rate (``excite --rate``); the rates
     are derived by the filter, and the robot still comes back."""
     excite = tmp_path / "excite"
     options = ["--rate", "500", "--harmonics", "3", "--max-iterations", "30", "--no-plots"]
-    code, _, err = run(capsys, "excite", PLANAR, "--duration", "8", "--out", excite, *options)
+    code, _, err = run_cli("excite", PLANAR, "--duration", "8", "--out", excite, *options)
     assert code == 0, err
     with (excite / "trajectory.csv").open() as f:
         rows = list(csv.reader(f))
@@ -123,7 +114,7 @@ def test_a_log_of_positions_and_forces_alone_at_the_control_rate(capsys, tmp_pat
     wrong = tmp_path / "wrong.toml"
     write_robot_file(perturbed_robot(load_robot(PLANAR), [1.2, 0.8, 1.2]), wrong)
     out = tmp_path / "identified"
-    code, _, err = run(capsys, "identify", wrong, "--data", log, "--out", out, "--no-plots")
+    code, _, err = run_cli("identify", wrong, "--data", log, "--out", out, "--no-plots")
     assert code == 0, err
     result = json.loads((out / "identified.json").read_text())
     assert result["preparation"]["derived_rates"] is True

@@ -5,10 +5,10 @@ from __future__ import annotations
 import json
 import signal
 import subprocess
-import sys
 import time
 
 import pytest
+from cli_runner import cli_command
 
 pytestmark = pytest.mark.slow  # a real process, stopped by a real signal
 
@@ -20,11 +20,10 @@ def test_a_signal_keeps_the_history_and_marks_the_folder(tmp_path, mp5_compiled,
     (out / ".robomodel").write_text("an earlier run\n")
     (out / "report.html").write_text("an earlier run's page")
     # 10^7 fixed steps: about 15 s, well within the step budget
-    command = [
-        sys.executable, "-m", "robomodel.cli", "simulate", "mp5", "--forces",
-        "6000*sin(t),1000,700,900,0.01", "--t-end", "100", "--dt", "1e-5", "--no-limits",
-        "--no-progress", "--every", "100", "--out", str(out),
-    ]  # fmt: skip
+    command = cli_command(
+        "simulate", "mp5", "--forces", "6000*sin(t),1000,700,900,0.01", "--t-end", "100",
+        "--dt", "1e-5", "--no-limits", "--no-progress", "--every", "100", "--out", out,
+    )  # fmt: skip
     # the kernels are in the test cache already (mp5_compiled), so the run starts at once
     process = subprocess.Popen(command, stderr=subprocess.PIPE, text=True)
     time.sleep(4.0)

@@ -8,9 +8,9 @@ import tomllib
 
 import numpy as np
 import pytest
+from cli_runner import run_cli
 from repo_paths import EXAMPLES
 
-from robomodel.cli import main
 from robomodel.compiled.newton_euler import Chain
 from robomodel.description.robot_file import load_robot
 
@@ -38,12 +38,6 @@ ARM = """<robot name="twolink">
 """
 
 
-def run(capsys, *args):
-    code = main([str(a) for a in args])
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
 @pytest.fixture
 def arm(tmp_path):
     path = tmp_path / "twolink.urdf"
@@ -51,8 +45,8 @@ def arm(tmp_path):
     return path
 
 
-def test_fk_of_a_urdf_with_a_tip_gives_the_tool_frame_and_named_frames(capsys, arm):
-    code, out, err = run(capsys, "fk", arm, "--tip", "hand", "--q", "0.3,-0.7", "--json")
+def test_fk_of_a_urdf_with_a_tip_gives_the_tool_frame_and_named_frames(arm):
+    code, out, err = run_cli("fk", arm, "--tip", "hand", "--q", "0.3,-0.7", "--json")
     assert code == 0, err
     data = json.loads(out)
     robot = load_robot(arm, tip="hand")
@@ -68,16 +62,16 @@ def test_fk_of_a_urdf_with_a_tip_gives_the_tool_frame_and_named_frames(capsys, a
     np.testing.assert_allclose(data["tool"], (frames[-1] @ offset)[:3, 3], atol=1e-12)
 
 
-def test_every_robot_verb_takes_base_and_tip(capsys, arm):
-    code, out, err = run(capsys, "dynamics", arm, "--base", "upper", "--q", "0.2", "--json")
+def test_every_robot_verb_takes_base_and_tip(arm):
+    code, out, err = run_cli("dynamics", arm, "--base", "upper", "--q", "0.2", "--json")
     assert code == 0, err
     assert len(json.loads(out)["M"]) == 1
-    code, out, err = run(capsys, "derive", arm, "--tip", "fore")
+    code, out, err = run_cli("derive", arm, "--tip", "fore")
     assert code == 0, err
     assert "q2" in out and "elbow" in out  # the joint's URDF name is in the printout
 
 
-def test_a_branching_tree_without_tip_is_one_line_that_lists_the_tips(capsys, tmp_path):
+def test_a_branching_tree_without_tip_is_one_line_that_lists_the_tips(tmp_path):
     path = tmp_path / "tree.urdf"
     path.write_text(ARM.replace(
         "</robot>",
@@ -85,16 +79,16 @@ def test_a_branching_tree_without_tip_is_one_line_that_lists_the_tips(capsys, tm
         '<child link="side"/><axis xyz="1 0 0"/><limit lower="-1" upper="1" effort="1" '
         'velocity="1"/></joint></robot>',
     ))  # fmt: skip
-    code, _, err = run(capsys, "fk", path, "--q", "0,0")
+    code, _, err = run_cli("fk", path, "--q", "0,0")
     assert code == 2
     (line,) = err.splitlines()
     assert line.startswith("robomodel: error: tree.urdf: the tree branches at link 'upper'")
     assert "side (2 joints)" in line and "--tip" in line
 
 
-def test_import_writes_a_robot_file_with_the_same_model(capsys, arm, tmp_path):
+def test_import_writes_a_robot_file_with_the_same_model(arm, tmp_path):
     out_path = tmp_path / "twolink.toml"
-    code, _, err = run(capsys, "import", arm, "--tip", "hand", "-o", out_path)
+    code, _, err = run_cli("import", arm, "--tip", "hand", "-o", out_path)
     assert code == 0, err
     text = out_path.read_text(encoding="utf-8")
     data = tomllib.loads(text)
@@ -111,15 +105,15 @@ def test_import_writes_a_robot_file_with_the_same_model(capsys, arm, tmp_path):
     assert [f.name for f in ours.frames] == [f.name for f in theirs.frames]
 
 
-def test_import_refuses_a_file_that_is_not_urdf(capsys):
-    code, _, err = run(capsys, "import", "mp5")
+def test_import_refuses_a_file_that_is_not_urdf():
+    code, _, err = run_cli("import", "mp5")
     assert code == 2 and "expected a .urdf file" in err
 
 
-def test_export_urdf_loads_in_pinocchio_with_the_same_dynamics(capsys, tmp_path):
+def test_export_urdf_loads_in_pinocchio_with_the_same_dynamics(tmp_path):
     pin = pytest.importorskip("pinocchio")
     out_path = tmp_path / "planar3.urdf"
-    code, _, err = run(capsys, "export-urdf", EXAMPLES / "planar3.toml", "-o", out_path)
+    code, _, err = run_cli("export-urdf", EXAMPLES / "planar3.toml", "-o", out_path)
     assert code == 0, err
     model = pin.buildModelFromUrdf(str(out_path))
     model.gravity.linear[:] = [0.0, -9.81, 0.0]
@@ -129,21 +123,21 @@ def test_export_urdf_loads_in_pinocchio_with_the_same_dynamics(capsys, tmp_path)
     np.testing.assert_allclose(pin.crba(model, data, q), ours.mass_matrix(q), atol=1e-13)
 
 
-def test_export_urdf_refuses_symbolic_parameters(capsys, tmp_path):
+def test_export_urdf_refuses_symbolic_parameters(tmp_path):
     path = tmp_path / "open.toml"
     path.write_text('[parameters]\nl = "symbolic"\n[[links]]\njoint = "q1"\n'
                     'transform = "Rz(q1) Tx(l)"\nmass = 1\n')  # fmt: skip
-    code, _, err = run(capsys, "export-urdf", path, "-o", tmp_path / "x.urdf")
+    code, _, err = run_cli("export-urdf", path, "-o", tmp_path / "x.urdf")
     assert code == 2 and "give values to l (--set)" in err and not (tmp_path / "x.urdf").exists()
 
 
-def test_every_mistake_is_its_own_error_line(capsys, tmp_path):
+def test_every_mistake_is_its_own_error_line(tmp_path):
     path = tmp_path / "bad.toml"
     path.write_text(
         '[[links]]\njoint = "q1"\ntransform = "Rz(q1)"\nmass = -1\n'
         '[[links]]\njoint = "q2"\ntransform = "Rw(q2)"\n'
     )
-    code, _, err = run(capsys, "fk", path, "--q", "0,0")
+    code, _, err = run_cli("fk", path, "--q", "0,0")
     assert code == 2
     lines = err.splitlines()
     assert len(lines) == 2 and all(
@@ -152,19 +146,19 @@ def test_every_mistake_is_its_own_error_line(capsys, tmp_path):
     assert "link 1" in lines[0] and "link 2" in lines[1]
 
 
-def test_a_warning_is_one_line(capsys, tmp_path):
+def test_a_warning_is_one_line(tmp_path):
     path = tmp_path / "odd.toml"
     path.write_text(
         '[[links]]\njoint = "q1"\ntransform = "Rz(q1) Tx(0.5)"\nmass = 1\n'
         "inertia = [0.1, 0.1, 0.3, 0, 0, 0]\n"
     )
-    code, _, err = run(capsys, "dynamics", path, "--q", "0")
+    code, _, err = run_cli("dynamics", path, "--q", "0")
     assert code == 0
     warnings = [line for line in err.splitlines() if "warning" in line]
     assert len(warnings) == 1
     assert warnings[0].startswith("robomodel: warning: odd.toml: link 1 'link1', field 'inertia'")
 
 
-def test_tip_on_a_toml_file_is_refused(capsys):
-    code, _, err = run(capsys, "fk", EXAMPLES / "planar3.toml", "--tip", "hand", "--q", "0,0,0")
+def test_tip_on_a_toml_file_is_refused():
+    code, _, err = run_cli("fk", EXAMPLES / "planar3.toml", "--tip", "hand", "--q", "0,0,0")
     assert code == 2 and "--base and --tip choose a chain of a URDF file" in err

@@ -7,8 +7,8 @@ import json
 
 import numpy as np
 import pytest
+from cli_runner import run_cli
 
-from robomodel.cli import main
 from robomodel.compiled.model import compile_model
 from robomodel.description.robot_file import load_robot
 from robomodel.reports.reach import run_reach
@@ -66,10 +66,9 @@ def test_computed_torque_tracks_under_a_ten_percent_mass_mismatch(tmp_path):
     assert np.isclose(np.max(np.abs(error)), e_heavy, rtol=1e-9)
 
 
-def test_reach_command_writes_the_files(capsys, tmp_path):
+def test_reach_command_writes_the_files(tmp_path):
     out = tmp_path / "r"
-    code = main(["reach", "mp5", "--to", "0.2,0.3,0.7", "--control", "pd", "--out", str(out)])
-    err = capsys.readouterr().err
+    code, _, err = run_cli("reach", "mp5", "--to", "0.2,0.3,0.7", "--control", "pd", "--out", out)
     assert code == 0, err
     data = json.loads((out / "reach.json").read_text())
     for key in ("target", "q_goal", "reached", "error", "duration", "peak_force", "rms_force",
@@ -84,10 +83,10 @@ def test_reach_command_writes_the_files(capsys, tmp_path):
     assert "closed loop (pd)" in err
 
 
-def test_unreachable_target_is_reported(capsys, tmp_path):
-    code = main(["reach", "mp5", "--to", "10,0,0.5", "--out", str(tmp_path)])
+def test_unreachable_target_is_reported(tmp_path):
+    code, _, err = run_cli("reach", "mp5", "--to", "10,0,0.5", "--out", tmp_path)
     assert code == 1
-    assert "unreachable" in capsys.readouterr().err
+    assert "unreachable" in err
     data = json.loads((tmp_path / "reach.json").read_text())
     assert data["ik"]["reachable"] is False
     assert np.allclose(data["ik"]["closest_point"][:2], [0.4, 0.0], atol=1e-6)
@@ -102,8 +101,7 @@ def test_unreachable_target_is_reported(capsys, tmp_path):
         (["--to", "0.2,0.3,0.7", "--profile", "line"], "singular configuration"),
     ],
 )
-def test_reach_mistakes_are_one_line(capsys, tmp_path, args, message):
-    code = main(["reach", "mp5", *args, "--out", str(tmp_path)])
-    err = capsys.readouterr().err
+def test_reach_mistakes_are_one_line(tmp_path, args, message):
+    code, _, err = run_cli("reach", "mp5", *args, "--out", tmp_path)
     errors = [line for line in err.splitlines() if line.startswith("robomodel: error:")]
     assert code == 2 and len(errors) == 1 and message in errors[0] and "Traceback" not in err

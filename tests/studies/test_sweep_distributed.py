@@ -23,9 +23,9 @@ from pathlib import Path
 import distributed
 import numpy as np
 import pytest
+from cli_runner import run_cli
 from distributed import get_task_stream
 
-from robomodel.cli import main
 from robomodel.reports.sweep import read_results
 
 # A real cluster of three processes and whole sweeps, ~25 s (10 s of it the client's connect
@@ -120,8 +120,8 @@ def cluster(tmp_path_factory, isolated_kernel_cache) -> Iterator[tuple[str, obje
 
 def _sweep(args: list[str], out: Path, *where: str) -> dict[str, np.ndarray]:
     """Run ``robomodel sweep`` in this process into ``out``; its results' columns."""
-    status = main([*args, "--out", str(out), *where])
-    assert status == 0, f"robomodel {' '.join(args)} {' '.join(where)} exited {status}"
+    status, _, err = run_cli(*args, "--out", out, *where)
+    assert status == 0, f"robomodel {' '.join(args)} {' '.join(where)} exited {status}: {err}"
     return read_results(out / "results.parquet")
 
 
@@ -186,15 +186,14 @@ def test_reach_sweep_on_cluster_equals_local(cluster, tmp_path):
     _assert_ran_on_cluster(stream.data, client, at_least=2)
 
 
-def test_no_scheduler_at_address_is_a_user_error(tmp_path, capsys):
+def test_no_scheduler_at_address_is_a_user_error(tmp_path):
     with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
     address = f"tcp://127.0.0.1:{port}"  # closed again: nothing listens there
     start = time.monotonic()
-    status = main([*FORCES_SWEEP, "--out", str(tmp_path / "none"), "--scheduler", address])
+    status, _, err = run_cli(*FORCES_SWEEP, "--out", tmp_path / "none", "--scheduler", address)
     seconds = time.monotonic() - start
-    err = capsys.readouterr().err
     assert status == 2
     lines = err.strip().splitlines()
     assert len(lines) == 1, err
