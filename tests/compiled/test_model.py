@@ -3,19 +3,25 @@ single, cached vs fresh), and its error paths."""
 
 from __future__ import annotations
 
+import dataclasses
 import warnings
+from collections.abc import Mapping
 from functools import cache
 
 import numpy as np
 import pytest
+import sympy as sp
 from robots import random_robot, random_robot_data
 
 from robomodel.compiled import kernel_cache as build
 from robomodel.compiled import model as compiled
+from robomodel.compiled.codegen import kernel_source
 from robomodel.compiled.fallback import NumericModel
-from robomodel.compiled.model import compile_model, robot_fingerprint
+from robomodel.compiled.model import NOT_IN_KERNELS, compile_model, robot_fingerprint
+from robomodel.description.robot import Frame, Limits, Robot
 from robomodel.description.robot_file import load_robot, parse_robot
-from robomodel.symbolic.lagrange import choose_simplify
+from robomodel.description.transforms import Elementary
+from robomodel.symbolic.lagrange import SymbolicModel, choose_simplify
 
 pin = pytest.importorskip("pinocchio")
 from pinocchio_builder import pinocchio_model  # noqa: E402
@@ -259,3 +265,86 @@ def test_a_cached_load_decides_nothing_and_keeps_the_form_the_build_chose(tmp_pa
     monkeypatch.setattr(lagrange.SymbolicModel, "__init__", no_decision)
     again = compile_model(robot)
     assert again.info.from_cache and again.info.simplify == "none"
+
+
+def _changed(value, annotation: str):
+    """A value of the kind ``annotation`` names that differs from ``value``."""
+    swaps = {"revolute": "prismatic", "prismatic": "revolute", "x": "y", "y": "z", "z": "x"}
+    swaps |= {"R": "T", "T": "R"}
+    if isinstance(value, bool):
+        return not value
+    if isinstance(value, str):
+        return swaps.get(value, value + "_changed")
+    if isinstance(value, int):
+        return -value if value in (1, -1) else value + 1
+    if isinstance(value, sp.Basic | float):
+        return sp.sympify(value) + sp.Rational(1, 7)
+    if isinstance(value, Limits):
+        return Limits(lower=-1.0, upper=1.0)
+    if isinstance(value, Mapping):
+        return {**value, "changed": sp.Integer(1)}
+    if dataclasses.is_dataclass(value):  # a joint: one of its own fields
+        return dataclasses.replace(value, viscous=value.viscous + 1)
+    if isinstance(value, tuple):
+        if "Elementary" in annotation:
+            return (*value, Elementary("R", "x", sp.Rational(1, 7)))
+        if "Frame" in annotation:
+            return (*value, Frame("changed", 1, (Elementary("T", "z", sp.Rational(1, 7)),)))
+        if "Link" in annotation:
+            return (*value[:-1], dataclasses.replace(value[-1], mass=value[-1].mass + 1))
+        if not value:  # a direction of sympy numbers
+            return (sp.Integer(0), sp.Integer(0), sp.Integer(1))
+        return (_changed(value[0], annotation), *value[1:])
+    raise AssertionError(f"no change known for a {type(value).__name__} ({annotation})")
+
+
+def _with(robot: Robot, owner: str, name: str, value) -> Robot:
+    """``robot`` with the field ``name`` of its ``owner`` (its first link's ...) set."""
+    link = robot.links[0]
+    if owner == "Robot":
+        return dataclasses.replace(robot, **{name: value})
+    if owner == "Frame":
+        frames = (dataclasses.replace(robot.frames[0], **{name: value}), *robot.frames[1:])
+        return dataclasses.replace(robot, frames=frames)
+    if owner == "Elementary":
+        transform = (dataclasses.replace(link.transform[0], **{name: value}), *link.transform[1:])
+        link = dataclasses.replace(link, transform=transform)
+    elif owner == "Joint":
+        link = dataclasses.replace(link, joint=dataclasses.replace(link.joint, **{name: value}))
+    else:
+        link = dataclasses.replace(link, **{name: value})
+    return dataclasses.replace(robot, links=(link, *robot.links[1:]))
+
+
+def test_the_fingerprint_holds_every_field_that_the_kernels_depend_on():
+    # Every field of the description's dataclasses, a field added later too: each changed
+    # in turn changes the key, except the ones named as not in the kernels.
+    base = load_robot("mp5")
+    frame = Frame("probe", 2, (Elementary("T", "x", sp.Rational(1, 10)),))
+    base = dataclasses.replace(base, frames=(*base.frames, frame))
+    key = robot_fingerprint(base)
+    link = base.links[0]
+    owners = {"Robot": base, "Link": link, "Joint": link.joint}
+    owners |= {"Elementary": link.transform[0], "Frame": base.frames[0]}
+    seen = set()
+    for owner, instance in owners.items():
+        for f in dataclasses.fields(instance):
+            value = _changed(getattr(instance, f.name), str(f.type))
+            changed = robot_fingerprint(_with(base, owner, f.name, value)) != key
+            seen.add((owner, f.name))
+            if (owner, f.name) in NOT_IN_KERNELS:
+                assert not changed, f"{owner}.{f.name} changed the key but is not in the kernels"
+            else:
+                assert changed, f"{owner}.{f.name} is not in the fingerprint"
+    assert seen >= NOT_IN_KERNELS  # no stale name in the list
+
+
+def test_the_fields_left_out_of_the_fingerprint_change_no_kernel():
+    base = load_robot("pendulum2")
+    code = kernel_source(SymbolicModel(base))
+    owners = {"Robot": base, "Link": base.links[0], "Joint": base.links[0].joint}
+    for owner, name in sorted(NOT_IN_KERNELS):
+        field = next(f for f in dataclasses.fields(owners[owner]) if f.name == name)
+        value = _changed(getattr(owners[owner], name), str(field.type))
+        robot = _with(base, owner, name, value)
+        assert kernel_source(SymbolicModel(robot)) == code, f"{owner}.{name} changes the C"
