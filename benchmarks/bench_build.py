@@ -2,12 +2,15 @@
 
 For the robots users have — public DH tables with decimal angles (``examples/``: PUMA 560,
 the Stanford arm, KUKA KR5, ABB IRB 140), a random 7-link robot with arbitrary
-full-precision angles, and the paper's mp5 — each case runs in a fresh process with an empty
-kernel cache and reports:
+full-precision angles, and the paper's mp5 — each case runs in a fresh process with a kernel
+cache that holds nothing of the robot. It does hold the runtime (the integrator and the
+bindings every robot shares, :mod:`robomodel.compiled.runtime`): that is built once per
+robomodel version, not per robot, so it is built first, in a process of its own, and its
+time and size are reported on a line of their own. Each case reports:
 
 * ``derive+codegen``: the symbolic model and the C source (s);
 * ``compile``: the rest of the build, mostly the C compiler (s); ``C KiB``: the size of
-  the generated source;
+  the generated source of the robot's module (its kernels and their table);
 * ``derive``: the readable model, as ``robomodel derive`` prints it (s), and its size;
 * ``first FD``: the whole cold process, file to the first ``forward_dynamics`` result (s);
 * ``cached``: the whole process of a second run: load the robot, the kernels from the cache,
@@ -29,6 +32,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -106,6 +110,15 @@ model.forward_dynamics(np.zeros(n), np.zeros(n), np.zeros(n))
 print(time.perf_counter() - t0)
 """
 
+RUNTIME = """
+import time, json
+t0 = time.perf_counter()
+from robomodel.compiled.codegen import runtime_source
+from robomodel.compiled.runtime import runtime_module
+runtime_module()
+print(json.dumps({"seconds": time.perf_counter() - t0, "bytes": len(runtime_source("_x"))}))
+"""
+
 PEER = """
 import time, sys
 t0 = time.perf_counter()
@@ -136,8 +149,10 @@ def _run(code: str, cache: str) -> tuple[str, float]:
     return done.stdout.strip().splitlines()[-1], wall
 
 
-def bench(label: str, make: str) -> dict:
+def bench(label: str, make: str, runtime: str) -> dict:
+    """One robot's case, in a cache holding only the runtime (copied from ``runtime``)."""
     with tempfile.TemporaryDirectory(prefix="robomodel-bench-") as cache:
+        shutil.copytree(runtime, cache, dirs_exist_ok=True)
         out, first_fd = _run(OURS.format(tests=str(TESTS), make=make), cache)
         built = json.loads(out)
         _, cached = _run(CACHED.format(tests=str(TESTS), make=make), cache)
@@ -161,14 +176,8 @@ def bench(label: str, make: str) -> dict:
     }
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--json", metavar="PATH", help="write the results as JSON here")
-    args = parser.parse_args(argv)
-    info = machine()
-    load = f", load {info['load_average']}" if "load_average" in info else ""
-    print(f"machine: {info['processor']}, {info['cpu_count']} CPUs{load}; Python {info['python']}")
-    print("every case in fresh processes, an empty kernel cache per robot; times in s")
+def _cases(runtime: str) -> list[dict]:
+    """Every case of :data:`CASES`, printed as it finishes."""
     head = (
         f"{'robot':<34} {'form':<8} {'derive+gen':>10} {'compile':>8} {'C KiB':>7} "
         f"{'derive':>7} "
@@ -178,7 +187,7 @@ def main(argv: list[str] | None = None) -> int:
     print("-" * len(head))
     rows = []
     for label, make in CASES:
-        r = bench(label, make)
+        r = bench(label, make, runtime)
         rows.append(r)
         print(
             f"{r['robot']:<34} {r['form']:<8} {r['derive_codegen_s']:>10.2f} "
@@ -188,6 +197,48 @@ def main(argv: list[str] | None = None) -> int:
             f"{r['ratio_cached']:>10.1f}",
             flush=True,
         )
+    return rows
+
+
+def _compare(rows: list[dict], baseline: list[dict]) -> None:
+    """Each robot's C size and compile time as a fraction of ``baseline``'s (issue 22: the
+    7-axis arm's C <= 60 %, its compile time <= 50 % of the module that carried the
+    runtime)."""
+    before = {r["robot"]: r for r in baseline}
+    print("\nbeside the baseline:   C KiB now/before   compile now/before")
+    for r in rows:
+        b = before.get(r["robot"])
+        if b is None:
+            continue
+        size, seconds = r["c_kib"] / b["c_kib"], r["compile_s"] / max(b["compile_s"], 1e-9)
+        print(f"  {r['robot']:<34} {size:>8.0%} {seconds:>18.0%}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--json", metavar="PATH", help="write the results as JSON here")
+    parser.add_argument(
+        "--baseline",
+        metavar="PATH",
+        help="the --json of another run (another version, measured beside this one): "
+        "print each robot's C size and compile time as a fraction of its",
+    )
+    args = parser.parse_args(argv)
+    info = machine()
+    load = f", load {info['load_average']}" if "load_average" in info else ""
+    print(f"machine: {info['processor']}, {info['cpu_count']} CPUs{load}; Python {info['python']}")
+    print("every case in fresh processes, a kernel cache with nothing of the robot; times in s")
+    with tempfile.TemporaryDirectory(prefix="robomodel-bench-runtime-") as runtime:
+        out, wall = _run(RUNTIME, runtime)
+        built = json.loads(out)
+        print(
+            f"runtime (integrator and bindings, once per version): {built['bytes'] / 1024:.0f} "
+            f"KiB of C, built in {built['seconds']:.2f} s ({wall:.2f} s with the process)"
+        )
+        rows = _cases(runtime)
+    runtime_row = {"c_kib": built["bytes"] / 1024, "build_s": built["seconds"], "process_s": wall}
+    if args.baseline:
+        _compare(rows, json.loads(Path(args.baseline).read_text(encoding="utf-8"))["rows"])
     seven = next(r for r in rows if r["robot"].startswith("random 7"))
     checks = {
         "7-link file to first FD": (seven["first_fd_s"], TARGET_FIRST, "s"),
@@ -205,7 +256,9 @@ def main(argv: list[str] | None = None) -> int:
         verdict = "met" if value <= target else "MISSED"
         print(f"target {name}: {value:.2f} {unit} (target <= {target:g} {unit}): {verdict}")
     if args.json:
-        atomic_write_text(args.json, to_json({"machine": info, "rows": rows}))
+        atomic_write_text(
+            args.json, to_json({"machine": info, "runtime": runtime_row, "rows": rows})
+        )
         print(f"figures written to {args.json}")
     return 0
 
