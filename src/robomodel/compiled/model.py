@@ -314,8 +314,9 @@ class CompiledModel:
         if not np.all(np.isfinite(new)):
             raise ValueError(f"run-time parameters must be finite, got {new.tolist()}")
         if self._module is None:  # the Python kernels derive the model at the values
-            return CompiledModel(self._template, None, self.info, parameter_names=names,
-                                 parameter_values=new)  # fmt: skip
+            return CompiledModel(
+                self._template, None, self.info, parameter_names=names, parameter_values=new
+            )
         return CompiledModel(
             self._template,
             self._module,
@@ -410,7 +411,6 @@ def compile_model(
     robomodel.compiled.kernel_cache.BuildError
         ``backend="c"`` and no compiler works.
     """
-    global _warned
     if backend not in ("auto", "c", "python"):
         raise ValueError(f"backend must be 'auto', 'c' or 'python', not {backend!r}")
     if simplify not in ("auto", "fourier", "none"):
@@ -452,23 +452,46 @@ def compile_model(
                 mode = choose_simplify(resolved)
             info = BuildInfo("c", module_name, True, 0.0, mode)
             return CompiledModel(template, found, info, **bound)
+    return _build(template, module_name, simplify, symbols, backend, say, bound)
+
+
+def _build(
+    template: Robot,
+    module_name: str,
+    simplify: str,
+    symbols: tuple[sp.Symbol, ...],
+    backend: str,
+    say: Callable[[str], None],
+    bound: dict,
+) -> CompiledModel:
+    """Derive, generate and compile the kernels of ``template`` into ``module_name`` (the
+    Python kernels where that fails and ``backend`` allows), saying each stage."""
+    resolved, names = template.resolved(), bound["parameter_names"]
     start = time.perf_counter()
     runtime_text = f", run-time parameters {', '.join(names)}" if names else ""
-    say(f"building the kernels of {resolved.name} ({resolved.dof} joints{runtime_text}): "
-        "deriving the model and generating C")  # fmt: skip
+    say(
+        f"building the kernels of {resolved.name} ({resolved.dof} joints{runtime_text}): "
+        "deriving the model and generating C"
+    )
     symbolic = SymbolicModel(resolved, simplify=simplify)
     mode = symbolic.simplify
     say(f"{'canonical' if mode == 'fourier' else 'general'} form: {symbolic.form_reason}")
     try:
         source = module_source(symbolic, module_name, parameters=symbols)
-        say(f"compiling {len(source) / 1024:.0f} KiB of C "
-            f"({time.perf_counter() - start:.1f} s so far)")  # fmt: skip
+        say(
+            f"compiling {len(source) / 1024:.0f} KiB of C "
+            f"({time.perf_counter() - start:.1f} s so far)"
+        )
         module = build.build_module(
             module_name,
             source,
-            info={"robot": resolved.name, "dof": resolved.dof, "simplify": mode,
-                  "parameters": list(names)},
-        )  # fmt: skip
+            info={
+                "robot": resolved.name,
+                "dof": resolved.dof,
+                "simplify": mode,
+                "parameters": list(names),
+            },
+        )
     except build.BuildError as exc:
         if backend == "c":
             raise
