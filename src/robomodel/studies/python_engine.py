@@ -17,6 +17,7 @@ from __future__ import annotations
 import contextlib
 import math
 from collections.abc import Callable
+from typing import NamedTuple
 
 import numpy as np
 
@@ -25,8 +26,22 @@ from robomodel.compiled.integrator import Status
 __all__ = ["integrate_python"]
 
 
-def integrate_python(model, force, y0, times, t_end, rtol, atol, max_step, dt, every,
-                     limits, bar, max_steps: int = 0, coulomb=None) -> dict:  # fmt: skip
+def integrate_python(
+    model,
+    force,
+    y0,
+    times,
+    t_end,
+    rtol,
+    atol,
+    max_step,
+    dt,
+    every,
+    limits,
+    bar,
+    max_steps: int = 0,
+    coulomb=None,
+) -> dict:
     """The integrator of the compiled model, with scipy's DOP853 and Python callbacks.
 
     Parameters
@@ -61,44 +76,75 @@ def integrate_python(model, force, y0, times, t_end, rtol, atol, max_step, dt, e
     dict
         The raw result, as the compiled integrator returns it (see the module notes).
     """
-    from scipy.integrate import DOP853
-    from scipy.integrate._ivp.dop853_coefficients import A as DOP_A
+    # Friction modes are followed by the adaptive steps only; RK4 holds sign(q̇) as given.
+    run = _Run(model, force, y0, float(times[0]), limits, None if dt else coulomb)
+    status = Status.COMPLETED
+    try:
+        tau = run.start()
+        status = run.check_state(run.y, tau)
+        if status == Status.COMPLETED and dt:
+            status = run.fixed_steps(tau, t_end, dt, every, max_steps, bar)
+        elif status == Status.COMPLETED:
+            tolerances = {"rtol": rtol, "atol": atol, "max_step": max_step}
+            status = run.adaptive_steps(times, t_end, tolerances, max_steps, bar)
+    except _ForceFailure as exc:
+        status, run.info["message"] = Status.FORCE_ERROR, str(exc)
+    except _Singular as exc:
+        status = Status.NON_FINITE_STATE if exc.overflowed else Status.SINGULAR_MASS_MATRIX
+    except KeyboardInterrupt:
+        status = Status.INTERRUPTED
+    if status:
+        run.keep_the_stop()
+    return run.result(status, every)
 
-    n = model.n
-    width = len(y0)  # 2n + 1, or 2n + 2 with the work of friction
 
-    # The friction modes (None: none): +1 or -1 slipping that way, 0 stuck.
-    modes = {"slip": None, "switches": 0}
-    if coulomb is not None and not dt:
-        coulomb = np.maximum(np.asarray(coulomb, dtype=float), 0.0)
-        modes["slip"] = np.sign(np.asarray(y0, dtype=float)[n : 2 * n])
+class _StepEnd(NamedTuple):
+    """Where an accepted adaptive step ends, once its violations are located."""
 
-    def correction(qd: np.ndarray) -> np.ndarray:
-        """The mode's Coulomb friction less the model's ``coulomb·sign(q̇)``."""
-        return coulomb * (modes["slip"] - np.sign(qd))
+    t_sampled: float  # outputs are sampled up to here (the last good instant)
+    t: float  # the step ends here: its end, or the first bad instant
+    y: np.ndarray  # the state at ``t``
+    dense: Callable | None  # the step's dense output, where it was needed
+    status: Status
+    switching: bool  # the step ends at a change of friction mode
 
-    def works(qd: np.ndarray, tau: np.ndarray) -> list[float]:
-        """The rates of the drives' work and, where carried, of friction's."""
-        if width == 2 * n + 1:
-            return [qd @ tau]
-        friction = model.friction(qd)
-        if modes["slip"] is not None:
-            friction = friction + correction(qd)
-        return [qd @ tau, qd @ friction]
 
-    lower, upper, velocity, force_limit = limits
-    calls = {"nfev": 0}
-    out_t, out_y, out_q, out_a = [], [], [], []
-    info = {"joint": -1, "value": 0.0, "bound": 0.0, "message": ""}
+class _Run:
+    """The state of one run: the model and force, the friction modes, the current instant
+    and state, the counters and the history recorded so far.
 
-    def evaluate(t, y):
-        tau = evaluate_force(t, y)
-        return tau, dynamics(y[:n], y[n : 2 * n], tau)[0]
+    Its methods are the steps of ``integrate_run`` in the compiled integrator
+    (``compiled/csrc/module.c``): ``mode_dynamics``, ``mode_event``, ``switch_modes``,
+    ``check_state`` (its ``violates``), the fixed RK4 steps and the adaptive DOP853 steps
+    with the location of an event on the dense output, and the sampling of the outputs.
+    """
 
-    def evaluate_force(t, y):
+    def __init__(self, model, force, y0, t0: float, limits, coulomb) -> None:
+        self.model, self.force, self.n = model, force, model.n
+        self.width = len(y0)  # 2n + 1, or 2n + 2 with the work of friction
+        self.limits = limits  # (lower, upper, velocity, force_limit) per joint
+        # The friction modes (None: none): +1 or -1 slipping that way, 0 stuck.
+        self.slip = None
+        if coulomb is not None:
+            self.coulomb = np.maximum(np.asarray(coulomb, dtype=float), 0.0)
+            self.slip = np.sign(np.asarray(y0, dtype=float)[self.n : 2 * self.n])
+        self.switches = 0
+        self.t, self.y = t0, np.array(y0, dtype=float)
+        self.steps = self.retried = self.nfev = 0
+        self.next_output = 1  # the index in ``times`` of the next output to sample
+        self.out_t, self.out_y, self.out_q, self.out_a = [], [], [], []
+        self.info = {"joint": -1, "value": 0.0, "bound": 0.0, "message": ""}
+        # The last step and Hairer's stiffness test, as the compiled integrator keeps them.
+        self.stiffness = {"h": 0.0, "hlamb": 0.0, "iasti": 0, "nonsti": 0, "stiff": 0}
+
+    # -- the right-hand side ----------------------------------------------------------------
+
+    def force_at(self, t: float, y: np.ndarray) -> np.ndarray:
+        """The user's force at ``(t, y)``, checked: ``n`` finite numbers."""
+        n = self.n
         q, qd = y[:n], y[n : 2 * n]
         try:
-            tau = np.asarray(force(t, q.copy(), qd.copy()), dtype=float).reshape(-1)
+            tau = np.asarray(self.force(t, q.copy(), qd.copy()), dtype=float).reshape(-1)
             if tau.size != n:
                 raise ValueError(f"the force function returned {tau.size} values, expected {n}")
         except Exception as exc:  # a user's function: report, do not crash
@@ -108,21 +154,33 @@ def integrate_python(model, force, y0, times, t_end, rtol, atol, max_step, dt, e
             raise _ForceFailure(f"Q{k + 1} = {tau[k]} at t = {t:.9g} s")
         return tau
 
-    def dynamics(q, qd, tau):
+    def forward(self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        """The model's ``q̈``; a mass matrix that is not positive definite is :class:`_Singular`."""
+        try:
+            return self.model.forward_dynamics(q, qd, tau)
+        except ValueError:  # M not positive definite, or a state that overflowed
+            overflowed = not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd)))
+            raise _Singular(overflowed) from None
+
+    def correction(self, qd: np.ndarray) -> np.ndarray:
+        """The mode's Coulomb friction less the model's ``coulomb·sign(q̇)``."""
+        return self.coulomb * (self.slip - np.sign(qd))
+
+    def mode_dynamics(self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray):
         """``(q̈, hold)`` in the friction modes: ``hold`` the friction each stuck joint
         needs to stay (zero elsewhere), as ``mode_dynamics`` in the compiled integrator."""
-        if modes["slip"] is None:
-            return _forward(q, qd, tau), None
-        tau = tau - correction(qd)
-        stuck = (coulomb > 0) & (modes["slip"] == 0)
+        if self.slip is None:
+            return self.forward(q, qd, tau), None
+        tau = tau - self.correction(qd)
+        stuck = (self.coulomb > 0) & (self.slip == 0)
         if not stuck.any():
-            return _forward(q, qd, tau), np.zeros(n)
+            return self.forward(q, qd, tau), np.zeros(self.n)
         if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
             raise _Singular(True)
-        M = np.asarray(model.mass_matrix(q), dtype=float)
-        b = tau - np.asarray(model.bias(q, qd), dtype=float)
+        M = np.asarray(self.model.mass_matrix(q), dtype=float)
+        b = tau - np.asarray(self.model.bias(q, qd), dtype=float)
         free = ~stuck
-        qdd = np.zeros(n)
+        qdd = np.zeros(self.n)
         if free.any():
             try:
                 factor = np.linalg.cholesky(M[np.ix_(free, free)])
@@ -131,35 +189,67 @@ def integrate_python(model, force, y0, times, t_end, rtol, atol, max_step, dt, e
             qdd[free] = np.linalg.solve(factor.T, np.linalg.solve(factor, b[free]))
         return qdd, np.where(stuck, b - M @ qdd, 0.0)
 
-    def mode_event(y, tau) -> bool:
+    def accelerations(self, t: float, y: np.ndarray):
+        """``(Q, q̈)`` at ``(t, y)`` in the current friction modes."""
+        tau = self.force_at(t, y)
+        return tau, self.mode_dynamics(y[: self.n], y[self.n : 2 * self.n], tau)[0]
+
+    def works(self, qd: np.ndarray, tau: np.ndarray) -> list[float]:
+        """The rates of the drives' work and, where carried, of friction's."""
+        if self.width == 2 * self.n + 1:
+            return [qd @ tau]
+        friction = self.model.friction(qd)
+        if self.slip is not None:
+            friction = friction + self.correction(qd)
+        return [qd @ tau, qd @ friction]
+
+    def rate(self, t: float, y: np.ndarray) -> np.ndarray:
+        """The right-hand side of the adaptive steps: ``ẏ`` with the force at ``t``."""
+        self.nfev += 1
+        tau, qdd = self.accelerations(t, y)
+        return np.concatenate(
+            [y[self.n : 2 * self.n], qdd, self.works(y[self.n : 2 * self.n], tau)]
+        )
+
+    def held_rate(self, y: np.ndarray, held: np.ndarray) -> np.ndarray:
+        """The right-hand side of an RK4 step: ``ẏ`` with the force ``held`` over the step."""
+        self.nfev += 1
+        n = self.n
+        qdd = self.forward(y[:n], y[n : 2 * n], held)
+        return np.concatenate([y[n : 2 * n], qdd, self.works(y[n : 2 * n], held)])
+
+    # -- the friction modes -----------------------------------------------------------------
+
+    def mode_event(self, y: np.ndarray, tau: np.ndarray) -> bool:
         """A slipping joint turned against its mode, or a stuck one needs more than its
         Coulomb friction."""
-        slip = modes["slip"]
+        slip = self.slip
         if slip is None:
             return False
-        qd = y[n : 2 * n]
-        active = coulomb > 0
+        qd = y[self.n : 2 * self.n]
+        active = self.coulomb > 0
         if np.any(active & (slip != 0) & (slip * qd < 0)):
             return True
         if not np.any(active & (slip == 0)):
             return False
         try:
-            hold = dynamics(y[:n], qd, tau)[1]
+            hold = self.mode_dynamics(y[: self.n], qd, tau)[1]
         except _Singular:
             return False  # the integrator says so
-        return bool(np.any(active & (slip == 0) & (np.abs(hold) > coulomb)))
+        return bool(np.any(active & (slip == 0) & (np.abs(hold) > self.coulomb)))
 
-    def switch_modes(t, y) -> np.ndarray:
+    def switch_modes(self, t: float, y: np.ndarray) -> np.ndarray:
         """The modes at ``(t, y)``, as ``switch_modes`` in the compiled integrator; the
         state with the velocities of the joints that stick set to zero."""
-        y, slip = np.array(y, dtype=float), modes["slip"]
+        n, coulomb = self.n, self.coulomb
+        y, slip = np.array(y, dtype=float), self.slip
         rest = (coulomb > 0) & (slip * y[n : 2 * n] <= 0)
         y[n : 2 * n][rest] = 0.0
         slip[rest] = 0
         for _ in range(n):
             try:
-                tau = evaluate_force(t, y)
-                hold = dynamics(y[:n], y[n : 2 * n], tau)[1]
+                tau = self.force_at(t, y)
+                hold = self.mode_dynamics(y[:n], y[n : 2 * n], tau)[1]
             except (_ForceFailure, _Singular):
                 break  # the next right-hand side reports it
             excess = np.where((coulomb > 0) & (slip == 0), np.abs(hold) - coulomb, 0.0)
@@ -169,43 +259,18 @@ def integrate_python(model, force, y0, times, t_end, rtol, atol, max_step, dt, e
             slip[worst] = 1.0 if hold[worst] > 0 else -1.0
         return y
 
-    def _forward(q, qd, tau):
-        try:
-            return model.forward_dynamics(q, qd, tau)
-        except ValueError:  # M not positive definite, or a state that overflowed
-            raise _Singular(not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd)))) from None
+    # -- the guardrails and the history -----------------------------------------------------
 
-    def rhs(t, y):
-        calls["nfev"] += 1
-        tau, qdd = evaluate(t, y)
-        return np.concatenate([y[n : 2 * n], qdd, works(y[n : 2 * n], tau)])
-
-    def record(t, y):
-        tau, qdd = evaluate(t, y)
-        out_t.append(t)
-        out_y.append(np.array(y))
-        out_q.append(tau)
-        out_a.append(qdd)
-        return tau
-
-    def keep(t, y):
-        """Record ``(t, y)`` even where its forces or accelerations fail (NaN there), as the
-        compiled integrator does with the first and the last state of a run."""
-        try:
-            return record(t, y)
-        except (_ForceFailure, _Singular):
-            out_t.append(t)
-            out_y.append(np.array(y))
-            out_q.append(np.full(n, np.nan))
-            out_a.append(np.full(n, np.nan))
-            raise
-
-    def check(y, tau) -> Status:
+    def check_state(self, y: np.ndarray, tau: np.ndarray) -> Status:
+        """The first guardrail ``(y, tau)`` violates (its joint, value and bound in
+        ``info``), as ``check_state`` and ``violates`` in the compiled integrator."""
+        n = self.n
         if not np.all(np.isfinite(y)):
-            info["joint"] = int(np.argmin(np.isfinite(y[: 2 * n]))) % n
-            info["value"] = float("nan")
+            self.info["joint"] = int(np.argmin(np.isfinite(y[: 2 * n]))) % n
+            self.info["value"] = float("nan")
             return Status.NON_FINITE_STATE
         q, qd = y[:n], y[n : 2 * n]
+        lower, upper, velocity, force_limit = self.limits
         for i in range(n):
             for code, bad, value, bound in (
                 (Status.LOWER_LIMIT, q[i] < lower[i], q[i], lower[i]),
@@ -214,148 +279,200 @@ def integrate_python(model, force, y0, times, t_end, rtol, atol, max_step, dt, e
                 (Status.FORCE_LIMIT, abs(tau[i]) > force_limit[i], tau[i], force_limit[i]),
             ):
                 if bad:
-                    info.update(joint=i, value=float(value), bound=float(bound))
+                    self.info.update(joint=i, value=float(value), bound=float(bound))
                     return code
         return Status.COMPLETED
 
-    t, y = float(times[0]), np.array(y0, dtype=float)
-    steps = retried = 0
-    status = Status.COMPLETED
-    # The last step and Hairer's stiffness test, as the compiled integrator keeps them.
-    stiffness = {"h": 0.0, "hlamb": 0.0, "iasti": 0, "nonsti": 0, "stiff": 0}
-    try:
-        if modes["slip"] is not None:  # slipping the way it moves; at rest stuck if it can
-            y = switch_modes(t, y)
-        tau = keep(t, y)
-        status = check(y, tau)
-        if status == Status.COMPLETED and dt:
-            total = math.ceil((t_end - t) / dt - 1e-9)
-            t_start = t
-            for k in range(1, total + 1):
-                if max_steps and steps >= max_steps:
-                    status = Status.STEP_BUDGET
-                    break
-                tn = t_end if k == total else t_start + k * dt
-                h = tn - t
-                held = tau
+    def record(self, t: float, y: np.ndarray) -> np.ndarray:
+        """Append ``(t, y)`` with its forces and accelerations to the history; the forces."""
+        tau, qdd = self.accelerations(t, y)
+        self.out_t.append(t)
+        self.out_y.append(np.array(y))
+        self.out_q.append(tau)
+        self.out_a.append(qdd)
+        return tau
 
-                def f(s, z, held=held):
-                    calls["nfev"] += 1
-                    qdd = _forward(z[:n], z[n : 2 * n], held)
-                    return np.concatenate([z[n : 2 * n], qdd, works(z[n : 2 * n], held)])
+    def keep(self, t: float, y: np.ndarray) -> np.ndarray:
+        """Record ``(t, y)`` even where its forces or accelerations fail (NaN there), as the
+        compiled integrator does with the first and the last state of a run."""
+        try:
+            return self.record(t, y)
+        except (_ForceFailure, _Singular):
+            self.out_t.append(t)
+            self.out_y.append(np.array(y))
+            self.out_q.append(np.full(self.n, np.nan))
+            self.out_a.append(np.full(self.n, np.nan))
+            raise
 
-                k1 = f(t, y)
-                k2 = f(t + h / 2, y + h / 2 * k1)
-                k3 = f(t + h / 2, y + h / 2 * k2)
-                k4 = f(tn, y + h * k3)
-                y_new = y + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-                steps += 1
-                stiffness["h"] = h
-                tau, _ = evaluate(tn, y_new)
-                status = check(y_new, tau)
-                if status == Status.NON_FINITE_STATE:
-                    break  # the history ends at the last finite state (kept below)
-                t, y = tn, y_new
-                if every <= 1 or k % every == 0 or k == total or status:
-                    record(t, y)
-                if status:
-                    break
-                bar(t)
-        elif status == Status.COMPLETED:
-            solver = DOP853(rhs, t, y, t_end, rtol=rtol, atol=atol, max_step=max_step)
-            nxt = 1
-            while solver.status == "running":
-                if max_steps and steps + retried >= max_steps:
-                    status = Status.STEP_BUDGET
-                    break
-                y_old = solver.y
-                try:
-                    message = solver.step()
-                except (_ForceFailure, _Singular):
-                    # As the compiled integrator: shrink the step to close in on the failure.
-                    retried += 1
-                    solver.h_abs *= 0.2
-                    if solver.h_abs < 10 * np.spacing(solver.t):
-                        raise
-                    continue
-                if solver.status == "failed":
-                    status = (
-                        Status.STEP_SIZE_TOO_SMALL
-                        if "step size" in str(message)
-                        else Status.NON_FINITE_STATE
-                    )
-                    break
-                steps += 1
-                t_old, t_new, y_new = solver.t_old, solver.t, solver.y
-                _stiffness_test(stiffness, solver, y_old, DOP_A, 2 * n)
-                tau, _ = evaluate(t_new, y_new)
-                status = check(y_new, tau)
-                t_last, dense, switching = t_new, None, False
-                if status or mode_event(y_new, tau):
-                    dense = solver.dense_output()
+    def start(self) -> np.ndarray:
+        """Set the first modes (slipping the way each joint moves; at rest stuck if it can)
+        and record the first state; its forces."""
+        if self.slip is not None:
+            self.y = self.switch_modes(self.t, self.y)
+        return self.keep(self.t, self.y)
 
-                    def bad(s, d=dense):
-                        tau = evaluate_force(s, d(s))
-                        return check(d(s), tau) != 0 or mode_event(d(s), tau)
+    def keep_the_stop(self) -> None:
+        """A run stopped between output times keeps its last state too (with NaN forces or
+        accelerations where they fail there: the status says why)."""
+        if self.out_t and self.out_t[-1] != self.t and np.all(np.isfinite(self.y)):
+            with contextlib.suppress(_ForceFailure, _Singular):
+                self.keep(self.t, self.y)
 
-                    t_last, t_new = _first_violation(bad, t_old, t_new)
-                    y_new = dense(t_new)
-                    tau = evaluate_force(t_new, y_new)
-                    again = check(y_new, tau)
-                    if again:
-                        status = again
-                    elif mode_event(y_new, tau):  # first a change of friction mode: go on
-                        status, switching = Status.COMPLETED, True
-                while nxt < len(times) and times[nxt] <= t_last:
-                    if times[nxt] == solver.t:
-                        yi = solver.y
-                    else:
-                        dense = dense or solver.dense_output()
-                        yi = dense(times[nxt])
-                    record(float(times[nxt]), yi)
-                    nxt += 1
-                t, y = t_new, y_new
-                if status:
-                    if out_t[-1] != t:
-                        record(t, y)
+    # -- fixed steps: RK4 with the forces held over each step ------------------------------
+
+    def fixed_steps(self, tau, t_end: float, dt: float, every: int, max_steps: int, bar) -> Status:
+        """Classical RK4 steps of ``dt`` to ``t_end`` (the last one shorter), the forces
+        ``tau`` of each step's start held over it; every ``every``-th state recorded."""
+        total = math.ceil((t_end - self.t) / dt - 1e-9)
+        t_start = self.t
+        status = Status.COMPLETED
+        for k in range(1, total + 1):
+            if max_steps and self.steps >= max_steps:
+                return Status.STEP_BUDGET
+            tn = t_end if k == total else t_start + k * dt
+            h = tn - self.t
+            y_new = self.rk4_step(self.y, h, tau)
+            self.steps += 1
+            self.stiffness["h"] = h
+            tau, _ = self.accelerations(tn, y_new)
+            status = self.check_state(y_new, tau)
+            if status == Status.NON_FINITE_STATE:
+                return status  # the history ends at the last finite state (kept after)
+            self.t, self.y = tn, y_new
+            if every <= 1 or k % every == 0 or k == total or status:
+                self.record(self.t, self.y)
+            if status:
+                return status
+            bar(self.t)
+        return status
+
+    def rk4_step(self, y: np.ndarray, h: float, held: np.ndarray) -> np.ndarray:
+        """One classical RK4 step of ``h`` from ``y`` with the forces ``held``."""
+        k1 = self.held_rate(y, held)
+        k2 = self.held_rate(y + h / 2 * k1, held)
+        k3 = self.held_rate(y + h / 2 * k2, held)
+        k4 = self.held_rate(y + h * k3, held)
+        return y + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+
+    # -- adaptive steps: DOP853 -------------------------------------------------------------
+
+    def solver(self, t_end: float, tolerances: dict, **first_step):
+        """scipy's DOP853 from the current instant and state to ``t_end``."""
+        from scipy.integrate import DOP853
+
+        return DOP853(self.rate, self.t, self.y, t_end, **tolerances, **first_step)
+
+    def adaptive_steps(self, times, t_end: float, tolerances: dict, max_steps: int, bar) -> Status:
+        """DOP853 steps to ``t_end``, each accepted one checked and cut at its first
+        violation or change of friction mode; the outputs ``times`` sampled on the way."""
+        from scipy.integrate._ivp.dop853_coefficients import A as DOP_A
+
+        solver = self.solver(t_end, tolerances)
+        while solver.status == "running":
+            if max_steps and self.steps + self.retried >= max_steps:
+                return Status.STEP_BUDGET
+            y_old = solver.y
+            status = self.try_step(solver)
+            if status is None:
+                continue  # shrunk to close in on a failure: try again
+            if status:
+                return status
+            _stiffness_test(self.stiffness, solver, y_old, DOP_A, 2 * self.n)
+            end = self.end_of_step(solver)
+            self.sample_outputs(times, solver, end.t_sampled, end.dense)
+            self.t, self.y = end.t, end.y
+            if end.status:
+                if self.out_t[-1] != self.t:
+                    self.record(self.t, self.y)
+                return end.status
+            if end.switching:  # the next step starts at the change, in the new modes
+                self.y = self.switch_modes(self.t, self.y)
+                self.switches += 1
+                if self.t >= t_end:
                     break
-                if switching:  # the next step starts at the change, in the new modes
-                    y = switch_modes(t, y)
-                    modes["switches"] += 1
-                    if t >= t_end:
-                        break
-                    first = min(solver.h_abs, t_end - t)
-                    solver = DOP853(rhs, t, y, t_end, rtol=rtol, atol=atol, max_step=max_step,
-                                    first_step=first)  # fmt: skip
-                bar(t)
-    except _ForceFailure as exc:
-        status, info["message"] = Status.FORCE_ERROR, str(exc)
-    except _Singular as exc:
-        status = Status.NON_FINITE_STATE if exc.overflowed else Status.SINGULAR_MASS_MATRIX
-    except KeyboardInterrupt:
-        status = Status.INTERRUPTED
-    if status and out_t and out_t[-1] != t and np.all(np.isfinite(y)):
-        # A run stopped between output times keeps its last state too (with NaN forces or
-        # accelerations where they fail there: the status says why).
-        with contextlib.suppress(_ForceFailure, _Singular):
-            keep(t, y)
-    return {
-        "t": np.array(out_t),
-        "y": np.array(out_y).reshape(-1, width),
-        "Q": np.array(out_q).reshape(-1, n),
-        "qdd": np.array(out_a).reshape(-1, n),
-        "status": Status(status),
-        "t_stop": t,
-        "steps": steps,
-        "rejected": 0,  # scipy's solver does not count its rejected steps
-        "nfev": calls["nfev"],
-        "h": stiffness["h"],
-        "hlamb": stiffness["hlamb"],
-        "stiff": stiffness["stiff"],
-        "every": every,
-        "switches": modes["switches"],
-        **info,
-    }
+                first = min(solver.h_abs, t_end - self.t)
+                solver = self.solver(t_end, tolerances, first_step=first)
+            bar(self.t)
+        return Status.COMPLETED
+
+    def try_step(self, solver) -> Status | None:
+        """One step of ``solver``: COMPLETED when accepted, the status when it failed, None
+        when a force or the mass matrix failed inside it and the step was shrunk (as the
+        compiled integrator closes in on the failure; it stops at a step of 10 ulp)."""
+        try:
+            message = solver.step()
+        except (_ForceFailure, _Singular):
+            self.retried += 1
+            solver.h_abs *= 0.2
+            if solver.h_abs < 10 * np.spacing(solver.t):
+                raise
+            return None
+        if solver.status == "failed":
+            if "step size" in str(message):
+                return Status.STEP_SIZE_TOO_SMALL
+            return Status.NON_FINITE_STATE
+        self.steps += 1
+        return Status.COMPLETED
+
+    def end_of_step(self, solver) -> _StepEnd:
+        """Where the accepted step of ``solver`` ends: at its end, or at the first instant
+        that violates a guardrail or changes a friction mode, located on the dense output
+        (``dense_prepare``/``dense_eval`` in the compiled integrator)."""
+        t_new, y_new = solver.t, solver.y
+        tau, _ = self.accelerations(t_new, y_new)
+        status = self.check_state(y_new, tau)
+        if not (status or self.mode_event(y_new, tau)):
+            return _StepEnd(t_new, t_new, y_new, None, status, False)
+        dense = solver.dense_output()
+
+        def bad(s: float) -> bool:
+            tau = self.force_at(s, dense(s))
+            return self.check_state(dense(s), tau) != 0 or self.mode_event(dense(s), tau)
+
+        t_last, t_new = _first_violation(bad, solver.t_old, t_new)
+        y_new = dense(t_new)
+        tau = self.force_at(t_new, y_new)
+        again = self.check_state(y_new, tau)
+        switching = False
+        if again:
+            status = again
+        elif self.mode_event(y_new, tau):  # first a change of friction mode: go on
+            status, switching = Status.COMPLETED, True
+        return _StepEnd(t_last, t_new, y_new, dense, status, switching)
+
+    def sample_outputs(self, times, solver, t_last: float, dense) -> None:
+        """Record the output times up to ``t_last`` on the step's dense output (the step's
+        end where an output falls on it)."""
+        while self.next_output < len(times) and times[self.next_output] <= t_last:
+            at = times[self.next_output]
+            if at == solver.t:
+                y = solver.y
+            else:
+                dense = dense or solver.dense_output()
+                y = dense(at)
+            self.record(float(at), y)
+            self.next_output += 1
+
+    def result(self, status: Status, every: int) -> dict:
+        """The raw result, as the compiled integrator returns it."""
+        n = self.n
+        return {
+            "t": np.array(self.out_t),
+            "y": np.array(self.out_y).reshape(-1, self.width),
+            "Q": np.array(self.out_q).reshape(-1, n),
+            "qdd": np.array(self.out_a).reshape(-1, n),
+            "status": Status(status),
+            "t_stop": self.t,
+            "steps": self.steps,
+            "rejected": 0,  # scipy's solver does not count its rejected steps
+            "nfev": self.nfev,
+            "h": self.stiffness["h"],
+            "hlamb": self.stiffness["hlamb"],
+            "stiff": self.stiffness["stiff"],
+            "every": every,
+            "switches": self.switches,
+            **self.info,
+        }
 
 
 def _stiffness_test(state: dict, solver, y_old: np.ndarray, a: np.ndarray, m: int) -> None:
