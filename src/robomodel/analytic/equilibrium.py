@@ -127,18 +127,26 @@ class EquilibriumSearch:
         unit = " | ".join(sorted(set(self.force_units), reverse=True))
         if self.chosen is None:
             worst = self.closest.residual if self.closest is not None else math.inf
-            return (f"no equilibrium: minimizing the potential from {self.starts} starts, the "
-                    f"generalized forces never balance (the smallest max |g − Q| found is "
-                    f"{worst:.3g} {unit})")  # fmt: skip
+            return (
+                f"no equilibrium: minimizing the potential from {self.starts} starts, the "
+                f"generalized forces never balance (the smallest max |g − Q| found is "
+                f"{worst:.3g} {unit})"
+            )
         eq = self.chosen
         if self.given:
-            return (f"expanding about the given q* = {self.point(eq.q)}, an equilibrium "
-                    f"(|g − Q| ≤ {eq.residual:.2g} {unit} there), {eq.kind}")  # fmt: skip
-        text = (f"equilibrium found at q* = {self.point(eq.q)} by minimizing the potential "
-                f"from {self.starts} starts")  # fmt: skip
+            return (
+                f"expanding about the given q* = {self.point(eq.q)}, an equilibrium "
+                f"(|g − Q| ≤ {eq.residual:.2g} {unit} there), {eq.kind}"
+            )
+        text = (
+            f"equilibrium found at q* = {self.point(eq.q)} by minimizing the potential "
+            f"from {self.starts} starts"
+        )
         if eq.kind == "neutral":
-            text += (" (neutral: its stiffness is singular, the forces balance along a "
-                     "continuum through it; no stable equilibrium was found)")  # fmt: skip
+            text += (
+                " (neutral: its stiffness is singular, the forces balance along a "
+                "continuum through it; no stable equilibrium was found)"
+            )
         elif eq.kind != "stable":
             text += f" ({eq.kind}: no stable equilibrium was found)"
         if self.others:
@@ -153,8 +161,12 @@ class EquilibriumSearch:
 
         def one(e: Equilibrium) -> dict[str, Any]:
             eig = np.linalg.eigvalsh(0.5 * (e.stiffness + e.stiffness.T)) if e.q.size else []
-            return {"q": e.q.tolist(), "kind": e.kind, "residual_force": e.residual,
-                    "stiffness_eigenvalues": list(map(float, eig))}  # fmt: skip
+            return {
+                "q": e.q.tolist(),
+                "kind": e.kind,
+                "residual_force": e.residual,
+                "stiffness_eigenvalues": list(map(float, eig)),
+            }
 
         return {
             "joints": list(self.names),
@@ -199,8 +211,9 @@ class StaticBalance:
         n = self.n = robot.dof
         self.q_force = np.zeros(n) if forces is None else np.asarray(forces, float).reshape(n)
         self.kp = np.zeros(n) if kp is None else np.broadcast_to(np.asarray(kp, float), (n,))
-        self.reference = (np.zeros(n) if reference is None
-                          else np.asarray(reference, float).reshape(n))  # fmt: skip
+        self.reference = (
+            np.zeros(n) if reference is None else np.asarray(reference, float).reshape(n)
+        )
         self.weight = 0.0 if kp is not None and gravity_compensation else 1.0
         self.anchor = self.reference.copy() if kp is not None else np.zeros(n)
         self.names = tuple(j.name for j in robot.joints)
@@ -223,8 +236,11 @@ class StaticBalance:
         """``V(q)``, J, with ``∇V = r`` (its zero is arbitrary)."""
         q = np.asarray(q, dtype=float)
         p = float(self.compiled.energy(q, np.zeros(self.n))[1]) if self.weight else 0.0
-        return self.weight * p - float(self.q_force @ q) + 0.5 * float(
-            self.kp @ (q - self.reference) ** 2)  # fmt: skip
+        return (
+            self.weight * p
+            - float(self.q_force @ q)
+            + 0.5 * float(self.kp @ (q - self.reference) ** 2)
+        )
 
     def stiffness(self, q: Sequence[float], joints: Sequence[int] | None = None) -> np.ndarray:
         """``∂r_J/∂q_J`` by central differences (step 1e-5 rad | m), shape (k, k)."""
@@ -256,10 +272,14 @@ class StaticBalance:
             return z
 
         sol = scipy.optimize.least_squares(
-            lambda y: self.forces(full(y))[joints], x[joints],
-            jac=lambda y: self.stiffness(full(y), joints), method="lm",
-            xtol=1e-15, ftol=1e-15, gtol=1e-15,
-        )  # fmt: skip
+            lambda y: self.forces(full(y))[joints],
+            x[joints],
+            jac=lambda y: self.stiffness(full(y), joints),
+            method="lm",
+            xtol=1e-15,
+            ftol=1e-15,
+            gtol=1e-15,
+        )
         return full(sol.x) if np.all(np.isfinite(sol.x)) else x
 
     def _slide(self, q: np.ndarray, eq: Equilibrium, joints: list[int], tol: float) -> Equilibrium:
@@ -309,8 +329,9 @@ class StaticBalance:
         lo, hi = self.lower[joints], self.upper[joints]
         starts = [np.zeros(len(joints)), self.anchor[joints]]
         for i in range(1, SPREAD_STARTS + 1):
-            frac = np.array([_radical_inverse(i, _PRIMES[d % len(_PRIMES)])
-                             for d in range(len(joints))])  # fmt: skip
+            frac = np.array(
+                [_radical_inverse(i, _PRIMES[d % len(_PRIMES)]) for d in range(len(joints))]
+            )
             starts.append(lo + frac * (hi - lo))
         out: list[np.ndarray] = []
         for s in starts:
@@ -346,8 +367,11 @@ class StaticBalance:
         """
         joints = list(range(self.n) if joints is None else joints)
         base = self.anchor.copy() if fixed is None else np.asarray(fixed, float).reshape(self.n)
-        starts = (self._starts(joints) if starts is None
-                  else [np.asarray(s, float).reshape(len(joints)) for s in starts])  # fmt: skip
+        starts = (
+            self._starts(joints)
+            if starts is None
+            else [np.asarray(s, float).reshape(len(joints)) for s in starts]
+        )
         full = []
         for s in starts:
             z = base.copy()
@@ -368,11 +392,13 @@ class StaticBalance:
         candidates = []
         for z in full:
             best = scipy.optimize.minimize(
-                lambda y, z=z: self.potential(on(y, z)), z[joints],
-                jac=lambda y, z=z: self.forces(on(y, z))[joints], method="L-BFGS-B",
+                lambda y, z=z: self.potential(on(y, z)),
+                z[joints],
+                jac=lambda y, z=z: self.forces(on(y, z))[joints],
+                method="L-BFGS-B",
                 bounds=list(zip(box_lo, box_hi, strict=True)),
                 options={"maxiter": 2000, "ftol": 1e-15, "gtol": 1e-12},
-            )  # fmt: skip
+            )
             candidates.append(self._polish(on(best.x, z), joints))
             candidates.append(self._polish(z, joints))
         periodic = [a for a, j in enumerate(joints) if j in self._periodic(joints)]
@@ -398,9 +424,14 @@ class StaticBalance:
             # Neutral roots next to a neutral one are points of its continuum, not others.
             others = [e for e in others if e.kind != "neutral"]
         return EquilibriumSearch(
-            tuple(joints), *self._labels(joints), starts=len(starts), chosen=chosen,
-            others=others, closest=chosen or closest, tolerance=tol,
-        )  # fmt: skip
+            tuple(joints),
+            *self._labels(joints),
+            starts=len(starts),
+            chosen=chosen,
+            others=others,
+            closest=chosen or closest,
+            tolerance=tol,
+        )
 
     def given(
         self, about: Sequence[float], joints: Sequence[int] | None = None
@@ -441,12 +472,20 @@ class StaticBalance:
         if np.max(np.abs(self.forces(polished))) > np.max(np.abs(r)):
             polished = q  # the root finder made it worse (a singular K): keep what was given
         eq = self._root(polished, joints)
-        return EquilibriumSearch(tuple(joints), *self._labels(joints), starts=0, chosen=eq,
-                                 closest=eq, tolerance=tol, given=True)  # fmt: skip
+        return EquilibriumSearch(
+            tuple(joints),
+            *self._labels(joints),
+            starts=0,
+            chosen=eq,
+            closest=eq,
+            tolerance=tol,
+            given=True,
+        )
 
     def _labels(self, joints: Sequence[int]) -> tuple[tuple[str, ...], ...]:
-        return tuple(tuple(seq[j] for j in joints)
-                     for seq in (self.names, self.units, self.force_units))  # fmt: skip
+        return tuple(
+            tuple(seq[j] for j in joints) for seq in (self.names, self.units, self.force_units)
+        )
 
 
 def _point(q: Sequence[float], names: Sequence[str], units: Sequence[str]) -> str:

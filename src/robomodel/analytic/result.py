@@ -157,9 +157,13 @@ class NormalForm:
         pair = self.pairs()
         linear = all(not self._terms(i) for i in range(n))
         constants = [
-            i for i in range(n) if abs(lam[i]) <= tol and not self._terms(i)
-            and not np.any(self.N[i]) and not np.any(self.field[i, 1:1 + n])
-        ]  # fmt: skip
+            i
+            for i in range(n)
+            if abs(lam[i]) <= tol
+            and not self._terms(i)
+            and not np.any(self.N[i])
+            and not np.any(self.field[i, 1 : 1 + n])
+        ]
         offending = []
         for i in range(n):
             for m, c in self._terms(i):
@@ -174,8 +178,9 @@ class NormalForm:
                             ok = False
                             break
                 if not ok:
-                    offending.append({"component": i, "monomial": m.tolist(),
-                                      "coefficient": [c.real, c.imag]})  # fmt: skip
+                    offending.append(
+                        {"component": i, "monomial": m.tolist(), "coefficient": [c.real, c.imag]}
+                    )
         jordan = bool(np.any(self.N))
         integrable = not offending and (not jordan or linear)
         conservative = False
@@ -300,15 +305,17 @@ class NormalForm:
             z = zc.copy()
             z[mode] = z[pair[mode]] = math.sqrt(inv)
             lo, hi = self._orbit_extremes(z, mode, pair[mode])
-            cycles.append({
-                "invariant": inv,
-                "frequency": float(freq),
-                "stable": bool(slope < 0),
-                "peak": hi.tolist(),
-                "trough": lo.tolist(),
-                "amplitude": ((hi - lo) / 2).tolist(),
-                "truncation_ratio": self._truncation_ratio(z),
-            })  # fmt: skip
+            cycles.append(
+                {
+                    "invariant": inv,
+                    "frequency": float(freq),
+                    "stable": bool(slope < 0),
+                    "peak": hi.tolist(),
+                    "trough": lo.tolist(),
+                    "amplitude": ((hi - lo) / 2).tolist(),
+                    "truncation_ratio": self._truncation_ratio(z),
+                }
+            )
         return cycles
 
     def _orbit(self, z: np.ndarray, mode: int, partner: int, theta: np.ndarray) -> np.ndarray:
@@ -328,8 +335,10 @@ class NormalForm:
                 t0 = theta[int(np.argmax(sign * x[:, k]))]
                 r = scipy.optimize.minimize_scalar(
                     lambda th, k=k, sign=sign: -sign * self._orbit(z, mode, partner, [th])[0, k],
-                    bounds=(t0 - h, t0 + h), method="bounded",
-                    options={"xatol": 1e-12})  # fmt: skip
+                    bounds=(t0 - h, t0 + h),
+                    method="bounded",
+                    options={"xatol": 1e-12},
+                )
                 out[k] = -sign * r.fun if r.success else sign * np.max(sign * x[:, k])
         return lo, hi
 
@@ -367,7 +376,7 @@ class NormalForm:
                     "truncation_ratio": self._truncation_ratio(z),
                 }
             )
-        return out  # fmt: skip
+        return out
 
     # -- printing ----------------------------------------------------------------------
     def _z_symbols(self) -> list[sp.Symbol]:
@@ -395,8 +404,11 @@ class NormalForm:
                 # Parts below 1e-9 of the coefficient are round-off, not physics.
                 re = c.real if abs(c.real) > 1e-9 * abs(c) else 0.0
                 im = c.imag if abs(c.imag) > 1e-9 * abs(c) else 0.0
-                cc = sp.Float(re, digits) + sp.I * sp.Float(im, digits) if im else sp.Float(
-                    re, digits)  # fmt: skip
+                cc = (
+                    sp.Float(re, digits) + sp.I * sp.Float(im, digits)
+                    if im
+                    else sp.Float(re, digits)
+                )
                 mon = sp.Mul(*[z[v] ** int(e) for v, e in enumerate(self.algebra.exponents[idx])])
                 terms.append(cc * mon)
             return sp.Add(*terms)
@@ -419,8 +431,10 @@ class NormalForm:
         r = {i: sp.Symbol(f"r{i + 1}", nonnegative=True) for i in pair if pair[i] > i}
         consts = {i: sp.Symbol(f"c{i + 1}") for i in st["constants"]}
         for i in sorted(r):
-            growth, freq = sp.Float(self.eigenvalues[i].real, digits), sp.Float(
-                self.eigenvalues[i].imag, digits)  # fmt: skip
+            growth, freq = (
+                sp.Float(self.eigenvalues[i].real, digits),
+                sp.Float(self.eigenvalues[i].imag, digits),
+            )
             for m, c in self._terms(i):
                 p = m.copy()
                 p[i] -= 1
@@ -436,9 +450,15 @@ class NormalForm:
                     growth += sp.Float(c.real, digits) * mon
                 if abs(c.imag) > 1e-9 * abs(c):
                     freq += sp.Float(c.imag, digits) * mon
-            out.append({"mode": f"z{i + 1}", "amplitude": sp.sstr(r[i] * growth),
-                        "phase": sp.sstr(freq), "amplitude_expr": r[i] * growth,
-                        "phase_expr": freq})  # fmt: skip
+            out.append(
+                {
+                    "mode": f"z{i + 1}",
+                    "amplitude": sp.sstr(r[i] * growth),
+                    "phase": sp.sstr(freq),
+                    "amplitude_expr": r[i] * growth,
+                    "phase_expr": freq,
+                }
+            )
         return out
 
     def summary(self) -> dict[str, Any]:
@@ -453,11 +473,16 @@ class NormalForm:
             "structure": self.structure(),
             "smallest_divisors": self.small_divisors,
             "near_resonances": self.near_resonances,
-            "normal_form": [f"d{z}/dt = {sp.sstr(f)}" for z, f in zip(ex["coordinates"],
-                                                                    ex["field"], strict=True)],
-            "polar_form": [{k: v for k, v in p.items() if not k.endswith("_expr")}
-                           for p in self.polar_form()],
-            "transformation": [f"{name} = {sp.sstr(e)}" for name, e in zip(
-                self.system.names, ex["transformation"], strict=True)],
+            "normal_form": [
+                f"d{z}/dt = {sp.sstr(f)}"
+                for z, f in zip(ex["coordinates"], ex["field"], strict=True)
+            ],
+            "polar_form": [
+                {k: v for k, v in p.items() if not k.endswith("_expr")} for p in self.polar_form()
+            ],
+            "transformation": [
+                f"{name} = {sp.sstr(e)}"
+                for name, e in zip(self.system.names, ex["transformation"], strict=True)
+            ],
             "notes": list(self.notes),
-        }  # fmt: skip
+        }

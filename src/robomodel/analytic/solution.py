@@ -174,9 +174,12 @@ class AnalyticSolution:
         return x
 
     def expression(
-        self, state: int, digits: int = 6, t: sp.Symbol | None = None,
+        self,
+        state: int,
+        digits: int = 6,
+        t: sp.Symbol | None = None,
         cutoff: float = FORMULA_THRESHOLD,
-    ) -> sp.Expr:  # fmt: skip
+    ) -> sp.Expr:
         """``x_state(t)`` as a closed-form sympy expression, like the paper's q1(t).
 
         The printed terms of :meth:`formula`: those whose amplitude is below ``cutoff``
@@ -184,9 +187,12 @@ class AnalyticSolution:
         return self.formula(state, digits, t, cutoff).expr
 
     def formula(
-        self, state: int, digits: int = 6, t: sp.Symbol | None = None,
+        self,
+        state: int,
+        digits: int = 6,
+        t: sp.Symbol | None = None,
         relative: float = FORMULA_THRESHOLD,
-    ) -> Formula:  # fmt: skip
+    ) -> Formula:
         """``x_state(t)`` as printed: ``x*`` plus every term at or above a threshold.
 
         A printed term is one summand ``c t^p e^{σt} cos νt`` or ``c t^p e^{σt} sin νt``
@@ -243,13 +249,24 @@ class AnalyticSolution:
             env = t**h.power * (sp.exp(sp.Float(h.sigma, digits) * t) if h.sigma else 1)
             wave = 1 if h.nu == 0 else getattr(sp, kind)(sp.Float(h.nu, digits) * t)
             expr += sp.Float(c, digits) * env * wave
-        return Formula(state, expr, t, digits, relative, threshold, printed, len(dropped),
-                       max(dropped, default=0.0), math.fsum(dropped))  # fmt: skip
+        return Formula(
+            state,
+            expr,
+            t,
+            digits,
+            relative,
+            threshold,
+            printed,
+            len(dropped),
+            max(dropped, default=0.0),
+            math.fsum(dropped),
+        )
 
     def harmonics(self, state: int) -> list[dict[str, float]]:
         """The terms of one state, largest first: σ (1/s), ν (rad/s), p, a, b."""
         rows = [
             {"sigma": h.sigma, "nu": h.nu, "power": h.power, "cos": h.cos, "sin": h.sin}
-            for h in self.terms if h.state == state
-        ]  # fmt: skip
+            for h in self.terms
+            if h.state == state
+        ]
         return sorted(rows, key=lambda r: -math.hypot(r["cos"], r["sin"]))

@@ -67,9 +67,11 @@ class _Printed:
         out = f"{self.name}: {f.printed} term{'s' * (f.printed != 1)} printed"
         if not f.dropped:
             return f"{out}, none {below}"
-        return (f"{out}, {f.dropped} {below} left out; the largest of them "
-                f"{_g(f.largest_dropped)} {self.unit}, together at most "
-                f"{_g(f.dropped_sum)} {self.unit}")  # fmt: skip
+        return (
+            f"{out}, {f.dropped} {below} left out; the largest of them "
+            f"{_g(f.largest_dropped)} {self.unit}, together at most "
+            f"{_g(f.dropped_sum)} {self.unit}"
+        )
 
 
 def _printed(analysis: RobotAnalysis, g: GroupAnalysis, digits: int) -> list[_Printed]:
@@ -123,19 +125,27 @@ def _render(expr: sp.Expr, fmt: str) -> str:
 
 def _eigen_rows(g: GroupAnalysis) -> list[str]:
     nf = g.normal_form
-    rows = ["| eigenvalue | decay rate σ (1/s) | frequency ω (rad/s) | period (s) |",
-            "|---|---|---|---|"]  # fmt: skip
+    rows = [
+        "| eigenvalue | decay rate σ (1/s) | frequency ω (rad/s) | period (s) |",
+        "|---|---|---|---|",
+    ]
     for v in nf.eigenvalues:
         w = abs(v.imag)
         period = f"{2 * math.pi / w:.6g}" if w > 1e-12 else "—"
-        rows.append(f"| {v.real:.6g} {'+' if v.imag >= 0 else '−'} {w:.6g}i | {v.real:.6g} | "
-                    f"{w:.6g} | {period} |")  # fmt: skip
+        rows.append(
+            f"| {v.real:.6g} {'+' if v.imag >= 0 else '−'} {w:.6g}i | {v.real:.6g} | "
+            f"{w:.6g} | {period} |"
+        )
     return rows
 
 
-def group_markdown(g: GroupAnalysis, fig: Callable[[str, str], list[str]] | None = None,
-                   level: int = 2, transformation: bool = False,
-                   analysis: RobotAnalysis | None = None) -> list[str]:  # fmt: skip
+def group_markdown(
+    g: GroupAnalysis,
+    fig: Callable[[str, str], list[str]] | None = None,
+    level: int = 2,
+    transformation: bool = False,
+    analysis: RobotAnalysis | None = None,
+) -> list[str]:
     """The report section of one group of joints (Markdown lines); with
     ``transformation``, also the near-identity change of variables x(z).
 
@@ -150,23 +160,34 @@ def group_markdown(g: GroupAnalysis, fig: Callable[[str, str], list[str]] | None
         lines += [f"**The method does not apply here:** {g.reason}.", ""]
     nf = g.normal_form
     if nf is not None:
-        eq = ", ".join(f"{s} = {_fmt(v)}" for s, v in
-                       zip(nf.system.names, nf.equilibrium, strict=True))  # fmt: skip
+        eq = ", ".join(
+            f"{s} = {_fmt(v)}" for s, v in zip(nf.system.names, nf.equilibrium, strict=True)
+        )
         lines += [f"Equilibrium: {eq}. Eigenvalues of the linear part:", ""]
         lines += _eigen_rows(g) + [""]
         for note in nf.notes:
             lines += [f"*Note:* {note}.", ""]
         if nf.small_divisors:
             d = nf.small_divisors[0]
-            lines += [f"Smallest divisor divided by: |⟨m, λ⟩ − λ_j| = {d['divisor']:.3g} "
-                      f"(component {d['component'] + 1}, monomial {d['monomial']}, degree "
-                      f"{d['degree']}).", ""]  # fmt: skip
+            lines += [
+                f"Smallest divisor divided by: |⟨m, λ⟩ − λ_j| = {d['divisor']:.3g} "
+                f"(component {d['component'] + 1}, monomial {d['monomial']}, degree "
+                f"{d['degree']}).",
+                "",
+            ]
         if nf.near_resonances:
-            lines += [f"{len(nf.near_resonances)} near-resonant terms were kept in the normal "
-                      "form rather than divided by (see `analytic.json`).", ""]  # fmt: skip
+            lines += [
+                f"{len(nf.near_resonances)} near-resonant terms were kept in the normal "
+                "form rather than divided by (see `analytic.json`).",
+                "",
+            ]
         ex = nf.expressions(digits=6)
-        lines += [f"Normal form to degree {nf.order} (complex eigen-coordinates; `zbk` is the "
-                  "conjugate of `zk`):", "", "```text"]  # fmt: skip
+        lines += [
+            f"Normal form to degree {nf.order} (complex eigen-coordinates; `zbk` is the "
+            "conjugate of `zk`):",
+            "",
+            "```text",
+        ]
         for z, f in zip(ex["coordinates"], ex["field"], strict=True):
             lines.append(f"d{z}/dt = {sp.sstr(f)}")
         lines += ["```", ""]
@@ -177,8 +198,11 @@ def group_markdown(g: GroupAnalysis, fig: Callable[[str, str], list[str]] | None
             lines += ["```", ""]
         polar = nf.polar_form(digits=6)
         if polar:
-            lines += ["Amplitude–phase form ($z_k = r_k e^{i\\theta_k}$; the "
-                      "amplitude–frequency relations):", ""]  # fmt: skip
+            lines += [
+                "Amplitude–phase form ($z_k = r_k e^{i\\theta_k}$; the "
+                "amplitude–frequency relations):",
+                "",
+            ]
             for p in polar:
                 k = p["mode"][1:]
                 lines.append(
@@ -247,13 +271,16 @@ def group_markdown(g: GroupAnalysis, fig: Callable[[str, str], list[str]] | None
         head = " | ".join(f"{s} {what} | {s} integrated" for s in g.names)
         lines += [f"| t (s) | {head} |", "|---|" + "---|---|" * k]
         for row in c["table"]:
-            cells = " | ".join(f"{_fmt(a)} | {_fmt(b)}" for a, b in
-                               zip(row["approximation"][:k], row["integration"][:k],
-                                   strict=True))  # fmt: skip
+            cells = " | ".join(
+                f"{_fmt(a)} | {_fmt(b)}"
+                for a, b in zip(row["approximation"][:k], row["integration"][:k], strict=True)
+            )
             lines.append(f"| {row['t']:g} | {cells} |")
         units = [p.unit for p in printed] or [""] * k
-        full = ", ".join(f"{s}: {_fmt(e)}{' ' * bool(u)}{u}" for s, e, u in zip(
-            c["states"][:k], c["max_abs_error"][:k], units, strict=True))  # fmt: skip
+        full = ", ".join(
+            f"{s}: {_fmt(e)}{' ' * bool(u)}{u}"
+            for s, e, u in zip(c["states"][:k], c["max_abs_error"][:k], units, strict=True)
+        )
         if printed:
             span = f"0..{analysis.trajectory.t[-1]:g} s"
             lines += [
@@ -266,8 +293,11 @@ def group_markdown(g: GroupAnalysis, fig: Callable[[str, str], list[str]] | None
                 "",
             ]
         else:
-            lines += ["", f"Largest deviation from the integration over the whole span: {full}.",
-                      ""]  # fmt: skip
+            lines += [
+                "",
+                f"Largest deviation from the integration over the whole span: {full}.",
+                "",
+            ]
     if fig is not None:
         for name in g.names:
             lines += fig(f"analytic_{name}", f"{name}(t): approximation against integration")
@@ -287,8 +317,9 @@ def _figures(analysis: RobotAnalysis) -> dict[str, Any]:
         approx = g.approximation(t)
         if approx is None:
             continue
-        what = ("normal form" if g.solution is not None
-                else f"Taylor series (degree {g.taylor.degree})")  # fmt: skip
+        what = (
+            "normal form" if g.solution is not None else f"Taylor series (degree {g.taylor.degree})"
+        )
         for a, (j, name) in enumerate(zip(g.joints, g.names, strict=True)):
             unit = "rad" if analysis.robot.joints[j].kind == "revolute" else "m"
             ref = traj.q[:, j]
@@ -296,16 +327,24 @@ def _figures(analysis: RobotAnalysis) -> dict[str, Any]:
                 t, [("integration", ref), (what, approx[:, a])], f"{name}(t)", f"{name} ({unit})"
             )
             figs[f"analytic_error_{name}"] = plots.error_figure(
-                t, [(what, approx[:, a] - ref)], f"{name}: deviation from integration",
-                f"|error| ({unit})")  # fmt: skip
+                t,
+                [(what, approx[:, a] - ref)],
+                f"{name}: deviation from integration",
+                f"|error| ({unit})",
+            )
         if g.backbone:
             curves = []
             for mode in sorted({r["mode"] for r in g.backbone}):
                 rows = [r for r in g.backbone if r["mode"] == mode]
                 amp = np.array([r["amplitude"][: len(g.joints)] for r in rows])
                 k = int(np.argmax(amp[-1]))
-                curves.append((f"mode z{mode + 1} ({g.names[k]})", amp[:, k],
-                               np.array([r["frequency"] for r in rows])))  # fmt: skip
+                curves.append(
+                    (
+                        f"mode z{mode + 1} ({g.names[k]})",
+                        amp[:, k],
+                        np.array([r["frequency"] for r in rows]),
+                    )
+                )
             figs[f"backbone_{'_'.join(g.names)}"] = plots.backbone_figure(
                 curves, g.linear_frequencies, "amplitude of the dominant joint (rad | m)"
             )
@@ -338,17 +377,20 @@ def _tex(analysis: RobotAnalysis, fmt: str) -> str:
     comment = "%" if fmt == "latex" else "(*"
     end = "" if fmt == "latex" else " *)"
     for g in analysis.groups:
-        out.append(f"{comment} joints {', '.join(g.names)}: "
-                   f"{'the method applies' if g.applicable else 'not applicable: ' + g.reason}"
-                   f"{end}")  # fmt: skip
+        out.append(
+            f"{comment} joints {', '.join(g.names)}: "
+            f"{'the method applies' if g.applicable else 'not applicable: ' + g.reason}"
+            f"{end}"
+        )
         nf = g.normal_form
         if nf is not None:
             ex = nf.expressions(digits=8)
             for z, f in zip(ex["coordinates"], ex["field"], strict=True):
                 lhs = _render(z, fmt)
                 rhs = _render(f, fmt)
-                out.append(f"\\dot{{{lhs}}} = {rhs} \\\\" if fmt == "latex"
-                           else f"D[{lhs}, t] == {rhs}")  # fmt: skip
+                out.append(
+                    f"\\dot{{{lhs}}} = {rhs} \\\\" if fmt == "latex" else f"D[{lhs}, t] == {rhs}"
+                )
         for p in _printed(analysis, g, FILE_DIGITS):
             span = f"0..{analysis.trajectory.t[-1]:g} s"
             out.append(
@@ -356,8 +398,7 @@ def _tex(analysis: RobotAnalysis, fmt: str) -> str:
                 f"is within {_g(p.error)} {p.unit} of the integration over {span}{end}"
             )
             rhs = _render(p.formula.expr, fmt)
-            out.append(f"{p.name}(t) = {rhs} \\\\" if fmt == "latex"
-                       else f"{p.name}[t_] := {rhs}")  # fmt: skip
+            out.append(f"{p.name}(t) = {rhs} \\\\" if fmt == "latex" else f"{p.name}[t_] := {rhs}")
         out.append("")
     return "\n".join(out)
 
@@ -411,16 +452,24 @@ def _markdown(analysis: RobotAnalysis, figures: set[str]) -> str:
             + (" with gravity compensation" if ctl["gravity_compensation"] else "")
             + "."
         )
-    lines += [f"Generalized forces (N·m | N): {', '.join(sp.sstr(f) for f in analysis.forces)}.",
-              f"Initial state: q0 = {analysis.q0.tolist()}, q̇0 = {analysis.qd0.tolist()}; "
-              f"truncation degree N = {analysis.order}; integration over "
-              f"0..{analysis.trajectory.t[-1]:g} s (DOP853, rtol 1e-12) for comparison.", "",
-              "The method (a Poincaré–Dulac normal form) needs an equilibrium to expand about "
-              "and a linear part with oscillating or decaying modes; it is applied to each "
-              "group of joints whose equations involve each other.", ""]  # fmt: skip
+    lines += [
+        f"Generalized forces (N·m | N): {', '.join(sp.sstr(f) for f in analysis.forces)}.",
+        f"Initial state: q0 = {analysis.q0.tolist()}, q̇0 = {analysis.qd0.tolist()}; "
+        f"truncation degree N = {analysis.order}; integration over "
+        f"0..{analysis.trajectory.t[-1]:g} s (DOP853, rtol 1e-12) for comparison.",
+        "",
+        "The method (a Poincaré–Dulac normal form) needs an equilibrium to expand about "
+        "and a linear part with oscillating or decaying modes; it is applied to each "
+        "group of joints whose equations involve each other.",
+        "",
+    ]
     if analysis.reductions:
-        lines += ["## Exact reductions", "", "These hold exactly (closed forms and first "
-                  "integrals of the model, no approximation):", ""]  # fmt: skip
+        lines += [
+            "## Exact reductions",
+            "",
+            "These hold exactly (closed forms and first integrals of the model, no approximation):",
+            "",
+        ]
         lines += [f"- `{e}`" for e in analysis.reductions] + [""]
     for g in analysis.groups:
         lines += group_markdown(g, fig, analysis=analysis)
@@ -439,17 +488,21 @@ def _summary(analysis: RobotAnalysis) -> dict[str, Any]:
         printed = _printed(analysis, g, FILE_DIGITS)
         block["q(t)"] = {p.name: p.formula.text for p in printed}
         block["q(t)_printed"] = {
-            p.name: p.formula.summary() | {
-                "unit": p.unit, "max_abs_error_as_printed": p.error,
-                "span_s": [0.0, float(analysis.trajectory.t[-1])]}
+            p.name: p.formula.summary()
+            | {
+                "unit": p.unit,
+                "max_abs_error_as_printed": p.error,
+                "span_s": [0.0, float(analysis.trajectory.t[-1])],
+            }
             for p in printed
-        }  # fmt: skip
+        }
         block["harmonics"] = {name: g.solution.harmonics(i) for i, name in enumerate(g.names)}
     return data
 
 
-def paper_section(analysis: RobotAnalysis, printed: dict[str, np.ndarray],
-                  fig: Callable[[str, str], list[str]]) -> list[str]:  # fmt: skip
+def paper_section(
+    analysis: RobotAnalysis, printed: dict[str, np.ndarray], fig: Callable[[str, str], list[str]]
+) -> list[str]:
     """The ``robomodel run`` report section: the paper's printed q1, q2, q4 against what
     its own method gives and against integration.
 
@@ -460,38 +513,46 @@ def paper_section(analysis: RobotAnalysis, printed: dict[str, np.ndarray],
         the analysis's comparison times
     """
     coupled = next(g for g in analysis.groups if len(g.joints) > 1)
-    lines = ["## The paper's method, applied honestly", "",
-             "The paper obtains $q_1, q_2, q_4$ by \"the method of polynomial transformations\" "
-             "(a Poincaré–Dulac normal form). `robomodel` implements that method "
-             "(`robomodel analytic`, `docs/analytic.md`) and applies it to the paper's own "
-             "case:", "",
-             f"- **Joints {', '.join(coupled.names)}: the method does not apply.** "
-             f"{coupled.reason[0].upper() + coupled.reason[1:]}. A normal form is an "
-             "expansion about an equilibrium; with constant drive forces on joints that no "
-             "position-dependent force opposes, the state never comes to rest, so there is "
-             "no point to expand about and no harmonics with constant frequencies can "
-             "describe the motion. A sum of cosines and sines like the printed one is not "
-             "what the method gives here — it gives nothing.",
-             ]  # fmt: skip
+    lines = [
+        "## The paper's method, applied honestly",
+        "",
+        'The paper obtains $q_1, q_2, q_4$ by "the method of polynomial transformations" '
+        "(a Poincaré–Dulac normal form). `robomodel` implements that method "
+        "(`robomodel analytic`, `docs/analytic.md`) and applies it to the paper's own "
+        "case:",
+        "",
+        f"- **Joints {', '.join(coupled.names)}: the method does not apply.** "
+        f"{coupled.reason[0].upper() + coupled.reason[1:]}. A normal form is an "
+        "expansion about an equilibrium; with constant drive forces on joints that no "
+        "position-dependent force opposes, the state never comes to rest, so there is "
+        "no point to expand about and no harmonics with constant frequencies can "
+        "describe the motion. A sum of cosines and sines like the printed one is not "
+        "what the method gives here — it gives nothing.",
+    ]
     for g in analysis.groups:
         if g is coupled:
             continue
         lines.append(f"- Joint {', '.join(g.names)}: {g.reason}; its exact closed form is below.")
     if analysis.reductions:
-        lines += ["", "What does exist exactly: " + "; ".join(f"`{e}`" for e in
-                  analysis.reductions) + "."]  # fmt: skip
+        lines += [
+            "",
+            "What does exist exactly: " + "; ".join(f"`{e}`" for e in analysis.reductions) + ".",
+        ]
     ts = coupled.taylor
     c = coupled.comparison
     if ts is not None:
         v6, v3 = c.get("valid_until_1e-6", {}), c.get("valid_until_1e-3", {})
-        lines += ["", "The honest polynomial alternative is the Taylor series of the solution in "
-                  f"t, computed recursively from the equations (degree {ts.degree}). Its radius "
-                  f"of convergence is about {_fmt(ts.radius()['overall'])} s (root test); "
-                  f"against integration it stays within 10⁻⁶ up to t = "
-                  f"{_fmt(v6.get('t_valid', float('nan')))} s and within 10⁻³ up to "
-                  f"{_fmt(v3.get('t_valid', float('nan')))} s — it describes the start of the "
-                  "motion and nothing more. Beyond that only integration gives the answer.",
-                  ""]  # fmt: skip
+        lines += [
+            "",
+            "The honest polynomial alternative is the Taylor series of the solution in "
+            f"t, computed recursively from the equations (degree {ts.degree}). Its radius "
+            f"of convergence is about {_fmt(ts.radius()['overall'])} s (root test); "
+            f"against integration it stays within 10⁻⁶ up to t = "
+            f"{_fmt(v6.get('t_valid', float('nan')))} s and within 10⁻³ up to "
+            f"{_fmt(v3.get('t_valid', float('nan')))} s — it describes the start of the "
+            "motion and nothing more. Beyond that only integration gives the answer.",
+            "",
+        ]
     k = len(coupled.joints)
     t = analysis.trajectory.t
     approx = coupled.approximation(t)
@@ -502,11 +563,20 @@ def paper_section(analysis: RobotAnalysis, printed: dict[str, np.ndarray],
         cells = []
         for b, (j, name) in enumerate(zip(coupled.joints, coupled.names, strict=True)):
             tay = approx[i, b] if approx is not None else float("nan")
-            cells.append(f"{_fmt(float(printed[name][a]))} | {_fmt(float(tay))} | "
-                         f"{_fmt(float(analysis.trajectory.q[i, j]))}")  # fmt: skip
+            cells.append(
+                f"{_fmt(float(printed[name][a]))} | {_fmt(float(tay))} | "
+                f"{_fmt(float(analysis.trajectory.q[i, j]))}"
+            )
         lines.append(f"| {tc:g} | " + " | ".join(cells) + " |")
-    lines += ["", "Columns in rad. The printed formulas are neither the method's result (it has "
-              "none here) nor the motion.", ""]  # fmt: skip
-    lines += fig("paper_method_taylor", "q1(t): integration, the Taylor series in t (inside "
-                 "its radius of validity) and the paper's printed formula")  # fmt: skip
+    lines += [
+        "",
+        "Columns in rad. The printed formulas are neither the method's result (it has "
+        "none here) nor the motion.",
+        "",
+    ]
+    lines += fig(
+        "paper_method_taylor",
+        "q1(t): integration, the Taylor series in t (inside "
+        "its radius of validity) and the paper's printed formula",
+    )
     return lines
