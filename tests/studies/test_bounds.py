@@ -179,18 +179,18 @@ def test_a_pendulum_that_comes_to_rest_stays_where_friction_holds_it():
 def test_the_budget_says_when_a_joint_sticks():
     """Where the steps still had to follow a sticking joint's chatter, the message says so:
     Filippov's condition at the last state (friction turns the joint back either way)."""
-    from robomodel.studies import simulation
+    from robomodel.studies import stop_reasons
 
     model = _pendulum2_coulomb("2")
     q = np.array([0.05, -0.05])
     raw = {"t_stop": 1.0, "h": 1e-12, "steps": 10, "rejected": 5}
     arrays = tuple(np.array([x]) for x in (q, [0.0, 1e-13], [0.0, 0.0], [0.0, 0.0]))
     settings = {"t_span": [0.0, 5.0], "max_steps": 15}
-    text = simulation._budget_reason(model, raw, settings, arrays)
+    text = stop_reasons.budget_reason(model, raw, settings, arrays)
     assert re.search(r": q[12] sticks: its velocity \S+ rad/s chatters", text)
     assert "Coulomb friction (2 N·m) holds it" in text and "fixed step (dt)" in text
     moving = tuple(np.array([x]) for x in (q, [1.0, -1.0], [0.0, 0.0], [0.0, 0.0]))
-    text = simulation._budget_reason(model, raw, settings, moving)
+    text = stop_reasons.budget_reason(model, raw, settings, moving)
     assert "sticks" not in text and "too fast to follow" in text
 
 

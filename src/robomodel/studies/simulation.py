@@ -54,6 +54,7 @@ import math
 import sys
 import time
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -71,6 +72,7 @@ from robomodel.studies.run_setup import (
     run_times,
     step_budget,
 )
+from robomodel.studies.stop_reasons import stop_message
 from robomodel.studies.trajectory import Trajectory
 
 __all__ = [
@@ -90,9 +92,6 @@ DEFAULT_MAX_STEPS_PYTHON = 10**5
 Python engine."""
 DEFAULT_MAX_SAMPLES = 10**6
 """The most samples a run keeps unless told otherwise (each ``2n + 1`` doubles and more)."""
-# Beyond this the product of two such numbers overflows double precision (1.8e308), as
-# M's factorization, the velocity terms (q̇²) and the articulated inertias compute them.
-_BIG = 1e150
 
 
 def _vector(value, n: int, what: str) -> np.ndarray:
@@ -220,74 +219,158 @@ def simulate(
     """
     model = robot if isinstance(robot, CompiledModel) else compile_model(robot)
     r = model.robot
-    n = r.dof
     t0, t1, times = run_times(t_span, t_eval, samples, dt, max_samples)
     check_options(rtol, atol, max_step, dt, every, max_steps, max_samples)
-    if engine not in ("auto", "c", "python"):
-        raise SimulationError(f"engine: must be 'auto', 'c' or 'python', not {engine!r}")
-    q0v, qd0v = _vector(q0, n, "q0"), _vector(qd0, n, "qd0")
+    use_c = _uses_compiled_integrator(model, engine)
+    q0v, qd0v = _vector(q0, r.dof, "q0"), _vector(qd0, r.dof, "qd0")
     spec = forces_from(forces, r)
-    use_c = model.integrator is not None and engine != "python"
-    if engine == "c" and not use_c:
-        raise SimulationError("engine: 'c' needs a compiled model (no C compiler was found)")
     kind, fobj = integrator_forces(model, spec) if use_c else (ForceKind.PYTHON, None)
-    default = DEFAULT_MAX_STEPS if kind != ForceKind.PYTHON else DEFAULT_MAX_STEPS_PYTHON
     if max_steps is None and not dt:
-        max_steps = default
+        max_steps = DEFAULT_MAX_STEPS_PYTHON if kind == ForceKind.PYTHON else DEFAULT_MAX_STEPS
     budget, keep_every, decimated = step_budget(t0, t1, dt, every, max_steps, max_samples)
-    lower, upper, velocity, force_limit = integrator_limits(r, limits)
-    # The adaptive steps follow the stick and slip of Coulomb friction (a fixed step
-    # passes through sign(q̇) as it comes).
-    coulomb = np.array([float(j.coulomb) for j in r.joints])
-    coulomb = coulomb if np.any(coulomb > 0) and not dt else None
     # The works W and, with friction, W_f start at zero (the compiled integrator carries W_f
     # exactly where the robot has friction, as its kernels were generated).
     y0 = np.concatenate([q0v, qd0v, [0.0, 0.0] if model.carries_friction_work else [0.0]])
+    run = _IntegratorInputs(
+        model=model,
+        times=times,
+        t_end=t1,
+        y0=y0,
+        tolerances=(rtol, atol, max_step),
+        dt=dt,
+        every=keep_every,
+        max_steps=budget,
+        max_samples=max_samples,
+        limits=integrator_limits(r, limits),
+        coulomb=_followed_coulomb(r, dt),
+    )
+    settings = _settings(run, t0, spec, limits, "c" if use_c else "python", decimated)
+    bar = _Progress(t0, t1, progress)
+    start = time.perf_counter()
+    try:
+        if use_c:
+            raw = _integrate_compiled(run, kind, fobj, bar)
+        else:
+            raw = _integrate_in_python(run, spec, bar)
+    finally:
+        bar.close()
+    wall = time.perf_counter() - start
+    return trajectory_from_raw(model, raw, settings, wall)
+
+
+def _settings(
+    run: _IntegratorInputs, t0: float, spec, limits: bool, engine: str, decimated: str | None
+) -> dict:
+    """The run's settings as the trajectory keeps them (``Trajectory.settings``)."""
+    n, dt = run.model.n, run.dt
+    rtol, atol, _ = run.tolerances
     settings = {
         "integrator": f"RK4, fixed step {dt} s, forces held over each step" if dt else "DOP853",
         "rtol": None if dt else rtol,
         "atol": None if dt else atol,
         "dt": dt,
-        "t_span": [t0, t1],
-        "q0": q0v.tolist(),
-        "qd0": qd0v.tolist(),
+        "t_span": [t0, run.t_end],
+        "q0": run.y0[:n].tolist(),
+        "qd0": run.y0[n : 2 * n].tolist(),
         "forces": list(spec.text),
         "limits": limits,
-        "engine": "c" if use_c else "python",
-        "max_steps": budget,
-        "every": keep_every if dt else None,
+        "engine": engine,
+        "max_steps": run.max_steps,
+        "every": run.every if dt else None,
     }
     if decimated:
         settings["decimated"] = decimated
-    bar = _Progress(t0, t1, progress)
-    start = time.perf_counter()
-    try:
-        if use_c:
-            raw = model.integrator(
-                y0=y0, t_eval=times, t_end=t1, rtol=rtol, atol=atol, max_step=max_step,
-                first_step=0.0, dt=dt or 0.0, every=keep_every, force=fobj, force_kind=kind,
-                lower=lower, upper=upper, velocity=velocity, force_limit=force_limit,
-                progress=bar if bar.bar is not None else None, progress_steps=64,
-                max_steps=budget, max_samples=max_samples, coulomb=coulomb,
-            )  # fmt: skip
-        else:
-            fn = (
-                lambdified_force(r, spec.value)
-                if spec.kind == "expression"
-                else (lambda t, q, qd, v=spec.value: v)
-                if spec.kind == "constant"
-                else spec.value
-            )
-            # A run that overflows says so in its status: numpy's warnings would repeat it.
-            with np.errstate(all="ignore"):
-                raw = integrate_python(
-                    model, fn, y0, times, t1, rtol, atol, max_step, dt, keep_every,
-                    (lower, upper, velocity, force_limit), bar, budget, coulomb,
-                )  # fmt: skip
-    finally:
-        bar.close()
-    wall = time.perf_counter() - start
-    return trajectory_from_raw(model, raw, settings, wall)
+    return settings
+
+
+def _uses_compiled_integrator(model: CompiledModel, engine: str) -> bool:
+    """Whether the run takes the compiled integrator (``engine`` checked)."""
+    if engine not in ("auto", "c", "python"):
+        raise SimulationError(f"engine: must be 'auto', 'c' or 'python', not {engine!r}")
+    use_c = model.integrator is not None and engine != "python"
+    if engine == "c" and not use_c:
+        raise SimulationError("engine: 'c' needs a compiled model (no C compiler was found)")
+    return use_c
+
+
+def _followed_coulomb(robot: Robot, dt: float | None) -> np.ndarray | None:
+    """The joints' Coulomb friction where the steps follow its stick and slip: the adaptive
+    steps do, a fixed step passes through sign(q̇) as it comes (None: not followed)."""
+    coulomb = np.array([float(j.coulomb) for j in robot.joints])
+    return coulomb if np.any(coulomb > 0) and not dt else None
+
+
+@dataclass(frozen=True)
+class _IntegratorInputs:
+    """What either integrator is given for one run, its options resolved."""
+
+    model: CompiledModel
+    times: np.ndarray  # the output times
+    t_end: float
+    y0: np.ndarray  # q, q̇, the drives' work and, where carried, the work of friction
+    tolerances: tuple[float, float, float]  # rtol, atol, max_step of DOP853
+    dt: float | None  # None: DOP853
+    every: int  # a fixed step records every so many steps
+    max_steps: int  # the step budget (0: none)
+    max_samples: int
+    limits: tuple[np.ndarray, ...]  # (lower, upper, velocity, force_limit) per joint
+    coulomb: np.ndarray | None  # the Coulomb friction the steps follow
+
+
+def _integrate_compiled(run: _IntegratorInputs, kind: ForceKind, fobj, bar: _Progress) -> dict:
+    """The run in the compiled integrator, its forces ``fobj`` of ``kind``."""
+    lower, upper, velocity, force_limit = run.limits
+    rtol, atol, max_step = run.tolerances
+    return run.model.integrator(
+        y0=run.y0,
+        t_eval=run.times,
+        t_end=run.t_end,
+        rtol=rtol,
+        atol=atol,
+        max_step=max_step,
+        first_step=0.0,
+        dt=run.dt or 0.0,
+        every=run.every,
+        force=fobj,
+        force_kind=kind,
+        lower=lower,
+        upper=upper,
+        velocity=velocity,
+        force_limit=force_limit,
+        progress=bar if bar.bar is not None else None,
+        progress_steps=64,
+        max_steps=run.max_steps,
+        max_samples=run.max_samples,
+        coulomb=run.coulomb,
+    )
+
+
+def _integrate_in_python(run: _IntegratorInputs, spec, bar: _Progress) -> dict:
+    """The run in the Python engine, its forces ``spec`` called back as Python."""
+    r = run.model.robot
+    fn = (
+        lambdified_force(r, spec.value)
+        if spec.kind == "expression"
+        else (lambda t, q, qd, v=spec.value: v)
+        if spec.kind == "constant"
+        else spec.value
+    )
+    # A run that overflows says so in its status: numpy's warnings would repeat it.
+    with np.errstate(all="ignore"):
+        return integrate_python(
+            run.model,
+            fn,
+            run.y0,
+            run.times,
+            run.t_end,
+            *run.tolerances,
+            run.dt,
+            run.every,
+            run.limits,
+            bar,
+            run.max_steps,
+            run.coulomb,
+        )
 
 
 def trajectory_from_raw(model: CompiledModel, raw: dict, settings: dict, wall: float) -> Trajectory:
@@ -303,7 +386,7 @@ def trajectory_from_raw(model: CompiledModel, raw: dict, settings: dict, wall: f
     with np.errstate(all="ignore"):  # a state that overflowed keeps its inf and nan
         energy = model.energy(q, qd) if len(q) else np.zeros((0, 2))
         tool = model.tool(q) if len(q) else np.zeros((0, 3))
-    status, message = _message(model, raw, Status(raw["status"]), settings, (q, qd, qdd, tau))
+    status, message = stop_message(model, raw, Status(raw["status"]), settings, (q, qd, qdd, tau))
     stats = {
         "steps": int(raw["steps"]),
         "rejected_steps": int(raw["rejected"]),
@@ -330,234 +413,3 @@ def trajectory_from_raw(model: CompiledModel, raw: dict, settings: dict, wall: f
         settings=settings,
         stats=stats,
     )
-
-
-def _num(x: float) -> str:
-    """``x`` to 3 digits as people write it: 1e12, 3.2e-7, 0.25 (not 1e+12, 3.2e-07)."""
-    text = f"{x:.3g}"
-    mantissa, _, exponent = text.partition("e")
-    return f"{mantissa}e{int(exponent)}" if exponent else text
-
-
-def _message(model: CompiledModel, raw: dict, status: Status, settings: dict,
-             arrays: tuple[np.ndarray, ...]) -> tuple[Status, str]:  # fmt: skip
-    """What stopped the run, for people (to which joint, when, and why where the
-    integrator cannot know: an overflow it saw as a failed factorization of M), and the
-    status it amounts to."""
-    robot = model.robot
-    t = raw["t_stop"]
-    j = raw["joint"]
-    joint = robot.joints[j] if 0 <= j < robot.dof else None
-    name = joint.name if joint else "the state"
-    unit = joint.unit if joint else ""
-    value, bound = raw["value"], raw["bound"]
-    at = f"stopped at t = {t:.6g} s"
-    if status == Status.COMPLETED:
-        tail = f"; {settings['decimated']}" if settings.get("decimated") else ""
-        return status, f"completed at t = {t:.6g} s{tail}"
-    if status in (Status.LOWER_LIMIT, Status.UPPER_LIMIT):
-        side = "below its lower" if status == Status.LOWER_LIMIT else "above its upper"
-        return status, (f"{at}: {name} = {value:.6g} {unit} went {side} limit "
-                        f"{bound:.6g} {unit}")  # fmt: skip
-    if status == Status.VELOCITY_LIMIT:
-        return status, (f"{at}: the speed of {name}, {abs(value):.6g} {unit}/s, exceeds its "
-                        f"velocity limit {bound:.6g} {unit}/s")  # fmt: skip
-    if status == Status.FORCE_LIMIT:
-        fu = joint.force_unit if joint else ""
-        return status, (f"{at}: the drive of {name} would need {abs(value):.6g} {fu}, beyond "
-                        f"its force limit {bound:.6g} {fu}")  # fmt: skip
-    if status == Status.FORCE_ERROR:
-        return status, f"{at}: the forces could not be evaluated: {raw['message']}"
-    if status == Status.INTERRUPTED:
-        return status, f"interrupted at t = {t:.6g} s"
-    if status == Status.STEP_BUDGET:
-        return status, f"{at}: {_budget_reason(model, raw, settings, arrays)}"
-    if status in (Status.NON_FINITE_STATE, Status.SINGULAR_MASS_MATRIX,
-                  Status.STEP_SIZE_TOO_SMALL):  # fmt: skip
-        overflow = _overflow(model, arrays)
-        if overflow:
-            return Status.NON_FINITE_STATE, f"{at}: {overflow}"
-    if status == Status.NON_FINITE_STATE:
-        return status, f"{at}: {_non_finite(model, arrays, name, value)}"
-    if status == Status.SINGULAR_MASS_MATRIX:
-        return status, f"{at}: {_not_positive_definite(model, arrays)}"
-    if status == Status.STEP_SIZE_TOO_SMALL:
-        pace = _pace(model, arrays)
-        pace = f": {pace} (too fast for double precision," if pace else " ("
-        return status, (f"{at}: the step size fell below the floating-point resolution"
-                         f"{pace} a singularity or a discontinuous force?)")  # fmt: skip
-    return status, f"{at}: {status.text}"
-
-
-def _last_finite(arrays: tuple[np.ndarray, ...]) -> tuple[np.ndarray, ...] | None:
-    """``(q, qd, qdd, tau)`` of the last sample whose state is finite (None: no such)."""
-    q, qd = arrays[0], arrays[1]
-    ok = np.flatnonzero(np.all(np.isfinite(q), axis=1) & np.all(np.isfinite(qd), axis=1))
-    return None if ok.size == 0 else tuple(a[ok[-1]] for a in arrays)
-
-
-def _overflow(model: CompiledModel, arrays: tuple[np.ndarray, ...]) -> str | None:
-    """Why the last finite state is at the end of double precision, where it is: entries of
-    M, a position, a velocity or an acceleration beyond 1e150 (their products overflow),
-    or velocity terms that overflow; None where nothing is that large."""
-    last = _last_finite(arrays)
-    if last is None:
-        return None
-    q, qd, qdd, tau = last
-    joints = model.robot.joints
-    with np.errstate(all="ignore"):
-        M = np.asarray(model.mass_matrix(q), dtype=float)
-        h = np.asarray(model.bias(q, qd), dtype=float)
-    big = np.where(np.isfinite(M), np.abs(M), np.inf)
-    if np.max(big) > _BIG:
-        i, k = np.unravel_index(int(np.argmax(big)), M.shape)
-        metres = {"revolute": 1, "prismatic": 0}
-        power = metres[joints[i].kind] + metres[joints[k].kind]
-        unit = "kg" + ("", "·m", "·m²")[power]
-        return (f"the state overflowed: M(q) has entries of {_num(big[i, k])} {unit}, beyond "
-                f"1e150, and the computation overflows double precision (1.8e308): masses "
-                f"or inertias too large for it")  # fmt: skip
-    if not _positive_definite(M):
-        return None  # a mass matrix that is not positive definite, not an overflow
-    for values, what, per in ((qd, "velocity", "/s"), (q, "position", "")):
-        k = int(np.argmax(np.abs(values)))
-        if abs(values[k]) > _BIG:
-            return (f"the {what} of {joints[k].name} reached {_num(values[k])} "
-                    f"{joints[k].unit}{per}: the state overflowed")  # fmt: skip
-    if not np.all(np.isfinite(h)):
-        k = int(np.argmax(np.abs(qd)))
-        return (f"the velocity terms C(q, q̇) q̇ overflow at the velocity "
-                f"{_num(qd[k])} {joints[k].unit}/s of {joints[k].name}: the state "
-                "overflowed")  # fmt: skip
-    a = np.where(np.isfinite(qdd), np.abs(qdd), np.inf)
-    k = int(np.argmax(a))
-    if a[k] > _BIG:
-        return (f"the acceleration of {joints[k].name} reached {_num(qdd[k])} "
-                f"{joints[k].unit}/s²{_under(model, tau)}: the state overflowed")  # fmt: skip
-    return None
-
-
-def _non_finite(model: CompiledModel, arrays: tuple[np.ndarray, ...], name: str,
-                value: float) -> str:  # fmt: skip
-    """The state became non-finite within a step from a state not yet extreme: what grew
-    fastest there."""
-    pace = _pace(model, arrays)
-    if not pace:
-        return f"the state of {name} became non-finite ({value})"
-    return f"the state overflowed within the next step: there {pace}"
-
-
-def _pace(model: CompiledModel, arrays: tuple[np.ndarray, ...]) -> str:
-    """``q2 moves at 1e122 rad/s and q1 accelerates at 3e133 rad/s²``: the fastest joints at
-    the last finite state ("" where there is none)."""
-    last = _last_finite(arrays)
-    if last is None:
-        return ""
-    _, qd, qdd, _ = last
-    joints = model.robot.joints
-    v = int(np.argmax(np.abs(qd)))
-    a = int(np.argmax(np.where(np.isfinite(qdd), np.abs(qdd), np.inf)))
-    return (f"{joints[v].name} moves at {_num(qd[v])} {joints[v].unit}/s and {joints[a].name} "
-            f"accelerates at {_num(qdd[a])} {joints[a].unit}/s²")  # fmt: skip
-
-
-def _positive_definite(M: np.ndarray) -> bool:
-    try:
-        np.linalg.cholesky(M)
-    except np.linalg.LinAlgError:
-        return False
-    return True
-
-
-def _under(model: CompiledModel, tau: np.ndarray) -> str:
-    """`` under forces up to 1e12 N·m`` (the largest applied), or nothing if unknown."""
-    if tau.size == 0 or not np.all(np.isfinite(tau)):
-        return ""
-    k = int(np.argmax(np.abs(tau)))
-    return f" under forces up to {_num(abs(tau[k]))} {model.robot.joints[k].force_unit}"
-
-
-def _not_positive_definite(model: CompiledModel, arrays: tuple[np.ndarray, ...]) -> str:
-    """The mass matrix is not positive definite: at the last state, or just after it."""
-    last = _last_finite(arrays)
-    if last is not None:
-        q = last[0]
-        M = np.asarray(model.mass_matrix(q), dtype=float)
-        if np.all(np.isfinite(M)) and not _positive_definite(M):
-            smallest = float(np.min(np.linalg.eigvalsh((M + M.T) / 2)))
-            where = ", ".join(f"{j.name} = {v:.6g}" for j, v in zip(model.robot.joints, q,
-                                                                     strict=True))  # fmt: skip
-            return (f"the mass matrix is not positive definite at {where} (its smallest "
-                    f"eigenvalue is {_num(smallest)}): a link without mass or "
-                    "inertia?")  # fmt: skip
-    return ("the mass matrix is no longer positive definite at a state the integrator tried "
-            "just after this")  # fmt: skip
-
-
-def _budget_reason(model: CompiledModel, raw: dict, settings: dict,
-                   arrays: tuple[np.ndarray, ...]) -> str:  # fmt: skip
-    """What the steps were following when the step budget ran out: a joint that sticks, a
-    stiff motion (Hairer's test), or a motion too fast for them."""
-    t, t_end = raw["t_stop"], settings["t_span"][1]
-    h = float(raw.get("h", 0.0))
-    tried = int(raw["steps"]) + int(raw["rejected"])
-    head = f"the step budget of {settings['max_steps']:,} steps ran out ({tried:,} tried)"
-    if settings.get("dt"):
-        return f"{head}, {t_end - t:.6g} s before the end (raise max_steps or a coarser dt)"
-    if h > 0:
-        head += (f": the step size fell to {_num(h)} s, so the remaining {_num(t_end - t)} s "
-                 f"would take some {_num((t_end - t) / h)} more steps")  # fmt: skip
-    last = _last_finite(arrays)
-    if last is None:
-        return head
-    q, qd, qdd, tau = last
-    joints = model.robot.joints
-    stuck = _sticking(model, q, qd, tau)
-    if stuck is not None:
-        j, c = stuck
-        return (f"{head}: {joints[j].name} sticks: its velocity {_num(qd[j])} "
-                f"{joints[j].unit}/s chatters about zero where Coulomb friction "
-                f"({c:g} {joints[j].force_unit}) holds it, and the adaptive steps follow the "
-                "chatter of sign(q̇); a fixed step (dt) passes through it")  # fmt: skip
-    # Hairer's estimate of the equations' fastest rate |λ| along the step (1/s), against
-    # the fastest turning joint's (rad/s): the rate at which the trigonometry changes.
-    rate = float(raw.get("hlamb", 0.0)) / h if h > 0 else 0.0
-    turning = [abs(v) for v, j in zip(qd, joints, strict=True) if j.kind == "revolute"]
-    if rate > 0 and (raw.get("stiff") or rate > 100 * max(1.0, *turning)):
-        what = (
-            "the motion is stiff: DOP853's steps are held at its stability limit by"
-            if raw.get("stiff")
-            else "the steps resolve a fast mode of the equations,"
-        )
-        return (f"{head}: {what} an eigenvalue of about {_num(rate)} 1/s (a time constant of "
-                f"{_num(1 / rate)} s: a high-gain controller, stiff coupling or very light "
-                f"links?); a fixed step dt below {_num(2.5 / rate)} s passes through "
-                "it")  # fmt: skip
-    with np.errstate(all="ignore"):
-        a = np.where(np.isfinite(qdd), np.abs(qdd), np.inf)
-    k = int(np.argmax(a))
-    return (f"{head}: the motion is too fast to follow:{_under(model, tau)}, "
-            f"{joints[k].name} accelerates at {_num(qdd[k])} {joints[k].unit}/s² and moves at "
-            f"{_num(qd[k])} {joints[k].unit}/s")  # fmt: skip
-
-
-def _sticking(model: CompiledModel, q: np.ndarray, qd: np.ndarray,
-              tau: np.ndarray) -> tuple[int, float] | None:  # fmt: skip
-    """``(joint, its Coulomb friction)`` of a joint at rest that its Coulomb friction holds:
-    moving either way, friction would turn it back (Filippov's sliding condition,
-    ``q̈_j < 0`` just above ``q̇_j = 0`` and ``> 0`` just below). None where none."""
-    coulomb = [float(j.coulomb) for j in model.robot.joints]
-    for j, c in enumerate(coulomb):
-        if c == 0 or not abs(qd[j]) < 1e-6 or not np.all(np.isfinite(tau)):
-            continue
-        side = []
-        for direction in (1e-300, -1e-300):  # sign(q̇_j) = ±1, the viscous part nothing
-            v = np.array(qd, dtype=float)
-            v[j] = direction
-            try:
-                side.append(float(model.forward_dynamics(q, v, tau)[j]))
-            except ValueError:  # M not positive definite: no verdict
-                return None
-        if side[0] < 0 < side[1]:
-            return j, c
-    return None
