@@ -48,8 +48,20 @@ from robomodel.studies.trajectory import Trajectory
 
 __all__ = ["BatchResult", "simulate_batch"]
 
-_PER_RUN = ("status", "joint", "stiff", "t_stop", "value", "bound", "h", "hlamb", "steps",
-            "rejected", "nfev", "switches")  # fmt: skip
+_PER_RUN = (
+    "status",
+    "joint",
+    "stiff",
+    "t_stop",
+    "value",
+    "bound",
+    "h",
+    "hlamb",
+    "steps",
+    "rejected",
+    "nfev",
+    "switches",
+)
 
 
 @dataclass
@@ -205,9 +217,13 @@ def simulate_batch(
         if kind == ForceKind.CONSTANT:
             fobj = _rows(fobj, count, n, "forces")
     budget, keep_every, decimated = step_budget(
-        t0, t1, dt, every, DEFAULT_MAX_STEPS if max_steps is None and not dt else max_steps,
+        t0,
+        t1,
+        dt,
+        every,
+        DEFAULT_MAX_STEPS if max_steps is None and not dt else max_steps,
         max_samples,
-    )  # fmt: skip
+    )
     lower, upper, velocity, force_limit = integrator_limits(r, limits)
     works = np.zeros((count, 2 if model.carries_friction_work else 1))
     y0 = np.ascontiguousarray(np.hstack([q, qd, works]))
@@ -226,10 +242,22 @@ def simulate_batch(
     if decimated:
         settings["decimated"] = decimated
     options = dict(
-        t_eval=times, t_end=t1, rtol=rtol, atol=atol, max_step=max_step, first_step=0.0,
-        dt=dt or 0.0, every=keep_every, force_kind=kind, lower=lower, upper=upper,
-        velocity=velocity, force_limit=force_limit, max_steps=budget, max_samples=max_samples,
-    )  # fmt: skip
+        t_eval=times,
+        t_end=t1,
+        rtol=rtol,
+        atol=atol,
+        max_step=max_step,
+        first_step=0.0,
+        dt=dt or 0.0,
+        every=keep_every,
+        force_kind=kind,
+        lower=lower,
+        upper=upper,
+        velocity=velocity,
+        force_limit=force_limit,
+        max_steps=budget,
+        max_samples=max_samples,
+    )
     start = time.perf_counter()
     if dt or not _coulomb_varies(model):
         coulomb = _coulomb(r) if not dt else None
@@ -246,7 +274,7 @@ def simulate_batch(
                 coulomb=_coulomb(model.at(p[k]).robot),
                 params=p[k : k + 1],
                 **options,
-            )  # fmt: skip
+            )
             for k in range(count)
         ]
         raw = _joined(raws)
@@ -298,10 +326,14 @@ def _coulomb_varies(model: CompiledModel) -> bool:
 
 def _joined(raws: list[dict]) -> dict:
     """The results of several batch calls as one's."""
-    out = {key: np.concatenate([r[key] for r in raws]) for key in raws[0] if key not in
-           ("offsets", "message")}  # fmt: skip
+    out = {
+        key: np.concatenate([r[key] for r in raws])
+        for key in raws[0]
+        if key not in ("offsets", "message")
+    }
     rows = np.cumsum([0] + [len(r["t"]) for r in raws])
-    out["offsets"] = np.concatenate([[0], *(r["offsets"][1:] + base for r, base in
-                                            zip(raws, rows, strict=False))])  # fmt: skip
+    out["offsets"] = np.concatenate(
+        [[0], *(r["offsets"][1:] + base for r, base in zip(raws, rows, strict=False))]
+    )
     out["message"] = [m for r in raws for m in r["message"]]
     return out

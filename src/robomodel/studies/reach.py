@@ -79,11 +79,20 @@ def planned_trajectory(
     power = np.sum(plan.qd * tau, axis=1)
     work = np.concatenate([[0.0], np.cumsum(np.diff(plan.t) * (power[1:] + power[:-1]) / 2)])
     return Trajectory(
-        robot=model.robot, t=plan.t, q=plan.q, qd=plan.qd, qdd=plan.qdd, tau=tau,
-        tool=model.tool(plan.q), T=energy[:, 0], P=energy[:, 1], work=work,
-        status="completed", message=f"planned ({plan.kind}), {plan.duration:.6g} s",
+        robot=model.robot,
+        t=plan.t,
+        q=plan.q,
+        qd=plan.qd,
+        qdd=plan.qdd,
+        tau=tau,
+        tool=model.tool(plan.q),
+        T=energy[:, 0],
+        P=energy[:, 1],
+        work=work,
+        status="completed",
+        message=f"planned ({plan.kind}), {plan.duration:.6g} s",
         settings={"planner": plan.kind},
-    )  # fmt: skip
+    )
 
 
 def _plan_fn(model, profile, q_start, q_goal, p_start, target, v_max, a_max, samples):
@@ -163,8 +172,7 @@ def reach_forces(
         },
     }
     if not ik.reached:
-        summary |= {"duration": None, "peak_force": None, "rms_force": None,
-                    "within_limits": False}  # fmt: skip
+        summary |= {"duration": None, "peak_force": None, "rms_force": None, "within_limits": False}
         return ik, summary, None, None
 
     p_start = model.tool(q0)
@@ -239,9 +247,17 @@ def reach(
         raise ValueError(f"control must be one of {', '.join(CONTROLS)}, not {controller!r}")
     model = compile_model(robot)
     ik, summary, plan, tau = reach_forces(
-        model, target, q_start=q_start, duration=duration, fastest=fastest, profile=profile,
-        v_max=v_max, a_max=a_max, samples=samples, log=log,
-    )  # fmt: skip
+        model,
+        target,
+        q_start=q_start,
+        duration=duration,
+        fastest=fastest,
+        profile=profile,
+        v_max=v_max,
+        a_max=a_max,
+        samples=samples,
+        log=log,
+    )
     target = np.asarray(summary["target"])
     cloud = workspace(model, samples=4000)
     if plan is None:
@@ -257,8 +273,9 @@ def reach(
             return plan.at(min(max(t, 0.0), plan.duration))
 
         if controller == "computed-torque":
-            ctl = control.ComputedTorque(model, reference, natural_frequency=natural_frequency,
-                                         saturation="robot")  # fmt: skip
+            ctl = control.ComputedTorque(
+                model, reference, natural_frequency=natural_frequency, saturation="robot"
+            )
         else:
             diag = np.diagonal(model.mass_matrix(ik.q))
             w = natural_frequency
