@@ -361,6 +361,25 @@ def solve_ik(
         Wrong shapes, a rotation that is not one, or an orientation task on fewer than 6
         joints.
     """
+    target, rotation, q0, lower, upper = _checked_inputs(model, target, q0, orientation, starts)
+    revolute = _revolute(model)
+    task = _Task(model, target, rotation)
+    box = (lower, upper, revolute)
+    found = _search(task, q0, box, starts, tol, max_iter, seed)
+    if not any(_reaches(task, f[2], tol) for f in found):
+        _refine(task, found, q0, box, max_iter)
+    solutions: list[np.ndarray] = []
+    for _, _, q in sorted((f for f in found if _reaches(task, f[2], tol)), key=lambda f: f[1]):
+        if all(np.linalg.norm(q - s) > _DISTINCT for s in solutions):
+            solutions.append(q)
+    reached = bool(solutions)
+    best = solutions[0] if reached else min(found, key=lambda f: (f[0], f[1]))[2]
+    return _result(task, best, solutions, singular_threshold)
+
+
+def _checked_inputs(model: CompiledModel, target, q0, orientation, starts: int):
+    """``(target, rotation, q0, lower, upper)``: the task checked, ``q0`` (default zeros)
+    clipped to the joint limits ``[lower, upper]``."""
     n = model.n
     target = np.asarray(target, dtype=float)
     if target.shape != (3,):
@@ -380,14 +399,16 @@ def solve_ik(
     q0 = np.asarray(q0, dtype=float)
     if q0.shape != (n,):
         raise ValueError(f"q0 must have {n} entries, got shape {q0.shape}")
-    q0 = np.clip(q0, lower, upper)
-    revolute = _revolute(model)
-    task = _Task(model, target, rotation)
+    return target, rotation, np.clip(q0, lower, upper), lower, upper
 
-    lo, hi = _sampling_box(model)
+
+def _search(task: _Task, q0, box, starts: int, tol: float, max_iter: int, seed: int) -> list:
+    """Levenberg–Marquardt from ``q0`` and random starts, in up to ``_ROUNDS`` rounds until
+    one reaches: every end point as ``(cost, distance to q0, q)``."""
+    lower, upper, revolute = box
+    lo, hi = _sampling_box(task.model)
     rng = np.random.default_rng(seed)
     initial = [q0] + [rng.uniform(lo, hi) for _ in range(starts - 1)]
-
     found: list[tuple[float, float, np.ndarray]] = []  # (cost, distance to q0, q)
     for round_ in range(_ROUNDS):
         if round_ > 0:  # nothing reached yet: fresh random starts
@@ -398,35 +419,38 @@ def solve_ik(
             found.append((float(r @ r), float(np.linalg.norm(q - q0)), q))
         if any(_reaches(task, f[2], tol) for f in found):
             break
-    if not any(_reaches(task, f[2], tol) for f in found):
-        # No start reached: refine the best end points with scipy's bounded trust-region method,
-        # which also settles properly on the limits and on the workspace boundary.
-        found.sort(key=lambda f: f[0])
-        for k, (_, _, x0) in enumerate(found[:_REFINED]):
-            fit = least_squares(
-                task.residual,
-                np.clip(x0, lower, upper),
-                jac=task.jacobian,
-                bounds=(lower, upper),
-                method="trf",
-                ftol=1e-15,
-                xtol=1e-15,
-                gtol=1e-15,
-                max_nfev=max_iter,
-            )
-            q = _polish(task, np.clip(fit.x, lower, upper), lower, upper)
-            q = _nearest_turn(q, q0, lower, upper, revolute)
-            r = task.residual(q)
-            if float(r @ r) < found[k][0]:
-                found[k] = (float(r @ r), float(np.linalg.norm(q - q0)), q)
+    return found
 
-    solutions: list[np.ndarray] = []
-    for _, _, q in sorted((f for f in found if _reaches(task, f[2], tol)), key=lambda f: f[1]):
-        if all(np.linalg.norm(q - s) > _DISTINCT for s in solutions):
-            solutions.append(q)
-    reached = bool(solutions)
-    best = solutions[0] if reached else min(found, key=lambda f: (f[0], f[1]))[2]
 
+def _refine(task: _Task, found: list, q0, box, max_iter: int) -> None:
+    """No start reached: refine the best end points in ``found`` (sorted by cost) with
+    scipy's bounded trust-region method, which also settles properly on the limits and on
+    the workspace boundary, and damped Gauss–Newton steps."""
+    lower, upper, revolute = box
+    found.sort(key=lambda f: f[0])
+    for k, (_, _, x0) in enumerate(found[:_REFINED]):
+        fit = least_squares(
+            task.residual,
+            np.clip(x0, lower, upper),
+            jac=task.jacobian,
+            bounds=(lower, upper),
+            method="trf",
+            ftol=1e-15,
+            xtol=1e-15,
+            gtol=1e-15,
+            max_nfev=max_iter,
+        )
+        q = _polish(task, np.clip(fit.x, lower, upper), lower, upper)
+        q = _nearest_turn(q, q0, lower, upper, revolute)
+        r = task.residual(q)
+        if float(r @ r) < found[k][0]:
+            found[k] = (float(r @ r), float(np.linalg.norm(q - q0)), q)
+
+
+def _result(task: _Task, best, solutions: list, singular_threshold: float) -> IKResult:
+    """The :class:`IKResult` of ``best`` (reached where there are ``solutions``), with the
+    closest point, the manipulability and the message."""
+    model, reached = task.model, bool(solutions)
     error, rot_error = task.errors(best)
     point = np.asarray(model.tool(best), dtype=float)
     mu = manipulability(model, best)
@@ -452,7 +476,7 @@ def solve_ik(
         singular=singular,
         message=message,
         orientation_error=rot_error,
-        target=target,
+        target=task.target,
     )
 
 

@@ -58,6 +58,10 @@ import scipy.optimize
 from robomodel.compiled.base_parameters import base_parameters
 from robomodel.compiled.regressor import Regressor
 from robomodel.description.robot import Robot
+from robomodel.studies.identification.excitation_problem import (
+    ExcitationProblem,
+    standstill_velocity,
+)
 from robomodel.studies.planning import JointTrajectory
 
 __all__ = [
@@ -78,9 +82,6 @@ DEFAULT_VELOCITY = {"revolute": 2.0, "prismatic": 0.5}
 DEFAULT_ACCELERATION = {"revolute": 10.0, "prismatic": 2.0}
 """Acceleration limit when none is given, rad/s² | m/s²."""
 
-_REFINE = 8  # the check of the limits between samples: this many times the samples
-_STEP = 1e-5  # central differences of Y in q and q̇ (rad | m, rad/s | m/s)
-_FEASIBLE = 1e-6  # a point counts as within the sampled limits to this fraction of them
 _LIMIT_FIELDS = ("lower", "upper", "velocity", "acceleration")
 
 
@@ -201,14 +202,9 @@ def fourier_motion(
     w = omega * np.arange(1, a.shape[1] + 1)  # (L,)
     s, c = np.sin(np.outer(tt, w)), np.cos(np.outer(tt, w))
     q = offset + s @ (a / w).T - c @ (b / w).T
-    qd = _standstill(c @ a.T + s @ b.T, a, b)
+    qd = standstill_velocity(c @ a.T + s @ b.T, a, b)
     qdd = -s @ (a * w).T + c @ (b * w).T
     return (q[0], qd[0], qdd[0]) if scalar else (q, qd, qdd)
-
-
-def _standstill(qd: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """``qd`` with the values within rounding of zero made zero (the rest points)."""
-    return np.where(np.abs(qd) <= 1e-12 * (np.abs(a) + np.abs(b)).sum(axis=1), 0.0, qd)
 
 
 @dataclass(frozen=True, eq=False)
@@ -323,182 +319,24 @@ class Excitation:
         return "\n".join([",".join(names), *rows]) + "\n"
 
 
-def _eliminate(harmonics: int, rest: bool) -> np.ndarray:
-    """E (2L, m): a joint's ``[a_1..a_L, b_1..b_L] = E z``; with ``rest`` the first
-    harmonic's pair is solved from ``Σ a_l = 0`` and ``Σ l b_l = 0``."""
-    L = harmonics
-    if not rest:
-        return np.eye(2 * L)
-    e = np.zeros((2 * L, 2 * L - 2))
-    for k in range(L - 1):
-        e[1 + k, k], e[0, k] = 1.0, -1.0
-        e[L + 1 + k, L - 1 + k], e[L, L - 1 + k] = 1.0, -(k + 2.0)
-    return e
-
-
-def _bases(times: np.ndarray, w: np.ndarray) -> np.ndarray:
-    """(3, k, 2L): ``q − q_start``, ``q̇``, ``q̈`` of each coefficient at ``times``, for the
-    pulsations ``w`` (L,)."""
-    s, c = np.sin(np.outer(times, w)), np.cos(np.outer(times, w))
-    return np.stack(
-        [np.hstack([s / w, (1 - c) / w]), np.hstack([c, s]), np.hstack([-s * w, c * w])]
-    )
-
-
-class _Problem:
-    """The criterion, its gradient and the limits in the free coefficients ``z`` (n·m,):
-    joint j's ``[a | b] = E z[j·m : (j+1)·m]``."""
-
-    def __init__(self, regressor, columns, limits, start, period, harmonics, samples, rest, scaled):
-        self.regressor, self.columns, self.limits = regressor, list(columns), limits
-        # sign(q̇) columns (Coulomb friction) have zero derivative but at q̇ = 0, where a
-        # difference across zero would be a spike: they are left out of dY/dq̇
-        self.smooth = np.array([not regressor.names[k].startswith("fc") for k in self.columns])
-        self.start, self.scaled = start, scaled
-        self.w = 2 * np.pi / period * np.arange(1, harmonics + 1)
-        self.e = _eliminate(harmonics, rest)
-        self.n, self.m = start.size, self.e.shape[1]
-        self.g = _bases(np.arange(samples) * period / samples, self.w) @ self.e  # (3, N, m)
-        fine = _REFINE * samples
-        self.fine = _bases(np.arange(fine + 1) * period / fine, self.w) @ self.e
-        self.h = period / fine
-        bounds = [
-            (limits.upper - start, start - limits.lower),
-            (limits.velocity, limits.velocity),
-            (limits.acceleration, limits.acceleration),
-        ]
-        rows = []  # the sampled limits as A z ≤ 1, each row divided by its bound
-        for k, pair in enumerate(bounds):
-            for sign, bound in zip((1.0, -1.0), pair, strict=True):
-                rows += [
-                    np.kron(np.eye(self.n)[j], sign * self.g[k] / bound[j]) for j in range(self.n)
-                ]
-        self.a_ub = np.vstack(rows)
-        self.evaluations, self.best, self.best_z = 0, np.inf, None
-        self.cache: tuple[bytes, Any] | None = None
-
-    def coefficients(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """``a, b`` (n, L) of ``z``."""
-        coef = z.reshape(self.n, self.m) @ self.e.T
-        return coef[:, : self.w.size], coef[:, self.w.size :]
-
-    def fit(self, z: np.ndarray) -> float:
-        """The largest ``s ≤ 1`` with the motion of ``s z`` within the limits at every
-        instant: on the fine grid, each peak plus the most it can grow between two grid
-        points, ``M h²/8`` with ``M`` the bound of its second derivative (the amplitudes
-        times the pulsations' powers)."""
-        zz, lim = z.reshape(self.n, self.m).T, self.limits
-        d, v, acc = (self.fine[k] @ zz for k in range(3))  # (k, n) each
-        amp = np.hypot(*self.coefficients(z))  # q̇'s amplitude per joint and harmonic
-        grow = [self.h**2 / 8 * amp @ self.w ** (p + 1) for p in range(3)]
-        up, down = np.max(d, axis=0) + grow[0], np.min(d, axis=0) - grow[0]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            ratios = [
-                lim.velocity / (np.max(np.abs(v), axis=0) + grow[1]),
-                lim.acceleration / (np.max(np.abs(acc), axis=0) + grow[2]),
-                np.where(up > 0, (lim.upper - self.start) / up, np.inf),
-                np.where(down < 0, (lim.lower - self.start) / down, np.inf),
-            ]
-        return float(min(1.0, *(np.min(r) for r in ratios)))
-
-    def motion(self, z: np.ndarray):
-        zz = z.reshape(self.n, self.m).T
-        qd = _standstill(self.g[1] @ zz, *self.coefficients(z))
-        return self.start + self.g[0] @ zz, qd, self.g[2] @ zz
-
-    def stack(self, q, qd, qdd) -> np.ndarray:
-        return self.regressor(q, qd, qdd)[..., self.columns]
-
-    def condition(self, z: np.ndarray, scaled: bool) -> float:
-        """``cond`` of the stacked base regressor of ``z``, with unit-norm columns or not."""
-        w = self.stack(*self.motion(z)).reshape(-1, len(self.columns))
-        if scaled:
-            w = w / np.maximum(np.linalg.norm(w, axis=0), 1e-300)
-        s = np.linalg.svd(w, compute_uv=False)
-        return float(s[0] / s[-1]) if s[-1] > 0 else np.inf
-
-    def evaluate(self, z: np.ndarray):
-        """``(log cond, X, motion)`` with ``d log cond = Σ X ⊙ dY_b``; cached for ``z``."""
-        key = z.tobytes()
-        if self.cache is not None and self.cache[0] == key:
-            return self.cache[1]
-        self.evaluations += 1
-        motion = self.motion(z)
-        y = self.stack(*motion)
-        w = y.reshape(-1, len(self.columns))
-        norms = np.maximum(np.linalg.norm(w, axis=0), 1e-300) if self.scaled else 1.0
-        pairs = _extreme_singular_pairs(w / norms)
-        if pairs is None:  # rank-deficient: a large, flat value
-            value, x = float(np.log(1e14)), None
-        else:
-            value, x = float(np.log(pairs[0][0] / pairs[1][0])), np.zeros_like(w)
-            for (ss, uu, vv), sign in zip(pairs, (1.0, -1.0), strict=True):
-                # dσ = uᵀ dW v; for W̃ = W D with D the inverse column norms, the columns'
-                # own change adds −σ v_k² D_k w̃_k (uᵀ w̃_k = σ v_k)
-                xi = np.outer(uu, vv)
-                if self.scaled:
-                    xi = (xi - ss * vv**2 * (w / norms)) / norms
-                x += sign * xi / ss
-            x = x.reshape(y.shape)
-        if value < self.best and np.max(self.a_ub @ z) <= 1 + _FEASIBLE:
-            self.best, self.best_z = value, z.copy()
-        self.cache = (key, (value, x, motion))
-        return self.cache[1]
-
-    def value(self, z: np.ndarray) -> float:
-        return self.evaluate(z)[0]
-
-    def gradient(self, z: np.ndarray) -> np.ndarray:
-        _, x, (q, qd, qdd) = self.evaluate(z)
-        if x is None:
-            return np.zeros_like(z)
-        n, count = self.n, q.shape[0]
-        step = _STEP * np.eye(n)[:, None, :]  # (n, 1, n)
-        same = lambda a, k: [a[None]] * k  # noqa: E731
-        # one batch: q ± h e_j and q̇ ± h e_j (central; Y is quadratic in q̇ but for the
-        # sign of Coulomb friction), q̈ + e_j (Y is affine in q̈: exact)
-        qs = np.concatenate([q + step, q - step, *same(q, 3 * n + 1)])
-        qds = np.concatenate([*same(qd, 2 * n), qd + step, qd - step, *same(qd, n + 1)])
-        qdds = np.concatenate([*same(qdd, 4 * n), qdd + step / _STEP, qdd[None]])
-        y = self.stack(*(a.reshape(-1, n) for a in (qs, qds, qdds))).reshape(5 * n + 1, count, -1)
-        xf, xs = x.reshape(count, -1), (x * self.smooth).reshape(count, -1)
-        d = [np.einsum("jtk,tk->tj", y[k * n : (k + 1) * n] - y[(k + 1) * n : (k + 2) * n], xk)
-             / (2 * _STEP) for k, xk in ((0, xf), (2, xs))]  # fmt: skip
-        d.append(np.einsum("jtk,tk->tj", y[4 * n : 5 * n] - y[-1][None], xf))
-        return sum(dk.T @ gk for dk, gk in zip(d, self.g, strict=True)).ravel()
-
-
-def _extreme_singular_pairs(w: np.ndarray):
-    """``((σ_max, u, v), (σ_min, u, v))`` of ``w`` (rows ≫ columns), or None where it is
-    rank-deficient. From the eigenvectors of ``wᵀw`` while ``cond < 1e5`` (where squaring
-    loses at most 1e-6 of σ_min, and a tall SVD costs many times more with a threaded BLAS
-    on a busy machine), else from the SVD."""
-    lam, vecs = np.linalg.eigh(w.T @ w)
-    if lam[0] > lam[-1] * 1e-10:
-        s = np.sqrt(lam[[-1, 0]])
-        v = vecs[:, [-1, 0]]
-    else:
-        _, s_all, vt = np.linalg.svd(w, full_matrices=False)
-        if not s_all[-1] > s_all[0] * 1e-14:
-            return None
-        s, v = s_all[[0, -1]], vt[[0, -1]].T
-    u = w @ v / s
-    return (s[0], u[:, 0], v[:, 0]), (s[1], u[:, 1], v[:, 1])
-
-
 def _check(duration, harmonics, periods, samples, max_iterations, starts, rest) -> None:
     duration = float(duration)
     if not (np.isfinite(duration) and duration > 0):
         raise ValueError(
             f"excitation: duration must be a positive number of seconds, got {duration}"
         )
-    for name, value, least in (("harmonics", harmonics, 2 if rest else 1), ("periods", periods, 1),
-                               ("samples", samples, 1), ("max_iterations", max_iterations, 0),
-                               ("starts", starts, 1)):  # fmt: skip
+    for name, value, least in (
+        ("harmonics", harmonics, 2 if rest else 1),
+        ("periods", periods, 1),
+        ("samples", samples, 1),
+        ("max_iterations", max_iterations, 0),
+        ("starts", starts, 1),
+    ):
         if isinstance(value, bool) or int(value) != value or value < least:
             why = " (with rest)" if name == "harmonics" and rest else ""
-            raise ValueError(f"excitation: {name} must be an integer of at least {least}{why}, "
-                             f"got {value}")  # fmt: skip
+            raise ValueError(
+                f"excitation: {name} must be an integer of at least {least}{why}, got {value}"
+            )
     if samples < 4 * harmonics + 1:
         raise ValueError(
             f"excitation: samples must be at least 4 harmonics + 1 = {4 * harmonics + 1} per "
@@ -575,6 +413,83 @@ def excitation(
     )
     limits = excitation_limits(robot, velocity=velocity, acceleration=acceleration)
     n = robot.dof
+    start = _start_position(limits, q_start, n)
+    regressor = Regressor(robot)
+    base = base_parameters(regressor)
+    if samples * n < base.count:
+        raise ValueError(
+            f"excitation: {samples} samples of {n} joints are fewer rows than the "
+            f"{base.count} base parameters"
+        )
+    period = duration / periods
+    problem = ExcitationProblem(
+        regressor, base.independent, limits, start, period, harmonics, samples, rest, scaled
+    )
+    log(
+        f"excitation of {robot.name}: {n} joints, {base.count} base parameters, {harmonics} "
+        f"harmonics of {1 / period:.4g} Hz ({n * problem.m} coefficients), {samples} samples "
+        "a period"
+    )
+    status, message, iterations, initial = _optimize(
+        problem, harmonics, starts, max_iterations, seed, log
+    )
+    motion = _best_motion(problem, start, duration, periods, samples)
+    condition = motion["conditions"]["scaled" if scaled else "unscaled"]
+    log(f"done: cond {initial:.6g} -> {condition:.6g} ({status}, {iterations} iterations)")
+    return Excitation(
+        robot=robot,
+        **motion,
+        tau=regressor(motion["q"], motion["qd"], motion["qdd"]) @ regressor.values,
+        q_start=start,
+        omega=2 * np.pi / period,
+        period=period,
+        duration=duration,
+        samples=samples,
+        rest=rest,
+        scaled=scaled,
+        condition=condition,
+        initial_condition=initial,
+        limits=limits,
+        base_names=base.names,
+        base_expressions=base.expressions,
+        status=status,
+        message=message,
+        iterations=iterations,
+        evaluations=problem.evaluations,
+        seed=seed,
+        starts=starts,
+    )
+
+
+def _best_motion(
+    problem: ExcitationProblem, start: np.ndarray, duration: float, periods: int, samples: int
+) -> dict[str, Any]:
+    """The best coefficients found, scaled to hold the limits at every instant: ``a``,
+    ``b``, ``offset``, the motion sampled (``t``, ``q``, ``qd``, ``qdd``) and its
+    ``conditions`` (unscaled and scaled)."""
+    z = problem.best_z if problem.best_z is not None else np.zeros(problem.n * problem.m)
+    z = z * min(1.0, problem.fit(z) * (1 - 1e-12))
+    a, b = problem.coefficients(z)
+    offset = start + (b / problem.w).sum(axis=1)
+    t = np.linspace(0.0, duration, periods * samples + 1)
+    period = duration / periods
+    q, qd, qdd = fourier_motion(a, b, 2 * np.pi / period, offset, t)
+    conditions = {"unscaled": problem.condition(z, False), "scaled": problem.condition(z, True)}
+    return {
+        "t": t,
+        "q": q,
+        "qd": qd,
+        "qdd": qdd,
+        "a": a,
+        "b": b,
+        "offset": offset,
+        "conditions": conditions,
+    }
+
+
+def _start_position(limits: ExcitationLimits, q_start: Any, n: int) -> np.ndarray:
+    """``q(0) = q(T)``: ``q_start`` checked to be strictly inside the limits (default: each
+    range's middle)."""
     middle = (limits.lower + limits.upper) / 2
     start = middle if q_start is None else np.asarray(q_start, dtype=float)
     if start.shape != (n,) or not np.all(np.isfinite(start)):
@@ -586,25 +501,29 @@ def excitation(
             f"excitation: q_start of joint {j + 1} ({start[j]:g}) is not strictly inside its "
             f"range [{limits.lower[j]:g}, {limits.upper[j]:g}]"
         )
-    regressor = Regressor(robot)
-    base = base_parameters(regressor)
-    if samples * n < base.count:
-        raise ValueError(f"excitation: {samples} samples of {n} joints are fewer rows than the "
-                         f"{base.count} base parameters")  # fmt: skip
-    period = duration / periods
-    problem = _Problem(regressor, base.independent, limits, start, period, harmonics, samples,
-                       rest, scaled)  # fmt: skip
-    m = problem.m
+    return start
+
+
+def _optimize(
+    problem: ExcitationProblem,
+    harmonics: int,
+    starts: int,
+    max_iterations: int,
+    seed: int,
+    log: Callable[[str], None],
+) -> tuple[str, str, int, float]:
+    """SLSQP from ``starts`` random starts under the sampled limits; the best point is kept
+    by ``problem``. Returns ``(status, message, iterations, best starting cond)``."""
+    n, m = problem.n, problem.m
     harmonic = np.argmax(problem.e == 1.0, axis=0) % harmonics + 1  # of each free coefficient
-    log(
-        f"excitation of {robot.name}: {n} joints, {base.count} base parameters, {harmonics} "
-        f"harmonics of {1 / period:.4g} Hz ({n * m} coefficients), {samples} samples a period"
-    )
     rng = np.random.default_rng(seed)
     status, message, iterations, initial = "iteration limit", "max_iterations = 0", 0, np.inf
     every = max(1, max_iterations // 10)
-    constraint = {"type": "ineq", "fun": lambda z: 1.0 - problem.a_ub @ z,
-                  "jac": lambda z: -problem.a_ub}  # fmt: skip
+    constraint = {
+        "type": "ineq",
+        "fun": lambda z: 1.0 - problem.a_ub @ z,
+        "jac": lambda z: -problem.a_ub,
+    }
     try:
         for k in range(starts):
             z0 = (rng.standard_normal((n, m)) / harmonic).ravel()  # smoother: low harmonics first
@@ -622,29 +541,18 @@ def excitation(
                     log(f"  iteration {done[0]}: cond {np.exp(problem.best):.6g}")
 
             result = scipy.optimize.minimize(
-                problem.value, z0, jac=problem.gradient, method="SLSQP", constraints=[constraint],
-                callback=progress, options={"maxiter": max_iterations, "ftol": 1e-10},
-            )  # fmt: skip
+                problem.value,
+                z0,
+                jac=problem.gradient,
+                method="SLSQP",
+                constraints=[constraint],
+                callback=progress,
+                options={"maxiter": max_iterations, "ftol": 1e-10},
+            )
             problem.value(result.x)  # kept as the best where within the limits
             iterations += int(result.nit)
             status = {0: "converged", 9: "iteration limit"}.get(int(result.status), "stopped")
             message = str(result.message)
     except KeyboardInterrupt:
         status, message = "interrupted", "stopped by the user: the best trajectory so far"
-    z = problem.best_z if problem.best_z is not None else np.zeros(n * m)
-    z = z * min(1.0, problem.fit(z) * (1 - 1e-12))
-    a, b = problem.coefficients(z)
-    offset = start + (b / problem.w).sum(axis=1)
-    t = np.linspace(0.0, duration, periods * samples + 1)
-    q, qd, qdd = fourier_motion(a, b, 2 * np.pi / period, offset, t)
-    conditions = {"unscaled": problem.condition(z, False), "scaled": problem.condition(z, True)}
-    condition = conditions["scaled" if scaled else "unscaled"]
-    log(f"done: cond {initial:.6g} -> {condition:.6g} ({status}, {iterations} iterations)")
-    return Excitation(
-        robot=robot, t=t, q=q, qd=qd, qdd=qdd, tau=regressor(q, qd, qdd) @ regressor.values,
-        a=a, b=b, offset=offset, q_start=start, omega=2 * np.pi / period, period=period,
-        duration=duration, samples=samples, rest=rest, scaled=scaled, condition=condition,
-        initial_condition=initial, conditions=conditions, limits=limits, base_names=base.names,
-        base_expressions=base.expressions, status=status, message=message,
-        iterations=iterations, evaluations=problem.evaluations, seed=seed, starts=starts,
-    )  # fmt: skip
+    return status, message, iterations, initial
