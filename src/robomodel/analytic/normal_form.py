@@ -106,14 +106,75 @@ def normal_form(
     if order < 2:
         raise ValueError(f"order must be at least 2, not {order}")
     n = system.n
+    x0 = _equilibrium(system, point, equilibrium_tol)
+    V, lam, N, scale, sub_ev = _linear_spectrum(system, x0, resonance_tol)
+    Vinv = np.linalg.inv(V)
+    alg = Algebra(n, order)
+    M = alg.size
+    psi = np.zeros((n, M), dtype=complex)
+    field_c = np.zeros((n, M), dtype=complex)
+    J = np.diag(lam) + N
+    for i in range(n):
+        psi[i, 1 + i] = 1.0
+        field_c[i, 1 : 1 + n] = J[i]
+    small: list[tuple[float, int, tuple[int, ...], int]] = []
+    near: list[dict] = []
+    tolerances = (resonance_tol * scale, near_resonance * scale)
+    for k in range(2, order + 1):
+        r = _degree_remainder(system, alg, x0, V, Vinv, psi, field_c, k)
+        small += _solve_degree(alg, k, r, lam, N, tolerances, psi, field_c, near)
+        if len(small) > 64:
+            small = sorted(small)[:16]
+        if progress:
+            progress(k, order)
+    small = sorted(small)[:10]
+    notes = []
+    if np.any(sub_ev.real > resonance_tol * scale):
+        notes.append(
+            "the equilibrium is unstable (an eigenvalue has a positive real part): "
+            "the series describe the motion only while it stays small"
+        )
+    return NormalForm(
+        system=system,
+        order=order,
+        algebra=alg,
+        equilibrium=x0,
+        eigenvalues=lam,
+        V=V,
+        N=N,
+        psi=psi,
+        field=field_c,
+        resonance_tol=resonance_tol * scale,
+        small_divisors=[
+            {"divisor": d, "component": i, "monomial": list(m), "degree": k} for d, i, m, k in small
+        ],
+        near_resonances=near,
+        notes=notes,
+    )
+
+
+def _equilibrium(system: System, point, equilibrium_tol: float) -> np.ndarray:
+    """The equilibrium near ``point`` to expand about; :class:`NotApplicable` where the
+    rates never all vanish there."""
     x0, res = find_equilibrium(system, point)
     if res > equilibrium_tol:
         raise NotApplicable(
             f"no equilibrium: the smallest |f(x)| found near the expansion point is {res:.3g} "
             "(rates never all vanish, so there is no point to expand about)",
-            {"closest_state": x0.tolist(), "residual": res,
-             "rates_there": np.real(system(x0)).tolist()},
-        )  # fmt: skip
+            {
+                "closest_state": x0.tolist(),
+                "residual": res,
+                "rates_there": np.real(system(x0)).tolist(),
+            },
+        )
+    return x0
+
+
+def _linear_spectrum(system: System, x0: np.ndarray, resonance_tol: float):
+    """``(V, λ, N, scale, eigenvalues of the physical states)`` of the linear part at
+    ``x0`` (its Jordan basis, ``scale = max(1, |λ|max)``); :class:`NotApplicable` where it
+    is nilpotent or has a Jordan block at eigenvalue 0."""
+    n = system.n
     A = linear_part(system, x0).real
     V, lam, N = jordan_basis(A)
     scale = max(1.0, float(np.max(np.abs(lam))))
@@ -121,7 +182,8 @@ def normal_form(
     # centre must stay a centre, or its divisors pick up spurious damping.
     snap = 1e-12 * scale
     lam = np.where(np.abs(lam.real) <= snap, 0.0, lam.real) + 1j * np.where(
-        np.abs(lam.imag) <= snap, 0.0, lam.imag)  # fmt: skip
+        np.abs(lam.imag) <= snap, 0.0, lam.imag
+    )
     special = set(system.parameters)
     physical = [i for i in range(n) if i not in special]
     sub = A[np.ix_(physical, physical)]
@@ -140,82 +202,70 @@ def normal_form(
             "linearly in t): the near-identity transformations cannot remove the secular terms",
             {"equilibrium": x0.tolist(), "eigenvalues": [[v.real, v.imag] for v in lam]},
         )
-    Vinv = np.linalg.inv(V)
-    alg = Algebra(n, order)
-    M = alg.size
-    psi = np.zeros((n, M), dtype=complex)
-    field_c = np.zeros((n, M), dtype=complex)
-    J = np.diag(lam) + N
+    return V, lam, N, scale, sub_ev
+
+
+def _degree_remainder(system, alg, x0, V, Vinv, psi, field_c, k: int) -> np.ndarray:
+    """The degree-``k`` terms of the homological equation's right-hand side, ``G − P``:
+    the field through the transformation so far, less ``Dψ · F`` of the lower degrees."""
+    n = system.n
+    lo, hi = int(alg.sizes[k - 1]), int(alg.sizes[k])
+    # psi and field have no degree-k terms yet: these are psi_{<k} and F_{<k}.
+    ps = [Series(alg, psi[i, :hi].copy(), k) for i in range(n)]
+    Y = [x0[i] + sum(V[i, j] * ps[j] for j in range(n) if V[i, j] != 0) for i in range(n)]
+    Y = [y if isinstance(y, Series) else alg.constant(complex(y), k) for y in Y]
+    fY = as_series(system.rhs(Y), alg, k)
+    fk = np.array([s.coeffs[lo:hi] for s in fY])
+    G = Vinv @ fk
+    P = np.zeros_like(G)
+    Fs = [field_c[j, :hi] for j in range(n)]
     for i in range(n):
-        psi[i, 1 + i] = 1.0
-        field_c[i, 1 : 1 + n] = J[i]
-    small: list[tuple[float, int, tuple[int, ...], int]] = []
-    near: list[dict] = []
-    nz = [(k - 1, k) for k in range(1, n) if N[k - 1, k]]
-    for k in range(2, order + 1):
-        lo, hi = int(alg.sizes[k - 1]), int(alg.sizes[k])
-        # psi and field have no degree-k terms yet: these are psi_{<k} and F_{<k}.
-        ps = [Series(alg, psi[i, :hi].copy(), k) for i in range(n)]
-        Y = [x0[i] + sum(V[i, j] * ps[j] for j in range(n) if V[i, j] != 0) for i in range(n)]
-        Y = [y if isinstance(y, Series) else alg.constant(complex(y), k) for y in Y]
-        fY = as_series(system.rhs(Y), alg, k)
-        fk = np.array([s.coeffs[lo:hi] for s in fY])
-        G = Vinv @ fk
-        P = np.zeros_like(G)
-        Fs = [field_c[j, :hi] for j in range(n)]
-        for i in range(n):
-            for j in range(n):
-                d = alg.derivative(psi[i], j, order)  # exact: psi is a polynomial
-                if not np.any(d[1:hi]):
-                    continue
-                dser = np.zeros(hi, dtype=complex)
-                dser[: min(hi, d.size)] = d[: min(hi, d.size)]
-                dser[0] = 0  # the identity part pairs with F_k, which is still unknown
-                P[i] += alg.multiply(dser, Fs[j], k)[lo:hi]
-        r = G - P
-        exps = alg.exponents[lo:hi]
-        div = (exps @ lam)[None, :] - lam[:, None]
-        mag = np.abs(div)
-        resonant = mag <= resonance_tol * scale
-        nearly = (~resonant) & (mag <= near_resonance * scale)
-        for i, m in zip(*np.nonzero(nearly & (np.abs(r) > 0)), strict=True):
-            near.append({"degree": k, "component": int(i), "monomial": exps[m].tolist(),
-                         "divisor": [div[i, m].real, div[i, m].imag]})  # fmt: skip
-        keep = resonant | nearly
-        field_c[:, lo:hi] = np.where(keep, r, 0)
-        rhs = np.where(keep, 0, r)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            sol = np.where(keep, 0, rhs / np.where(keep, 1, div))
-        if nz and np.any(rhs):
-            sol = _neumann(alg, k, lo, hi, rhs, div, keep, nz)
-        psi[:, lo:hi] = sol
-        for i, m in zip(*np.nonzero(~keep & (np.abs(r) > 1e-14)), strict=True):
-            small.append((float(mag[i, m]), int(i), tuple(exps[m].tolist()), k))
-        if len(small) > 64:
-            small = sorted(small)[:16]
-        if progress:
-            progress(k, order)
-    small = sorted(small)[:10]
-    notes = []
-    if np.any(sub_ev.real > resonance_tol * scale):
-        notes.append("the equilibrium is unstable (an eigenvalue has a positive real part): "
-                     "the series describe the motion only while it stays small")  # fmt: skip
-    return NormalForm(
-        system=system,
-        order=order,
-        algebra=alg,
-        equilibrium=x0,
-        eigenvalues=lam,
-        V=V,
-        N=N,
-        psi=psi,
-        field=field_c,
-        resonance_tol=resonance_tol * scale,
-        small_divisors=[{"divisor": d, "component": i, "monomial": list(m), "degree": k}
-                        for d, i, m, k in small],
-        near_resonances=near,
-        notes=notes,
-    )  # fmt: skip
+        for j in range(n):
+            d = alg.derivative(psi[i], j, alg.order)  # exact: psi is a polynomial
+            if not np.any(d[1:hi]):
+                continue
+            dser = np.zeros(hi, dtype=complex)
+            dser[: min(hi, d.size)] = d[: min(hi, d.size)]
+            dser[0] = 0  # the identity part pairs with F_k, which is still unknown
+            P[i] += alg.multiply(dser, Fs[j], k)[lo:hi]
+    return G - P
+
+
+def _solve_degree(alg, k: int, r, lam, N, tolerances, psi, field_c, near: list[dict]) -> list:
+    """Solve the homological equation at degree ``k``: the resonant and near-resonant terms
+    of ``r`` go to the normal form (``field_c``; the near ones appended to ``near``), the
+    others are divided out into ``psi``. Returns the divisors divided by, as
+    ``(|divisor|, component, monomial, degree)``."""
+    resonance, near_resonance = tolerances
+    n = psi.shape[0]
+    lo, hi = int(alg.sizes[k - 1]), int(alg.sizes[k])
+    nz = [(j - 1, j) for j in range(1, n) if N[j - 1, j]]
+    exps = alg.exponents[lo:hi]
+    div = (exps @ lam)[None, :] - lam[:, None]
+    mag = np.abs(div)
+    resonant = mag <= resonance
+    nearly = (~resonant) & (mag <= near_resonance)
+    for i, m in zip(*np.nonzero(nearly & (np.abs(r) > 0)), strict=True):
+        near.append(
+            {
+                "degree": k,
+                "component": int(i),
+                "monomial": exps[m].tolist(),
+                "divisor": [div[i, m].real, div[i, m].imag],
+            }
+        )
+    keep = resonant | nearly
+    field_c[:, lo:hi] = np.where(keep, r, 0)
+    rhs = np.where(keep, 0, r)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        sol = np.where(keep, 0, rhs / np.where(keep, 1, div))
+    if nz and np.any(rhs):
+        sol = _neumann(alg, k, lo, hi, rhs, div, keep, nz)
+    psi[:, lo:hi] = sol
+    return [
+        (float(mag[i, m]), int(i), tuple(exps[m].tolist()), k)
+        for i, m in zip(*np.nonzero(~keep & (np.abs(r) > 1e-14)), strict=True)
+    ]
 
 
 def _neumann(alg, k, lo, hi, rhs, div, keep, nz):
