@@ -28,7 +28,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 import sympy as sp
@@ -150,8 +150,9 @@ def force_expressions(
         Kp, Kd = _gains(kp, n, "kp"), _gains(kd, n, "kd")
         ref = np.zeros(n) if reference is None else np.asarray(reference, float).reshape(n)
         for i in range(n):
-            out[i] += sp.Float(Kp[i]) * (sp.Float(ref[i]) - model.q[i]) - sp.Float(
-                Kd[i]) * model.qd[i]  # fmt: skip
+            out[i] += (
+                sp.Float(Kp[i]) * (sp.Float(ref[i]) - model.q[i]) - sp.Float(Kd[i]) * model.qd[i]
+            )
             if gravity_compensation:
                 out[i] += model.g[i]
     return [sp.sympify(e) for e in out]
@@ -241,12 +242,12 @@ class GroupAnalysis:
             sol = self.solution
             out["solution"] = {
                 "frequencies_rad_s": sol.frequencies,
-                "q(t)": {name: sol.formula(i, digits=8).text
-                         for i, name in enumerate(self.names)},
-                "q(t)_printed": {name: sol.formula(i, digits=8).summary()
-                                 for i, name in enumerate(self.names)},
+                "q(t)": {name: sol.formula(i, digits=8).text for i, name in enumerate(self.names)},
+                "q(t)_printed": {
+                    name: sol.formula(i, digits=8).summary() for i, name in enumerate(self.names)
+                },
                 "harmonics": {name: sol.harmonics(i) for i, name in enumerate(self.names)},
-            }  # fmt: skip
+            }
         if self.backbone:
             out["backbone"] = self.backbone
         if self.taylor is not None:
@@ -292,9 +293,11 @@ class RobotAnalysis:
             "about": None if self.about is None else self.about.tolist(),
             "exact_reductions": self.reductions,
             "groups": [g.summary() for g in self.groups],
-            "simulation": {"message": self.trajectory.message,
-                           "samples": int(self.trajectory.t.size)},
-        }  # fmt: skip
+            "simulation": {
+                "message": self.trajectory.message,
+                "samples": int(self.trajectory.t.size),
+            },
+        }
 
 
 def _why_no_equilibrium(model: SymbolicModel, joints, forces, search: EquilibriumSearch) -> str:
@@ -316,8 +319,10 @@ def _why_no_equilibrium(model: SymbolicModel, joints, forces, search: Equilibriu
                 parts.append(f"{name}: g − Q = {value:.6g} {unit} at the closest state found")
     if not parts:
         return search.message
-    return (f"no equilibrium — {'; '.join(parts)} (minimizing the potential from "
-            f"{search.starts} starts)")  # fmt: skip
+    return (
+        f"no equilibrium — {'; '.join(parts)} (minimizing the potential from "
+        f"{search.starts} starts)"
+    )
 
 
 def analyse(
@@ -384,6 +389,59 @@ def analyse(
     n = robot.dof
     model = model or SymbolicModel(robot)  # the automatic, exact choice of form
     groups_of_joints = coupled_groups(model)
+    _check_series_cost(groups_of_joints, order)
+    ref = np.zeros(n) if reference is None else np.asarray(reference, float).reshape(n)
+    tau = force_expressions(
+        model, forces, kp=kp, kd=kd, reference=ref, gravity_compensation=gravity_compensation
+    )
+    compiled = compiled or compile_model(robot)
+    balance = StaticBalance(
+        compiled,
+        forces,
+        kp=None if kp is None else _gains(kp, n, "kp"),
+        reference=ref,
+        gravity_compensation=gravity_compensation,
+    )
+    searches: list[EquilibriumSearch] = []
+    for joints in groups_of_joints:
+        found = balance.search(joints) if about is None else balance.given(about, joints)
+        say(f"group {', '.join(found.names)}: {found.message}")
+        searches.append(found)
+    if q0 is None:
+        q0 = _default_q0(
+            ref, groups_of_joints, searches, offset=kp is not None or about is not None
+        )
+    q0 = np.asarray(q0, dtype=float).reshape(n)
+    qd0 = np.zeros(n) if qd0 is None else np.asarray(qd0, dtype=float).reshape(n)
+    say(f"integrating the full model for the comparison (0..{t_end:g} s)")
+    t_eval = np.linspace(0.0, t_end, samples)
+    traj = simulate(
+        compiled,
+        tau,
+        (0.0, t_end),
+        q0,
+        qd0,
+        t_eval=t_eval,
+        rtol=1e-12,
+        atol=1e-12,
+        limits=False,
+        progress=False,
+    )
+    reductions = _reductions(model, forces, q0, qd0) if kp is None else []
+    run = _GroupRun(
+        robot, model, compiled, tau, q0, qd0, traj, t_end, order, taylor_degree, near_resonance, say
+    )
+    groups = [
+        _analyse_group(run, joints, found)
+        for joints, found in zip(groups_of_joints, searches, strict=True)
+    ]
+    controller = _controller(kp, kd, ref, gravity_compensation, n)
+    given = None if about is None else np.asarray(about, dtype=float).ravel()
+    return RobotAnalysis(robot, groups, tau, q0, qd0, order, traj, reductions, controller, given)
+
+
+def _check_series_cost(groups_of_joints, order: int) -> None:
+    """Refuse an order whose series products would be too large for a group."""
     for joints in groups_of_joints:
         cost = series_cost(2 * len(joints), order)
         if cost > MAX_SERIES_PAIRS:
@@ -392,101 +450,137 @@ def analyse(
                 f"series product would take {cost:.3g} coefficient pairs (at most "
                 f"{MAX_SERIES_PAIRS:.0e}); lower --order"
             )
-    ref = np.zeros(n) if reference is None else np.asarray(reference, float).reshape(n)
-    tau = force_expressions(model, forces, kp=kp, kd=kd, reference=ref,
-                          gravity_compensation=gravity_compensation)  # fmt: skip
-    compiled = compiled or compile_model(robot)
-    balance = StaticBalance(compiled, forces, kp=None if kp is None else _gains(kp, n, "kp"),
-                            reference=ref, gravity_compensation=gravity_compensation)  # fmt: skip
-    searches: list[EquilibriumSearch] = []
-    for joints in groups_of_joints:
-        found = balance.search(joints) if about is None else balance.given(about, joints)
-        say(f"group {', '.join(found.names)}: {found.message}")
-        searches.append(found)
-    if q0 is None:
-        q0 = ref.copy()
-        if kp is not None or about is not None:  # 0.1 rad | m off the equilibrium
-            for joints, found in zip(groups_of_joints, searches, strict=True):
-                if found.chosen is not None:
-                    q0[list(joints)] = found.chosen.q
-            q0 = q0 + 0.1
-        else:  # rest at q = 0, unless a group hangs elsewhere: then 0.1 rad | m off that
-            for joints, found in zip(groups_of_joints, searches, strict=True):
-                eq = found.chosen
-                if eq is not None and eq.kind == "stable" and np.max(np.abs(eq.q)) > 1e-9:
-                    q0[list(joints)] = np.asarray(eq.q) + 0.1
-    q0 = np.asarray(q0, dtype=float).reshape(n)
-    qd0 = np.zeros(n) if qd0 is None else np.asarray(qd0, dtype=float).reshape(n)
-    say(f"integrating the full model for the comparison (0..{t_end:g} s)")
-    t_eval = np.linspace(0.0, t_end, samples)
-    traj = simulate(compiled, tau, (0.0, t_end), q0, qd0, t_eval=t_eval, rtol=1e-12, atol=1e-12,
-                    limits=False, progress=False)  # fmt: skip
-    reductions: list[str] = []
-    if kp is None and model.simplify == "fourier":
-        try:
-            reductions = [
-                sp.sstr(eq)
-                for eq in closed_forms(
-                    model, list(np.zeros(n) if forces is None else forces), q0, qd0
-                )
-            ]
-        except (ValueError, TypeError, NotImplementedError):  # fmt: skip
-            reductions = []
-    groups = []
+
+
+def _default_q0(ref: np.ndarray, groups_of_joints, searches, offset: bool) -> np.ndarray:
+    """The default initial positions: with ``offset`` (PD or a given equilibrium) 0.1 rad | m
+    off the equilibria found; else rest at the set point, unless a group hangs elsewhere
+    (a stable equilibrium away from 0): then 0.1 rad | m off that."""
+    q0 = ref.copy()
+    if offset:
+        for joints, found in zip(groups_of_joints, searches, strict=True):
+            if found.chosen is not None:
+                q0[list(joints)] = found.chosen.q
+        return q0 + 0.1
     for joints, found in zip(groups_of_joints, searches, strict=True):
-        names = tuple(robot.joints[j].name for j in joints)
-        say(f"group {', '.join(names)}: normal form to degree {order}")
-        rs = robot_system(model, joints, tau, fixed=q0)
-        idx = list(joints) + [n + j for j in joints]
-        x0 = np.concatenate([q0, qd0])[idx]
-        ref_states = np.concatenate([traj.q, traj.qd], axis=1)[:, idx]
-        ga = GroupAnalysis(tuple(joints), names, True, equilibrium=found.summary())
-        try:
-            if found.chosen is None:
-                raise NotApplicable(_why_no_equilibrium(model, joints, tau, found),
-                                    {"equilibrium_search": found.summary()})  # fmt: skip
-            nf = normal_form(rs.system, order, point=np.concatenate([found.chosen.q,
-                             np.zeros(len(joints))]), near_resonance=near_resonance)  # fmt: skip
-            ga.normal_form = nf
-            lam = nf.eigenvalues
-            ga.linear_frequencies = sorted({round(float(abs(v.imag)), 12) for v in lam
-                                            if abs(v.imag) > 1e-12})  # fmt: skip
-            try:
-                ga.solution = nf.solve(x0)
-            except NotApplicable as exc:
-                ga.applicable = False
-                ga.reason = "the normal form exists but has no closed-form solution: " + exc.reason
-                ga.details = exc.details
-            st = nf.structure()
-            if st["conservative"] and not st["linear"]:
-                modes = [i for i in st["pairs"] if lam[i].imag > 0]
-                for i in modes:
-                    if ga.solution is not None:
-                        inv0 = float(abs(ga.solution.z0[i]) ** 2)
-                        grid = np.linspace(0, 1.5 * max(inv0, 1e-12), 7)[1:]
-                        for row in nf.backbone(i, grid):
-                            row["mode"] = int(i)
-                            ga.backbone.append(row)
-        except NotApplicable as exc:
-            ga.applicable = False
-            ga.reason = exc.reason
-            ga.details = exc.details
-        if ga.solution is None:
-            say(f"group {', '.join(names)}: Taylor series in t to degree {taylor_degree}")
-            ga.taylor = taylor_in_time(rs.system.rhs, x0, taylor_degree, names=rs.system.names)
-        approx = ga.approximation(traj.t)
-        if approx is not None:
-            ga.comparison = _compare(traj.t, approx, ref_states, rs.system.names, ga.taylor)
-        if ga.taylor is not None:
-            ga.comparison |= _taylor_validity(compiled, tau, q0, qd0, ga.taylor, idx, t_end)
-        groups.append(ga)
-    controller = {}
-    if kp is not None:
-        controller = {"type": "pd", "kp": _gains(kp, n, "kp").tolist(),
-                      "kd": _gains(kd, n, "kd").tolist(), "reference": ref.tolist(),
-                      "gravity_compensation": gravity_compensation}  # fmt: skip
-    given = None if about is None else np.asarray(about, dtype=float).ravel()
-    return RobotAnalysis(robot, groups, tau, q0, qd0, order, traj, reductions, controller, given)
+        eq = found.chosen
+        if eq is not None and eq.kind == "stable" and np.max(np.abs(eq.q)) > 1e-9:
+            q0[list(joints)] = np.asarray(eq.q) + 0.1
+    return q0
+
+
+def _reductions(model: SymbolicModel, forces, q0: np.ndarray, qd0: np.ndarray) -> list[str]:
+    """The exact reductions (closed forms, first integrals) of a Fourier-simplified model
+    without a controller; none where they cannot be found."""
+    if model.simplify != "fourier":
+        return []
+    n = len(q0)
+    try:
+        return [
+            sp.sstr(eq)
+            for eq in closed_forms(model, list(np.zeros(n) if forces is None else forces), q0, qd0)
+        ]
+    except (ValueError, TypeError, NotImplementedError):
+        return []
+
+
+def _controller(kp, kd, ref: np.ndarray, gravity_compensation: bool, n: int) -> dict:
+    """The PD controller as the analysis reports it (empty without one)."""
+    if kp is None:
+        return {}
+    return {
+        "type": "pd",
+        "kp": _gains(kp, n, "kp").tolist(),
+        "kd": _gains(kd, n, "kd").tolist(),
+        "reference": ref.tolist(),
+        "gravity_compensation": gravity_compensation,
+    }
+
+
+class _GroupRun(NamedTuple):
+    """What the analysis of every group shares: the model, the forces, the initial state,
+    the integrated reference and the options."""
+
+    robot: Robot
+    model: SymbolicModel
+    compiled: CompiledModel
+    tau: list
+    q0: np.ndarray
+    qd0: np.ndarray
+    traj: Any  # the integration compared with
+    t_end: float
+    order: int
+    taylor_degree: int
+    near_resonance: float
+    say: Callable[[str], None]
+
+
+def _analyse_group(run: _GroupRun, joints, found: EquilibriumSearch) -> GroupAnalysis:
+    """One group of coupled joints: its normal form and solution where the method applies,
+    else a Taylor series in t, compared with the integration."""
+    n = len(run.q0)
+    names = tuple(run.robot.joints[j].name for j in joints)
+    run.say(f"group {', '.join(names)}: normal form to degree {run.order}")
+    rs = robot_system(run.model, joints, run.tau, fixed=run.q0)
+    idx = list(joints) + [n + j for j in joints]
+    x0 = np.concatenate([run.q0, run.qd0])[idx]
+    ref_states = np.concatenate([run.traj.q, run.traj.qd], axis=1)[:, idx]
+    ga = GroupAnalysis(tuple(joints), names, True, equilibrium=found.summary())
+    try:
+        if found.chosen is None:
+            raise NotApplicable(
+                _why_no_equilibrium(run.model, joints, run.tau, found),
+                {"equilibrium_search": found.summary()},
+            )
+        nf = normal_form(
+            rs.system,
+            run.order,
+            point=np.concatenate([found.chosen.q, np.zeros(len(joints))]),
+            near_resonance=run.near_resonance,
+        )
+        _solve_normal_form(ga, nf, x0)
+    except NotApplicable as exc:
+        ga.applicable = False
+        ga.reason = exc.reason
+        ga.details = exc.details
+    if ga.solution is None:
+        run.say(f"group {', '.join(names)}: Taylor series in t to degree {run.taylor_degree}")
+        ga.taylor = taylor_in_time(rs.system.rhs, x0, run.taylor_degree, names=rs.system.names)
+    t = run.traj.t
+    approx = ga.approximation(t)
+    if approx is not None:
+        ga.comparison = _compare(t, approx, ref_states, rs.system.names, ga.taylor)
+    if ga.taylor is not None:
+        ga.comparison |= _taylor_validity(
+            run.compiled, run.tau, run.q0, run.qd0, ga.taylor, idx, run.t_end
+        )
+    return ga
+
+
+def _solve_normal_form(ga: GroupAnalysis, nf, x0: np.ndarray) -> None:
+    """Keep the group's normal form ``nf``, its linear frequencies, its solution from ``x0``
+    (where it has a closed form) and, for a conservative nonlinear one, its backbone curves."""
+    ga.normal_form = nf
+    lam = nf.eigenvalues
+    ga.linear_frequencies = sorted(
+        {round(float(abs(v.imag)), 12) for v in lam if abs(v.imag) > 1e-12}
+    )
+    try:
+        ga.solution = nf.solve(x0)
+    except NotApplicable as exc:
+        ga.applicable = False
+        ga.reason = "the normal form exists but has no closed-form solution: " + exc.reason
+        ga.details = exc.details
+    st = nf.structure()
+    if st["conservative"] and not st["linear"]:
+        modes = [i for i in st["pairs"] if lam[i].imag > 0]
+        for i in modes:
+            if ga.solution is not None:
+                inv0 = float(abs(ga.solution.z0[i]) ** 2)
+                grid = np.linspace(0, 1.5 * max(inv0, 1e-12), 7)[1:]
+                for row in nf.backbone(i, grid):
+                    row["mode"] = int(i)
+                    ga.backbone.append(row)
 
 
 def _taylor_validity(compiled, tau, q0, qd0, taylor: TimeSeries, idx, t_end) -> dict[str, Any]:
@@ -495,11 +589,22 @@ def _taylor_validity(compiled, tau, q0, qd0, taylor: TimeSeries, idx, t_end) -> 
     radius = taylor.radius()["overall"]
     span = t_end if not math.isfinite(radius) else min(t_end, 3 * radius)
     t = np.linspace(0.0, span, 2001)
-    ref = simulate(compiled, tau, (0.0, span), q0, qd0, t_eval=t, rtol=1e-12, atol=1e-12,
-                   limits=False, progress=False)  # fmt: skip
+    ref = simulate(
+        compiled,
+        tau,
+        (0.0, span),
+        q0,
+        qd0,
+        t_eval=t,
+        rtol=1e-12,
+        atol=1e-12,
+        limits=False,
+        progress=False,
+    )
     states = np.concatenate([ref.q, ref.qd], axis=1)[:, idx]
-    return {f"valid_until_{tol}": taylor.valid_until(t, states, float(tol))
-            for tol in ("1e-6", "1e-3")}  # fmt: skip
+    return {
+        f"valid_until_{tol}": taylor.valid_until(t, states, float(tol)) for tol in ("1e-6", "1e-3")
+    }
 
 
 def _compare(t, approx, reference, names, taylor: TimeSeries | None) -> dict[str, Any]:
@@ -520,5 +625,5 @@ def _compare(t, approx, reference, names, taylor: TimeSeries | None) -> dict[str
         "states": list(names),
         "max_abs_error": err.max(axis=0).tolist(),
         "table": rows,
-    }  # fmt: skip
+    }
     return out
