@@ -123,8 +123,7 @@ def _render(expr: sp.Expr, fmt: str) -> str:
     return sp.sstr(expr)
 
 
-def _eigen_rows(g: GroupAnalysis) -> list[str]:
-    nf = g.normal_form
+def _eigen_rows(nf) -> list[str]:
     rows = [
         "| eigenvalue | decay rate σ (1/s) | frequency ω (rad/s) | period (s) |",
         "|---|---|---|---|",
@@ -158,152 +157,184 @@ def group_markdown(
         lines += ["**The method applies.**", ""]
     else:
         lines += [f"**The method does not apply here:** {g.reason}.", ""]
-    nf = g.normal_form
-    if nf is not None:
-        eq = ", ".join(
-            f"{s} = {_fmt(v)}" for s, v in zip(nf.system.names, nf.equilibrium, strict=True)
-        )
-        lines += [f"Equilibrium: {eq}. Eigenvalues of the linear part:", ""]
-        lines += _eigen_rows(g) + [""]
-        for note in nf.notes:
-            lines += [f"*Note:* {note}.", ""]
-        if nf.small_divisors:
-            d = nf.small_divisors[0]
-            lines += [
-                f"Smallest divisor divided by: |⟨m, λ⟩ − λ_j| = {d['divisor']:.3g} "
-                f"(component {d['component'] + 1}, monomial {d['monomial']}, degree "
-                f"{d['degree']}).",
-                "",
-            ]
-        if nf.near_resonances:
-            lines += [
-                f"{len(nf.near_resonances)} near-resonant terms were kept in the normal "
-                "form rather than divided by (see `analytic.json`).",
-                "",
-            ]
-        ex = nf.expressions(digits=6)
-        lines += [
-            f"Normal form to degree {nf.order} (complex eigen-coordinates; `zbk` is the "
-            "conjugate of `zk`):",
-            "",
-            "```text",
-        ]
-        for z, f in zip(ex["coordinates"], ex["field"], strict=True):
-            lines.append(f"d{z}/dt = {sp.sstr(f)}")
-        lines += ["```", ""]
-        if transformation:
-            lines += ["The polynomial transformation x = x* + V ψ(z):", "", "```text"]
-            for name, e in zip(nf.system.names, ex["transformation"], strict=True):
-                lines.append(f"{name} = {sp.sstr(e)}")
-            lines += ["```", ""]
-        polar = nf.polar_form(digits=6)
-        if polar:
-            lines += [
-                "Amplitude–phase form ($z_k = r_k e^{i\\theta_k}$; the "
-                "amplitude–frequency relations):",
-                "",
-            ]
-            for p in polar:
-                k = p["mode"][1:]
-                lines.append(
-                    f"$$\\dot r_{{{k}}} = {sp.latex(p['amplitude_expr'])}, \\qquad "
-                    f"\\dot\\theta_{{{k}}} = {sp.latex(p['phase_expr'])}$$"
-                )
-            lines.append("")
+    if g.normal_form is not None:
+        lines += _normal_form_lines(g.normal_form, transformation)
     printed = _printed(analysis, g, REPORT_DIGITS) if analysis is not None else []
     if g.solution is not None:
-        sol = g.solution
-        lines += [
-            "q(t) as a finite sum of harmonics, frequencies "
-            + ", ".join(f"{w:.6g}" for w in sol.frequencies)
-            + f" rad/s. Each formula leaves out its terms whose amplitude is below "
-            f"{_relative(FORMULA_THRESHOLD)} of its largest term (a harmonic's cosine and sine "
-            f"parts are two terms) and rounds its numbers to {REPORT_DIGITS} significant "
-            "digits; the full sum, every term at full precision (in `analytic.json`), is what "
-            "the table, the figures and `comparison.csv` evaluate:",
-            "",
-        ]
-        k = len(g.joints)
-        for i in range(k):
-            e = sol.formula(i, digits=REPORT_DIGITS).expr
-            lines.append(f"$${_render(sp.Symbol(g.names[i]), 'latex')}(t) = {sp.latex(e)}$$")
-        lines.append("")
-        if printed:
-            rel = _relative(FORMULA_THRESHOLD)
-            lines += [f"- {p.dropped_text(rel)}." for p in printed] + [""]
+        lines += _solution_lines(g, printed)
     if g.backbone:
-        lines += [
-            "Amplitude–frequency relation (backbone) of each mode, from the normal form:",
-            "",
-            "| mode | I = abs(z)² | frequency (rad/s) | amplitudes "
-            + ", ".join(g.names)
-            + " | truncation ratio |",
-            "|---|---|---|---|---|",
-        ]
-        k = len(g.joints)
-        for row in g.backbone:
-            amps = ", ".join(_fmt(a) for a in row["amplitude"][:k])
-            lines.append(
-                f"| z{row['mode'] + 1} | {row['invariant']:.4g} | "
-                f"{row['frequency']:.8g} | {amps} | {row['truncation_ratio']:.1e} |"
-            )
-        lines.append("")
+        lines += _backbone_lines(g)
     if g.taylor is not None:
-        rad = g.taylor.radius()
-        c = g.comparison
-        lines += [
-            f"Taylor series in t to degree {g.taylor.degree} (computed recursively from "
-            f"the equations): estimated radius of convergence {_fmt(rad['overall'])} s."
-        ]
-        for tol in ("1e-6", "1e-3"):
-            v = c.get(f"valid_until_{tol}")
-            if v:
-                span = " (the whole span)" if v["whole_span"] else ""
-                lines.append(
-                    f"Against integration it stays within {tol} (relative) up to "
-                    f"t = {_fmt(v['t_valid'])} s{span}."
-                )
-        lines.append("")
-    c = g.comparison
-    if c:
-        k = len(g.joints)
-        what = "analytic" if g.solution is not None else "Taylor series"
-        head = " | ".join(f"{s} {what} | {s} integrated" for s in g.names)
-        lines += [f"| t (s) | {head} |", "|---|" + "---|---|" * k]
-        for row in c["table"]:
-            cells = " | ".join(
-                f"{_fmt(a)} | {_fmt(b)}"
-                for a, b in zip(row["approximation"][:k], row["integration"][:k], strict=True)
-            )
-            lines.append(f"| {row['t']:g} | {cells} |")
-        units = [p.unit for p in printed] or [""] * k
-        full = ", ".join(
-            f"{s}: {_fmt(e)}{' ' * bool(u)}{u}"
-            for s, e, u in zip(c["states"][:k], c["max_abs_error"][:k], units, strict=True)
-        )
-        if printed:
-            span = f"0..{analysis.trajectory.t[-1]:g} s"
-            lines += [
-                "",
-                f"Largest deviation from the integration over {span}: of the full "
-                f"sum (the table), {full}; of the formulas above as printed (small terms "
-                f"left out, {REPORT_DIGITS} digits), "
-                + ", ".join(f"{p.name}: {_fmt(p.error)} {p.unit}" for p in printed)
-                + ".",
-                "",
-            ]
-        else:
-            lines += [
-                "",
-                f"Largest deviation from the integration over the whole span: {full}.",
-                "",
-            ]
+        lines += _taylor_lines(g)
+    if g.comparison:
+        lines += _comparison_lines(g, printed, analysis)
     if fig is not None:
         for name in g.names:
             lines += fig(f"analytic_{name}", f"{name}(t): approximation against integration")
             lines += fig(f"analytic_error_{name}", f"{name}: |approximation − integration|")
         if g.backbone:
             lines += fig(f"backbone_{'_'.join(g.names)}", "amplitude–frequency relation")
+    return lines
+
+
+def _normal_form_lines(nf, transformation: bool) -> list[str]:
+    """The normal form's part of a group's section: equilibrium, eigenvalues, notes,
+    divisors, the field (and with ``transformation`` x(z)) and the amplitude–phase form."""
+    lines: list[str] = []
+    eq = ", ".join(f"{s} = {_fmt(v)}" for s, v in zip(nf.system.names, nf.equilibrium, strict=True))
+    lines += [f"Equilibrium: {eq}. Eigenvalues of the linear part:", ""]
+    lines += _eigen_rows(nf) + [""]
+    for note in nf.notes:
+        lines += [f"*Note:* {note}.", ""]
+    if nf.small_divisors:
+        d = nf.small_divisors[0]
+        lines += [
+            f"Smallest divisor divided by: |⟨m, λ⟩ − λ_j| = {d['divisor']:.3g} "
+            f"(component {d['component'] + 1}, monomial {d['monomial']}, degree "
+            f"{d['degree']}).",
+            "",
+        ]
+    if nf.near_resonances:
+        lines += [
+            f"{len(nf.near_resonances)} near-resonant terms were kept in the normal "
+            "form rather than divided by (see `analytic.json`).",
+            "",
+        ]
+    ex = nf.expressions(digits=6)
+    lines += [
+        f"Normal form to degree {nf.order} (complex eigen-coordinates; `zbk` is the "
+        "conjugate of `zk`):",
+        "",
+        "```text",
+    ]
+    for z, f in zip(ex["coordinates"], ex["field"], strict=True):
+        lines.append(f"d{z}/dt = {sp.sstr(f)}")
+    lines += ["```", ""]
+    if transformation:
+        lines += ["The polynomial transformation x = x* + V ψ(z):", "", "```text"]
+        for name, e in zip(nf.system.names, ex["transformation"], strict=True):
+            lines.append(f"{name} = {sp.sstr(e)}")
+        lines += ["```", ""]
+    polar = nf.polar_form(digits=6)
+    if polar:
+        lines += [
+            "Amplitude–phase form ($z_k = r_k e^{i\\theta_k}$; the amplitude–frequency relations):",
+            "",
+        ]
+        for p in polar:
+            k = p["mode"][1:]
+            lines.append(
+                f"$$\\dot r_{{{k}}} = {sp.latex(p['amplitude_expr'])}, \\qquad "
+                f"\\dot\\theta_{{{k}}} = {sp.latex(p['phase_expr'])}$$"
+            )
+        lines.append("")
+    return lines
+
+
+def _solution_lines(g: GroupAnalysis, printed: list[_Printed]) -> list[str]:
+    """The q(t) formulas of a group's closed-form solution, with what each leaves out."""
+    sol = g.solution
+    lines = [
+        "q(t) as a finite sum of harmonics, frequencies "
+        + ", ".join(f"{w:.6g}" for w in sol.frequencies)
+        + f" rad/s. Each formula leaves out its terms whose amplitude is below "
+        f"{_relative(FORMULA_THRESHOLD)} of its largest term (a harmonic's cosine and sine "
+        f"parts are two terms) and rounds its numbers to {REPORT_DIGITS} significant "
+        "digits; the full sum, every term at full precision (in `analytic.json`), is what "
+        "the table, the figures and `comparison.csv` evaluate:",
+        "",
+    ]
+    k = len(g.joints)
+    for i in range(k):
+        e = sol.formula(i, digits=REPORT_DIGITS).expr
+        lines.append(f"$${_render(sp.Symbol(g.names[i]), 'latex')}(t) = {sp.latex(e)}$$")
+    lines.append("")
+    if printed:
+        rel = _relative(FORMULA_THRESHOLD)
+        lines += [f"- {p.dropped_text(rel)}." for p in printed] + [""]
+    return lines
+
+
+def _backbone_lines(g: GroupAnalysis) -> list[str]:
+    """The backbone table of a group: amplitude against frequency for each mode."""
+    lines = [
+        "Amplitude–frequency relation (backbone) of each mode, from the normal form:",
+        "",
+        "| mode | I = abs(z)² | frequency (rad/s) | amplitudes "
+        + ", ".join(g.names)
+        + " | truncation ratio |",
+        "|---|---|---|---|---|",
+    ]
+    k = len(g.joints)
+    for row in g.backbone:
+        amps = ", ".join(_fmt(a) for a in row["amplitude"][:k])
+        lines.append(
+            f"| z{row['mode'] + 1} | {row['invariant']:.4g} | "
+            f"{row['frequency']:.8g} | {amps} | {row['truncation_ratio']:.1e} |"
+        )
+    lines.append("")
+    return lines
+
+
+def _taylor_lines(g: GroupAnalysis) -> list[str]:
+    """The Taylor series' radius and how long it stays near the integration."""
+    rad = g.taylor.radius()
+    c = g.comparison
+    lines = [
+        f"Taylor series in t to degree {g.taylor.degree} (computed recursively from "
+        f"the equations): estimated radius of convergence {_fmt(rad['overall'])} s."
+    ]
+    for tol in ("1e-6", "1e-3"):
+        v = c.get(f"valid_until_{tol}")
+        if v:
+            span = " (the whole span)" if v["whole_span"] else ""
+            lines.append(
+                f"Against integration it stays within {tol} (relative) up to "
+                f"t = {_fmt(v['t_valid'])} s{span}."
+            )
+    lines.append("")
+    return lines
+
+
+def _comparison_lines(
+    g: GroupAnalysis, printed: list[_Printed], analysis: RobotAnalysis | None
+) -> list[str]:
+    """The table of the approximation against the integration, and the largest deviation
+    of the full sum and of the printed formulas."""
+    c = g.comparison
+    lines: list[str] = []
+    k = len(g.joints)
+    what = "analytic" if g.solution is not None else "Taylor series"
+    head = " | ".join(f"{s} {what} | {s} integrated" for s in g.names)
+    lines += [f"| t (s) | {head} |", "|---|" + "---|---|" * k]
+    for row in c["table"]:
+        cells = " | ".join(
+            f"{_fmt(a)} | {_fmt(b)}"
+            for a, b in zip(row["approximation"][:k], row["integration"][:k], strict=True)
+        )
+        lines.append(f"| {row['t']:g} | {cells} |")
+    units = [p.unit for p in printed] or [""] * k
+    full = ", ".join(
+        f"{s}: {_fmt(e)}{' ' * bool(u)}{u}"
+        for s, e, u in zip(c["states"][:k], c["max_abs_error"][:k], units, strict=True)
+    )
+    if printed:
+        span = f"0..{analysis.trajectory.t[-1]:g} s"
+        lines += [
+            "",
+            f"Largest deviation from the integration over {span}: of the full "
+            f"sum (the table), {full}; of the formulas above as printed (small terms "
+            f"left out, {REPORT_DIGITS} digits), "
+            + ", ".join(f"{p.name}: {_fmt(p.error)} {p.unit}" for p in printed)
+            + ".",
+            "",
+        ]
+    else:
+        lines += [
+            "",
+            f"Largest deviation from the integration over the whole span: {full}.",
+            "",
+        ]
     return lines
 
 
