@@ -327,6 +327,27 @@ def forward_dynamics(
         singular at every state, and the algorithm would divide by 0).
     """
     r = robot.resolved()
+    q, qd, tau = _checked_inputs(r, q, qd, tau)
+    joints = _joints(r, joint_steps(r))
+    rotor = [d.inertia for d in drives(r)]
+    # What drives the joint's motion: the applied force less the friction.
+    tau = [t - d.friction(v) for t, d, v in zip(tau, drives(r), qd, strict=True)]
+    b = Builder(prefix)
+    path = _transforms(b, joints, q)
+    cs, bias = _velocity_pass(b, joints, path, qd)
+    pivots, inverse, gains, drive = _inertia_pass(b, joints, path, cs, bias, rotor, tau)
+    g = gravity_constants(r)
+    base = [_ZERO] * 3 + (scale(-1, g) if gravity else [_ZERO] * 3)
+    qdd = _acceleration_pass(b, joints, path, cs, (gains, drive, inverse), rotor, base)
+    return AbaCode(tuple(b.definitions), tuple(qdd), tuple(pivots))
+
+
+_ZERO = sp.Integer(0)
+
+
+def _checked_inputs(r: Robot, q, qd, tau) -> tuple[list, list, list]:
+    """``q``, ``qd``, ``tau`` (default the robot's symbols) sympified, ``n`` entries each;
+    the robot numeric."""
     if r.symbolic_parameters:  # its factors are gathered and merged as numbers
         names = ", ".join(str(s) for s in r.symbolic_parameters)
         raise ValueError(f"give values for the symbolic parameters first: {names}")
@@ -337,15 +358,12 @@ def forward_dynamics(
     if not len(q) == len(qd) == len(tau) == n:
         raise ValueError(f"q, qd and tau must have {n} entries each")
     q, qd, tau = ([sp.sympify(x) for x in v] for v in (q, qd, tau))
-    joints = _joints(r, joint_steps(r))
-    rotor = [d.inertia for d in drives(r)]
-    # What drives the joint's motion: the applied force less the friction.
-    tau = [t - d.friction(v) for t, d, v in zip(tau, drives(r), qd, strict=True)]
-    g = gravity_constants(r)
-    b = Builder(prefix)
-    zero = sp.Integer(0)
+    return q, qd, tau
 
-    # The transforms from F_{i-1} to F_i, parent to child: a shift, axis rotations, the joint.
+
+def _transforms(b: Builder, joints: list[_Joint], q: list) -> list[list]:
+    """The transforms from F_{i-1} to F_i, parent to child: a shift, axis rotations, the
+    joint."""
     path: list[list] = []
     for i, jt in enumerate(joints):
         st = jt.step
@@ -362,42 +380,54 @@ def forward_dynamics(
             parts.append(_Turn(b, st.axis, sp.cos(angle), sp.sin(angle)))
         else:
             if jt.shift_first:
-                shift = [zero] * 3
+                shift = [_ZERO] * 3
             shift[st.axis] = b.name(shift[st.axis] + angle)
             parts.append(_Shift(shift))
         path.append(parts)
+    return path
 
-    def to_child(i: int, x: Spatial) -> Spatial:
-        for part in path[i]:
-            x = b.vector(part.motion(x))
-        return x
 
-    # Pass 1: velocities v_i, c_i = v_i × S_i q̇_i and bias forces p_i = v_i ×* I_i v_i.
-    v: Spatial = [zero] * 6
+def _to_child(b: Builder, parts: list, x: Spatial) -> Spatial:
+    """A motion vector of the parent's frame in the child's, factor by factor, named."""
+    for part in parts:
+        x = b.vector(part.motion(x))
+    return x
+
+
+def _velocity_pass(b: Builder, joints: list[_Joint], path: list[list], qd: list):
+    """Pass 1, base to tip: velocities v_i, ``c_i = v_i × S_i q̇_i`` and bias forces
+    ``p_i = v_i ×* I_i v_i``; returns ``(c, p)``."""
+    v: Spatial = [_ZERO] * 6
     cs: list[Spatial] = []
     bias: list[Spatial] = []
     for i, jt in enumerate(joints):
         st = jt.step
         rate = st.sign * qd[i]
         idx = st.axis if st.revolute else 3 + st.axis
-        v = to_child(i, v)
+        v = _to_child(b, path[i], v)
         v[idx] = b.name(v[idx] + rate)
         w, lin = v[:3], v[3:]
         joint = scale(rate, unit(st.axis))
-        c = [*cross(w, joint), *cross(lin, joint)] if st.revolute else [zero] * 3 + cross(w, joint)
+        c = [*cross(w, joint), *cross(lin, joint)] if st.revolute else [_ZERO] * 3 + cross(w, joint)
         cs.append(b.vector(c))
         h, m, inertia = st.first_moment, st.mass, st.inertia
         p_ang = b.vector(add(matvec(inertia, w), cross(h, lin)))
         p_lin = b.vector(add(scale(m, lin), cross(w, h)))
         f_ang = add(cross(w, p_ang), cross(lin, p_lin))
         bias.append(b.vector([*f_ang, *cross(w, p_lin)]))
+    return cs, bias
 
-    # Pass 2, tip to base: I^A_i, p^A_i; U_i / D_i, u_i; I^a_i and p^a_i to the parent.
+
+def _inertia_pass(b: Builder, joints, path, cs, bias, rotor, tau):
+    """Pass 2, tip to base: ``I^A_i``, ``p^A_i``; the pivots ``D_i``, their inverses,
+    the gains ``U_i / D_i`` and the drives ``sign·u_i``; ``I^a_i`` and ``p^a_i`` carried to
+    the parent. Returns ``(pivots, inverses, gains, drives)``."""
+    n = len(joints)
     inertias = [jt.step.spatial_inertia() for jt in joints]
-    pivots: list[sp.Expr] = [zero] * n
-    inverse: list[sp.Expr] = [zero] * n
+    pivots: list[sp.Expr] = [_ZERO] * n
+    inverse: list[sp.Expr] = [_ZERO] * n
     gains: list[Spatial] = [[]] * n  # U_i / D_i, with 1 at the joint's own entry
-    drive: list[sp.Expr] = [zero] * n  # sign·u_i = sign·τ_i - p^A_i[idx]
+    drive: list[sp.Expr] = [_ZERO] * n  # sign·u_i = sign·τ_i - p^A_i[idx]
     for i in range(n - 1, -1, -1):
         st = joints[i].step
         idx = st.axis if st.revolute else 3 + st.axis
@@ -418,43 +448,61 @@ def forward_dynamics(
             break
         # Without a rotor U/D is 1 at the joint's own entry and I^a is zero in its row and
         # column; with one (D > Sᵀ U) neither holds and all six rows are carried.
-        rest = [rr for rr in range(6) if rr != idx]
-        rows = list(range(6)) if rotor[i] != 0 else rest
-        gain = [
+        gains[i] = [
             sp.Integer(1) if rr == idx and rotor[i] == 0 else b.name(col[rr] * inverse[i])
             for rr in range(6)
         ]
-        gains[i] = gain
-        small = [[zero] * 6 for _ in range(6)]
-        for x in rows:
-            for y in rows:
-                if y >= x:
-                    small[x][y] = small[y][x] = b.name(ia[x][y] - col[x] * gain[y])
-        c = cs[i]
-        child = [zero] * 6
-        for x in rows:
-            terms = [small[x][y] * c[y] for y in rows if c[y] != 0]
-            child[x] = b.name(pa[x] + sp.Add(*terms) + gain[x] * drive[i])
-        if rotor[i] == 0:
-            # Sᵀ p^a = Sᵀ p^A + u = τ: exactly the joint's force, as I^a S = 0 exactly.
-            child[idx] = st.sign * tau[i]
-        for k, part in enumerate(reversed(path[i])):
-            small = part.inertia(b, small)
-            child = part.force(child)
-            if k < len(path[i]) - 1:  # the last step goes unnamed into the parent's sums,
-                small = _named_inertia(b, small)  # where its constants fold with the body's
-                child = b.vector(child)
+        own_force = st.sign * tau[i] if rotor[i] == 0 else None
+        small, child = _articulated(b, ia, pa, col, gains[i], cs[i], drive[i], idx, own_force)
+        small, child = _to_parent(b, path[i], small, child)
         parent = inertias[i - 1]
         inertias[i - 1] = [[parent[x][y] + small[x][y] for y in range(6)] for x in range(6)]
         bias[i - 1] = add(bias[i - 1], child)
+    return pivots, inverse, gains, drive
 
-    # Pass 3, base to tip: a'_i = X_i a_{i-1} + c_i, q̈_i = (u_i - U_iᵀ a'_i) / D_i.
-    acc: Spatial = [zero] * 3 + (scale(-1, g) if gravity else [zero] * 3)
-    qdd: list[sp.Expr] = [zero] * n
+
+def _articulated(b: Builder, ia, pa, col, gain, c, drive, idx: int, own_force):
+    """``I^a_i = I^A_i - U_i U_iᵀ / D_i`` and ``p^a_i = p^A_i + I^a_i c_i + U_i u_i / D_i``
+    in the joint's frame. ``own_force`` (no rotor): ``Sᵀ p^a``, the joint's own force, and
+    the joint's row and column are left out (zero); with a rotor all six are carried."""
+    rest = [rr for rr in range(6) if rr != idx]
+    rows = list(range(6)) if own_force is None else rest
+    small = [[_ZERO] * 6 for _ in range(6)]
+    for x in rows:
+        for y in rows:
+            if y >= x:
+                small[x][y] = small[y][x] = b.name(ia[x][y] - col[x] * gain[y])
+    child = [_ZERO] * 6
+    for x in rows:
+        terms = [small[x][y] * c[y] for y in rows if c[y] != 0]
+        child[x] = b.name(pa[x] + sp.Add(*terms) + gain[x] * drive)
+    if own_force is not None:
+        # Sᵀ p^a = Sᵀ p^A + u = τ: exactly the joint's force, as I^a S = 0 exactly.
+        child[idx] = own_force
+    return small, child
+
+
+def _to_parent(b: Builder, parts: list, small, child):
+    """``I^a`` and ``p^a`` carried from the joint's frame to the parent's, factor by
+    factor."""
+    for k, part in enumerate(reversed(parts)):
+        small = part.inertia(b, small)
+        child = part.force(child)
+        if k < len(parts) - 1:  # the last step goes unnamed into the parent's sums,
+            small = _named_inertia(b, small)  # where its constants fold with the body's
+            child = b.vector(child)
+    return small, child
+
+
+def _acceleration_pass(b: Builder, joints, path, cs, solved, rotor, acc: Spatial) -> list:
+    """Pass 3, base to tip from the base's acceleration ``acc``: ``a'_i = X_i a_{i-1} +
+    c_i``, ``q̈_i = (u_i - U_iᵀ a'_i) / D_i``; ``solved`` is ``(gains, drives, inverses)``."""
+    gains, drive, inverse = solved
+    qdd: list[sp.Expr] = [_ZERO] * len(joints)
     for i, jt in enumerate(joints):
         st = jt.step
         idx = st.axis if st.revolute else 3 + st.axis
-        acc = to_child(i, acc)
+        acc = _to_child(b, path[i], acc)
         acc = b.vector(add(acc, cs[i]))
         rest = [rr for rr in range(6) if rr != idx]
         if i == 0:
@@ -474,4 +522,4 @@ def forward_dynamics(
             own = b.name(drive[i] * inverse[i] - dot)
             qdd[i] = st.sign * (own - acc[idx])
             acc[idx] = own
-    return AbaCode(tuple(b.definitions), tuple(qdd), tuple(pivots))
+    return qdd
