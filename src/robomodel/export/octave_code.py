@@ -162,10 +162,22 @@ def _kernels(model: ExportModel) -> dict[str, tuple[str, set[str]]]:
     plan: KernelPlan = model.plan
     n = model.n
     names = {s: _vector(array, index) for s, (array, index) in model.variables.items()}
+    out = _mass_kernels(plan, n, names)
+    out |= _force_kernels(plan, n, names)
+    out |= _velocity_product_kernels(plan, n, names)
+    out |= _kinematic_kernels(plan, n, names)
+    return out
 
-    def straight(signature: str, kernel: Kernel, prelude: list[str], place: Place, comment: str):
-        return _local(signature, [*prelude, *_statements(kernel, names, place)], comment)
 
+def _straight(
+    names: dict, signature: str, kernel: Kernel, prelude: list[str], place: Place, comment: str
+) -> str:
+    """A local function that is the kernel's statements, after ``prelude``."""
+    return _local(signature, [*prelude, *_statements(kernel, names, place)], comment)
+
+
+def _mass_kernels(plan: KernelPlan, n: int, names: dict) -> dict[str, tuple[str, set[str]]]:
+    """``k_mass`` (and ``k_mass_columns`` where M is built column by column)."""
     column = [f"out = zeros({n}, 1);"]
     out: dict[str, tuple[str, set[str]]] = {}
     if plan.mass is not None:
@@ -182,7 +194,8 @@ def _kernels(model: ExportModel) -> dict[str, tuple[str, set[str]]]:
         ]
         out["k_mass"] = (_local("out = k_mass(q)", body, "M(q), upper triangle mirrored"), set())
     else:
-        text = straight(
+        text = _straight(
+            names,
             "out = k_mass_columns(q, qdd)",
             plan.mass_columns,
             column,
@@ -204,31 +217,49 @@ def _kernels(model: ExportModel) -> dict[str, tuple[str, set[str]]]:
         ]
         comment = "M(q) column by column, the lower triangle mirrored"
         out["k_mass"] = (_local("out = k_mass(q)", body, comment), {"k_mass_columns"})
+    return out
+
+
+def _force_kernels(plan: KernelPlan, n: int, names: dict) -> dict[str, tuple[str, set[str]]]:
+    """``k_gravity``, ``k_friction``, ``k_velocity`` (where planned) and ``k_bias``."""
+    column = [f"out = zeros({n}, 1);"]
+    out: dict[str, tuple[str, set[str]]] = {}
     out["k_gravity"] = (
-        straight("out = k_gravity(q)", plan.gravity, column, _vector, "g(q)"),
+        _straight(names, "out = k_gravity(q)", plan.gravity, column, _vector, "g(q)"),
         set(),
     )
     if plan.friction is not None:
-        text = straight("out = k_friction(qd)", plan.friction, column, _vector, "F(qd)")
+        text = _straight(names, "out = k_friction(qd)", plan.friction, column, _vector, "F(qd)")
     else:
         text = _local("out = k_friction(qd)", [f"out = zeros({n}, 1);"], "F(qd): no friction")
     out["k_friction"] = (text, set())
     if plan.velocity is not None:
         comment = "the velocity terms C(q, qd) qd alone, a quadratic form in qd"
-        text = straight("out = k_velocity(q, qd)", plan.velocity, column, _vector, comment)
+        text = _straight(names, "out = k_velocity(q, qd)", plan.velocity, column, _vector, comment)
         out["k_velocity"] = (text, set())
     if plan.bias is not None:
-        text = straight("out = k_bias(q, qd)", plan.bias, column, _vector, "h(q, qd)")
+        text = _straight(names, "out = k_bias(q, qd)", plan.bias, column, _vector, "h(q, qd)")
         out["k_bias"] = (text, set())
     else:
         # k_velocity stays a quadratic form in qd (C is polarized from it): g and F apart.
         body = ["out = k_velocity(q, qd) + (k_gravity(q) + k_friction(qd));"]
         text = _local("out = k_bias(q, qd)", body, "h(q, qd) = C qd + g + F from its parts")
         out["k_bias"] = (text, {"k_velocity", "k_gravity", "k_friction"})
+    return out
+
+
+def _velocity_product_kernels(
+    plan: KernelPlan, n: int, names: dict
+) -> dict[str, tuple[str, set[str]]]:
+    """``k_coriolis``, ``k_inverse`` and ``k_forward`` (where planned)."""
+    column = [f"out = zeros({n}, 1);"]
+    out: dict[str, tuple[str, set[str]]] = {}
     if plan.coriolis is not None:
         place = _row_major(n, n)
         prelude = [f"out = zeros({n}, {n});"]
-        text = straight("out = k_coriolis(q, qd)", plan.coriolis, prelude, place, "C(q, qd)")
+        text = _straight(
+            names, "out = k_coriolis(q, qd)", plan.coriolis, prelude, place, "C(q, qd)"
+        )
         out["k_coriolis"] = (text, set())
     else:
         # k_velocity(q, v) = G(v, v), a symmetric bilinear form, and C e_j = G(e_j, qd): a
@@ -255,7 +286,9 @@ def _kernels(model: ExportModel) -> dict[str, tuple[str, set[str]]]:
         out["k_coriolis"] = (_local("out = k_coriolis(q, qd)", body, comment), {"k_velocity"})
     if plan.inverse is not None:
         comment = "tau = M qdd + h: Newton-Euler"
-        text = straight("out = k_inverse(q, qd, qdd)", plan.inverse, column, _vector, comment)
+        text = _straight(
+            names, "out = k_inverse(q, qd, qdd)", plan.inverse, column, _vector, comment
+        )
         out["k_inverse"] = (text, set())
     else:
         body = ["out = k_mass(q) * qdd + k_bias(q, qd);"]
@@ -264,24 +297,34 @@ def _kernels(model: ExportModel) -> dict[str, tuple[str, set[str]]]:
     if plan.forward is not None:
         prelude = [f"qdd = zeros({n}, 1);", f"pivot = zeros({n}, 1);"]
         comment = "qdd by the articulated-body algorithm, and its pivots"
-        text = straight(
-            "[qdd, pivot] = k_forward(q, qd, tau)", plan.forward, prelude, _vector, comment
+        text = _straight(
+            names, "[qdd, pivot] = k_forward(q, qd, tau)", plan.forward, prelude, _vector, comment
         )
         out["k_forward"] = (text, set())
+    return out
+
+
+def _kinematic_kernels(plan: KernelPlan, n: int, names: dict) -> dict[str, tuple[str, set[str]]]:
+    """``k_tool_frame``, ``k_tool``, ``k_jacobian``, ``k_frames`` and ``k_potential``."""
+    out: dict[str, tuple[str, set[str]]] = {}
     if plan.tool_frame is None:
         raise ValueError("the plan has no tool frame kernel (plan_kernels(..., tool_frame=True))")
     prelude = ["out = zeros(4, 4);"]
-    text = straight("out = k_tool_frame(q)", plan.tool_frame, prelude, _row_major(4, 4), "A_0n T")
+    text = _straight(
+        names, "out = k_tool_frame(q)", plan.tool_frame, prelude, _row_major(4, 4), "A_0n T"
+    )
     out["k_tool_frame"] = (text, set())
-    text = straight("out = k_tool(q)", plan.tool, ["out = zeros(3, 1);"], _vector, "tool point")
+    text = _straight(
+        names, "out = k_tool(q)", plan.tool, ["out = zeros(3, 1);"], _vector, "tool point"
+    )
     out["k_tool"] = (text, set())
     prelude = [f"out = zeros(6, {n});"]
-    text = straight("out = k_jacobian(q)", plan.jacobian, prelude, _row_major(6, n), "J(q)")
+    text = _straight(names, "out = k_jacobian(q)", plan.jacobian, prelude, _row_major(6, n), "J(q)")
     out["k_jacobian"] = (text, set())
     prelude = [f"out = zeros(4, 4, {n});"]
-    text = straight("out = k_frames(q)", plan.frames, prelude, _frames, "A_01 ... A_0n")
+    text = _straight(names, "out = k_frames(q)", plan.frames, prelude, _frames, "A_01 ... A_0n")
     out["k_frames"] = (text, set())
-    text = straight("out = k_potential(q)", plan.potential, [], lambda a, i: "out", "P(q)")
+    text = _straight(names, "out = k_potential(q)", plan.potential, [], lambda a, i: "out", "P(q)")
     out["k_potential"] = (text, set())
     return out
 
