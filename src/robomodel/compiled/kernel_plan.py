@@ -289,89 +289,47 @@ def plan_kernels(
     lagrange = model.simplify == "fourier" or recursive is False
     exprs = model.expression_set(coriolis=lagrange, lagrange=lagrange)
     defs = list(exprs.definitions)
-    upper = [(j, k) for j in range(n) for k in range(j, n)]
-
-    def vector(values) -> list[tuple[Target, sp.Expr]]:
-        return [(("out", k), e) for k, e in enumerate(values)]
-
-    def newton_euler_kernel(prefix: str, **zeros) -> Kernel:
-        """A Newton–Euler pass as a kernel of n outputs (``zeros``: q̇, q̈, gravity or
-        friction off)."""
-        code = newton_euler.inverse_dynamics(model.robot, prefix=prefix, **zeros)
-        return Kernel(vector(code.tau), code.definitions)
-
     # The joints' friction F(q̇) (the rotors' inertia is in M already): part of h and τ.
-    friction = Kernel(vector(exprs.friction)) if model.robot.has_friction else None
+    friction = Kernel(_vector(exprs.friction)) if model.robot.has_friction else None
     zero = [0] * n
-    mass = columns = gravity = bias = velocity = inverse = None
+    # The dynamics' kernels, None where the plan has none (from Lagrange or Newton–Euler).
+    dynamics = dict.fromkeys(("mass", "columns", "gravity", "bias", "velocity", "inverse"))
     if lagrange:
-        mass = Kernel([(("out", j * n + k), exprs.mass[j, k]) for j, k in upper], defs)
-        mass_operations = mass.operations
-        gravity = Kernel(vector(exprs.gravity), defs)
-        h = exprs.coriolis * sp.Matrix(model.qd) + exprs.gravity
-        if friction is not None:
-            h += exprs.friction
-        bias = Kernel(vector(h), defs)
+        dynamics |= _lagrange_kernels(model, exprs, defs, friction)
+        mass_operations = dynamics["mass"].operations
     else:
         # Newton–Euler without velocities and gravity is τ = M(q) q̈: one pass per column.
-        columns = newton_euler_kernel("_m", qd=zero, gravity=False)
-        mass_operations = n * columns.operations
+        dynamics["columns"] = _newton_euler_kernel(model, "_m", qd=zero, gravity=False)
+        mass_operations = n * dynamics["columns"].operations
     if recursive is not False:
-        # With q̇ = 0 and q̈ = 0, gravity: for a skew arm a fraction of the Lagrange g's size.
-        candidate = newton_euler_kernel("_g", qd=zero, qdd=zero)
-        if gravity is None or recursive or candidate.operations < gravity.operations:
-            gravity = candidate
-        if lagrange:
-            # Newton–Euler with q̈ = 0 is the bias, gravity included.
-            candidate = newton_euler_kernel("_h", qdd=zero)
-            if recursive or candidate.operations < bias.operations:
-                bias = candidate
-            bias_operations = bias.operations
-        else:
-            # A general arm: the velocity terms alone (no gravity, no friction), for C and,
-            # with g (and F), for h.
-            velocity = newton_euler_kernel("_v", qdd=zero, gravity=False, friction=False)
-            bias_operations = velocity.operations + gravity.operations + n
-            if friction is not None:
-                bias_operations += friction.operations + n
-        candidate = newton_euler_kernel("_r")
-        # The alternative is M q̈ + h from the other two kernels (2 n² more operations).
-        if recursive or candidate.operations < mass_operations + bias_operations + 2 * n * n:
-            inverse = candidate
+        bias_operations = _choose_recursive(
+            model, dynamics, recursive, lagrange, friction, mass_operations
+        )
     else:
-        bias_operations = bias.operations
+        bias_operations = dynamics["bias"].operations
     forward = None
     if recursive is not False and not parameters:
-        try:
-            aba = articulated_body.forward_dynamics(model.robot, prefix="_f")
-        except articulated_body.SingularChainError:
-            aba = None  # M is singular everywhere: Cholesky reports it at every state
-        if aba is not None:
-            outputs = [(("qdd", k), e) for k, e in enumerate(aba.qdd)]
-            outputs += [(("pivot", k), e) for k, e in enumerate(aba.pivots)]
-            candidate = Kernel(outputs, aba.definitions)
-            composite = mass_operations + bias_operations + cholesky_operations(n)
-            if recursive or candidate.operations < composite:
-                forward = candidate
+        composite = mass_operations + bias_operations + cholesky_operations(n)
+        forward = _articulated_body_kernel(model, recursive, composite)
     coriolis = None
     if exprs.coriolis is not None:
-        coriolis = Kernel(vector(exprs.coriolis), defs)
+        coriolis = Kernel(_vector(exprs.coriolis), defs)
     tool = None
     if tool_frame:
-        tool = Kernel(vector(exprs.frames[-1] * model.robot.tool_matrix()), defs)
+        tool = Kernel(_vector(exprs.frames[-1] * model.robot.tool_matrix()), defs)
     return KernelPlan(
         n=n,
-        mass=mass,
-        mass_columns=columns,
-        gravity=gravity,
-        bias=bias,
-        velocity=velocity,
+        mass=dynamics["mass"],
+        mass_columns=dynamics["columns"],
+        gravity=dynamics["gravity"],
+        bias=dynamics["bias"],
+        velocity=dynamics["velocity"],
         coriolis=coriolis,
         friction=friction,
-        inverse=inverse,
+        inverse=dynamics["inverse"],
         forward=forward,
-        tool=Kernel(vector(exprs.tool), defs),
-        jacobian=Kernel(vector(exprs.jacobian), defs),
+        tool=Kernel(_vector(exprs.tool), defs),
+        jacobian=Kernel(_vector(exprs.jacobian), defs),
         frames=Kernel(
             [(("out", 16 * i + k), e) for i, a in enumerate(exprs.frames) for k, e in enumerate(a)],
             defs,
@@ -380,3 +338,83 @@ def plan_kernels(
         tool_frame=tool,
         parameters=parameters,
     )
+
+
+def _vector(values) -> list[tuple[Target, sp.Expr]]:
+    """The outputs ``out[k] = values[k]``."""
+    return [(("out", k), e) for k, e in enumerate(values)]
+
+
+def _newton_euler_kernel(model: SymbolicModel, prefix: str, **zeros) -> Kernel:
+    """A Newton–Euler pass as a kernel of n outputs (``zeros``: q̇, q̈, gravity or friction
+    off)."""
+    code = newton_euler.inverse_dynamics(model.robot, prefix=prefix, **zeros)
+    return Kernel(_vector(code.tau), code.definitions)
+
+
+def _lagrange_kernels(model: SymbolicModel, exprs, defs, friction: Kernel | None) -> dict:
+    """M (its upper triangle), g and ``h = C q̇ + g + F`` from the Lagrange expressions."""
+    n = model.n
+    upper = [(j, k) for j in range(n) for k in range(j, n)]
+    mass = Kernel([(("out", j * n + k), exprs.mass[j, k]) for j, k in upper], defs)
+    gravity = Kernel(_vector(exprs.gravity), defs)
+    h = exprs.coriolis * sp.Matrix(model.qd) + exprs.gravity
+    if friction is not None:
+        h += exprs.friction
+    return {"mass": mass, "gravity": gravity, "bias": Kernel(_vector(h), defs)}
+
+
+def _choose_recursive(
+    model: SymbolicModel,
+    dynamics: dict,
+    recursive: bool | None,
+    lagrange: bool,
+    friction: Kernel | None,
+    mass_operations: int,
+) -> int:
+    """Take g, h and τ from Newton–Euler where forced or fewer operations (into
+    ``dynamics``; a general arm its velocity terms); returns the operations of h."""
+    n = model.n
+    zero = [0] * n
+    # With q̇ = 0 and q̈ = 0, gravity: for a skew arm a fraction of the Lagrange g's size.
+    candidate = _newton_euler_kernel(model, "_g", qd=zero, qdd=zero)
+    gravity = dynamics["gravity"]
+    if gravity is None or recursive or candidate.operations < gravity.operations:
+        dynamics["gravity"] = candidate
+    if lagrange:
+        # Newton–Euler with q̈ = 0 is the bias, gravity included.
+        candidate = _newton_euler_kernel(model, "_h", qdd=zero)
+        if recursive or candidate.operations < dynamics["bias"].operations:
+            dynamics["bias"] = candidate
+        bias_operations = dynamics["bias"].operations
+    else:
+        # A general arm: the velocity terms alone (no gravity, no friction), for C and,
+        # with g (and F), for h.
+        velocity = _newton_euler_kernel(model, "_v", qdd=zero, gravity=False, friction=False)
+        dynamics["velocity"] = velocity
+        bias_operations = velocity.operations + dynamics["gravity"].operations + n
+        if friction is not None:
+            bias_operations += friction.operations + n
+    candidate = _newton_euler_kernel(model, "_r")
+    # The alternative is M q̈ + h from the other two kernels (2 n² more operations).
+    if recursive or candidate.operations < mass_operations + bias_operations + 2 * n * n:
+        dynamics["inverse"] = candidate
+    return bias_operations
+
+
+def _articulated_body_kernel(
+    model: SymbolicModel, recursive: bool | None, composite: int
+) -> Kernel | None:
+    """Forward dynamics by the articulated-body algorithm where forced or fewer operations
+    than ``composite`` (M, h and a Cholesky solve); None where a pivot is a constant that
+    is not positive."""
+    try:
+        aba = articulated_body.forward_dynamics(model.robot, prefix="_f")
+    except articulated_body.SingularChainError:
+        return None  # M is singular everywhere: Cholesky reports it at every state
+    outputs = [(("qdd", k), e) for k, e in enumerate(aba.qdd)]
+    outputs += [(("pivot", k), e) for k, e in enumerate(aba.pivots)]
+    candidate = Kernel(outputs, aba.definitions)
+    if recursive or candidate.operations < composite:
+        return candidate
+    return None
