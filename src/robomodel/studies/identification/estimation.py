@@ -298,9 +298,14 @@ def _log_cholesky(j: np.ndarray) -> np.ndarray:
 
 
 def _consistent(
-    regressor: Regressor, r: np.ndarray, z: np.ndarray, start: np.ndarray, initial: np.ndarray,
-    combination: np.ndarray, regularization: float,
-) -> tuple[np.ndarray, str]:  # fmt: skip
+    regressor: Regressor,
+    r: np.ndarray,
+    z: np.ndarray,
+    start: np.ndarray,
+    initial: np.ndarray,
+    combination: np.ndarray,
+    regularization: float,
+) -> tuple[np.ndarray, str]:
     """The consistent ``π`` minimizing ``‖R C π − z‖² + λ ‖(σ(π) − σ(start))/s‖²`` (see the
     module notes), from ``initial`` made consistent (its pseudo-inertias' eigenvalues
     raised to a small floor, negative drive terms set to zero)."""
@@ -343,9 +348,17 @@ def _consistent(
 
     with np.errstate(over="ignore", invalid="ignore"):  # a trial step may overflow exp
         fit = least_squares(
-            residual, x0, jac=jacobian, bounds=(lower, np.inf), method="trf", x_scale="jac",
-            ftol=1e-15, xtol=1e-15, gtol=1e-15, max_nfev=2000,
-        )  # fmt: skip
+            residual,
+            x0,
+            jac=jacobian,
+            bounds=(lower, np.inf),
+            method="trf",
+            x_scale="jac",
+            ftol=1e-15,
+            xtol=1e-15,
+            gtol=1e-15,
+            max_nfev=2000,
+        )
     pi, _ = parameters(fit.x)
     return pi, f"least_squares (trust-region reflective): {fit.message} ({fit.nfev} evaluations)"
 
@@ -512,6 +525,50 @@ def identify(
     start = np.where(np.abs(y.values) <= float(_TINY_FRICTION), 0.0, y.values)
     base = base_parameters(y, samples=samples)
     notes = []
+    full, step, condition = _stacked_regressor(y, base, prepared, decimate, notes)
+    w_all, tau_all = full[::step], prepared.tau[::step]
+    count = w_all.shape[0]
+    beta, sigma_j, gw, gt, deviations = _least_squares(w_all, tau_all, method)
+    least = beta.copy()
+    pi = minimum_correction(base, y, beta, start)
+    if consistent:
+        q_, r_ = np.linalg.qr(gw)
+        pi, message = _consistent(y, r_, q_.T @ gt, start, pi, base.combination, regularization)
+        beta = base.values(pi)
+        notes.append(f"physically consistent fit by {message}")
+    pi = _drives_not_negative(y, pi, notes)
+    predicted = full @ beta
+    rms = np.sqrt(np.mean((prepared.tau - predicted) ** 2, axis=0))
+    try:
+        identified = corrected_robot(robot, y, pi)
+    except ValueError as exc:
+        raise ValueError(f"{exc}; the consistent option keeps masses positive") from None
+    return Identification(
+        robot=robot,
+        identified=identified,
+        regressor=y,
+        base=base,
+        method=method,
+        consistent=consistent,
+        estimates=beta,
+        deviations=deviations,
+        least_squares=least,
+        condition=condition,
+        residual_rms=rms,
+        joint_sigma=sigma_j,
+        parameters=pi,
+        samples=prepared,
+        predicted=predicted,
+        fit_samples=count,
+        notes=tuple(notes),
+    )
+
+
+def _stacked_regressor(y: Regressor, base, prepared: Prepared, decimate, notes: list[str]):
+    """``(full, step, condition)``: the base regressor of every sample (N, n, b), the
+    decimation of the fit (noted in ``notes``) and the condition number of the stacked
+    rows it fits; a ``ValueError`` where they are too few or do not excite the base
+    parameters."""
     step = decimate or (
         max(1, int(prepared.rate // (2 * prepared.cutoff))) if prepared.cutoff else 1
     )
@@ -523,14 +580,13 @@ def identify(
     if prepared.coulomb is not None and y.friction:
         columns = _filtered_coulomb(columns, y, prepared)
     full = base.regressor(columns)  # (N, n, b)
-    w_all, tau_all = full[::step], prepared.tau[::step]
+    w_all = full[::step]
     count, n, b = w_all.shape
     if count * n <= b:
         raise ValueError(
             f"{prepared.source}: {count * n} equations for {b} base parameters: too few samples"
         )
-    w, tau = w_all.reshape(-1, b), tau_all.reshape(-1)
-    condition = float(np.linalg.cond(w))
+    condition = float(np.linalg.cond(w_all.reshape(-1, b)))
     if not np.isfinite(condition) or condition > 1e12:
         raise ValueError(
             f"{prepared.source}: the motion does not excite the base parameters (condition "
@@ -541,6 +597,15 @@ def identify(
         notes.append(
             f"the motion excites the base parameters poorly (condition number {condition:.3g})"
         )
+    return full, step, condition
+
+
+def _least_squares(w_all: np.ndarray, tau_all: np.ndarray, method: str):
+    """``(β, σ_j, G W, G τ, deviations)``: ordinary least squares, the joints' residual
+    deviations ``σ_j`` from it and, for ``wls``, the fit again weighted by ``G = 1/σ_j``;
+    the estimates' standard deviations."""
+    count, n, b = w_all.shape
+    w, tau = w_all.reshape(-1, b), tau_all.reshape(-1)
     beta = np.linalg.lstsq(w, tau, rcond=None)[0]
     rho = (tau_all - w_all @ beta).reshape(count, n)
     in_joint = np.count_nonzero(np.any(w_all != 0, axis=0), axis=1)  # b_j
@@ -556,18 +621,16 @@ def identify(
     variance = float(residual @ residual) / max(gw.shape[0] - b, 1)
     _, s, vt = np.linalg.svd(gw, full_matrices=False)
     covariance = (vt.T / s**2) @ vt * variance
-    deviations = np.sqrt(np.diag(covariance))
-    least = beta.copy()
-    pi = minimum_correction(base, y, beta, start)
-    if consistent:
-        q_, r_ = np.linalg.qr(gw)
-        pi, message = _consistent(y, r_, q_.T @ gt, start, pi, base.combination, regularization)
-        beta = base.values(pi)
-        notes.append(f"physically consistent fit by {message}")
+    return beta, sigma_j, gw, gt, np.sqrt(np.diag(covariance))
+
+
+def _drives_not_negative(y: Regressor, pi: np.ndarray, notes: list[str]) -> np.ndarray:
+    """``pi`` with its negative friction and armature made zero (a robot file holds none),
+    noted in ``notes`` where they were more than rounding below zero."""
     drives = slice(10 * y.n, y.p)
     size = float(np.max(np.abs(pi[drives]), initial=0.0))
     negative = [(y.names[10 * y.n + k], v) for k, v in enumerate(pi[drives]) if v < -1e-12 * size]
-    if negative:  # a robot file holds no negative friction or armature
+    if negative:
         listed = ", ".join(f"{name} = {v:.3g}" for name, v in negative)
         notes.append(
             f"negative estimates written as 0 into identified.toml: {listed} "
@@ -575,15 +638,4 @@ def identify(
         )
     pi = pi.copy()
     pi[drives] = np.maximum(pi[drives], 0.0)  # rounding below zero too
-    predicted = full @ beta
-    rms = np.sqrt(np.mean((prepared.tau - predicted) ** 2, axis=0))
-    try:
-        identified = corrected_robot(robot, y, pi)
-    except ValueError as exc:
-        raise ValueError(f"{exc}; the consistent option keeps masses positive") from None
-    return Identification(
-        robot=robot, identified=identified, regressor=y, base=base, method=method,
-        consistent=consistent, estimates=beta, deviations=deviations, least_squares=least,
-        condition=condition, residual_rms=rms, joint_sigma=sigma_j, parameters=pi,
-        samples=prepared, predicted=predicted, fit_samples=count, notes=tuple(notes),
-    )  # fmt: skip
+    return pi
