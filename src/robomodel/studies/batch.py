@@ -209,13 +209,7 @@ def simulate_batch(
     q = _rows(np.zeros(n) if q0 is None else q0, count, n, "q0")
     qd = _rows(np.zeros(n) if qd0 is None else qd0, count, n, "qd0")
     p = _rows(model.parameter_values if params is None else params, count, width, "params")
-    if per_run:
-        kind, fobj, text = ForceKind.CONSTANT, _rows(forces, count, n, "forces"), ["per run"]
-    else:
-        texts = _texts(forces)
-        kind, fobj, text = _compiled_forces(model, texts) if texts else _forces(model, forces)
-        if kind == ForceKind.CONSTANT:
-            fobj = _rows(fobj, count, n, "forces")
+    kind, fobj, text = _batch_forces(model, forces, per_run, count)
     budget, keep_every, decimated = step_budget(
         t0,
         t1,
@@ -238,9 +232,7 @@ def simulate_batch(
         "engine": "c",
         "max_steps": budget,
         "every": keep_every if dt else None,
-    }
-    if decimated:
-        settings["decimated"] = decimated
+    } | ({"decimated": decimated} if decimated else {})
     options = dict(
         t_eval=times,
         t_end=t1,
@@ -259,26 +251,49 @@ def simulate_batch(
         max_samples=max_samples,
     )
     start = time.perf_counter()
-    if dt or not _coulomb_varies(model):
-        coulomb = _coulomb(r) if not dt else None
-        raw = model.batch_integrator(
+    raw = _integrate_batch(model, y0, (kind, fobj), p, options)
+    return BatchResult(model, p, raw, settings, time.perf_counter() - start)
+
+
+def _batch_forces(
+    model: CompiledModel, forces: Any, per_run: bool, count: int
+) -> tuple[ForceKind, Any, list[str]]:
+    """The integrator's ``force_kind`` and ``force`` for ``forces`` (constants given per
+    run as ``count`` rows), and their text."""
+    if per_run:
+        return ForceKind.CONSTANT, _rows(forces, count, model.n, "forces"), ["per run"]
+    texts = _texts(forces)
+    kind, fobj, text = _compiled_forces(model, texts) if texts else _forces(model, forces)
+    if kind == ForceKind.CONSTANT:
+        fobj = _rows(fobj, count, model.n, "forces")
+    return kind, fobj, text
+
+
+def _integrate_batch(
+    model: CompiledModel, y0: np.ndarray, force: tuple, p: np.ndarray, options: dict
+) -> dict:
+    """The runs in one call of the batch integrator, or one call per run where the adaptive
+    steps follow a Coulomb friction that the runs' parameters vary."""
+    kind, fobj = force
+    width = len(model.parameter_names)
+    if options["dt"] or not _coulomb_varies(model):
+        coulomb = _coulomb(model.robot) if not options["dt"] else None
+        return model.batch_integrator(
             y0=y0, force=fobj, coulomb=coulomb, params=p if width else None, **options
         )
-    else:
-        # The adaptive steps follow each run's own stick and slip: a swept Coulomb friction
-        # takes one call per run (still in C), each with its run's coefficients.
-        raws = [
-            model.batch_integrator(
-                y0=y0[k : k + 1],
-                force=fobj[k : k + 1] if kind == ForceKind.CONSTANT else fobj,
-                coulomb=_coulomb(model.at(p[k]).robot),
-                params=p[k : k + 1],
-                **options,
-            )
-            for k in range(count)
-        ]
-        raw = _joined(raws)
-    return BatchResult(model, p, raw, settings, time.perf_counter() - start)
+    # The adaptive steps follow each run's own stick and slip: a swept Coulomb friction
+    # takes one call per run (still in C), each with its run's coefficients.
+    raws = [
+        model.batch_integrator(
+            y0=y0[k : k + 1],
+            force=fobj[k : k + 1] if kind == ForceKind.CONSTANT else fobj,
+            coulomb=_coulomb(model.at(p[k]).robot),
+            params=p[k : k + 1],
+            **options,
+        )
+        for k in range(len(y0))
+    ]
+    return _joined(raws)
 
 
 def _forces(model: CompiledModel, forces: Any) -> tuple[ForceKind, Any, list[str]]:
