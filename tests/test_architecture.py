@@ -138,3 +138,23 @@ def test_the_public_api_resolves_and_is_documented():
     assert sorted(dir(robomodel)) == sorted(robomodel.__all__)
     with pytest.raises(AttributeError, match="no attribute 'nope'"):
         _ = robomodel.nope
+
+
+MAX_FUNCTION_LINES = 120
+# Functions still over the limit, each being split elsewhere: (module, function name).
+LONG_FUNCTIONS_BEING_SPLIT = {("robomodel.cli.parser", "build_parser")}
+
+
+def test_no_function_is_over_120_lines():
+    """Every function and method, from its ``def`` to its last line (docstring included),
+    fits in MAX_FUNCTION_LINES lines (issue 22): a longer one is split into steps."""
+    long = []
+    for path in MODULES:
+        tree = ast.parse(path.read_text(encoding="utf-8"))
+        for node in ast.walk(tree):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                lines = node.end_lineno - node.lineno + 1
+                key = (_name(path), node.name)
+                if lines > MAX_FUNCTION_LINES and key not in LONG_FUNCTIONS_BEING_SPLIT:
+                    long.append(f"{key[0]}.{key[1]} ({lines} lines)")
+    assert not long, f"functions over {MAX_FUNCTION_LINES} lines: {long}"
