@@ -68,10 +68,12 @@ def jordan_basis(A: np.ndarray, tol: float = 1e-7) -> tuple[np.ndarray, np.ndarr
         lam = complex(ev[c].mean())
         if abs(lam.imag) <= ctol:
             lam = complex(lam.real, 0.0)
-        partner = next(
-            (cj for cj in done if abs(complex(ev[clusters[cj]].mean()).conjugate() - lam) <= ctol),
-            None,
-        ) if lam.imag < 0 else None  # fmt: skip
+        partner = None
+        if lam.imag < 0:  # the cluster of the conjugate eigenvalue, if done already
+            conjugates = (
+                cj for cj in done if abs(complex(ev[clusters[cj]].mean()).conjugate() - lam) <= ctol
+            )
+            partner = next(conjugates, None)
         if partner is not None:
             pc, plams, psup = done.pop(partner)
             vecs, vlams, flags = [v.conj() for v in pc], [x.conjugate() for x in plams], psup

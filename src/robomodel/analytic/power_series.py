@@ -514,8 +514,11 @@ def solve_linear(a: Sequence[Sequence[Any]], b: Sequence[Any]) -> list[Any]:
         inv = 1 / rows[col][col]
         for r in range(col + 1, n):
             f = rows[r][col]
-            if isinstance(f, Series) and not np.any(f.coeffs) or (not isinstance(f, Series)
-                                                                    and f == 0):  # fmt: skip
+            if (
+                isinstance(f, Series)
+                and not np.any(f.coeffs)
+                or (not isinstance(f, Series) and f == 0)
+            ):
                 continue
             f = f * inv
             for c in range(col, n + 1):

@@ -197,8 +197,9 @@ def find_equilibrium(
             z[free] = y
             return linear_part(system, z).real[np.ix_(free, free)]
 
-        sol = scipy.optimize.least_squares(residual, x[free], jac=jacobian, xtol=1e-15,
-                                           ftol=1e-15, gtol=1e-15, method="lm")  # fmt: skip
+        sol = scipy.optimize.least_squares(
+            residual, x[free], jac=jacobian, xtol=1e-15, ftol=1e-15, gtol=1e-15, method="lm"
+        )
         x[free] = sol.x
     return x, float(np.max(np.abs(np.real(system(x))))) if n else 0.0
 

@@ -114,12 +114,18 @@ class TimeSeries:
             err = np.abs(self(t) - ref) / np.maximum(1.0, np.abs(ref))
         bad = np.flatnonzero(~(err.max(axis=1) <= tol))
         if bad.size == 0:
-            return {"t_valid": float(t[-1]), "max_error_within": float(err.max()),
-                    "whole_span": True}  # fmt: skip
+            return {
+                "t_valid": float(t[-1]),
+                "max_error_within": float(err.max()),
+                "whole_span": True,
+            }
         last = int(bad[0])
         within = err[:last].max() if last else 0.0
-        return {"t_valid": float(t[last - 1]) if last else float(t[0]),
-                "max_error_within": float(within), "whole_span": False}  # fmt: skip
+        return {
+            "t_valid": float(t[last - 1]) if last else float(t[0]),
+            "max_error_within": float(within),
+            "whole_span": False,
+        }
 
 
 def taylor_in_time(

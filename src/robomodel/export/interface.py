@@ -45,13 +45,12 @@ __all__ = [
 ]
 
 # C keywords and names a header must not take (besides Python's, which Octave shares most of).
-_RESERVED = {
-    "auto", "break", "case", "char", "const", "continue", "default", "do", "double", "else",
-    "enum", "extern", "float", "for", "goto", "if", "inline", "int", "long", "register",
-    "restrict", "return", "short", "signed", "sizeof", "static", "struct", "switch",
-    "typedef", "union", "unsigned", "void", "volatile", "while", "end", "function",
-    "numpy", "np", "math",
-}  # fmt: skip
+_RESERVED_WORDS = """
+    auto break case char const continue default do double else enum extern float for goto if
+    inline int long register restrict return short signed sizeof static struct switch
+    typedef union unsigned void volatile while end function numpy np math
+"""
+_RESERVED = frozenset(_RESERVED_WORDS.split())
 
 
 MAX_NAME = 40
@@ -139,32 +138,69 @@ class Function:
 
 
 FUNCTIONS: tuple[Function, ...] = (
-    Function("mass_matrix", ("q",), "M", ("n", "n"),
-             "M(q), the joint-space inertia matrix (rotor inertia included): kg·m², kg·m, kg"),
-    Function("coriolis", ("q", "qd"), "C", ("n", "n"),
-             "C(q, qd), the Coriolis and centrifugal matrix (Christoffel symbols): "
-             "C qd are the velocity terms, and dM/dt - 2 C is skew"),
-    Function("gravity", ("q",), "g", ("n",),
-             "g(q) = dP/dq, the gravity forces: N·m for a revolute joint, N for a prismatic one"),
-    Function("friction", ("qd",), "F", ("n",),
-             "F(qd) = viscous qd + coulomb sign(qd), the joints' friction (zero without)"),
-    Function("bias", ("q", "qd"), "h", ("n",),
-             "h(q, qd) = C qd + g + F, every force but M qdd"),
-    Function("inverse_dynamics", ("q", "qd", "qdd"), "tau", ("n",),
-             "tau = M qdd + C qd + g + F, the generalized forces that give the acceleration qdd"),
-    Function("forward_dynamics", ("q", "qd", "tau"), "qdd", ("n",),
-             "qdd = M^-1 (tau - h), the acceleration under the generalized forces tau: "
-             "rad/s², m/s²"),
-    Function("tool_frame", ("q",), "T", ("4", "4"),
-             "A_0n times the tool's transform: the tool frame in O_0 (rotation, position in m)"),
+    Function(
+        "mass_matrix",
+        ("q",),
+        "M",
+        ("n", "n"),
+        "M(q), the joint-space inertia matrix (rotor inertia included): kg·m², kg·m, kg",
+    ),
+    Function(
+        "coriolis",
+        ("q", "qd"),
+        "C",
+        ("n", "n"),
+        "C(q, qd), the Coriolis and centrifugal matrix (Christoffel symbols): "
+        "C qd are the velocity terms, and dM/dt - 2 C is skew",
+    ),
+    Function(
+        "gravity",
+        ("q",),
+        "g",
+        ("n",),
+        "g(q) = dP/dq, the gravity forces: N·m for a revolute joint, N for a prismatic one",
+    ),
+    Function(
+        "friction",
+        ("qd",),
+        "F",
+        ("n",),
+        "F(qd) = viscous qd + coulomb sign(qd), the joints' friction (zero without)",
+    ),
+    Function("bias", ("q", "qd"), "h", ("n",), "h(q, qd) = C qd + g + F, every force but M qdd"),
+    Function(
+        "inverse_dynamics",
+        ("q", "qd", "qdd"),
+        "tau",
+        ("n",),
+        "tau = M qdd + C qd + g + F, the generalized forces that give the acceleration qdd",
+    ),
+    Function(
+        "forward_dynamics",
+        ("q", "qd", "tau"),
+        "qdd",
+        ("n",),
+        "qdd = M^-1 (tau - h), the acceleration under the generalized forces tau: rad/s², m/s²",
+    ),
+    Function(
+        "tool_frame",
+        ("q",),
+        "T",
+        ("4", "4"),
+        "A_0n times the tool's transform: the tool frame in O_0 (rotation, position in m)",
+    ),
     Function("tool_point", ("q",), "p", ("3",), "the tool point in O_0, m"),
-    Function("jacobian", ("q",), "J", ("6", "n"),
-             "the geometric Jacobian of the tool point in O_0: rows 0-2 its linear velocity "
-             "(m/s), rows 3-5 the last link's angular velocity (rad/s), per unit joint velocity"),
-    Function("link_frames", ("q",), "A", ("n", "4", "4"),
-             "the link frames A_01 ... A_0n in O_0"),
+    Function(
+        "jacobian",
+        ("q",),
+        "J",
+        ("6", "n"),
+        "the geometric Jacobian of the tool point in O_0: rows 0-2 its linear velocity "
+        "(m/s), rows 3-5 the last link's angular velocity (rad/s), per unit joint velocity",
+    ),
+    Function("link_frames", ("q",), "A", ("n", "4", "4"), "the link frames A_01 ... A_0n in O_0"),
     Function("potential_energy", ("q",), "P", ("1",), "P(q), the potential energy, J"),
-)  # fmt: skip
+)
 
 
 @dataclass(frozen=True)

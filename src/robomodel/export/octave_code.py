@@ -49,11 +49,11 @@ __all__ = ["octave_expression", "octave_files"]
 Place = Callable[[str, int], str]
 
 # Names the printed code uses besides its locals: a local of the same name would shadow them.
-_USED_NAMES = {
-    "q", "qd", "qdd", "tau", "out", "pivot", "M", "C", "g", "F", "h", "T", "p", "J", "A", "P",
-    "R", "n", "e", "s", "v", "j", "cp", "cm", "col", "pi", "sin", "cos", "tan", "sign", "abs",
-    "sqrt", "exp", "log", "atan2", "zeros", "NaN", "all", "max", "chol", "numel", "error",
-}  # fmt: skip
+_USED_WORDS = """
+    q qd qdd tau out pivot M C g F h T p J A P R n e s v j cp cm col pi sin cos tan sign abs
+    sqrt exp log atan2 zeros NaN all max chol numel error
+"""
+_USED_NAMES = frozenset(_USED_WORDS.split())
 
 
 def _double(value: float) -> str:

@@ -474,8 +474,13 @@ def save_figures(
 
 def _placeholder(key: str, exc: Exception) -> Figure:
     fig = _figure(6.4, 1.2)
-    fig.text(0.5, 0.5, f"{key}: not drawn — its values are beyond what a plot can show",
-             ha="center", va="center")  # fmt: skip
+    fig.text(
+        0.5,
+        0.5,
+        f"{key}: not drawn — its values are beyond what a plot can show",
+        ha="center",
+        va="center",
+    )
     return fig
 
 

@@ -52,8 +52,9 @@ def integrator_limits(robot: Robot, use: bool) -> tuple[np.ndarray, ...]:
     )
 
 
-def step_budget(t0: float, t1: float, dt: float | None, every: int, max_steps: int | None,
-            max_samples: int) -> tuple[int, int, str]:  # fmt: skip
+def step_budget(
+    t0: float, t1: float, dt: float | None, every: int, max_steps: int | None, max_samples: int
+) -> tuple[int, int, str]:
     """The step budget (``max_steps``; None with ``dt``: the steps it needs), the sampling
     of a fixed step (one sample every so many steps) and, where that was raised to keep
     within ``max_samples``, a sentence saying so."""

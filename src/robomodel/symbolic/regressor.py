@@ -199,7 +199,5 @@ def regressor_matrix(robot: Robot) -> sp.Matrix:
     rows = regressor_code(r).expressions()
     out = []
     for row in rows:
-        out.append(
-            [compact(e.replace(lambda x: x.is_Float, _decimal), angles) for e in row]
-        )  # fmt: skip
+        out.append([compact(e.replace(lambda x: x.is_Float, _decimal), angles) for e in row])
     return sp.Matrix(out)
