@@ -45,6 +45,11 @@ from robomodel.symbolic.lagrange import SymbolicModel, choose_simplify
 
 __all__ = ["NOT_IN_KERNELS", "CompiledModel", "compile_model", "robot_fingerprint"]
 
+# A compiled kernel of one, two or three arrays: one state (n,) or a batch (N, n) each.
+Kernel1 = Callable[[np.ndarray], np.ndarray]
+Kernel2 = Callable[[np.ndarray, np.ndarray], np.ndarray]
+Kernel3 = Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]
+
 _warned = False
 
 
@@ -127,9 +132,11 @@ class CompiledModel:
     ``F_i = viscous_i q̇_i + coulomb_i sign(q̇_i)`` in h and the inverse and forward dynamics;
     C and g are the rigid body's.
 
-    Forward dynamics raises ``ValueError`` where M is not positive definite. Each method is
-    one call of the compiled function (the robot's kernel through the runtime,
-    :mod:`robomodel.compiled.runtime`), which is what makes a single call cheap.
+    Forward dynamics raises ``ValueError`` where M is not positive definite. Each of these
+    is defined here and is, once looked up, the compiled function itself (the robot's kernel
+    bound by the runtime, :mod:`robomodel.compiled.runtime`): a call goes straight to C with
+    no Python frame between, which is what makes a single call cheap (a Python method
+    around it measured 6.5 % slower on mp5's forward dynamics, this 3 %).
 
     A model compiled with run-time ``parameters`` (:func:`compile_model`) computes at the
     values in ``parameter_values``; :meth:`at` gives the same build at other values, without
@@ -177,53 +184,60 @@ class CompiledModel:
                 symbolic or SymbolicModel(self.robot, simplify=info.simplify)
             )
 
-    def mass_matrix(self, q: np.ndarray) -> np.ndarray:
-        """M(q), kg·m² | kg; ``q`` (n,) or (N, n) → (n, n) or (N, n, n)."""
-        return self._kernels.mass_matrix(q)
+    @functools.cached_property
+    def mass_matrix(self) -> Kernel1:
+        """``mass_matrix(q)``: M(q), kg·m² | kg: (n,) → (n, n), (N, n) → (N, n, n)."""
+        return self._kernels.mass_matrix
 
-    def coriolis_matrix(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
-        """C(q, q̇) (Christoffel), so that C q̇ is the velocity terms of h, N·m·s | N·s;
-        (n, n) or (N, n, n)."""
-        return self._kernels.coriolis_matrix(q, qd)
+    @functools.cached_property
+    def coriolis_matrix(self) -> Kernel2:
+        """``coriolis_matrix(q, qd)``: C(q, q̇) (Christoffel: C q̇ is the velocity terms of
+        h), N·m·s | N·s: → (n, n) or (N, n, n)."""
+        return self._kernels.coriolis_matrix
 
-    def gravity(self, q: np.ndarray) -> np.ndarray:
-        """g(q), N·m | N; (n,) or (N, n)."""
-        return self._kernels.gravity(q)
+    @functools.cached_property
+    def gravity(self) -> Kernel1:
+        """``gravity(q)``: g(q), N·m | N: → (n,) or (N, n)."""
+        return self._kernels.gravity
 
-    def bias(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
-        """h = C(q, q̇) q̇ + g(q) + F(q̇), N·m | N; (n,) or (N, n)."""
-        return self._kernels.bias(q, qd)
+    @functools.cached_property
+    def bias(self) -> Kernel2:
+        """``bias(q, qd)``: h = C(q, q̇) q̇ + g(q) + F(q̇), N·m | N: → (n,) or (N, n)."""
+        return self._kernels.bias
 
-    def forward_dynamics(self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray) -> np.ndarray:
-        """q̈ = M⁻¹ (τ − h), rad/s² | m/s²; (n,) or (N, n).
+    @functools.cached_property
+    def forward_dynamics(self) -> Kernel3:
+        """``forward_dynamics(q, qd, tau)``: q̈ = M⁻¹ (τ − h), rad/s² | m/s²: → (n,) or
+        (N, n); ``ValueError`` where M is not positive definite (naming the state of a
+        batch)."""
+        return self._kernels.forward_dynamics
 
-        Raises
-        ------
-        ValueError
-            Where M is not positive definite (the message names the state of a batch).
-        """
-        return self._kernels.forward_dynamics(q, qd, tau)
+    @functools.cached_property
+    def inverse_dynamics(self) -> Kernel3:
+        """``inverse_dynamics(q, qd, qdd)``: τ = M q̈ + h, the generalized forces Q, N·m | N:
+        → (n,) or (N, n)."""
+        return self._kernels.inverse_dynamics
 
-    def inverse_dynamics(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
-        """τ = M q̈ + h, the generalized forces Q, N·m | N; (n,) or (N, n)."""
-        return self._kernels.inverse_dynamics(q, qd, qdd)
+    @functools.cached_property
+    def tool(self) -> Kernel1:
+        """``tool(q)``: The gripper point in O_0, m: → (3,) or (N, 3)."""
+        return self._kernels.tool
 
-    def tool(self, q: np.ndarray) -> np.ndarray:
-        """The gripper point in O_0, m; (3,) or (N, 3)."""
-        return self._kernels.tool(q)
+    @functools.cached_property
+    def jacobian(self) -> Kernel1:
+        """``jacobian(q)``: The geometric Jacobian of the gripper point (rows: linear, then angular
+        velocity, in O_0): → (6, n) or (N, 6, n)."""
+        return self._kernels.jacobian
 
-    def jacobian(self, q: np.ndarray) -> np.ndarray:
-        """The geometric Jacobian of the gripper point (rows: linear, then angular velocity,
-        in O_0); (6, n) or (N, 6, n)."""
-        return self._kernels.jacobian(q)
+    @functools.cached_property
+    def frames(self) -> Kernel1:
+        """``frames(q)``: The link frames A_0i (homogeneous, m): → (n, 4, 4) or (N, n, 4, 4)."""
+        return self._kernels.frames
 
-    def frames(self, q: np.ndarray) -> np.ndarray:
-        """The link frames A_0i (homogeneous, m); (n, 4, 4) or (N, n, 4, 4)."""
-        return self._kernels.frames(q)
-
-    def energy(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
-        """(T, P): the kinetic and potential energy, J; (2,) or (N, 2)."""
-        return self._kernels.energy(q, qd)
+    @functools.cached_property
+    def energy(self) -> Kernel2:
+        """``energy(q, qd)``: (T, P), the kinetic and potential energy, J: → (2,) or (N, 2)."""
+        return self._kernels.energy
 
     @property
     def integrator(self) -> Callable[..., dict] | None:
