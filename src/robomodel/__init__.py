@@ -33,6 +33,7 @@ from robomodel.core.version import __version__
 
 # name -> the module that defines it (the one home of each public name)
 _API = {
+    "Error": "robomodel.core.errors",
     "Robot": "robomodel.description.robot",
     "load_robot": "robomodel.description.robot_file",
     "parse_robot": "robomodel.description.robot_file",

@@ -31,11 +31,12 @@ import scipy.optimize
 import sympy as sp
 
 from robomodel.analytic.power_series import NAMESPACE, Algebra, Series
+from robomodel.core.errors import Error
 
 __all__ = ["NotApplicable", "System", "as_series", "find_equilibrium", "linear_part"]
 
 
-class NotApplicable(Exception):
+class NotApplicable(Error):
     """The method does not apply here; ``reason`` says why, ``details`` gives the numbers."""
 
     def __init__(self, reason: str, details: Mapping[str, Any] | None = None) -> None:

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
+from robomodel.core.errors import Error
 from robomodel.description.robot_file import load_robot
 
 __all__ = [
@@ -24,7 +25,7 @@ __all__ = [
 ]
 
 
-class UsageError(Exception):
+class UsageError(Error):
     """A mistake in the command line; its message is shown as one line."""
 
 

@@ -44,6 +44,7 @@ from types import ModuleType
 
 import numpy as np
 
+from robomodel.core.errors import Error
 from robomodel.core.files import atomic_write_bytes
 from robomodel.core.formatting import to_json
 
@@ -129,7 +130,7 @@ def source_digest(root: Path | None = None) -> str:
     return digest
 
 
-class BuildError(RuntimeError):
+class BuildError(Error, RuntimeError):
     """The C compiler is missing or failed, or the build cannot be written to the cache."""
 
 

@@ -26,6 +26,8 @@ from collections.abc import Callable, Mapping
 
 import sympy as sp
 
+from robomodel.core.errors import Error
+
 __all__ = [
     "ExpressionError", "exact", "parse_expression", "did_you_mean", "plain_name", "FUNCTIONS",
     "CONSTANTS",
@@ -65,7 +67,7 @@ _BINARY = {
 }
 
 
-class ExpressionError(ValueError):
+class ExpressionError(Error, ValueError):
     """An expression could not be parsed; the message says what and where."""
 
 

@@ -21,6 +21,7 @@ from typing import Literal
 
 import sympy as sp
 
+from robomodel.core.errors import Error
 from robomodel.description.expressions import ExpressionError, exact, parse_expression
 
 __all__ = [
@@ -41,7 +42,7 @@ Axis = Literal["x", "y", "z"]
 Kind = Literal["R", "T"]
 
 
-class DescriptionError(ValueError):
+class DescriptionError(Error, ValueError):
     """A robot description is inconsistent; the message names the place and the reason."""
 
 

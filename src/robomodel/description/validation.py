@@ -31,6 +31,7 @@ from contextlib import contextmanager
 import numpy as np
 import sympy as sp
 
+from robomodel.core.errors import Error
 from robomodel.description.robot import DescriptionError, Robot
 
 __all__ = [
@@ -48,7 +49,7 @@ MAX_MESSAGE = 300
 """Longest message line kept, in characters: a mistake never echoes kilobytes of input."""
 
 
-class RobotFileError(ValueError):
+class RobotFileError(Error, ValueError):
     """A robot file is invalid: each message names the file, the place and the reason.
 
     Attributes

@@ -27,6 +27,7 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 import sympy as sp
 
+from robomodel.core.errors import Error
 from robomodel.description.expressions import ExpressionError, parse_expression
 from robomodel.description.robot import Robot
 from robomodel.symbolic.reductions import TIME
@@ -41,7 +42,7 @@ __all__ = [
 ]
 
 
-class SimulationError(ValueError):
+class SimulationError(Error, ValueError):
     """Bad simulation input (a wrong vector length, an unparsable force, a bad option)."""
 
 

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 import sympy as sp
 
+from robomodel.core.errors import Error
 from robomodel.description.robot import Robot
 from robomodel.description.spatial import elementary
 from robomodel.symbolic.recursive_code import (
@@ -54,7 +55,7 @@ Spatial = list[sp.Expr]  # (ω, v) or (n, f): six components, angular first
 Inertia = list[list[sp.Expr]]  # 6x6, symmetric: [[A, B], [Bᵀ, C]] with 3x3 blocks
 
 
-class SingularChainError(ValueError):
+class SingularChainError(Error, ValueError):
     """A pivot of the articulated-body algorithm is a constant that is not positive: the
     links beyond a joint have no inertia about its axis, M is singular at every state."""
 

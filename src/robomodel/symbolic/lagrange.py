@@ -32,6 +32,7 @@ from functools import cached_property
 
 import sympy as sp
 
+from robomodel.core.errors import Error
 from robomodel.description.robot import Link, Robot
 from robomodel.symbolic.expression_set import ExpressionSet
 from robomodel.symbolic.kinematics import (
@@ -92,7 +93,7 @@ CANONICAL_BUDGET = 16
 EXPANSION_BUDGET = 2000
 
 
-class CanonicalFormTooLarge(RuntimeError):
+class CanonicalFormTooLarge(Error, RuntimeError):
     """A canonical derivation went past :data:`EXPANSION_BUDGET` (caught by ``"auto"``)."""
 
 

@@ -53,6 +53,8 @@ from pathlib import Path
 
 import numpy as np
 
+from robomodel.core.errors import Error
+
 __all__ = [
     "DEFAULT_CUTOFF_RATIO",
     "MIN_ROWS",
@@ -74,7 +76,7 @@ MIN_ROWS = 10
 """The fewest samples a log may have."""
 
 
-class MeasurementError(ValueError):
+class MeasurementError(Error, ValueError):
     """A log that cannot be used; the message is one line naming the file and the place."""
 
 

@@ -22,6 +22,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from robomodel.core.errors import Error
+
 __all__ = ["MAX_POINTS", "METHODS", "ParameterRange", "SweepError", "sample_points"]
 
 METHODS = ("grid", "lhs", "random")
@@ -31,7 +33,7 @@ MAX_POINTS = 10**7
 points, some 30 numbers each, take 2.4 GB of memory when they are merged)."""
 
 
-class SweepError(ValueError):
+class SweepError(Error, ValueError):
     """A sweep that cannot be run as asked: the message names the option and the reason."""
 
 
