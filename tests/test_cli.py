@@ -319,7 +319,7 @@ def test_analytic_paper_case_is_not_applicable_and_exits_1(capsys, tmp_path):
         (["--order", "1"], "--order: must be at least 2"),
         (["--forces", "1,2"], "--forces: expected 5"),
         (["--reference", "0,0,0,0,1"], "--reference/--no-gravity-compensation need"),
-        (["--order", "40"], "order 40 is too high for a group of 3 coupled joints"),
+        (["--order", "40"], "--order: 40 is too high for a group of 3 coupled joints"),
     ],
 )
 def test_analytic_mistakes_are_one_line(capsys, tmp_path, args, message):

@@ -122,7 +122,7 @@ def test_sizing_reports_each_drive_per_payload(tmp_path, capsys):
         (["--param", "m5=1:2:x"], "N must be a whole number"),
         (["--param", "m4=-5:40:3"], "m4 = -5: mp5.toml: link 4 'wrist', field 'mass': must not"),
         (["--sample", "lhs"], "--points"),
-        (["--metrics", "tool_error"], "tool_error: needs --reach"),
+        (["--metrics", "tool_error"], "--metrics tool_error: needs targets to reach"),
         (["--scheduler", "nowhere"], "'local' or a Dask address"),
         (["--workers", "0"], "--workers: must be at least 1"),
         (["--q0", "1,2"], "q0"),

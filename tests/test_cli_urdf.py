@@ -87,8 +87,8 @@ def test_a_branching_tree_without_tip_is_one_line_that_lists_the_tips(capsys, tm
     code, _, err = run(capsys, "fk", path, "--q", "0,0")
     assert code == 2
     (line,) = err.splitlines()
-    assert line.startswith("robomodel: error: tree.urdf: the tree branches at link 'upper'")
-    assert "side (2 joints)" in line and "--tip" in line
+    assert line.startswith("robomodel: error: --tip: tree.urdf: the tree branches at link 'upper'")
+    assert "side (2 joints)" in line
 
 
 def test_import_writes_a_robot_file_with_the_same_model(capsys, arm, tmp_path):
@@ -166,4 +166,4 @@ def test_a_warning_is_one_line(capsys, tmp_path):
 
 def test_tip_on_a_toml_file_is_refused(capsys):
     code, _, err = run(capsys, "fk", "examples/planar3.toml", "--tip", "hand", "--q", "0,0,0")
-    assert code == 2 and "--base and --tip choose a chain of a URDF file" in err
+    assert code == 2 and "--tip: planar3.toml is not a URDF file" in err

@@ -165,8 +165,9 @@ def test_branching_tree_lists_the_tips():
     with pytest.raises(RobotFileError) as err:
         parse_urdf(branched, source="tree.urdf")
     message = str(err.value)
-    assert message.startswith("tree.urdf: the tree branches at link 'l1'")
-    for tip in ("side (2 joints)", "finger (5 joints)", "--tip"):
+    assert message.startswith("tip: tree.urdf: the tree branches at link 'l1'")
+    assert err.value.argument == "tip"
+    for tip in ("side (2 joints)", "finger (5 joints)"):
         assert tip in message
     assert "\n" not in message
 
@@ -223,13 +224,13 @@ def test_not_a_urdf_and_xacro_are_refused(tmp_path):
 
 
 def test_base_and_tip_are_checked(tmp_path):
-    assert "--tip: no link 'tol0' (did you mean 'tool0'?)" in _error(FEATURES, tip="tol0")
+    assert "tip: bad.urdf: no link 'tol0' (did you mean 'tool0'?)" in _error(FEATURES, tip="tol0")
     assert "does not hang below" in _error(FEATURES, base="l3", tip="l1")
     robot = _read(base="l2", tip="tool0")
     assert [j.label for j in robot.joints] == ["j3", "j4"]
     path = tmp_path / "arm.toml"
     path.write_text('[[links]]\njoint = "q1"\ntransform = "Rz(q1)"\n')
-    with pytest.raises(RobotFileError, match="--base and --tip choose a chain of a URDF file"):
+    with pytest.raises(RobotFileError, match="tip: arm.toml is not a URDF file"):
         load_robot(path, tip="x")
 
 

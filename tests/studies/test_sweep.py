@@ -83,19 +83,19 @@ def test_a_bad_sweep_is_refused_naming_the_option(mp5_robot):
     m5 = (ParameterRange.parse("m5=10:30:3"),)
     with pytest.raises(SweepError, match="no parameter 'm55'.*did you mean 'm5'"):
         SweepSpec(mp5_robot, (ParameterRange.parse("m55=1:2:2"),), forces=FORCES)
-    with pytest.raises(SweepError, match="either --forces"):
+    with pytest.raises(SweepError, match="^targets: give either forces"):
         SweepSpec(mp5_robot, m5)
-    with pytest.raises(SweepError, match="either --forces"):
+    with pytest.raises(SweepError, match="^targets: give either forces"):
         SweepSpec(mp5_robot, m5, forces=FORCES, targets=((0.3, 0.2, 0.9),))
     with pytest.raises(SweepError, match="expected 5 values"):
         SweepSpec(mp5_robot, m5, forces=FORCES[:3])
-    with pytest.raises(SweepError, match="tool_error: needs --reach"):
+    with pytest.raises(SweepError, match="metrics tool_error: needs targets"):
         SweepSpec(mp5_robot, m5, forces=FORCES, metrics=("tool_error",))
-    with pytest.raises(SweepError, match="energy_residual: needs --forces"):
+    with pytest.raises(SweepError, match="metrics energy_residual: needs forces"):
         SweepSpec(mp5_robot, m5, targets=((0.3, 0.2, 0.9),), metrics=("energy_residual",))
     with pytest.raises(SweepError, match="no metric 'peak'"):
         SweepSpec(mp5_robot, m5, forces=FORCES, metrics=("peak",))
-    with pytest.raises(SweepError, match="--points"):
+    with pytest.raises(SweepError, match="^points: "):
         SweepSpec(mp5_robot, m5, forces=FORCES, sample="lhs")
     with pytest.raises(SweepError, match="a grid has the points of its ranges"):
         SweepSpec(mp5_robot, m5, forces=FORCES, points=10)

@@ -39,6 +39,7 @@ from typing import Any
 import numpy as np
 import scipy.optimize
 
+from robomodel.analytic.system import AnalysisError
 from robomodel.compiled.model import CompiledModel
 
 __all__ = ["ABOUT_TOL", "SPREAD_STARTS", "Equilibrium", "EquilibriumSearch", "StaticBalance"]
@@ -417,9 +418,13 @@ class StaticBalance:
         joints = list(range(self.n) if joints is None else joints)
         q = np.asarray(about, dtype=float).ravel()
         if q.size != self.n:
-            raise ValueError(f"about: expected {self.n} positions (rad | m), got {q.size}")
+            raise AnalysisError(
+                f"expected {self.n} positions (rad | m), got {q.size}", argument="about"
+            )
         if not np.all(np.isfinite(q)):
-            raise ValueError(f"about: positions must be finite numbers, got {q.tolist()}")
+            raise AnalysisError(
+                f"positions must be finite numbers, got {q.tolist()}", argument="about"
+            )
         r = self.forces(q)
         K = self.stiffness(q)
         tol = ABOUT_TOL * max(1.0, float(np.linalg.norm(K, 2)))
@@ -431,11 +436,12 @@ class StaticBalance:
             if found.chosen is not None:
                 hint = f"; the search finds a {found.chosen.kind} one at "
                 hint += found.point(found.chosen.q)
-            raise ValueError(
-                f"about: q* = {_point(q, self.names, self.units)} is not an equilibrium: the "
+            raise AnalysisError(
+                f"q* = {_point(q, self.names, self.units)} is not an equilibrium: the "
                 f"generalized forces do not balance there, g − Q = ({text}), "
                 f"{abs(r[worst]):.4g} {self.force_units[worst]} at {self.names[worst]} "
-                f"(at most {tol:.2g} accepted){hint}"
+                f"(at most {tol:.2g} accepted){hint}",
+                argument="about",
             )
         polished = self._polish(q, list(range(self.n)))
         if np.max(np.abs(self.forces(polished))) > np.max(np.abs(r)):

@@ -38,7 +38,7 @@ from robomodel.analytic.normal_form import normal_form
 from robomodel.analytic.power_series import NAMESPACE, solve_linear
 from robomodel.analytic.result import NormalForm
 from robomodel.analytic.solution import AnalyticSolution
-from robomodel.analytic.system import NotApplicable, System
+from robomodel.analytic.system import AnalysisError, NotApplicable, System
 from robomodel.analytic.time_series import TimeSeries, taylor_in_time
 from robomodel.compiled.model import CompiledModel, compile_model
 from robomodel.core.formatting import json_ready
@@ -126,7 +126,7 @@ class RobotSystem:
 def _gains(value: Any, n: int, what: str) -> np.ndarray:
     arr = np.broadcast_to(np.asarray(0.0 if value is None else value, dtype=float), (n,))
     if not np.all(np.isfinite(arr)) or np.any(arr < 0):
-        raise ValueError(f"{what}: gains must be finite and non-negative")
+        raise AnalysisError("gains must be finite and non-negative", argument=what)
     return np.array(arr)
 
 
@@ -387,10 +387,11 @@ def analyse(
     for joints in groups_of_joints:
         cost = series_cost(2 * len(joints), order)
         if cost > MAX_SERIES_PAIRS:
-            raise ValueError(
-                f"order {order} is too high for a group of {len(joints)} coupled joints: one "
+            raise AnalysisError(
+                f"{order} is too high for a group of {len(joints)} coupled joints: one "
                 f"series product would take {cost:.3g} coefficient pairs (at most "
-                f"{MAX_SERIES_PAIRS:.0e}); lower --order"
+                f"{MAX_SERIES_PAIRS:.0e}); lower it",
+                argument="order",
             )
     ref = np.zeros(n) if reference is None else np.asarray(reference, float).reshape(n)
     tau = force_expressions(model, forces, kp=kp, kd=kd, reference=ref,

@@ -33,7 +33,19 @@ import sympy as sp
 from robomodel.analytic.power_series import NAMESPACE, Algebra, Series
 from robomodel.core.errors import Error
 
-__all__ = ["NotApplicable", "System", "as_series", "find_equilibrium", "linear_part"]
+__all__ = [
+    "AnalysisError",
+    "NotApplicable",
+    "System",
+    "as_series",
+    "find_equilibrium",
+    "linear_part",
+]
+
+
+class AnalysisError(Error, ValueError):
+    """An analysis that cannot be done as asked (an ``about`` that is no equilibrium, an
+    ``order`` too high): the message names the argument and why."""
 
 
 class NotApplicable(Error):

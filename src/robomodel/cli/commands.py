@@ -9,8 +9,9 @@
 ``robomodel export-urdf`` · and, in :mod:`robomodel.cli.identification`, ``regressor``,
 ``excite`` and ``identify``. The checks every verb shares are in :mod:`robomodel.cli.arguments`.
 
-A user mistake (bad file, bad vector, unknown robot) prints one line ``robomodel: error: ...``
-to stderr and exits with status 2; it never shows a traceback.
+A user mistake (bad file, bad vector, unknown robot: a :class:`robomodel.Error`) prints one
+line ``robomodel: error: ...`` to stderr and exits with status 2; it never shows a traceback.
+Any other exception is a bug, reported by :func:`robomodel.cli.main` (status 3).
 """
 
 from __future__ import annotations
@@ -29,23 +30,22 @@ from robomodel.cli.arguments import out_folder as _out_folder
 from robomodel.cli.arguments import positive as _positive
 from robomodel.cli.arguments import robot_from_args as _robot
 from robomodel.cli.arguments import vector as _vector
+from robomodel.cli.errors import error_lines
 from robomodel.cli.identification import excite_command, identify_command, regressor_command
 from robomodel.cli.parser import build_parser, normalise
 from robomodel.cli.sweep import sizing_command, sweep_command
+from robomodel.core.errors import Error
 from robomodel.core.files import atomic_write_text
 from robomodel.core.formatting import to_json
-from robomodel.description.expressions import ExpressionError
 from robomodel.description.robot import DescriptionError
 from robomodel.description.robot_file import (
-    RobotFileError,
     RobotFileWarning,
     catalog_names,
     catalog_path,
     load_robot,
 )
-from robomodel.studies.forces import SimulationError
 
-__all__ = ["run_command"]
+__all__ = ["COMMANDS", "run_command"]
 
 
 MAX_SAMPLES = 1_000_000
@@ -105,8 +105,10 @@ def _cmd_cache(args: argparse.Namespace) -> None:
     print(f"{folder}: {len(entries)} compiled models")
     for e in entries:
         what = e["label"]
-        print(f"  {e['module']}  {what:<20} {e['bytes'] / 1024:8.0f} KiB  "
-              f"built in {e.get('seconds', 0.0):.1f} s")  # fmt: skip
+        print(
+            f"  {e['module']}  {what:<20} {e['bytes'] / 1024:8.0f} KiB  "
+            f"built in {e.get('seconds', 0.0):.1f} s"
+        )
 
 
 def _cmd_import(args: argparse.Namespace) -> None:
@@ -148,17 +150,13 @@ def _cmd_export(args: argparse.Namespace) -> None:
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise UsageError(f"--out: {str(out)[:200]} exists and is not a folder")
-    print(f"robomodel: deriving the model of {robot.name} ({robot.dof} joints) and choosing "
-          "the shortest formulation of each function", file=sys.stderr)  # fmt: skip
-    try:
-        files = export_files(robot, args.lang, name=args.name)
-    except (ValueError, OverflowError, ZeroDivisionError) as exc:
-        # a model the code cannot hold (a constant beyond double precision, an overflow)
-        raise UsageError(f"export: {robot.source}: {exc}") from None
-    try:
-        write_export(files, out)
-    except ValueError as exc:
-        raise UsageError(str(exc)) from None
+    print(
+        f"robomodel: deriving the model of {robot.name} ({robot.dof} joints) and choosing "
+        "the shortest formulation of each function",
+        file=sys.stderr,
+    )
+    files = export_files(robot, args.lang, name=args.name)
+    write_export(files, out)
     count = "1 file" if len(files) == 1 else f"{len(files)} files"
     print(f"wrote {count} to {out}: {', '.join(files)}", file=sys.stderr)
 
@@ -230,7 +228,7 @@ def _cmd_dynamics(args: argparse.Namespace) -> None:
     if tau is not None:
         try:
             result["qdd"] = model.forward_dynamics(q, qd, tau).tolist()
-        except ValueError as exc:  # M not positive definite at q: say so, no traceback
+        except DescriptionError as exc:  # M not positive definite at q (Python kernels)
             raise UsageError(f"--tau: no accelerations at this q: {exc}") from None
     if qdd is not None:
         result["tau"] = model.inverse_dynamics(q, qd, qdd).tolist()
@@ -282,9 +280,11 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     residual = traj.relative_energy_residual
     if traj.completed and np.isfinite(residual) and residual > ENERGY_WARNING:
         step = f"the step --dt {args.dt:g} s is too coarse" if args.dt else "check the tolerances"
-        print(f"robomodel: warning: the energy balance is off by {residual:.1e} (relative): "
-              f"{step} for this motion; the numbers are not to be trusted",
-              file=sys.stderr)  # fmt: skip
+        print(
+            f"robomodel: warning: the energy balance is off by {residual:.1e} (relative): "
+            f"{step} for this motion; the numbers are not to be trusted",
+            file=sys.stderr,
+        )
     if out is None:
         print(to_json(traj.summary()), end="")
     else:
@@ -346,15 +346,19 @@ def _cmd_reach(args: argparse.Namespace) -> int:
         raise UsageError(f"--mismatch: must be a percentage above -100, got {args.mismatch}")
     _out_folder(args.out)
     _compiled(robot)
-    try:
-        result = run_reach(
-            robot, target, args.out, q_start=q_start, duration=args.duration,
-            fastest=args.fastest, profile=args.profile, controller=args.control,
-            natural_frequency=args.omega, mismatch=args.mismatch,
-            log=lambda m: print(m, file=sys.stderr),
-        )  # fmt: skip
-    except ValueError as exc:  # an impossible plan: a singular line, limits never met
-        raise UsageError(f"cannot plan this motion: {exc}") from None
+    result = run_reach(
+        robot,
+        target,
+        args.out,
+        q_start=q_start,
+        duration=args.duration,
+        fastest=args.fastest,
+        profile=args.profile,
+        controller=args.control,
+        natural_frequency=args.omega,
+        mismatch=args.mismatch,
+        log=lambda m: print(m, file=sys.stderr),
+    )
     s = result.summary
     if not result.ik.reached:
         message = result.ik.message
@@ -368,15 +372,20 @@ def _cmd_reach(args: argparse.Namespace) -> int:
         limits = "the robot file gives no drive limits to check them against"
     else:
         limits = "within their limits" if s["within_limits"] else "NOT within their limits"
-    print(f"reached {s['reached']} m (error {s['error']:.1e} m) in {s['duration']:.6g} s; "
-          f"drives: {limits}; wrote {len(result.files)} files to {args.out}",
-          file=sys.stderr)  # fmt: skip
+    print(
+        f"reached {s['reached']} m (error {s['error']:.1e} m) in {s['duration']:.6g} s; "
+        f"drives: {limits}; wrote {len(result.files)} files to {args.out}",
+        file=sys.stderr,
+    )
     loop = s.get("closed_loop")
     if loop is not None:
         worst = loop["tracking"]["max_overall"]
         units = sorted({j.unit for j in robot.joints})
-        print(f"closed loop ({loop['controller']}): {loop['message']}; max tracking error "
-              f"{worst:.3g} {' | '.join(units)}", file=sys.stderr)  # fmt: skip
+        print(
+            f"closed loop ({loop['controller']}): {loop['message']}; max tracking error "
+            f"{worst:.3g} {' | '.join(units)}",
+            file=sys.stderr,
+        )
     return 0
 
 
@@ -404,18 +413,21 @@ def _cmd_analytic(args: argparse.Namespace) -> int:
     out = _out_folder(args.out or f"results/{robot.name}-analytic")
     compiled = _compiled(robot)
     log = lambda m: print(m, file=sys.stderr)  # noqa: E731
-    try:
-        analysis = analyse(
-            robot, forces=forces, kp=kp, kd=kd,
-            reference=_vector(args.reference, n, "reference"),
-            gravity_compensation=not args.no_gravity_compensation,
-            q0=_vector(args.q0, n, "q0"), qd0=_vector(args.qd0, n, "qd0"), order=args.order,
-            about=_vector(args.about, n, "about"),
-            t_end=args.t_end, compiled=compiled, log=log,
-        )  # fmt: skip
-    except ValueError as exc:
-        text = str(exc)
-        raise UsageError(f"--{text}" if text.startswith("about:") else text) from None
+    analysis = analyse(
+        robot,
+        forces=forces,
+        kp=kp,
+        kd=kd,
+        reference=_vector(args.reference, n, "reference"),
+        gravity_compensation=not args.no_gravity_compensation,
+        q0=_vector(args.q0, n, "q0"),
+        qd0=_vector(args.qd0, n, "qd0"),
+        order=args.order,
+        about=_vector(args.about, n, "about"),
+        t_end=args.t_end,
+        compiled=compiled,
+        log=log,
+    )
     files = write_analytic(analysis, out, log=log)
     for g in analysis.groups:
         verdict = "the method applies" if g.applicable else f"not applicable: {g.reason}"
@@ -444,10 +456,7 @@ def _compiled(robot, progress: bool | None = None):
     ``progress=False``: ``--json`` output stays clean)."""
     from robomodel.compiled.model import compile_model
 
-    try:
-        return compile_model(robot, progress=progress)
-    except ValueError as exc:
-        raise UsageError(str(exc)) from None
+    return compile_model(robot, progress=progress)
 
 
 def run_command(argv: Sequence[str] | None = None) -> int:
@@ -457,32 +466,40 @@ def run_command(argv: Sequence[str] | None = None) -> int:
     propagates, after the verb has kept what it did.
     """
     args = build_parser().parse_args(normalise(sys.argv[1:] if argv is None else argv))
-    command = _COMMANDS[args.command]
+    command = COMMANDS[args.command]
     with warnings.catch_warnings():
         warnings.simplefilter("always", RobotFileWarning)
         warnings.showwarning = _show_warning
         try:
             status = command(args)
-        except (
-            UsageError, RobotFileError, DescriptionError, ExpressionError, SimulationError,
-        ) as exc:  # fmt: skip
-            for line in str(exc).splitlines() or [""]:
-                print(f"robomodel: error: {line}", file=sys.stderr)
+        except Error as exc:  # a mistake of the user's; anything else is a bug (main)
+            for line in error_lines(exc, args.command):
+                print(line, file=sys.stderr)
             return 2
         except BrokenPipeError:
             return 0
     return status or 0
 
 
-_COMMANDS = {
-    "catalog": _cmd_catalog, "cache": _cmd_cache, "import": _cmd_import,
-    "export-urdf": _cmd_export_urdf, "export": _cmd_export, "derive": _cmd_derive, "fk": _cmd_fk,
-    "dynamics": _cmd_dynamics, "regressor": regressor_command, "excite": excite_command,
-    "identify": identify_command, "sweep": sweep_command, "sizing": sizing_command,
+COMMANDS = {
+    "catalog": _cmd_catalog,
+    "cache": _cmd_cache,
+    "import": _cmd_import,
+    "export-urdf": _cmd_export_urdf,
+    "export": _cmd_export,
+    "derive": _cmd_derive,
+    "fk": _cmd_fk,
+    "dynamics": _cmd_dynamics,
+    "regressor": regressor_command,
+    "excite": excite_command,
+    "identify": identify_command,
+    "sweep": sweep_command,
+    "sizing": sizing_command,
     "simulate": _cmd_simulate,
-    "run": _cmd_run, "reach": _cmd_reach,
+    "run": _cmd_run,
+    "reach": _cmd_reach,
     "analytic": _cmd_analytic,
-}  # fmt: skip
+}
 
 
 def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:

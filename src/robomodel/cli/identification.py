@@ -51,8 +51,10 @@ def regressor_command(args: argparse.Namespace) -> None:
     if args.json:
         print(to_json(result, indent=None), end="")
         return
-    print(f"{robot.name}: {regressor.p} parameters, {base.count} base parameters; "
-          f"tau = Y pi = {result['tau']} (N·m | N)")  # fmt: skip
+    print(
+        f"{robot.name}: {regressor.p} parameters, {base.count} base parameters; "
+        f"tau = Y pi = {result['tau']} (N·m | N)"
+    )
     scale = max(float(np.max(np.abs(result["base"]["values"]), initial=0.0)), 1e-300)
     for name, expression, value in zip(
         base.names, base.expressions, result["base"]["values"], strict=True
@@ -104,24 +106,26 @@ def excite_command(args: argparse.Namespace) -> int:
     }
     out = out_folder(args.out)
     formats = () if args.no_plots else ("png", "svg")
-    try:
 
-        def log(message: str) -> None:
-            print(f"robomodel: {message}", file=sys.stderr)
+    def log(message: str) -> None:
+        print(f"robomodel: {message}", file=sys.stderr)
 
-        result = run_excitation(
-            robot, args.duration, out, formats=formats, rate=args.rate, log=log, **options
-        )
-    except ValueError as exc:
-        raise UsageError(f"excite: {exc}") from None
+    result = run_excitation(
+        robot, args.duration, out, formats=formats, rate=args.rate, log=log, **options
+    )
     if not result.condition < result.initial_condition:
-        print(f"robomodel: the optimiser did not lower the condition number "
-              f"({result.initial_condition:.4g} -> {result.condition:.4g}): a longer --duration "
-              "or more --harmonics may help; wrote {out} all the same".replace("{out}", str(out)),
-              file=sys.stderr)  # fmt: skip
+        print(
+            f"robomodel: the optimiser did not lower the condition number "
+            f"({result.initial_condition:.4g} -> {result.condition:.4g}): a longer --duration "
+            f"or more --harmonics may help; wrote {out} all the same",
+            file=sys.stderr,
+        )
         return 1
-    print(f"robomodel: condition number {result.initial_condition:.4g} -> {result.condition:.4g} "
-          f"({result.status}); wrote {out}", file=sys.stderr)  # fmt: skip
+    print(
+        f"robomodel: condition number {result.initial_condition:.4g} -> {result.condition:.4g} "
+        f"({result.status}); wrote {out}",
+        file=sys.stderr,
+    )
     return 1 if result.status == "interrupted" else 0
 
 
@@ -139,16 +143,16 @@ def identify_command(args: argparse.Namespace) -> None:
     if args.decimate is not None and args.decimate < 1:
         raise UsageError(f"--decimate: a whole number of at least 1, got {args.decimate}")
     out = out_folder(args.out)
-    try:
-        data = read_measurements(args.data, dof=robot.dof)
-        print(f"robomodel: {data.size} samples of {robot.dof} joints from {args.data}; "
-              "estimating the base parameters", file=sys.stderr)  # fmt: skip
-        options = {
-            key: getattr(args, key)
-            for key in ("method", "consistent", "friction", "cutoff", "decimate")
-        }
-        result = identify(robot, data, **options)
-        files = write_identification(result, out, figures=not args.no_plots)
-    except (OSError, ValueError) as exc:
-        raise UsageError(f"identify: {exc}") from None
+    data = read_measurements(args.data, dof=robot.dof)
+    print(
+        f"robomodel: {data.size} samples of {robot.dof} joints from {args.data}; "
+        "estimating the base parameters",
+        file=sys.stderr,
+    )
+    options = {
+        key: getattr(args, key)
+        for key in ("method", "consistent", "friction", "cutoff", "decimate")
+    }
+    result = identify(robot, data, **options)
+    files = write_identification(result, out, figures=not args.no_plots)
     print(f"wrote {len(files)} files to {out}", file=sys.stderr)

@@ -15,12 +15,10 @@ def _tuple(values) -> tuple[float, ...] | None:
     return None if values is None else tuple(float(v) for v in values)
 
 
-def _run(args: argparse.Namespace, spec_of, *, extra=None, options=None) -> int:
-    """Build the spec (``spec_of(robot)``), run it, say in one line what was written
-    (``options``: the sweep's option names as this verb calls them)."""
+def _run(args: argparse.Namespace, spec_of, *, extra=None) -> int:
+    """Build the spec (``spec_of(robot)``), run it, say in one line what was written."""
     from robomodel.cli.arguments import settings
     from robomodel.reports.sweep import write_sweep
-    from robomodel.studies.sweep import SweepError
 
     swept = {text.partition("=")[0].strip() for text in getattr(args, "param", [])}
     if args.command == "sizing":
@@ -35,25 +33,22 @@ def _run(args: argparse.Namespace, spec_of, *, extra=None, options=None) -> int:
     if args.workers is not None and args.workers < 1:
         raise UsageError(f"--workers: must be at least 1, got {args.workers}")
     out = out_folder(args.out)
-    try:
-        spec = spec_of(robot)
-        progress = args.progress
+    spec = spec_of(robot)
+    progress = args.progress
 
-        def log(message: str) -> None:
-            if progress is not False:
-                print(f"robomodel: {message}", file=sys.stderr, flush=True)
+    def log(message: str) -> None:
+        if progress is not False:
+            print(f"robomodel: {message}", file=sys.stderr, flush=True)
 
-        outcome = write_sweep(
-            spec, out, scheduler=args.scheduler, workers=args.workers, progress=progress,
-            log=log, report_extra=extra,
-        )  # fmt: skip
-    except SweepError as exc:
-        message = str(exc)
-        for sweep_name, own in (options or {}).items():
-            message = message.replace(sweep_name, own)
-        raise UsageError(message) from None
-    except ValueError as exc:  # the model cannot take the parameters as inputs
-        raise UsageError(f"{args.command}: {exc}") from None
+    outcome = write_sweep(
+        spec,
+        out,
+        scheduler=args.scheduler,
+        workers=args.workers,
+        progress=progress,
+        log=log,
+        report_extra=extra,
+    )
     from robomodel.reports.sweep import limit_warnings
     from robomodel.reports.sweep_figures import OK
 
@@ -69,8 +64,10 @@ def _run(args: argparse.Namespace, spec_of, *, extra=None, options=None) -> int:
     for warning in limit_warnings(outcome.summary):
         print(f"robomodel: warning: {warning}", file=sys.stderr)
     if not any(k in OK for k in outcome.statuses):
-        print("robomodel: no point finished: each point's reason is in results.csv (message)",
-              file=sys.stderr)  # fmt: skip
+        print(
+            "robomodel: no point finished: each point's reason is in results.csv (message)",
+            file=sys.stderr,
+        )
         return 1
     return 0
 
@@ -139,9 +136,4 @@ def sizing_command(args: argparse.Namespace) -> int:
             payload_at=_tuple(vector(args.payload_at, 3, "payload-at")),
         )
 
-    return _run(
-        args,
-        spec_of,
-        extra=sizing_section,
-        options={"--param payload": "--payload", "--t-end": "--duration"},
-    )
+    return _run(args, spec_of, extra=sizing_section)

@@ -62,6 +62,7 @@ from robomodel.compiled.kernel_plan import (
     plan_kernels,
     variables,
 )
+from robomodel.description.robot import DescriptionError
 from robomodel.symbolic.lagrange import SymbolicModel
 
 __all__ = [
@@ -81,7 +82,7 @@ __all__ = [
 def _double(value: float) -> str:
     """A C double literal; a constant beyond the double range is refused."""
     if not math.isfinite(value):
-        raise ValueError(f"a constant of the model ({value}) is beyond double precision")
+        raise DescriptionError(f"a constant of the model ({value}) is beyond double precision")
     text = repr(value)
     return text if ("." in text or "e" in text) else text + ".0"
 

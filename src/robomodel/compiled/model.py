@@ -38,7 +38,7 @@ import sympy as sp
 from robomodel.compiled import kernel_cache as build
 from robomodel.compiled.codegen import module_source
 from robomodel.compiled.fallback import NumericModel
-from robomodel.description.robot import Robot
+from robomodel.description.robot import DescriptionError, Robot
 from robomodel.symbolic.lagrange import SymbolicModel, choose_simplify
 
 __all__ = ["CompiledModel", "compile_model", "robot_fingerprint"]
@@ -336,7 +336,7 @@ def compile_model(
     left = [s for s in resolved.symbolic_parameters if s not in symbols]
     if left:
         free = ", ".join(str(s) for s in left)
-        raise ValueError(f"give values for the symbolic parameters first: {free}")
+        raise DescriptionError(f"give values for the symbolic parameters first: {free}")
     bound = {"parameter_names": names, "parameter_values": values}
     if backend == "python":
         mode = choose_simplify(resolved) if simplify == "auto" else simplify
@@ -404,7 +404,9 @@ def _runtime_template(robot: Robot, names: tuple[str, ...]) -> tuple[Robot, np.n
     for k in names:
         value = sp.sympify(known.get(sp.Symbol(k, real=True), sp.nan))
         if value.free_symbols or not value.is_finite:
-            raise ValueError(f"run-time parameter '{k}' needs a numeric value in the robot file")
+            raise DescriptionError(
+                f"run-time parameter '{k}' needs a numeric value in the robot file"
+            )
         values.append(float(value))
     return template, np.array(values)
 
@@ -498,7 +500,7 @@ class _PythonKernels:
             try:
                 c = np.linalg.cholesky(m)
             except np.linalg.LinAlgError:
-                raise ValueError(
+                raise DescriptionError(
                     "forward_dynamics: the mass matrix is not positive definite"
                 ) from None
             rhs = tau - self._num.bias(q, qd)

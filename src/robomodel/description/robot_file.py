@@ -128,7 +128,10 @@ def load_robot(
         robot_obj = read_urdf(path, base=base, tip=tip)
     else:
         if base is not None or tip is not None:
-            raise RobotFileError(f"{path.name}: --base and --tip choose a chain of a URDF file")
+            raise RobotFileError(
+                f"{path.name} is not a URDF file: only a URDF file has a chain to choose",
+                argument="base" if base is not None else "tip",
+            )
         try:
             data = tomllib.loads(path.read_text(encoding="utf-8-sig"))
         except tomllib.TOMLDecodeError as exc:

@@ -327,7 +327,7 @@ class _Tree:
     def _link(self, name: str | None, what: str) -> str:
         if name not in self.links:
             hint = did_you_mean(str(name), list(self.links))
-            raise RobotFileError(f"{self.source}: --{what}: no link '{str(name)[:60]}'{hint}")
+            raise RobotFileError(f"{self.source}: no link '{str(name)[:60]}'{hint}", argument=what)
         return name
 
     def path(self, base: str, tip: str) -> list[_Joint]:
@@ -337,7 +337,8 @@ class _Tree:
         while link != base:
             if link not in self.parent_joint:
                 raise RobotFileError(
-                    f"{self.source}: --tip {tip} does not hang below --base {base}"
+                    f"{self.source}: link '{tip}' does not hang below the base '{base}'",
+                    argument="tip",
                 )
             joint = self.parent_joint[link]
             out.append(joint)
@@ -378,8 +379,9 @@ class _Tree:
         last = self.joints[longest[0][shared - 1]].child if shared else base
         parted = leaving.pop() if len(leaving) == 1 else last  # where the branches leave
         raise RobotFileError(
-            f"{self.source}: the tree branches at link '{parted}'; choose the chain's end with "
-            f"--tip (tip=...): {listed}, or '{parted}' itself"
+            f"{self.source}: the tree branches at link '{parted}'; choose the chain's end: "
+            f"{listed}, or '{parted}' itself",
+            argument="tip",
         )
 
     def chain(self, base: str | None, tip: str | None, name: str) -> Robot:
@@ -392,7 +394,7 @@ class _Tree:
                 if j.mimic is not None:
                     raise RobotFileError(
                         f"{self.source}: joint '{j.name}' mimics joint '{j.mimic}': mimic "
-                        "joints are not modelled; end the chain before it (--tip)"
+                        "joints are not modelled; end the chain before it (a tip above it)"
                     )
                 if j.type not in MOVING and j.type != "fixed":
                     raise RobotFileError(

@@ -193,7 +193,9 @@ class _Writer:
             name = str(free[0])
             raise RobotFileError(
                 f"{self.source}: parameter '{name}' is symbolic: a URDF file holds numbers; "
-                f"give it a value (load_robot(..., values={{'{name}': ...}}), --set {name}=...)"
+                f"give it a value (load_robot(..., values={{'{name}': ...}}))",
+                argument="values",
+                item=name,
             )
         self.robot = robot.resolved()
         self.quiet = quiet

@@ -58,10 +58,12 @@ class RobotFileError(Error, ValueError):
         One line per mistake found, in the order of the file.
     """
 
-    def __init__(self, messages: str | list[str]) -> None:
+    def __init__(
+        self, messages: str | list[str], *, argument: str | None = None, item: str = ""
+    ) -> None:
         lines = [messages] if isinstance(messages, str) else list(messages)
         self.messages = [_one_line(m) for m in lines]
-        super().__init__("\n".join(self.messages))
+        super().__init__("\n".join(self.messages), argument=argument, item=item)
 
 
 class RobotFileWarning(UserWarning):

@@ -15,12 +15,18 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from robomodel.core.errors import Error
 from robomodel.core.files import atomic_write_text
 from robomodel.description.robot import Robot
 
-__all__ = ["LANGUAGES", "MANIFEST", "export_files", "write_export"]
+__all__ = ["LANGUAGES", "MANIFEST", "ExportError", "export_files", "write_export"]
 
 LANGUAGES = ("c", "python", "octave")
+
+
+class ExportError(Error, ValueError):
+    """A model that cannot be exported as asked; the message names the argument and why."""
+
 
 MANIFEST = ".robomodel-export"
 """The file in an export's folder that lists what robomodel wrote there."""
@@ -41,14 +47,14 @@ def export_files(robot: Robot, lang: str, *, name: str | None = None) -> dict[st
 
     Raises
     ------
-    ValueError
+    ExportError
         An unknown language, a parameter still symbolic, or a name that is not an
         identifier.
     """
     from robomodel.export.interface import prepare
 
     if lang not in LANGUAGES:
-        raise ValueError(f"lang must be one of {', '.join(LANGUAGES)}, not {lang!r}")
+        raise ExportError(f"must be one of {', '.join(LANGUAGES)}, not {lang!r}", argument="lang")
     model = prepare(robot, name=name)
     if lang == "c":
         from robomodel.export.c_code import c_files
@@ -73,20 +79,21 @@ def write_export(files: dict[str, str], folder: str | Path) -> list[Path]:
 
     Raises
     ------
-    ValueError
+    ExportError
         ``folder`` is a file, or holds a file of one of the export's names that robomodel did
         not write (a Makefile of the user's own): the message names them.
     """
     folder = Path(folder)
     if folder.exists() and not folder.is_dir():
-        raise ValueError(f"--out: {str(folder)[:200]} exists and is not a folder")
+        raise ExportError(f"{str(folder)[:200]} exists and is not a folder", argument="folder")
     manifest = folder / MANIFEST
     ours = set(manifest.read_text(encoding="utf-8").split()) if manifest.is_file() else set()
     clashes = sorted(name for name in files if (folder / name).exists() and name not in ours)
     if clashes:
-        raise ValueError(
-            f"--out: {str(folder)[:200]} holds {', '.join(clashes)}, which robomodel did not "
-            "write; choose another folder or move them"
+        raise ExportError(
+            f"{str(folder)[:200]} holds {', '.join(clashes)}, which robomodel did not "
+            "write; choose another folder or move them",
+            argument="folder",
         )
     folder.mkdir(parents=True, exist_ok=True)
     written = [atomic_write_text(folder / name, text) for name, text in files.items()]

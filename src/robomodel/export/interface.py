@@ -30,6 +30,7 @@ import sympy as sp
 from robomodel.compiled.kernel_plan import KernelPlan, Target, plan_kernels, variables
 from robomodel.core.version import __version__
 from robomodel.description.robot import Robot
+from robomodel.export import ExportError
 from robomodel.symbolic.lagrange import SymbolicModel
 
 __all__ = [
@@ -234,17 +235,17 @@ def prepare(robot: Robot, *, name: str | None = None, simplify: str = "auto") ->
 
     Raises
     ------
-    ValueError
+    ExportError
         If a parameter is still symbolic, or ``name`` is not an identifier.
     """
     resolved = robot.resolved()
     if resolved.symbolic_parameters:
         free = ", ".join(str(s) for s in resolved.symbolic_parameters)
-        raise ValueError(f"give values for the symbolic parameters first: {free}")
+        raise ExportError(f"give values for the symbolic parameters first: {free}")
     if name is None:
         name = identifier(resolved.name)
     elif name_problem(name) is not None:
-        raise ValueError(f"name {name!r}: {name_problem(name)}")
+        raise ExportError(f"{name!r}: {name_problem(name)}", argument="name")
     symbolic = SymbolicModel(resolved, simplify=simplify)
     plan = plan_kernels(symbolic, tool_frame=True)
     joints = tuple(

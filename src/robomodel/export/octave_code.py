@@ -41,6 +41,7 @@ import sympy as sp
 from sympy.printing.octave import OctaveCodePrinter
 
 from robomodel.compiled.kernel_plan import Kernel, KernelPlan
+from robomodel.export import ExportError
 from robomodel.export.interface import FUNCTIONS, ExportModel, Function
 
 __all__ = ["octave_expression", "octave_files"]
@@ -60,7 +61,7 @@ def _double(value: float) -> str:
     """An Octave double literal that reads back exactly (a constant beyond the double range
     is refused, as in the C export)."""
     if not math.isfinite(value):
-        raise ValueError(f"a constant of the model ({value}) is beyond double precision")
+        raise ExportError(f"a constant of the model ({value}) is beyond double precision")
     return repr(value)
 
 

@@ -39,6 +39,7 @@ from sympy.printing.numpy import NumPyPrinter
 from sympy.printing.precedence import PRECEDENCE
 
 from robomodel.compiled.kernel_plan import Kernel, Target
+from robomodel.export import ExportError
 from robomodel.export.interface import FUNCTIONS, ExportModel, Function
 
 __all__ = ["python_files", "python_source"]
@@ -47,7 +48,7 @@ __all__ = ["python_files", "python_source"]
 def _float(value: float) -> str:
     """A Python float literal; a constant beyond the double range is refused."""
     if not math.isfinite(value):
-        raise ValueError(f"a constant of the model ({value}) is beyond double precision")
+        raise ExportError(f"a constant of the model ({value}) is beyond double precision")
     return repr(value)
 
 

@@ -106,13 +106,13 @@ def run_chunks(
         _distributed(spec, table, chunks, done, scheduler)
     else:
         raise SweepError(
-            f"--scheduler: 'local' or a Dask address tcp://HOST:PORT, not '{scheduler}'"
+            f"'local' or a Dask address tcp://HOST:PORT, not '{scheduler}'", argument="scheduler"
         )
 
 
 def _local(spec, table, chunks, done: Done, workers: int) -> None:
     if workers < 1:
-        raise SweepError(f"--workers: must be at least 1, got {workers}")
+        raise SweepError(f"must be at least 1, got {workers}", argument="workers")
     threads = spec.mode == "forces"
     points = sum(len(chunk) for chunk in chunks)
     # Reaching runs in processes, each of which starts Python and loads the model (a second
@@ -140,12 +140,14 @@ def _distributed(spec, table, chunks, done: Done, address: str) -> None:
     try:
         from distributed import Client, as_completed
     except ImportError:  # pragma: no cover - a dependency of robomodel
-        raise SweepError("--scheduler: the 'distributed' package is not installed") from None
+        raise SweepError(
+            "the 'distributed' package is not installed", argument="scheduler"
+        ) from None
     try:
         client = Client(address, timeout="5s", set_as_default=False)
     except (OSError, TimeoutError) as exc:
         raise SweepError(
-            f"--scheduler {address}: no Dask scheduler answers there ({exc})"
+            f"no Dask scheduler answers there ({exc})", argument="scheduler", item=address
         ) from None
     try:
         if not client.scheduler_info().get("workers"):

@@ -47,7 +47,7 @@ def sweep_model(spec: SweepSpec, *, progress: bool | None = False) -> CompiledMo
             try:
                 model = compile_model(template, parameters=spec.names, progress=progress)
             except ValueError as exc:
-                raise SweepError(f"--param: {exc}") from None
+                raise SweepError(str(exc), argument="ranges") from None
             if model.batch_integrator is None:
                 raise SweepError(
                     "a sweep needs a C compiler (its batch integrator and run-time "

@@ -70,16 +70,22 @@ class ParameterRange:
         name, sep, spec = text.partition("=")
         name = name.strip()
         if not sep or not name or not spec.strip():
-            raise SweepError(f"--param '{text}': expected NAME=LO:HI:N (e.g. m5=10:30:5)")
+            raise SweepError(
+                "expected NAME=LO:HI:N (e.g. m5=10:30:5)", argument="ranges", item=f"'{text}'"
+            )
         parts = [p.strip() for p in spec.split(":")]
         if len(parts) > 3:
-            raise SweepError(f"--param {name}: expected LO:HI:N, got '{spec}'")
+            raise SweepError(f"expected LO:HI:N, got '{spec}'", argument="ranges", item=name)
         try:
             values = [float(p) for p in parts[:2]]
         except ValueError:
-            raise SweepError(f"--param {name}: '{spec}' has a bound that is not a number") from None
+            raise SweepError(
+                f"'{spec}' has a bound that is not a number", argument="ranges", item=name
+            ) from None
         if not all(math.isfinite(v) for v in values):
-            raise SweepError(f"--param {name}: the bounds must be finite, got '{spec}'")
+            raise SweepError(
+                f"the bounds must be finite, got '{spec}'", argument="ranges", item=name
+            )
         lo, hi = (values[0], values[0]) if len(values) == 1 else values
         count = 1 if len(parts) == 1 else 5
         if len(parts) == 3:
@@ -87,14 +93,18 @@ class ParameterRange:
                 count = int(parts[2])
             except ValueError:
                 raise SweepError(
-                    f"--param {name}: N must be a whole number, got '{parts[2]}'"
+                    f"N must be a whole number, got '{parts[2]}'", argument="ranges", item=name
                 ) from None
         if count < 1:
-            raise SweepError(f"--param {name}: N must be at least 1, got {count}")
+            raise SweepError(f"N must be at least 1, got {count}", argument="ranges", item=name)
         if hi < lo:
-            raise SweepError(f"--param {name}: the upper bound {hi:g} is below the lower {lo:g}")
+            raise SweepError(
+                f"the upper bound {hi:g} is below the lower {lo:g}", argument="ranges", item=name
+            )
         if count > 1 and hi == lo:
-            raise SweepError(f"--param {name}: {count} values between equal bounds {lo:g}")
+            raise SweepError(
+                f"{count} values between equal bounds {lo:g}", argument="ranges", item=name
+            )
         return cls(name, lo, hi, count)
 
     def grid(self) -> np.ndarray:
@@ -134,25 +144,31 @@ def sample_points(
         points.
     """
     if method not in METHODS:
-        raise SweepError(f"--sample must be one of {', '.join(METHODS)}, not '{method}'")
+        raise SweepError(f"must be one of {', '.join(METHODS)}, not '{method}'", argument="sample")
     names = [r.name for r in ranges]
     repeated = sorted({k for k in names if names.count(k) > 1})
     if repeated:
-        raise SweepError(f"--param {repeated[0]}: given twice")
+        raise SweepError("given twice", argument="ranges", item=repeated[0])
     if method == "grid":
         if points is not None:
-            raise SweepError("--points: a grid has the points of its ranges (NAME=LO:HI:N)")
+            raise SweepError(
+                "a grid has the points of its ranges (NAME=LO:HI:N)", argument="points"
+            )
         total = math.prod(r.count for r in ranges)
         if total > MAX_POINTS:
-            raise SweepError(f"--param: the grid has {total:,} points, more than {MAX_POINTS:,}")
+            raise SweepError(
+                f"the grid has {total:,} points, more than {MAX_POINTS:,}", argument="ranges"
+            )
         if not ranges:
             return np.zeros((1, 0))
         mesh = np.meshgrid(*(r.grid() for r in ranges), indexing="ij")
         return np.column_stack([m.reshape(-1) for m in mesh])
     if points is None or points < 1:
-        raise SweepError(f"--points: --sample {method} needs the number of points (1 or more)")
+        raise SweepError(
+            f"sampling by {method} needs the number of points (1 or more)", argument="points"
+        )
     if points > MAX_POINTS:
-        raise SweepError(f"--points: {points:,} points, more than {MAX_POINTS:,}")
+        raise SweepError(f"{points:,} points, more than {MAX_POINTS:,}", argument="points")
     lo = np.array([r.lo for r in ranges])
     hi = np.array([r.hi for r in ranges])
     if not ranges:

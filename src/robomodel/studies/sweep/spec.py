@@ -136,41 +136,57 @@ class SweepSpec:
                 hint = did_you_mean(name, sorted(known))
                 have = ", ".join(sorted(self.robot.parameters)) or "none"
                 raise SweepError(
-                    f"--param {name}: {self.robot.source} has no parameter '{name}'{hint} "
-                    f"(its parameters: {have}; 'payload' adds a mass at the tool point, kg)"
+                    f"{self.robot.source} has no parameter '{name}'{hint} "
+                    f"(its parameters: {have}; 'payload' adds a mass at the tool point, kg)",
+                    argument="ranges",
+                    item=name,
                 )
         self._check_values()
         reaching = bool(self.targets) or self.workspace_targets > 0
         if (self.forces is None) == (not reaching):
-            raise SweepError("give either --forces (simulate each point) or --reach/--targets")
+            raise SweepError(
+                "give either forces (simulate each point) or targets (reach them)",
+                argument="targets",
+            )
         if self.forces is not None and len(self.forces) != self.robot.dof:
             raise SweepError(
-                f"--forces: expected {self.robot.dof} values (one per joint), "
-                f"got {len(self.forces)}"
+                f"expected {self.robot.dof} values (one per joint), got {len(self.forces)}",
+                argument="forces",
             )
         if self.payload_at is not None and PAYLOAD not in names:
-            raise SweepError("--payload-at: needs a swept payload (--param payload=LO:HI:N)")
+            raise SweepError(
+                "needs a swept payload (a range payload=LO:HI:N)", argument="payload_at"
+            )
         for r in self.ranges:
             if r.name == PAYLOAD and PAYLOAD not in self.robot.parameters and r.lo < 0:
-                raise SweepError(f"--param payload: a mass must not be negative, got {r.lo:g} kg")
+                raise SweepError(
+                    f"a mass must not be negative, got {r.lo:g} kg",
+                    argument="ranges",
+                    item=PAYLOAD,
+                )
         if not (math.isfinite(self.t_end) and self.t_end > 0):
-            raise SweepError(f"--t-end: must be a positive time in seconds, got {self.t_end}")
+            raise SweepError(
+                f"must be a positive time in seconds, got {self.t_end}", argument="t_end"
+            )
         if not 2 <= self.samples <= 10**6:
-            raise SweepError(f"--samples: need 2 to 1,000,000 per run, got {self.samples}")
+            raise SweepError(f"need 2 to 1,000,000 per run, got {self.samples}", argument="samples")
         for name in ("rtol", "atol"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
-                raise SweepError(f"--{name}: must be a positive number, got {value}")
+                raise SweepError(f"must be a positive number, got {value}", argument=name)
         for name in ("q0", "qd0"):
             value = getattr(self, name)
             if value is not None and len(value) != self.robot.dof:
                 raise SweepError(
-                    f"--{name}: expected {self.robot.dof} values (one per joint), got {len(value)}"
+                    f"expected {self.robot.dof} values (one per joint), got {len(value)}",
+                    argument=name,
                 )
         if self.workspace_targets < 0:
-            raise SweepError("--target-count: must not be negative")
+            raise SweepError("must not be negative", argument="workspace_targets")
         if self.sample != "grid" and not self.ranges:
-            raise SweepError(f"--sample {self.sample}: needs a parameter to sample (--param)")
+            raise SweepError(
+                "needs a parameter to sample (a range)", argument="sample", item=self.sample
+            )
         if self.metrics is None:
             chosen = tuple(m for m in METRICS if ONLY.get(m, self.mode) == self.mode)
             object.__setattr__(self, "metrics", chosen)
@@ -180,11 +196,12 @@ class SweepSpec:
 
                 hint = did_you_mean(metric, list(METRICS))
                 raise SweepError(
-                    f"--metrics: no metric '{metric}'{hint} (there are: {', '.join(METRICS)})"
+                    f"no metric '{metric}'{hint} (there are: {', '.join(METRICS)})",
+                    argument="metrics",
                 )
             if ONLY.get(metric, self.mode) != self.mode:
-                what = "--reach or --targets" if ONLY[metric] == "reach" else "--forces"
-                raise SweepError(f"--metrics {metric}: needs {what}")
+                what = "targets to reach" if ONLY[metric] == "reach" else "forces to simulate under"
+                raise SweepError(f"needs {what}", argument="metrics", item=metric)
         if "status" not in self.metrics:
             object.__setattr__(self, "metrics", (*self.metrics, "status"))
         values = sample_points(self.ranges, self.sample, points=self.points, seed=self.seed)
@@ -213,7 +230,7 @@ class SweepSpec:
             except (RobotFileError, DescriptionError) as exc:
                 at = ", ".join(f"{k} = {v:g}" for k, v in values.items())
                 reason = str(exc).splitlines()[0]
-                raise SweepError(f"--param: at {at}: {reason}") from None
+                raise SweepError(f"at {at}: {reason}", argument="ranges") from None
 
     @property
     def mode(self) -> str:
