@@ -3,74 +3,45 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
-
 from robomodel.cli.options import (
-    Sub,
+    Parser,
+    Verb,
     choices,
     json_arg,
     robot_args,
     state_args,
-    verb,
 )
 
 __all__ = ["MODEL_VERBS"]
 
 
-def _catalog(sub: Sub) -> None:
-    verb(sub, "catalog", "list the built-in robots", "List the built-in robots.")
+def _catalog(p: Parser) -> None:
+    """The options of ``robomodel catalog``: none."""
 
 
-def _cache(sub: Sub) -> None:
-    p = verb(
-        sub,
-        "cache",
-        "list (or --clear) the compiled models on disk",
-        "List the compiled kernels in the cache folder (ROBOMODEL_CACHE_DIR, default the user "
-        "cache), or delete them with --clear.",
-    )
+def _cache(p: Parser) -> None:
+    """The options of ``robomodel cache``."""
     p.add_argument("--clear", action="store_true", help="delete every cached build")
 
 
-def _import(sub: Sub) -> None:
-    p = verb(
-        sub,
-        "import",
-        "write a URDF arm as a robot file (TOML) a person can read and edit",
-        "Read the chain --base .. --tip of a URDF file and write it as a robomodel robot file: "
-        "joint transforms as factors, names kept, numbers as the URDF gives them.",
-    )
+def _import(p: Parser) -> None:
+    """The options of ``robomodel import``."""
     robot_args(p)
     p.add_argument(
         "-o", "--out", metavar="FILE", help="the .toml file to write (default: the terminal)"
     )
 
 
-def _export_urdf(sub: Sub) -> None:
-    p = verb(
-        sub,
-        "export-urdf",
-        "write a robot as URDF (kinematics and inertias, no meshes)",
-        "Write the robot as a URDF file that Pinocchio and MuJoCo load with the same dynamics. "
-        "Named frames and the tool become fixed links.",
-    )
+def _export_urdf(p: Parser) -> None:
+    """The options of ``robomodel export-urdf``."""
     robot_args(p)
     p.add_argument(
         "-o", "--out", metavar="FILE", help="the .urdf file to write (default: the terminal)"
     )
 
 
-def _export(sub: Sub) -> None:
-    p = verb(
-        sub,
-        "export",
-        "write the model as standalone code: C, Python (numpy) or Octave/MATLAB",
-        "Write controller-ready code of the model that needs nothing of robomodel at run "
-        "time: M(q), C(q, qd), g(q), friction, the bias, inverse and forward dynamics, the "
-        "tool frame, the Jacobian, the link frames and P(q), in SI units. C: NAME.h, NAME.c "
-        "(C99, no allocation, no globals, only libm), example.c and a Makefile; Python: "
-        "NAME.py (numpy; one state or a batch); Octave: NAME_<function>.m files.",
-    )
+def _export(p: Parser) -> None:
+    """The options of ``robomodel export``."""
     robot_args(p)
     p.add_argument(
         "--lang",
@@ -91,15 +62,8 @@ def _export(sub: Sub) -> None:
     )
 
 
-def _derive(sub: Sub) -> None:
-    p = verb(
-        sub,
-        "derive",
-        "derive and print the symbolic model",
-        "Derive the model symbolically and print it: transition matrices, M(q), C(q, qd), "
-        "g(q), friction, Lagrange's equations and, with --forces, the exact reductions. "
-        "Parameters may stay symbolic (--symbolic).",
-    )
+def _derive(p: Parser) -> None:
+    """The options of ``robomodel derive``."""
     robot_args(p, symbolic=True)
     p.add_argument(
         "--format",
@@ -116,27 +80,15 @@ def _derive(sub: Sub) -> None:
     p.add_argument("--out", metavar="FILE", help="write to this file (default: the terminal)")
 
 
-def _fk(sub: Sub) -> None:
-    p = verb(
-        sub,
-        "fk",
-        "forward kinematics at one configuration",
-        "The frames A_0i of every link, the named frames, the tool frame and the gripper point "
-        "at one configuration q, in the base frame O0 (m).",
-    )
+def _fk(p: Parser) -> None:
+    """The options of ``robomodel fk``."""
     robot_args(p)
     p.add_argument("--q", required=True, metavar="Q1,...,Qn", help="joint values, rad | m")
     json_arg(p, "a table")
 
 
-def _dynamics(sub: Sub) -> None:
-    p = verb(
-        sub,
-        "dynamics",
-        "M, C, g, h and forward/inverse dynamics at one state",
-        "The mass matrix M (kg·m² | kg), Coriolis matrix C, gravity g and bias h = C qd + g + F "
-        "(N·m | N) at one state; with --tau the accelerations, with --qdd the forces.",
-    )
+def _dynamics(p: Parser) -> None:
+    """The options of ``robomodel dynamics``."""
     robot_args(p)
     state_args(p, "rad/s² | m/s²: gives tau (default: none)")
     p.add_argument(
@@ -147,30 +99,72 @@ def _dynamics(sub: Sub) -> None:
     json_arg(p, "text")
 
 
-def _regressor(sub: Sub) -> None:
-    p = verb(
-        sub,
-        "regressor",
-        "the dynamics as Y(q, qd, qdd) times the parameters, and the base parameters",
-        "The regressor Y (n x p) with tau = Y pi at one state: per link m, mx, my, mz (kg, "
-        "kg·m), Ixx, Ixy, Iyy, Ixz, Iyz, Izz (kg·m² about O_i in O_i's axes), then per joint "
-        "viscous and Coulomb friction and rotor armature where the file has them; and the base "
-        "parameters, the combinations a motion can reveal, with their exact expressions.",
-    )
+def _regressor(p: Parser) -> None:
+    """The options of ``robomodel regressor``."""
     robot_args(p)
     state_args(p, "rad/s² | m/s² (default: zero)")
     json_arg(p, "text")
 
 
-MODEL_VERBS: dict[str, Callable[[Sub], None]] = {
-    "catalog": _catalog,
-    "cache": _cache,
-    "import": _import,
-    "export-urdf": _export_urdf,
-    "export": _export,
-    "derive": _derive,
-    "fk": _fk,
-    "dynamics": _dynamics,
-    "regressor": _regressor,
+MODEL_VERBS: dict[str, Verb] = {
+    "catalog": Verb(
+        "list the built-in robots",
+        "List the built-in robots.",
+        _catalog,
+    ),
+    "cache": Verb(
+        "list (or --clear) the compiled models on disk",
+        "List the compiled kernels in the cache folder (ROBOMODEL_CACHE_DIR, default the user "
+        "cache), or delete them with --clear.",
+        _cache,
+    ),
+    "import": Verb(
+        "write a URDF arm as a robot file (TOML) a person can read and edit",
+        "Read the chain --base .. --tip of a URDF file and write it as a robomodel robot file: "
+        "joint transforms as factors, names kept, numbers as the URDF gives them.",
+        _import,
+    ),
+    "export-urdf": Verb(
+        "write a robot as URDF (kinematics and inertias, no meshes)",
+        "Write the robot as a URDF file that Pinocchio and MuJoCo load with the same dynamics. "
+        "Named frames and the tool become fixed links.",
+        _export_urdf,
+    ),
+    "export": Verb(
+        "write the model as standalone code: C, Python (numpy) or Octave/MATLAB",
+        "Write controller-ready code of the model that needs nothing of robomodel at run "
+        "time: M(q), C(q, qd), g(q), friction, the bias, inverse and forward dynamics, the "
+        "tool frame, the Jacobian, the link frames and P(q), in SI units. C: NAME.h, NAME.c "
+        "(C99, no allocation, no globals, only libm), example.c and a Makefile; Python: "
+        "NAME.py (numpy; one state or a batch); Octave: NAME_<function>.m files.",
+        _export,
+    ),
+    "derive": Verb(
+        "derive and print the symbolic model",
+        "Derive the model symbolically and print it: transition matrices, M(q), C(q, qd), "
+        "g(q), friction, Lagrange's equations and, with --forces, the exact reductions. "
+        "Parameters may stay symbolic (--symbolic).",
+        _derive,
+    ),
+    "fk": Verb(
+        "forward kinematics at one configuration",
+        "The frames A_0i of every link, the named frames, the tool frame and the gripper point "
+        "at one configuration q, in the base frame O0 (m).",
+        _fk,
+    ),
+    "dynamics": Verb(
+        "M, C, g, h and forward/inverse dynamics at one state",
+        "The mass matrix M (kg·m² | kg), Coriolis matrix C, gravity g and bias h = C qd + g + F "
+        "(N·m | N) at one state; with --tau the accelerations, with --qdd the forces.",
+        _dynamics,
+    ),
+    "regressor": Verb(
+        "the dynamics as Y(q, qd, qdd) times the parameters, and the base parameters",
+        "The regressor Y (n x p) with tau = Y pi at one state: per link m, mx, my, mz (kg, "
+        "kg·m), Ixx, Ixy, Iyy, Ixz, Iyz, Izz (kg·m² about O_i in O_i's axes), then per joint "
+        "viscous and Coulomb friction and rotor armature where the file has them; and the base "
+        "parameters, the combinations a motion can reveal, with their exact expressions.",
+        _regressor,
+    ),
 }
-"""These verbs → the builders of their options."""
+"""These verbs: their line in ``robomodel --help``, their description, their options."""

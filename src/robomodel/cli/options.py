@@ -4,14 +4,15 @@ library that defines them), the robot and simulation options, progress bars."""
 from __future__ import annotations
 
 import argparse
-from typing import Any, Protocol
+from collections.abc import Callable
+from dataclasses import dataclass
 
 __all__ = [
     "CHOICES",
     "CONTROLLERS",
     "SWEEP_TARGETS",
     "Parser",
-    "Sub",
+    "Verb",
     "choices",
     "json_arg",
     "progress_args",
@@ -19,7 +20,6 @@ __all__ = [
     "simulation_args",
     "state_args",
     "tolerance_args",
-    "verb",
 ]
 
 SWEEP_TARGETS = ("workspace",)
@@ -52,15 +52,23 @@ def choices(verb: str, option: str) -> list[str]:
 Parser = argparse.ArgumentParser
 
 
-class Sub(Protocol):
-    """What ``ArgumentParser.add_subparsers`` returns: where verbs are added."""
+@dataclass(frozen=True)
+class Verb:
+    """One verb of the command line.
 
-    def add_parser(self, name: str, **kwargs: Any) -> Parser: ...
+    Attributes
+    ----------
+    summary : str
+        Its line in ``robomodel --help``.
+    description : str
+        The paragraph of ``robomodel VERB --help``.
+    options : callable
+        ``options(parser)`` adds its arguments (and imports what their choices need).
+    """
 
-
-def verb(sub: Sub, name: str, summary: str, description: str) -> Parser:
-    """Add the verb ``name``: its one line in ``robomodel --help``, its own description."""
-    return sub.add_parser(name, help=summary, description=description)
+    summary: str
+    description: str
+    options: Callable[[Parser], None]
 
 
 def robot_args(p: Parser, *, symbolic: bool = False) -> None:

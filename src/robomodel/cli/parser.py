@@ -15,11 +15,11 @@ Examples
 from __future__ import annotations
 
 import argparse
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from typing import NoReturn
 
 from robomodel.cli.model_verbs import MODEL_VERBS
-from robomodel.cli.options import Sub
+from robomodel.cli.options import Verb
 from robomodel.cli.study_verbs import STUDY_VERBS
 
 __all__ = ["VECTOR_OPTIONS", "VERBS", "build_parser", "normalise"]
@@ -35,12 +35,20 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"robomodel: error: {self.prog}: {text} (see '{self.prog} --help')\n")
 
 
-VERBS: dict[str, Callable[[Sub], None]] = {**MODEL_VERBS, **STUDY_VERBS}
-"""Every verb → the builder of its options, in the order ``robomodel --help`` lists them."""
+VERBS: dict[str, Verb] = {**MODEL_VERBS, **STUDY_VERBS}
+"""Every verb → its help and the builder of its options, in the order ``robomodel --help``
+lists them."""
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The argument parser of every verb; ``args.command`` names the verb."""
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+    """The argument parser of every verb; ``args.command`` names the verb.
+
+    Parameters
+    ----------
+    only
+        Give the options of this verb alone (the one on the command line): the others'
+        choices need not be imported. Default: every verb's options.
+    """
     from robomodel.core.version import __version__
 
     parser = _Parser(
@@ -51,8 +59,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"robomodel {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="VERB", parser_class=_Parser)
-    for builder in VERBS.values():
-        builder(sub)
+    for name, verb in VERBS.items():
+        p = sub.add_parser(name, help=verb.summary, description=verb.description)
+        if only is None or name == only:
+            verb.options(p)
     return parser
 
 

@@ -3,33 +3,21 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
-
 from robomodel.cli.options import (
     Parser,
-    Sub,
+    Verb,
     choices,
     progress_args,
     robot_args,
     simulation_args,
     tolerance_args,
-    verb,
 )
 
 __all__ = ["STUDY_VERBS", "metrics_help"]
 
 
-def _excite(sub: Sub) -> None:
-    p = verb(
-        sub,
-        "excite",
-        "an excitation trajectory for identification (periodic Fourier series)",
-        "Optimise periodic finite-Fourier-series joint trajectories for the condition number of "
-        "the stacked base regressor, within the robot file's position and velocity limits and "
-        "an acceleration bound; write trajectory.csv (t, q, qd, qdd), excitation.json, figures "
-        "(with the forces the file's parameters need) and a report. Run trajectory.csv on the "
-        "robot, log its forces, then robomodel identify.",
-    )
+def _excite(p: Parser) -> None:
+    """The options of ``robomodel excite``."""
     robot_args(p)
     p.add_argument(
         "--duration",
@@ -104,17 +92,8 @@ def _optimiser_args(p: Parser) -> None:
     )
 
 
-def _identify(sub: Sub) -> None:
-    p = verb(
-        sub,
-        "identify",
-        "estimate the base parameters from a log of measured motion and drive forces",
-        "Read a log (CSV: t, q1..qn, tau1..taun, optionally qd1..qdn, qdd1..qddn; SI units), "
-        "filter and differentiate it where the rates are missing (zero-phase Butterworth), "
-        "estimate the base parameters by least squares with their standard deviations, and "
-        "write identified.json, identified.toml (the robot file corrected as little as "
-        "possible to those estimates), prediction.csv and a report.",
-    )
+def _identify(p: Parser) -> None:
+    """The options of ``robomodel identify``."""
     robot_args(p)
     p.add_argument("--data", required=True, metavar="LOG.csv", help="the measured log")
     p.add_argument("--out", required=True, metavar="DIR", help="the results folder")
@@ -151,14 +130,8 @@ def _identify(sub: Sub) -> None:
     p.add_argument("--no-plots", action="store_true", help="write no figures")
 
 
-def _simulate(sub: Sub) -> None:
-    p = verb(
-        sub,
-        "simulate",
-        "simulate the robot under given generalized forces",
-        "Integrate M(q) qdd + C(q, qd) qd + g(q) + F(qd) = Q from (q0, qd0) and write "
-        "trajectory.csv (t,q1..,qd1..,qdd1..,Q1..,x,y,z), energy.csv, summary.json and plots.",
-    )
+def _simulate(p: Parser) -> None:
+    """The options of ``robomodel simulate``."""
     robot_args(p)
     p.add_argument(
         "--forces",
@@ -195,14 +168,8 @@ def _simulate(sub: Sub) -> None:
     p.set_defaults(samples=1001)
 
 
-def _run(sub: Sub) -> None:
-    p = verb(
-        sub,
-        "run",
-        "the paper's study (default: mp5 with the paper's forces) or any robot's",
-        "Derive, simulate, check the closed forms, compare with the paper, plot and write "
-        "report.md/report.html. With no arguments: the seed paper's robot and forces.",
-    )
+def _run(p: Parser) -> None:
+    """The options of ``robomodel run``."""
     p.add_argument("--robot", help="catalog name or robot file (default: mp5)")
     p.add_argument(
         "--set",
@@ -224,15 +191,8 @@ def _run(sub: Sub) -> None:
     simulation_args(p)
 
 
-def _reach(sub: Sub) -> None:
-    p = verb(
-        sub,
-        "reach",
-        "move the gripper to a point: IK, planned motion, drive forces, closed loop",
-        "Solve the inverse kinematics, plan the motion, compute the forces each drive must "
-        "create (checked against the robot file's limits) and optionally simulate a controller "
-        "following it. Writes reach.json, trajectory.csv and figures.",
-    )
+def _reach(p: Parser) -> None:
+    """The options of ``robomodel reach``."""
     robot_args(p)
     p.add_argument("--to", required=True, metavar="X,Y,Z", help="target gripper point in O0, m")
     p.add_argument(
@@ -319,17 +279,8 @@ def metrics_help() -> str:
     return f"{names} (default: all that apply)"
 
 
-def _sweep(sub: Sub) -> None:
-    p = verb(
-        sub,
-        "sweep",
-        "a parameter study: simulate or reach at every point of a parameter grid",
-        "Vary parameters of the robot file (and 'payload', a mass at the tool point, kg) over a "
-        "grid, a Latin hypercube or random points, with one compiled model for the whole "
-        "sweep; at every point simulate under --forces, or move the gripper to each target and "
-        "measure the drive forces. Writes results.parquet and results.csv (one row per point: "
-        "inputs, then metrics), sweep.json and a report with figures.",
-    )
+def _sweep(p: Parser) -> None:
+    """The options of ``robomodel sweep``."""
     robot_args(p)
     p.add_argument(
         "--param",
@@ -391,16 +342,8 @@ def _sweep_task_args(p: Parser) -> None:
     )
 
 
-def _sizing(sub: Sub) -> None:
-    p = verb(
-        sub,
-        "sizing",
-        "which drive force each joint needs over a workspace and payload range",
-        "A sweep preset: move the gripper to targets drawn from the reachable workspace with "
-        "every payload (a mass at the tool point) in the range, along planned motions of "
-        "--duration, and report each drive's largest peak and RMS force per payload, where it "
-        "occurs and whether the robot file's force limit holds.",
-    )
+def _sizing(p: Parser) -> None:
+    """The options of ``robomodel sizing``."""
     robot_args(p)
     p.add_argument(
         "--payload",
@@ -428,18 +371,8 @@ def _sizing(sub: Sub) -> None:
     _scale_args(p)
 
 
-def _analytic(sub: Sub) -> None:
-    p = verb(
-        sub,
-        "analytic",
-        "approximate analytic solutions by the method of polynomial transformations",
-        "Apply the method of polynomial transformations (Poincaré–Dulac normal form) to each "
-        "group of coupled joints: says whether it applies and why; gives the frequencies, their "
-        "amplitude dependence and q(t) as a sum of harmonics where it does, a Taylor series in "
-        "t with its radius of validity where it does not, all compared with integration. "
-        "Writes analytic.json, normal_form.*, comparison.csv, figures and a report. Exit status "
-        "1 when the method applies to no group.",
-    )
+def _analytic(p: Parser) -> None:
+    """The options of ``robomodel analytic``."""
     robot_args(p)
     p.add_argument(
         "--forces",
@@ -507,14 +440,70 @@ def _expansion_args(p: Parser) -> None:
     p.add_argument("--t-end", type=float, default=10.0, help="comparison span, s (default: 10)")
 
 
-STUDY_VERBS: dict[str, Callable[[Sub], None]] = {
-    "excite": _excite,
-    "identify": _identify,
-    "simulate": _simulate,
-    "run": _run,
-    "reach": _reach,
-    "sweep": _sweep,
-    "sizing": _sizing,
-    "analytic": _analytic,
+STUDY_VERBS: dict[str, Verb] = {
+    "excite": Verb(
+        "an excitation trajectory for identification (periodic Fourier series)",
+        "Optimise periodic finite-Fourier-series joint trajectories for the condition number of "
+        "the stacked base regressor, within the robot file's position and velocity limits and "
+        "an acceleration bound; write trajectory.csv (t, q, qd, qdd), excitation.json, figures "
+        "(with the forces the file's parameters need) and a report. Run trajectory.csv on the "
+        "robot, log its forces, then robomodel identify.",
+        _excite,
+    ),
+    "identify": Verb(
+        "estimate the base parameters from a log of measured motion and drive forces",
+        "Read a log (CSV: t, q1..qn, tau1..taun, optionally qd1..qdn, qdd1..qddn; SI units), "
+        "filter and differentiate it where the rates are missing (zero-phase Butterworth), "
+        "estimate the base parameters by least squares with their standard deviations, and "
+        "write identified.json, identified.toml (the robot file corrected as little as "
+        "possible to those estimates), prediction.csv and a report.",
+        _identify,
+    ),
+    "simulate": Verb(
+        "simulate the robot under given generalized forces",
+        "Integrate M(q) qdd + C(q, qd) qd + g(q) + F(qd) = Q from (q0, qd0) and write "
+        "trajectory.csv (t,q1..,qd1..,qdd1..,Q1..,x,y,z), energy.csv, summary.json and plots.",
+        _simulate,
+    ),
+    "run": Verb(
+        "the paper's study (default: mp5 with the paper's forces) or any robot's",
+        "Derive, simulate, check the closed forms, compare with the paper, plot and write "
+        "report.md/report.html. With no arguments: the seed paper's robot and forces.",
+        _run,
+    ),
+    "reach": Verb(
+        "move the gripper to a point: IK, planned motion, drive forces, closed loop",
+        "Solve the inverse kinematics, plan the motion, compute the forces each drive must "
+        "create (checked against the robot file's limits) and optionally simulate a controller "
+        "following it. Writes reach.json, trajectory.csv and figures.",
+        _reach,
+    ),
+    "sweep": Verb(
+        "a parameter study: simulate or reach at every point of a parameter grid",
+        "Vary parameters of the robot file (and 'payload', a mass at the tool point, kg) over a "
+        "grid, a Latin hypercube or random points, with one compiled model for the whole "
+        "sweep; at every point simulate under --forces, or move the gripper to each target and "
+        "measure the drive forces. Writes results.parquet and results.csv (one row per point: "
+        "inputs, then metrics), sweep.json and a report with figures.",
+        _sweep,
+    ),
+    "sizing": Verb(
+        "which drive force each joint needs over a workspace and payload range",
+        "A sweep preset: move the gripper to targets drawn from the reachable workspace with "
+        "every payload (a mass at the tool point) in the range, along planned motions of "
+        "--duration, and report each drive's largest peak and RMS force per payload, where it "
+        "occurs and whether the robot file's force limit holds.",
+        _sizing,
+    ),
+    "analytic": Verb(
+        "approximate analytic solutions by the method of polynomial transformations",
+        "Apply the method of polynomial transformations (Poincaré–Dulac normal form) to each "
+        "group of coupled joints: says whether it applies and why; gives the frequencies, their "
+        "amplitude dependence and q(t) as a sum of harmonics where it does, a Taylor series in "
+        "t with its radius of validity where it does not, all compared with integration. "
+        "Writes analytic.json, normal_form.*, comparison.csv, figures and a report. Exit status "
+        "1 when the method applies to no group.",
+        _analytic,
+    ),
 }
-"""These verbs → the builders of their options."""
+"""These verbs: their line in ``robomodel --help``, their description, their options."""
