@@ -229,3 +229,14 @@ def test_version_imports_nothing_heavy():
     )
     done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True)
     assert done.stdout.splitlines() == [f"robomodel {robomodel.__version__}", "[]"]
+
+
+def test_a_file_the_system_refuses_is_one_line_not_a_bug(tmp_path, cache, monkeypatch, capsys):
+    def refuse(path, text):
+        raise PermissionError(13, "Permission denied", str(path))
+
+    monkeypatch.setattr("robomodel.cli.commands.atomic_write_text", refuse)
+    target = tmp_path / "model.txt"
+    assert main(["derive", "mp5", "--out", str(target)]) == 2
+    assert capsys.readouterr().err == f"robomodel: error: {target}: Permission denied\n"
+    assert not (cache / "crash-reports").exists()

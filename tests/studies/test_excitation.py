@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import robomodel
 from robomodel.compiled.base_parameters import base_parameters
 from robomodel.compiled.newton_euler import Chain
 from robomodel.compiled.regressor import Regressor
@@ -193,19 +194,19 @@ def test_the_limits_come_from_the_file_the_arguments_or_the_defaults():
 @pytest.mark.parametrize(
     "options, words",
     [
-        ({"duration": 0.0}, "duration must be a positive"),
-        ({"duration": -2.0}, "duration must be a positive"),
-        ({"duration": float("nan")}, "duration must be a positive"),
-        ({"harmonics": 0, "rest": False}, "harmonics must be an integer of at least 1"),
-        ({"harmonics": 1}, "harmonics must be an integer of at least 2"),
-        ({"harmonics": 2.5}, "harmonics must be an integer"),
-        ({"samples": 8, "harmonics": 3}, "samples must be at least"),
-        ({"periods": 0}, "periods must be an integer of at least 1"),
-        ({"max_iterations": -1}, "max_iterations must be"),
-        ({"q_start": [0.0, 3.0, 0.0]}, "q_start of joint 2"),
-        ({"q_start": [0.0, 0.0]}, "q_start must have 3"),
-        ({"velocity": 0.0}, "velocity must be a positive"),
-        ({"acceleration": [1.0, -1.0, 1.0]}, "acceleration must be a positive"),
+        ({"duration": 0.0}, "duration: must be positive"),
+        ({"duration": -2.0}, "duration: must be positive"),
+        ({"duration": float("nan")}, "duration: must be positive"),
+        ({"harmonics": 0, "rest": False}, "harmonics: an integer ≥ 1"),
+        ({"harmonics": 1}, "harmonics: an integer ≥ 2"),
+        ({"harmonics": 2.5}, "harmonics: an integer"),
+        ({"samples": 8, "harmonics": 3}, "samples: must be at least"),
+        ({"periods": 0}, "periods: an integer ≥ 1"),
+        ({"max_iterations": -1}, "max_iterations: an integer"),
+        ({"q_start": [0.0, 3.0, 0.0]}, "q_start: joint 2"),
+        ({"q_start": [0.0, 0.0]}, "q_start: must have 3"),
+        ({"velocity": 0.0}, "velocity: positive"),
+        ({"acceleration": [1.0, -1.0, 1.0]}, "acceleration: positive"),
     ],
 )
 def test_bad_input_is_refused_in_one_line(options, words):
@@ -213,6 +214,7 @@ def test_bad_input_is_refused_in_one_line(options, words):
     with pytest.raises(ValueError, match=words) as info:
         excitation(_load("planar3"), options.pop("duration"), **options)
     assert "\n" not in str(info.value)
+    assert isinstance(info.value, robomodel.Error) and info.value.argument == words.split(":")[0]
 
 
 def test_the_writer_writes_the_trajectory_the_summary_the_figures_and_the_report(results, tmp_path):

@@ -101,8 +101,9 @@ def test_a_bad_sweep_is_refused_naming_the_option(mp5_robot):
         SweepSpec(mp5_robot, m5, forces=FORCES, points=10)
     with pytest.raises(SweepError, match="given twice"):
         SweepSpec(mp5_robot, m5 * 2, forces=FORCES)
-    with pytest.raises(SweepError, match="t-end"):
+    with pytest.raises(SweepError, match="^t_end: must be a positive time") as info:
         SweepSpec(mp5_robot, m5, forces=FORCES, t_end=0.0)
+    assert info.value.argument == "t_end"  # the library names its argument, not an option
 
 
 @pytest.fixture(scope="module")

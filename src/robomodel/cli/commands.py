@@ -30,7 +30,7 @@ from robomodel.cli.arguments import out_folder as _out_folder
 from robomodel.cli.arguments import positive as _positive
 from robomodel.cli.arguments import robot_from_args as _robot
 from robomodel.cli.arguments import vector as _vector
-from robomodel.cli.errors import error_lines
+from robomodel.cli.errors import describe, error_lines
 from robomodel.cli.identification import excite_command, identify_command, regressor_command
 from robomodel.cli.parser import build_parser, normalise
 from robomodel.cli.sweep import sizing_command, sweep_command
@@ -330,6 +330,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 def _cmd_reach(args: argparse.Namespace) -> int:
     from robomodel.reports.reach import run_reach
+    from robomodel.studies.planning import PlanningError
 
     robot = _robot(args)
     _movable(robot)
@@ -346,19 +347,22 @@ def _cmd_reach(args: argparse.Namespace) -> int:
         raise UsageError(f"--mismatch: must be a percentage above -100, got {args.mismatch}")
     _out_folder(args.out)
     _compiled(robot)
-    result = run_reach(
-        robot,
-        target,
-        args.out,
-        q_start=q_start,
-        duration=args.duration,
-        fastest=args.fastest,
-        profile=args.profile,
-        controller=args.control,
-        natural_frequency=args.omega,
-        mismatch=args.mismatch,
-        log=lambda m: print(m, file=sys.stderr),
-    )
+    try:
+        result = run_reach(
+            robot,
+            target,
+            args.out,
+            q_start=q_start,
+            duration=args.duration,
+            fastest=args.fastest,
+            profile=args.profile,
+            controller=args.control,
+            natural_frequency=args.omega,
+            mismatch=args.mismatch,
+            log=lambda m: print(m, file=sys.stderr),
+        )
+    except PlanningError as exc:  # a singular line, limits never met: say it is the plan
+        raise UsageError(f"cannot plan this motion: {describe(exc, 'reach')}") from None
     s = result.summary
     if not result.ik.reached:
         message = result.ik.message
@@ -465,7 +469,9 @@ def run_command(argv: Sequence[str] | None = None) -> int:
     A ``KeyboardInterrupt`` (Ctrl-C, or SIGTERM as :func:`robomodel.cli.main` maps it)
     propagates, after the verb has kept what it did.
     """
-    args = build_parser().parse_args(normalise(sys.argv[1:] if argv is None else argv))
+    argv = list(sys.argv[1:] if argv is None else argv)
+    verb = next((a for a in argv if not a.startswith("-")), "")  # the options of it alone
+    args = build_parser(only=verb).parse_args(normalise(argv))
     command = COMMANDS[args.command]
     with warnings.catch_warnings():
         warnings.simplefilter("always", RobotFileWarning)
@@ -478,6 +484,12 @@ def run_command(argv: Sequence[str] | None = None) -> int:
             return 2
         except BrokenPipeError:
             return 0
+        except OSError as exc:
+            if exc.filename is None or exc.strerror is None:
+                raise  # no file the system refused: a bug (main)
+            # the system refused a file (no permission, disk full): no defect of robomodel
+            print(f"robomodel: error: {exc.filename}: {exc.strerror}", file=sys.stderr)
+            return 2
     return status or 0
 
 

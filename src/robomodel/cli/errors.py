@@ -22,37 +22,54 @@ from robomodel.core.errors import Error
 from robomodel.core.files import atomic_write_text
 from robomodel.core.version import __version__
 
-__all__ = ["BUG", "FLAGS", "VERB_FLAGS", "bug_report", "error_lines", "flag", "report_folder"]
+__all__ = [
+    "BUG",
+    "FLAGS",
+    "VERB_FLAGS",
+    "bug_report",
+    "describe",
+    "error_lines",
+    "flag",
+    "report_folder",
+]
 
 BUG = 3
 """The exit status of a defect of robomodel (2 is a mistake of the user's)."""
 
 FLAGS = {
     "about": "--about",
+    "acceleration": "--acceleration",
+    "atol": "--atol",
     "base": "--base",
+    "duration": "--duration",
     "folder": "--out",
     "forces": "--forces",
+    "harmonics": "--harmonics",
     "kd": "--kd",
     "kp": "--kp",
     "lang": "--lang",
+    "max_iterations": "--max-iterations",
     "metrics": "--metrics",
     "name": "--name",
     "order": "--order",
-    "out": "--out",
     "payload_at": "--payload-at",
+    "periods": "--periods",
     "points": "--points",
     "q0": "--q0",
-    "rtol": "--rtol",
-    "atol": "--atol",
+    "q_start": "--q-start",
     "qd0": "--qd0",
     "ranges": "--param",
+    "rate": "--rate",
+    "rtol": "--rtol",
     "sample": "--sample",
     "samples": "--samples",
     "scheduler": "--scheduler",
-    "targets": "--reach/--targets",
+    "starts": "--starts",
     "t_end": "--t-end",
+    "targets": "--reach/--targets",
     "tip": "--tip",
     "values": "--set",
+    "velocity": "--velocity",
     "workers": "--workers",
     "workspace_targets": "--target-count",
 }
@@ -78,13 +95,16 @@ def flag(command: str, argument: str, item: str = "") -> str:
     return f"{name} {item}" if item else name
 
 
+def describe(error: Error, command: str) -> str:
+    """``error``'s message as ``command`` says it: its option in place of the argument."""
+    if error.argument is None:
+        return str(error)
+    return f"{flag(command, error.argument, error.item)}: {error.detail}"
+
+
 def error_lines(error: Error, command: str) -> list[str]:
     """The lines ``robomodel: error: ...`` that show ``error`` (one per mistake found)."""
-    if error.argument is None:
-        text = str(error)
-    else:
-        text = f"{flag(command, error.argument, error.item)}: {error.detail}"
-    return [f"robomodel: error: {line}" for line in text.splitlines() or [""]]
+    return [f"robomodel: error: {line}" for line in describe(error, command).splitlines() or [""]]
 
 
 def report_folder() -> Path:

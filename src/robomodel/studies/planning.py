@@ -38,6 +38,8 @@ from typing import Any
 import numpy as np
 from scipy.interpolate import PPoly, make_interp_spline
 
+from robomodel.studies.errors import PlanningError
+
 _trapezoid = getattr(np, "trapezoid", None) or np.trapz  # numpy < 2 has only trapz
 
 __all__ = [
@@ -322,15 +324,16 @@ def trapezoid(
     T_min = float(np.max(t_min, initial=0.0))
     if duration is None:
         if T_min == 0.0:
-            raise ValueError("q_start equals q_goal: give a duration for a motion at rest")
+            raise PlanningError("q_start equals q_goal: give a duration for a motion at rest")
         T = T_min
     else:
         T = _check_duration(duration)
         slow = int(np.argmax(t_min - T))
         if t_min[slow] > T * (1 + 1e-12):
-            raise ValueError(
-                f"duration {T:.6g} s is too short: joint {slow + 1} needs at least "
-                f"{t_min[slow]:.6g} s; the minimum duration is {T_min:.6g} s"
+            raise PlanningError(
+                f"{T:.6g} s is too short: joint {slow + 1} needs at least "
+                f"{t_min[slow]:.6g} s; the minimum duration is {T_min:.6g} s",
+                argument="duration",
             )
     sign = np.sign(q1 - q0)
     disc = np.sqrt(np.maximum(T**2 - 4 * distance / a, 0.0))
@@ -455,7 +458,7 @@ def cartesian_line(
     miss = np.linalg.norm(model.tool(q) - targets, axis=1)
     worst = int(np.argmax(miss))
     if miss[worst] > tolerance:
-        raise ValueError(
+        raise PlanningError(
             f"the line leaves the reachable workspace: at t = {t[worst]:.6g} s (s = "
             f"{s[worst]:.4g}) the IK misses {targets[worst].tolist()} by {miss[worst]:.3g} m"
         )
@@ -467,7 +470,7 @@ def cartesian_line(
     if np.linalg.norm(d) > 0 and residual > 1e-6:
         sigma = np.linalg.svd(jac, compute_uv=False)[:, -1]
         k = int(np.argmin(sigma))
-        raise ValueError(
+        raise PlanningError(
             f"the line passes a singular configuration near t = {t[k]:.6g} s "
             f"(smallest singular value of the position Jacobian {sigma[k]:.3g}); "
             "its direction cannot be followed"
@@ -630,7 +633,7 @@ def fastest_duration(
             for n, ok in zip(report["joints"], report["joint_within_limits"], strict=True)
             if not ok
         ]
-        raise ValueError(
+        raise PlanningError(
             f"even the longest duration {hi:.6g} s violates the limits of joint(s) "
             f"{', '.join(bad)}: lengthen hi or relax the limits"
         )

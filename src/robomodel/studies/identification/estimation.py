@@ -63,7 +63,12 @@ import sympy as sp
 from robomodel.compiled.base_parameters import BaseParameters, base_parameters
 from robomodel.compiled.regressor import Regressor
 from robomodel.description.robot import Robot
-from robomodel.studies.identification.measurements import Measurements, Prepared, prepare
+from robomodel.studies.identification.measurements import (
+    MeasurementError,
+    Measurements,
+    Prepared,
+    prepare,
+)
 
 __all__ = [
     "METHODS",
@@ -383,7 +388,7 @@ def corrected_robot(
             # mass is in no base parameter; what is left is rounding)
             m, h = 0.0, np.zeros(3)
         elif not m > 0:
-            raise ValueError(
+            raise MeasurementError(
                 f"link {i + 1} '{link.name}': identified mass {m:.6g} kg is not positive"
             )
         c = h / m if m > 0 else np.zeros(3)
@@ -506,7 +511,7 @@ def identify(
     model = _with_friction(robot) if friction and not robot.has_friction else robot
     y = Regressor(model)
     if prepared.q.shape[1] != y.n:
-        raise ValueError(
+        raise MeasurementError(
             f"{prepared.source}: {prepared.q.shape[1]} joints in the log, {y.n} in {robot.name}"
         )
     start = np.where(np.abs(y.values) <= float(_TINY_FRICTION), 0.0, y.values)
@@ -526,13 +531,13 @@ def identify(
     w_all, tau_all = full[::step], prepared.tau[::step]
     count, n, b = w_all.shape
     if count * n <= b:
-        raise ValueError(
+        raise MeasurementError(
             f"{prepared.source}: {count * n} equations for {b} base parameters: too few samples"
         )
     w, tau = w_all.reshape(-1, b), tau_all.reshape(-1)
     condition = float(np.linalg.cond(w))
     if not np.isfinite(condition) or condition > 1e12:
-        raise ValueError(
+        raise MeasurementError(
             f"{prepared.source}: the motion does not excite the base parameters (condition "
             f"number {condition:.3g} of the stacked regressor): log a motion such as robomodel "
             "excite plans"
@@ -580,7 +585,7 @@ def identify(
     try:
         identified = corrected_robot(robot, y, pi)
     except ValueError as exc:
-        raise ValueError(f"{exc}; the consistent option keeps masses positive") from None
+        raise MeasurementError(f"{exc}; the consistent option keeps masses positive") from None
     return Identification(
         robot=robot, identified=identified, regressor=y, base=base, method=method,
         consistent=consistent, estimates=beta, deviations=deviations, least_squares=least,

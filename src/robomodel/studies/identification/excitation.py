@@ -58,6 +58,7 @@ import scipy.optimize
 from robomodel.compiled.base_parameters import base_parameters
 from robomodel.compiled.regressor import Regressor
 from robomodel.description.robot import Robot
+from robomodel.studies.errors import ExcitationError
 from robomodel.studies.planning import JointTrajectory
 
 __all__ = [
@@ -115,7 +116,7 @@ def _per_joint(value: Any, n: int, name: str) -> np.ndarray:
     a = np.asarray(value, dtype=float)
     a = np.full(n, float(a)) if a.ndim == 0 else a
     if a.shape != (n,) or not np.all(np.isfinite(a)) or np.any(a <= 0):
-        raise ValueError(f"{name} must be a positive number or {n} positive numbers, got {value}")
+        raise ExcitationError(f"positive, one or {n} numbers, got {value}", argument=name)
     return a
 
 
@@ -157,14 +158,14 @@ def excitation_limits(
         hi = lim.upper if lim.upper is not None else lo + 2 * half
         position_from.append("default" if lim.lower is None and lim.upper is None else "file")
         if not float(lo) < float(hi):
-            raise ValueError(f"joint {i + 1}: lower limit {lo} is not below upper limit {hi}")
+            raise ExcitationError(f"joint {i + 1}: lower limit {lo} is not below upper limit {hi}")
         lower[i], upper[i] = lo, hi
         given = None if given_v is None else float(given_v[i])
         found = [(v, k) for v, k in ((lim.velocity, "file"), (given, "given")) if v is not None]
         vel[i], source = min(found or [(DEFAULT_VELOCITY[kind], "default")])
         velocity_from.append(source)
         if not vel[i] > 0:
-            raise ValueError(f"joint {i + 1}: velocity limit {vel[i]} leaves it no motion")
+            raise ExcitationError(f"joint {i + 1}: velocity limit {vel[i]} leaves it no motion")
     sources = {
         "position": tuple(position_from),
         "velocity": tuple(velocity_from),
@@ -316,7 +317,7 @@ class Excitation:
         else:
             count = round(self.duration * rate) if math.isfinite(rate) and rate > 0 else -1
             if not 0 <= count <= 10**7:
-                raise ValueError(f"rate: positive Hz, for at most 10^7 rows; got {rate}")
+                raise ExcitationError(f"positive Hz for ≤ 10^7 rows, got {rate}", argument="rate")
             t = np.arange(count + 1) / rate
             data = np.column_stack([t, *self.at(t)])
         rows = [",".join(repr(float(v)) for v in row) for row in data]
@@ -489,20 +490,17 @@ def _extreme_singular_pairs(w: np.ndarray):
 def _check(duration, harmonics, periods, samples, max_iterations, starts, rest) -> None:
     duration = float(duration)
     if not (np.isfinite(duration) and duration > 0):
-        raise ValueError(
-            f"excitation: duration must be a positive number of seconds, got {duration}"
-        )
+        raise ExcitationError(f"must be positive seconds, got {duration}", argument="duration")
     for name, value, least in (("harmonics", harmonics, 2 if rest else 1), ("periods", periods, 1),
                                ("samples", samples, 1), ("max_iterations", max_iterations, 0),
                                ("starts", starts, 1)):  # fmt: skip
         if isinstance(value, bool) or int(value) != value or value < least:
             why = " (with rest)" if name == "harmonics" and rest else ""
-            raise ValueError(f"excitation: {name} must be an integer of at least {least}{why}, "
-                             f"got {value}")  # fmt: skip
+            raise ExcitationError(f"an integer ≥ {least}{why}, got {value}", argument=name)
     if samples < 4 * harmonics + 1:
-        raise ValueError(
-            f"excitation: samples must be at least 4 harmonics + 1 = {4 * harmonics + 1} per "
-            f"period, got {samples}"
+        raise ExcitationError(
+            f"must be at least 4 harmonics + 1 = {4 * harmonics + 1} per period, got {samples}",
+            argument="samples",
         )
 
 
@@ -578,19 +576,21 @@ def excitation(
     middle = (limits.lower + limits.upper) / 2
     start = middle if q_start is None else np.asarray(q_start, dtype=float)
     if start.shape != (n,) or not np.all(np.isfinite(start)):
-        raise ValueError(f"excitation: q_start must have {n} finite entries, got {q_start}")
+        raise ExcitationError(f"must have {n} finite entries, got {q_start}", argument="q_start")
     outside = (start <= limits.lower) | (start >= limits.upper)
     if np.any(outside):
         j = int(np.argmax(outside))
-        raise ValueError(
-            f"excitation: q_start of joint {j + 1} ({start[j]:g}) is not strictly inside its "
-            f"range [{limits.lower[j]:g}, {limits.upper[j]:g}]"
+        raise ExcitationError(
+            f"joint {j + 1} ({start[j]:g}) is not strictly inside its range "
+            f"[{limits.lower[j]:g}, {limits.upper[j]:g}]",
+            argument="q_start",
         )
     regressor = Regressor(robot)
     base = base_parameters(regressor)
     if samples * n < base.count:
-        raise ValueError(f"excitation: {samples} samples of {n} joints are fewer rows than the "
-                         f"{base.count} base parameters")  # fmt: skip
+        raise ExcitationError(
+            f"{samples} × {n} rows < {base.count} base parameters", argument="samples"
+        )
     period = duration / periods
     problem = _Problem(regressor, base.independent, limits, start, period, harmonics, samples,
                        rest, scaled)  # fmt: skip
