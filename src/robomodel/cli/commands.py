@@ -363,6 +363,11 @@ def _cmd_reach(args: argparse.Namespace) -> int:
         )
     except PlanningError as exc:  # a singular line, limits never met: say it is the plan
         raise UsageError(f"cannot plan this motion: {describe(exc, 'reach')}") from None
+    return _say_reached(robot, result, args.out)
+
+
+def _say_reached(robot, result, out: str) -> int:
+    """Say in a line or two what ``reach`` did; the exit status (1: the point is unreachable)."""
     s = result.summary
     if not result.ik.reached:
         message = result.ik.message
@@ -378,7 +383,7 @@ def _cmd_reach(args: argparse.Namespace) -> int:
         limits = "within their limits" if s["within_limits"] else "NOT within their limits"
     print(
         f"reached {s['reached']} m (error {s['error']:.1e} m) in {s['duration']:.6g} s; "
-        f"drives: {limits}; wrote {len(result.files)} files to {args.out}",
+        f"drives: {limits}; wrote {len(result.files)} files to {out}",
         file=sys.stderr,
     )
     loop = s.get("closed_loop")
