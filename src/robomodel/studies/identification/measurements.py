@@ -451,7 +451,7 @@ def prepare(
             f"{data.size} rows",
             f"too few samples: {2 * drop} are dropped at the ends after filtering at {fc:g} Hz "
             f"and at least {MIN_ROWS} must remain: a log sampled faster (the robot's control "
-            f"rate), a longer one, or a higher --cutoff (at least "
+            f"rate), a longer one, or a higher cutoff (at least "
             f"{_least_cutoff(data.size, rate):.3g} Hz for {data.size} samples at {rate:.4g} Hz)",
         )
     b, a = butter(order, fc / (0.5 * rate))
