@@ -40,7 +40,7 @@ def test_the_identifier_is_made_from_the_name_and_avoids_the_code_s_own(model):
     assert identifier("sin") == "sin" and name_problem("sin") is None  # prefixes: sin_gravity
     for bad in ["k", "k_arm", "example", "int", "Arm", "9a", "a" * 41]:
         assert name_problem(bad) is not None, bad
-        with pytest.raises(ValueError, match=f"name '{bad}'"):
+        with pytest.raises(ValueError, match=f"^name: '{bad}'"):
             prepare(_robot("x"), name=bad)
 
 

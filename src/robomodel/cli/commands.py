@@ -37,7 +37,6 @@ from robomodel.cli.sweep import sizing_command, sweep_command
 from robomodel.core.errors import Error
 from robomodel.core.files import atomic_write_text
 from robomodel.core.formatting import to_json
-from robomodel.description.robot import DescriptionError
 from robomodel.description.robot_file import (
     RobotFileWarning,
     catalog_names,
@@ -226,10 +225,9 @@ def _cmd_dynamics(args: argparse.Namespace) -> None:
         "h": model.bias(q, qd).tolist(),
     }
     if tau is not None:
-        try:
-            result["qdd"] = model.forward_dynamics(q, qd, tau).tolist()
-        except DescriptionError as exc:  # M not positive definite at q (Python kernels)
-            raise UsageError(f"--tau: no accelerations at this q: {exc}") from None
+        if not _positive_definite(m):  # no accelerations at q: say so, not as a bug
+            raise UsageError("--tau: no accelerations at this q: M(q) is not positive definite")
+        result["qdd"] = model.forward_dynamics(q, qd, tau).tolist()
     if qdd is not None:
         result["tau"] = model.inverse_dynamics(q, qd, qdd).tolist()
     if args.json:
@@ -237,6 +235,14 @@ def _cmd_dynamics(args: argparse.Namespace) -> None:
         return
     for key, value in result.items():
         print(f"{key} = {value}")
+
+
+def _positive_definite(m: np.ndarray) -> bool:
+    try:
+        np.linalg.cholesky(m)
+    except np.linalg.LinAlgError:
+        return False
+    return True
 
 
 def _simulation_options(args: argparse.Namespace, robot) -> dict:
