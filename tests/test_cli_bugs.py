@@ -240,3 +240,15 @@ def test_a_file_the_system_refuses_is_one_line_not_a_bug(tmp_path, cache, monkey
     assert main(["derive", "mp5", "--out", str(target)]) == 2
     assert capsys.readouterr().err == f"robomodel: error: {target}: Permission denied\n"
     assert not (cache / "crash-reports").exists()
+
+
+def test_numbers_beyond_double_precision_are_the_robot_file_s(tmp_path, cache, capsys):
+    big = tmp_path / "big.toml"
+    big.write_text(
+        '[[links]]\njoint = "q1"\ntransform = "Rz(q1) Tx(1e200)"\nmass = 1e300\n'
+        "inertia = [1, 1, 1, 0, 0, 0]\n"
+    )
+    assert main(["fk", str(big), "--q", "0"]) == 2
+    err = capsys.readouterr().err
+    assert "robomodel: error: a constant of the model (inf) is beyond double precision" in err
+    assert not (cache / "crash-reports").exists()

@@ -42,6 +42,7 @@ Examples
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -49,7 +50,7 @@ import numpy as np
 import sympy as sp
 
 from robomodel.description import spatial
-from robomodel.description.robot import Robot
+from robomodel.description.robot import DescriptionError, Robot
 from robomodel.description.transforms import Elementary, elementary_matrix, transform_matrix
 
 __all__ = [
@@ -89,6 +90,8 @@ PLANE = [(1, 2), (2, 0), (0, 1)]  # the coordinates a rotation about x, y, z mix
 
 def constant(x: float) -> sp.Expr:
     """``x`` as a sympy number: an Integer within :data:`SNAP` of one, else a full Float."""
+    if not math.isfinite(x):  # the robot's numbers overflow a double: no model to compute
+        raise DescriptionError(f"a constant of the model ({x}) is beyond double precision")
     r = round(x)
     return sp.Integer(r) if abs(x - r) < SNAP else sp.Float(x)  # Float(x): all 53 bits
 
