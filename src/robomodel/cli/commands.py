@@ -475,7 +475,10 @@ def _compiled(robot, progress: bool | None = None):
 
 
 def run_command(argv: Sequence[str] | None = None) -> int:
-    """Parse ``argv`` and run the verb; returns the exit status (0 ok, 2 user error).
+    """Parse ``argv`` and run the verb; returns the exit status (0 ok, 1 stopped early, 2 a
+    user's mistake: a :class:`robomodel.Error`, or a file the system refused).
+
+    Any other exception propagates: :func:`robomodel.cli.main` reports it as a bug.
 
     A ``KeyboardInterrupt`` (Ctrl-C, or SIGTERM as :func:`robomodel.cli.main` maps it)
     propagates, after the verb has kept what it did.

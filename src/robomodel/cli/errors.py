@@ -119,8 +119,15 @@ def report_folder() -> Path:
 
 
 def _report_text(exc: BaseException, argv: list[str]) -> str:
+    """The report: versions, the command, the time, the traceback."""
+    loaded = [
+        f"{name} {getattr(sys.modules[name], '__version__', '?')}"
+        for name in ("numpy", "scipy", "sympy")
+        if name in sys.modules  # only what was loaded: importing now could fail as well
+    ]
     head = [
         f"robomodel {__version__}, Python {platform.python_version()}, {platform.platform()}",
+        f"libraries: {', '.join(loaded) or 'none loaded'}",
         f"command: robomodel {' '.join(argv)}",
         f"time: {time.strftime('%Y-%m-%d %H:%M:%S %z')}",
         "",
