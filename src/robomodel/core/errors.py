@@ -11,8 +11,8 @@ Examples
 >>> error = Error("must be at least 1, got 0", argument="workers")
 >>> str(error), error.argument, error.detail
 ('workers: must be at least 1, got 0', 'workers', 'must be at least 1, got 0')
->>> str(Error("a2 = 0.5: no such parameter", argument="values", item="a2"))
-'values a2: a2 = 0.5: no such parameter'
+>>> str(Error("N must be at least 1, got 0", argument="ranges", item="m5"))
+'ranges m5: N must be at least 1, got 0'
 """
 
 from __future__ import annotations
