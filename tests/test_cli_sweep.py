@@ -296,7 +296,7 @@ def test_sizing_figures_show_what_the_points_need(sizing):
         (["--param", "m5=1:2:x"], "N must be a whole number"),
         (["--param", "m4=-5:40:3"], "m4 = -5: mp5.toml: link 4 'wrist', field 'mass': must not"),
         (["--sample", "lhs"], "--points"),
-        (["--metrics", "tool_error"], "tool_error: needs --reach"),
+        (["--metrics", "tool_error"], "--metrics tool_error: needs targets to reach"),
         (["--scheduler", "nowhere"], "'local' or a Dask address"),
         (["--workers", "0"], "--workers: must be at least 1"),
         (["--q0", "1,2"], "q0"),

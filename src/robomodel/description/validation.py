@@ -31,6 +31,7 @@ from contextlib import contextmanager
 import numpy as np
 import sympy as sp
 
+from robomodel.core.errors import Error
 from robomodel.description.robot import DescriptionError, Robot
 
 __all__ = [
@@ -48,7 +49,7 @@ MAX_MESSAGE = 300
 """Longest message line kept, in characters: a mistake never echoes kilobytes of input."""
 
 
-class RobotFileError(ValueError):
+class RobotFileError(Error, ValueError):
     """A robot file is invalid: each message names the file, the place and the reason.
 
     Attributes
@@ -57,10 +58,12 @@ class RobotFileError(ValueError):
         One line per mistake found, in the order of the file.
     """
 
-    def __init__(self, messages: str | list[str]) -> None:
+    def __init__(
+        self, messages: str | list[str], *, argument: str | None = None, item: str = ""
+    ) -> None:
         lines = [messages] if isinstance(messages, str) else list(messages)
         self.messages = [_one_line(m) for m in lines]
-        super().__init__("\n".join(self.messages))
+        super().__init__("\n".join(self.messages), argument=argument, item=item)
 
 
 class RobotFileWarning(UserWarning):

@@ -53,6 +53,8 @@ from pathlib import Path
 
 import numpy as np
 
+from robomodel.core.errors import Error
+
 __all__ = [
     "DEFAULT_CUTOFF_RATIO",
     "MIN_ROWS",
@@ -74,7 +76,7 @@ MIN_ROWS = 10
 """The fewest samples a log may have."""
 
 
-class MeasurementError(ValueError):
+class MeasurementError(Error, ValueError):
     """A log that cannot be used; the message is one line naming the file and the place."""
 
 
@@ -449,7 +451,7 @@ def prepare(
             f"{data.size} rows",
             f"too few samples: {2 * drop} are dropped at the ends after filtering at {fc:g} Hz "
             f"and at least {MIN_ROWS} must remain: a log sampled faster (the robot's control "
-            f"rate), a longer one, or a higher --cutoff (at least "
+            f"rate), a longer one, or a higher cutoff (at least "
             f"{_least_cutoff(data.size, rate):.3g} Hz for {data.size} samples at {rate:.4g} Hz)",
         )
     b, a = butter(order, fc / (0.5 * rate))
