@@ -141,8 +141,6 @@ def test_the_public_api_resolves_and_is_documented():
 
 
 MAX_FUNCTION_LINES = 120
-# Functions still over the limit, each being split elsewhere: (module, function name).
-LONG_FUNCTIONS_BEING_SPLIT = {("robomodel.cli.parser", "build_parser")}
 
 
 def test_no_function_is_over_120_lines():
@@ -155,6 +153,6 @@ def test_no_function_is_over_120_lines():
             if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
                 lines = node.end_lineno - node.lineno + 1
                 key = (_name(path), node.name)
-                if lines > MAX_FUNCTION_LINES and key not in LONG_FUNCTIONS_BEING_SPLIT:
+                if lines > MAX_FUNCTION_LINES:
                     long.append(f"{key[0]}.{key[1]} ({lines} lines)")
     assert not long, f"functions over {MAX_FUNCTION_LINES} lines: {long}"
