@@ -21,7 +21,6 @@ from functools import cached_property
 import numpy as np
 import sympy as sp
 
-from robomodel.compiled.kernel_plan import check_numeric
 from robomodel.symbolic.lagrange import SymbolicModel
 
 __all__ = ["NumericModel"]
@@ -37,7 +36,7 @@ class NumericModel:
     """
 
     def __init__(self, model: SymbolicModel) -> None:
-        check_numeric(model)
+        model.robot.require_numeric()
         self.model = model
         self.n = model.n
         self._args = (model.q, model.qd)

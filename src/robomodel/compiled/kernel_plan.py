@@ -39,7 +39,6 @@ __all__ = [
     "Kernel",
     "KernelPlan",
     "Target",
-    "check_numeric",
     "operation_count",
     "plan_kernels",
     "variables",
@@ -156,22 +155,6 @@ def variables(
     return out
 
 
-def check_numeric(model: SymbolicModel, parameters: Sequence[sp.Symbol] = ()) -> None:
-    """Refuse a model with a parameter still symbolic, other than the run-time
-    ``parameters`` (``ValueError`` naming them)."""
-    r = model.robot
-    exprs = [*r.gravity, *r.tool]
-    for link in r.links:
-        exprs += [link.mass, *link.com, *link.inertia, *(f.value for f in link.transform)]
-        j = link.joint
-        exprs += [j.viscous, j.coulomb, j.armature, j.gear_ratio]
-    symbols = set().union(*(sp.sympify(e).free_symbols for e in exprs)) - set(r.q)
-    symbols -= set(parameters)
-    if symbols:
-        free = ", ".join(sorted(str(s) for s in symbols))
-        raise ValueError(f"give values for the symbolic parameters first: {free}")
-
-
 def cholesky_operations(n: int) -> int:
     """Operations of a Cholesky solve for n joints: the factorization (n³/6 multiply-adds,
     n square roots, n²/2 divisions) and two triangular solves (n² each), about
@@ -281,7 +264,7 @@ def plan_kernels(
         If a parameter of the robot other than ``parameters`` is still symbolic.
     """
     parameters = tuple(parameters)
-    check_numeric(model, parameters)
+    model.robot.require_numeric(parameters)
     n = model.n
     # A general arm (unexpanded trees) takes everything dynamic from Newton–Euler: its
     # Lagrange M, g and above all the O(n³) Christoffel symbols were most of the derivation

@@ -333,10 +333,7 @@ def compile_model(
     template, values = _runtime_template(robot, names)
     resolved = template.resolved()
     symbols = tuple(sp.Symbol(k, real=True) for k in names)
-    left = [s for s in resolved.symbolic_parameters if s not in symbols]
-    if left:
-        free = ", ".join(str(s) for s in left)
-        raise ValueError(f"give values for the symbolic parameters first: {free}")
+    resolved.require_numeric(names)
     bound = {"parameter_names": names, "parameter_values": values}
     if backend == "python":
         mode = choose_simplify(resolved) if simplify == "auto" else simplify

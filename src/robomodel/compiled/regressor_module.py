@@ -91,9 +91,7 @@ def compile_regressor(robot: Robot) -> CompiledRegressor:
         A parameter of the robot is still symbolic.
     """
     resolved = robot.resolved()
-    if resolved.symbolic_parameters:
-        names = ", ".join(str(s) for s in resolved.symbolic_parameters)
-        raise ValueError(f"give values for the symbolic parameters first: {names}")
+    resolved.require_numeric()
     key = kernel_cache.content_key("regressor", robot_fingerprint(resolved))
     name = f"_robomodel_regressor_{key}"
     if name not in _modules:

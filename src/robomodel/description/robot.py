@@ -22,7 +22,7 @@ Examples
 from __future__ import annotations
 
 import re
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field, replace
 from typing import Literal
 
@@ -349,6 +349,42 @@ class Robot:
     def symbolic_parameters(self) -> tuple[sp.Symbol, ...]:
         """The parameters left symbolic, as symbols."""
         return tuple(sp.Symbol(n, real=True) for n, v in self.parameters.items() if v is None)
+
+    def symbols_left(self) -> tuple[sp.Symbol, ...]:
+        """Every symbol other than the joint variables that a model of this robot would hold:
+        the parameters left symbolic and any symbol in the gravity, the tool point, a link's
+        mass, centre of mass, inertia or transform, or a joint's friction, armature or gear
+        ratio once the other parameters are resolved (``with_symbolic_inertia``'s ``m1``...),
+        sorted by name."""
+        r = self.resolved()
+        exprs = [*r.gravity, *r.tool]
+        for link in r.links:
+            exprs += [link.mass, *link.com, *link.inertia, *(f.value for f in link.transform)]
+            j = link.joint
+            exprs += [j.viscous, j.coulomb, j.armature, j.gear_ratio]
+        found = set().union(*(sp.sympify(e).free_symbols for e in exprs))
+        found = (found | set(r.symbolic_parameters)) - set(r.q)
+        return tuple(sorted(found, key=str))
+
+    def require_numeric(self, runtime: Iterable[str | sp.Symbol] = ()) -> None:
+        """Refuse a robot that still has symbolic parameters: the one check of every model
+        that computes numbers (kernels, the lambdify fallback, exports, the regressor).
+
+        Parameters
+        ----------
+        runtime
+            Parameters (names or symbols) that may stay symbolic: those the compiled
+            kernels read at run time.
+
+        Raises
+        ------
+        ValueError
+            Naming every symbol left (:meth:`symbols_left`) other than ``runtime``.
+        """
+        allowed = {str(s) for s in runtime}
+        left = [str(s) for s in self.symbols_left() if str(s) not in allowed]
+        if left:
+            raise ValueError(f"give values for the symbolic parameters first: {', '.join(left)}")
 
     def parameter_values(self) -> dict[sp.Symbol, sp.Expr]:
         """Values of the non-symbolic parameters, each resolved to the symbolic ones only.

@@ -238,9 +238,7 @@ def prepare(robot: Robot, *, name: str | None = None, simplify: str = "auto") ->
         If a parameter is still symbolic, or ``name`` is not an identifier.
     """
     resolved = robot.resolved()
-    if resolved.symbolic_parameters:
-        free = ", ".join(str(s) for s in resolved.symbolic_parameters)
-        raise ValueError(f"give values for the symbolic parameters first: {free}")
+    resolved.require_numeric()
     if name is None:
         name = identifier(resolved.name)
     elif name_problem(name) is not None:

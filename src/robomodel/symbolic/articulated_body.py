@@ -327,9 +327,7 @@ def forward_dynamics(
         singular at every state, and the algorithm would divide by 0).
     """
     r = robot.resolved()
-    if r.symbolic_parameters:  # its factors are gathered and merged as numbers
-        names = ", ".join(str(s) for s in r.symbolic_parameters)
-        raise ValueError(f"give values for the symbolic parameters first: {names}")
+    r.require_numeric()  # its factors are gathered and merged as numbers
     n = r.dof
     q = list(r.q if q is None else q)
     qd = list(r.qd if qd is None else qd)
