@@ -35,11 +35,11 @@ from drives import friction as joint_friction  # noqa: E402
 from pinocchio_builder import pinocchio_model  # noqa: E402
 from urdf_arms import urdf_path  # noqa: E402
 
-from robomodel.compiled.regressor import Regressor  # noqa: E402
 from robomodel.compiled.regressor_module import compile_regressor  # noqa: E402
 from robomodel.core.files import atomic_write_text  # noqa: E402
 from robomodel.core.formatting import to_json  # noqa: E402
 from robomodel.description.robot_file import load_robot  # noqa: E402
+from robomodel.numeric.regressor_numeric import Regressor  # noqa: E402
 
 
 def _best(fn, repeats: int = 5) -> float:

@@ -16,6 +16,7 @@ LAYERS = [
     "core",
     "description",
     "symbolic",
+    "numeric",
     "compiled",
     "export",
     "studies",
@@ -128,6 +129,17 @@ def _private(name: str) -> bool:
 def test_modules_stay_small(path):
     lines = len(path.read_text(encoding="utf-8").splitlines())
     assert lines <= MAX_LINES, f"{_name(path)} has {lines} lines (at most {MAX_LINES})"
+
+
+def test_no_two_modules_share_a_file_name():
+    # A name says what a module is: newton_euler.py in two layers (the symbolic pass and the
+    # numeric reference) made every import, traceback and review ambiguous.
+    seen: dict[str, list[str]] = {}
+    for path in MODULES:
+        if path.name not in ("__init__.py", "__main__.py"):
+            seen.setdefault(path.name, []).append(_name(path))
+    shared = {name: where for name, where in seen.items() if len(where) > 1}
+    assert not shared, f"modules sharing a file name: {shared}"
 
 
 def test_the_public_api_resolves_and_is_documented():

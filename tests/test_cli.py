@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from robomodel.cli import main
-from robomodel.compiled.newton_euler import Chain
 from robomodel.description.robot_file import catalog_path, load_robot
+from robomodel.numeric.newton_euler_numeric import Chain
 
 pytestmark = pytest.mark.slow  # end-to-end: whole commands and studies
 

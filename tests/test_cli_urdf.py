@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from robomodel.cli import main
-from robomodel.compiled.newton_euler import Chain
 from robomodel.description.robot_file import load_robot
+from robomodel.numeric.newton_euler_numeric import Chain
 
 pytestmark = pytest.mark.slow  # end-to-end: whole commands
 

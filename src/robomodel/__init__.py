@@ -43,7 +43,7 @@ _API = {
     "render": "robomodel.symbolic.printing",
     "CompiledModel": "robomodel.compiled.model",
     "compile_model": "robomodel.compiled.model",
-    "NumericModel": "robomodel.compiled.fallback",
+    "NumericModel": "robomodel.numeric.lambdified_model",
     "simulate": "robomodel.studies.simulation",
     "simulate_batch": "robomodel.studies.batch",
     "SweepSpec": "robomodel.studies.sweep",

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from robomodel.compiled.forces import TIME, compile_forces
+from robomodel.compiled.force_module import TIME, compile_forces
 from robomodel.compiled.integrator import ForceKind, Status
 from robomodel.compiled.model import compile_model
 from robomodel.description.robot_file import load_robot

@@ -25,9 +25,9 @@ from robots import random_robot
 from robomodel.compiled import kernel_cache as build
 from robomodel.compiled.codegen import kernel_source, module_source
 from robomodel.compiled.model import BuildInfo, CompiledModel, compile_model
-from robomodel.compiled.newton_euler import Chain
 from robomodel.description.robot import Joint
 from robomodel.description.robot_file import load_robot
+from robomodel.numeric.newton_euler_numeric import Chain
 from robomodel.symbolic.lagrange import SymbolicModel
 
 pin = pytest.importorskip("pinocchio")

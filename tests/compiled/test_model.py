@@ -12,9 +12,9 @@ from robots import random_robot, random_robot_data
 
 from robomodel.compiled import kernel_cache as build
 from robomodel.compiled import model as compiled
-from robomodel.compiled.fallback import NumericModel
 from robomodel.compiled.model import compile_model, robot_fingerprint
 from robomodel.description.robot_file import load_robot, parse_robot
+from robomodel.numeric.lambdified_model import NumericModel
 from robomodel.symbolic.lagrange import choose_simplify
 
 pin = pytest.importorskip("pinocchio")

@@ -13,8 +13,8 @@ import pytest
 from robots import chain_robot, random_robot, wrist_arm
 
 from robomodel.compiled.model import compile_model
-from robomodel.compiled.newton_euler import Chain
 from robomodel.description.robot_file import load_robot
+from robomodel.numeric.newton_euler_numeric import Chain
 from robomodel.symbolic.lagrange import SymbolicModel, choose_simplify
 
 pin = pytest.importorskip("pinocchio")

@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 from robots import random_robot
 
-from robomodel.compiled.base_parameters import base_parameters, sample_states
 from robomodel.compiled.model import compile_model
-from robomodel.compiled.regressor import Regressor
 from robomodel.description.robot_file import load_robot
+from robomodel.numeric.base_parameters import base_parameters, sample_states
+from robomodel.numeric.regressor_numeric import Regressor
 
 pin = pytest.importorskip("pinocchio")
 from drives import friction as joint_friction  # noqa: E402

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 from urdf_arms import robots_folder
 
-from robomodel.compiled.newton_euler import Chain
 from robomodel.description.robot_file import RobotFileWarning, load_robot
+from robomodel.numeric.newton_euler_numeric import Chain
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 

@@ -12,9 +12,9 @@ import pytest
 import sympy as sp
 from urdf_arms import pinocchio_state
 
-from robomodel.compiled.newton_euler import Chain
 from robomodel.description.robot_file import RobotFileError, RobotFileWarning, load_robot
 from robomodel.description.urdf import parse_urdf
+from robomodel.numeric.newton_euler_numeric import Chain
 from robomodel.symbolic.kinematics import frames
 
 TOL = 1e-12

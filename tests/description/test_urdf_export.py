@@ -14,7 +14,6 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from robomodel.compiled.newton_euler import Chain
 from robomodel.description import spatial
 from robomodel.description.robot import Frame, Robot
 from robomodel.description.robot_file import (
@@ -27,6 +26,7 @@ from robomodel.description.robot_file import (
 from robomodel.description.spatial import elementary
 from robomodel.description.urdf import parse_urdf
 from robomodel.description.urdf_export import urdf_names, urdf_text, write_urdf
+from robomodel.numeric.newton_euler_numeric import Chain
 
 pin = pytest.importorskip("pinocchio")
 from urdf_arms import pinocchio_state  # noqa: E402  (imports pinocchio)

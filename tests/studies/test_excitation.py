@@ -11,10 +11,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from robomodel.compiled.base_parameters import base_parameters
-from robomodel.compiled.newton_euler import Chain
-from robomodel.compiled.regressor import Regressor
 from robomodel.description.robot_file import load_robot
+from robomodel.numeric.base_parameters import base_parameters
+from robomodel.numeric.newton_euler_numeric import Chain
+from robomodel.numeric.regressor_numeric import Regressor
 from robomodel.reports.excitation import excitation_summary, write_excitation
 from robomodel.studies.identification.excitation import (
     DEFAULT_ACCELERATION,

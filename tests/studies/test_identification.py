@@ -13,10 +13,10 @@ import pytest
 from drives import with_drives
 
 from robomodel.compiled.model import compile_model
-from robomodel.compiled.newton_euler import Chain
-from robomodel.compiled.regressor import Regressor
 from robomodel.description.robot_file import load_robot
 from robomodel.description.variants import perturbed_robot
+from robomodel.numeric.newton_euler_numeric import Chain
+from robomodel.numeric.regressor_numeric import Regressor
 from robomodel.reports.identification import write_identification
 from robomodel.studies.identification.estimation import identify, pseudo_inertia
 from robomodel.studies.identification.measurements import (

@@ -10,9 +10,9 @@ import numpy as np
 from robots import random_robot
 
 from robomodel.compiled.codegen import kernel_source
-from robomodel.compiled.fallback import NumericModel
 from robomodel.description.robot import Robot
 from robomodel.description.robot_file import load_robot
+from robomodel.numeric.lambdified_model import NumericModel
 from robomodel.symbolic.lagrange import SymbolicModel
 
 __all__ = [

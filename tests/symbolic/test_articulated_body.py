@@ -1,7 +1,8 @@
 """The symbolic articulated-body algorithm (robomodel.symbolic.articulated_body) against the
-numeric chain (robomodel.compiled.newton_euler) and against the Lagrange model; the shape of its
-code (linear size, exact zeros, named intermediates); its refusal of a chain whose mass matrix
-is singular everywhere; and the C kernels that code generation takes from it."""
+numeric chain (robomodel.numeric.newton_euler_numeric) and against the Lagrange model; the
+shape of its code (linear size, exact zeros, named intermediates); its refusal of a chain
+whose mass matrix is singular everywhere; and the C kernels that code generation takes from
+it."""
 
 from __future__ import annotations
 
@@ -24,10 +25,10 @@ from robots import random_robot
 
 from robomodel.compiled import kernel_cache as build
 from robomodel.compiled.codegen import module_source, operation_count
-from robomodel.compiled.fallback import NumericModel
-from robomodel.compiled.newton_euler import Chain
 from robomodel.description.robot import Robot
 from robomodel.description.robot_file import load_robot, parse_robot
+from robomodel.numeric.lambdified_model import NumericModel
+from robomodel.numeric.newton_euler_numeric import Chain
 from robomodel.symbolic.articulated_body import AbaCode, SingularChainError, forward_dynamics
 from robomodel.symbolic.lagrange import SymbolicModel
 from robomodel.symbolic.newton_euler import inverse_dynamics

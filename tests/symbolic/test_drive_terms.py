@@ -17,9 +17,9 @@ import sympy as sp
 from drives import coefficients, friction, with_drives
 from robots import random_robot
 
-from robomodel.compiled.fallback import NumericModel
-from robomodel.compiled.newton_euler import Chain
 from robomodel.description.robot_file import load_robot, parse_robot
+from robomodel.numeric.lambdified_model import NumericModel
+from robomodel.numeric.newton_euler_numeric import Chain
 from robomodel.symbolic.articulated_body import forward_dynamics
 from robomodel.symbolic.lagrange import SymbolicModel
 from robomodel.symbolic.named_form import named_form

@@ -7,10 +7,10 @@ import pytest
 import sympy as sp
 from robots import random_robot
 
-from robomodel.compiled.newton_euler import Chain
 from robomodel.description.robot import Elementary
 from robomodel.description.robot_file import load_robot
 from robomodel.description.spatial import elementary
+from robomodel.numeric.newton_euler_numeric import Chain
 from robomodel.symbolic.kinematics import elementary_matrix, frames, jacobian, tool_point
 
 

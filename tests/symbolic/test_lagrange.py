@@ -12,9 +12,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from robots import random_robot
 
-from robomodel.compiled.fallback import NumericModel
-from robomodel.compiled.newton_euler import Chain
 from robomodel.description.robot_file import load_robot
+from robomodel.numeric.lambdified_model import NumericModel
+from robomodel.numeric.newton_euler_numeric import Chain
 from robomodel.symbolic.lagrange import SymbolicModel, pseudo_inertia
 
 # Random chains covering 1, 3, 4, 5, 6 and 7 links (joint mixes r, ppr, prpr, rrpp, rprpp,

@@ -11,7 +11,7 @@ import pytest
 import sympy as sp
 from robots import random_robot
 
-from robomodel.compiled.newton_euler import Chain
+from robomodel.numeric.newton_euler_numeric import Chain
 from robomodel.symbolic.lagrange import SymbolicModel
 from robomodel.symbolic.named_form import named_form
 from robomodel.symbolic.printing import render

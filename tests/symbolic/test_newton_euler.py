@@ -1,7 +1,7 @@
 """The symbolic recursive Newton–Euler pass (robomodel.symbolic.newton_euler) against the
-numeric chain (robomodel.compiled.newton_euler) and against the Lagrange model; the shape of its
-code (linear size, exact zeros, no leftovers of zero velocities or accelerations); and the C
-kernels that code generation takes from it."""
+numeric chain (robomodel.numeric.newton_euler_numeric) and against the Lagrange model; the
+shape of its code (linear size, exact zeros, no leftovers of zero velocities or
+accelerations); and the C kernels that code generation takes from it."""
 
 from __future__ import annotations
 
@@ -25,9 +25,9 @@ from robots import random_robot
 from robomodel.compiled import kernel_cache as build
 from robomodel.compiled.codegen import module_source, operation_count
 from robomodel.compiled.model import compile_model
-from robomodel.compiled.newton_euler import Chain
 from robomodel.description.robot import Robot
 from robomodel.description.robot_file import load_robot
+from robomodel.numeric.newton_euler_numeric import Chain
 from robomodel.symbolic.lagrange import SymbolicModel
 from robomodel.symbolic.newton_euler import RneaCode, inverse_dynamics
 

@@ -3,8 +3,8 @@
 Every robot is rebuilt as a Pinocchio model (one 1-DoF joint per link), and Pinocchio's
 CRBA, RNEA, ABA, non-linear effects, generalized gravity, forward kinematics and frame
 Jacobian are compared with the symbolic Lagrange model (through
-:class:`robomodel.compiled.fallback.NumericModel`) and with the recursive Newton–Euler chain
-(:class:`robomodel.compiled.newton_euler.Chain`), to a relative 1e-9.
+:class:`robomodel.numeric.lambdified_model.NumericModel`) and with the recursive Newton–Euler chain
+(:class:`robomodel.numeric.newton_euler_numeric.Chain`), to a relative 1e-9.
 """
 
 from __future__ import annotations
@@ -21,10 +21,10 @@ pin = pytest.importorskip("pinocchio")
 from pinocchio_builder import _float, pinocchio_model, split_links  # noqa: E402,F401
 from robots import random_robot  # noqa: E402
 
-from robomodel.compiled.fallback import NumericModel  # noqa: E402
-from robomodel.compiled.newton_euler import Chain  # noqa: E402
 from robomodel.description.robot import Robot  # noqa: E402
 from robomodel.description.robot_file import load_robot  # noqa: E402
+from robomodel.numeric.lambdified_model import NumericModel  # noqa: E402
+from robomodel.numeric.newton_euler_numeric import Chain  # noqa: E402
 from robomodel.symbolic.lagrange import SymbolicModel  # noqa: E402
 
 RTOL = 1e-9

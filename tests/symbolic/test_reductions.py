@@ -6,8 +6,8 @@ import numpy as np
 import sympy as sp
 from scipy.integrate import solve_ivp
 
-from robomodel.compiled.fallback import NumericModel
 from robomodel.description.robot_file import load_robot
+from robomodel.numeric.lambdified_model import NumericModel
 from robomodel.symbolic.lagrange import SymbolicModel
 from robomodel.symbolic.reductions import (
     TIME,

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import sympy as sp
 
-from robomodel.compiled.regressor import Regressor
 from robomodel.description.robot_file import load_robot
+from robomodel.numeric.regressor_numeric import Regressor
 from robomodel.symbolic.regressor import regressor_matrix
 
 

@@ -15,8 +15,8 @@ __all__ = ["excite_command", "identify_command", "regressor_command"]
 
 
 def regressor_command(args: argparse.Namespace) -> None:
-    from robomodel.compiled.base_parameters import base_parameters
-    from robomodel.compiled.regressor import Regressor
+    from robomodel.numeric.base_parameters import base_parameters
+    from robomodel.numeric.regressor_numeric import Regressor
 
     robot = robot_from_args(args)
     if robot.symbolic_parameters:

@@ -59,7 +59,7 @@ class Status(IntEnum):
 
 class ForceKind(IntEnum):
     """How the integrator gets the generalized forces: a constant vector, a compiled C
-    function (a capsule from :func:`robomodel.compiled.forces.compile_forces`), or a Python
+    function (a capsule from :func:`robomodel.compiled.force_module.compile_forces`), or a Python
     callable ``Q(t, q, qd)``."""
 
     CONSTANT = 0

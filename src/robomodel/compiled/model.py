@@ -6,7 +6,7 @@ gripper point, Jacobian, frames and energy, for one state or a batch of states.
 (:mod:`robomodel.compiled.kernel_cache`), keyed by the robot's content, the source of every
 module a model is built from and the package version, so a second run loads in
 milliseconds without deriving anything. Where no C compiler is installed it falls back to
-:class:`robomodel.compiled.fallback.NumericModel` (sympy ``lambdify``) and says so once.
+:class:`robomodel.numeric.lambdified_model.NumericModel` (sympy ``lambdify``) and says so once.
 
 Every function takes arrays in SI units: one state as arrays of shape ``(n,)``, or a batch
 of N states as ``(N, n)``; the result has the matching leading dimension.
@@ -37,8 +37,8 @@ import sympy as sp
 
 from robomodel.compiled import kernel_cache as build
 from robomodel.compiled.codegen import module_source
-from robomodel.compiled.fallback import NumericModel
 from robomodel.description.robot import Robot
+from robomodel.numeric.lambdified_model import NumericModel
 from robomodel.symbolic.lagrange import SymbolicModel, choose_simplify
 
 __all__ = ["CompiledModel", "compile_model", "robot_fingerprint"]

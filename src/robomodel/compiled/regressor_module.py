@@ -5,7 +5,7 @@
 parameter column, with common subexpressions eliminated) as one C function, builds it into
 a small extension module through the kernel cache (keyed like the models: the robot, the
 package's source, the compiler) and returns a :class:`CompiledRegressor`, which has the
-call and the attributes of :class:`robomodel.compiled.regressor.Regressor` (the numeric
+call and the attributes of :class:`robomodel.numeric.regressor_numeric.Regressor` (the numeric
 recursion it is tested against). Where no compiler works, it is that numeric regressor.
 
 Examples
@@ -28,8 +28,8 @@ from robomodel.compiled import kernel_cache
 from robomodel.compiled.codegen import c_statements, template
 from robomodel.compiled.kernel_plan import Kernel
 from robomodel.compiled.model import robot_fingerprint
-from robomodel.compiled.regressor import Regressor
 from robomodel.description.robot import Robot
+from robomodel.numeric.regressor_numeric import Regressor
 from robomodel.symbolic.regressor import regressor_code
 
 __all__ = ["CompiledRegressor", "compile_regressor"]
@@ -38,7 +38,7 @@ _modules: dict[str, Any] = {}
 
 
 class CompiledRegressor(Regressor):
-    """:class:`~robomodel.compiled.regressor.Regressor` evaluated by compiled C.
+    """:class:`~robomodel.numeric.regressor_numeric.Regressor` evaluated by compiled C.
 
     Attributes
     ----------

@@ -3,7 +3,7 @@ articulated-body) algorithms: per body the constant transforms around its joint,
 motion subspace and the spatial inertia, plus the gravity vector.
 
 It is computed from a :class:`~robomodel.description.robot.Robot` alone, with every parameter
-numeric, and shared by the numeric oracle :mod:`robomodel.compiled.newton_euler` and the
+numeric, and shared by the numeric oracle :mod:`robomodel.numeric.newton_euler_numeric` and the
 symbolic passes :mod:`robomodel.symbolic.newton_euler` and
 :mod:`robomodel.symbolic.articulated_body`.
 

@@ -17,7 +17,7 @@ Examples
 >>> from pathlib import Path
 >>> import numpy as np
 >>> from robomodel.description.robot_file import load_robot
->>> from robomodel.compiled.regressor import Regressor
+>>> from robomodel.numeric.regressor_numeric import Regressor
 >>> from robomodel.studies.identification.estimation import identify
 >>> from robomodel.studies.identification.measurements import measurements_from_arrays
 >>> robot = load_robot("pendulum2")

@@ -2,7 +2,7 @@
 accepts as ``forces``, read into one :class:`Forces` value.
 
 Forces may be constants, expressions of ``t`` and the state (``"6000*sin(t)"``, parsed
-safely; compiled to C by :func:`robomodel.compiled.forces.compile_forces`, or lambdified by
+safely; compiled to C by :func:`robomodel.compiled.force_module.compile_forces`, or lambdified by
 :func:`lambdified_force` where there is no compiler), a Python callable ``Q(t, q, qd)`` or a
 :class:`Controller` object with a ``force(t, q, qd)`` method.
 

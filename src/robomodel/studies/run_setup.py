@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 
 from robomodel.compiled import kernel_cache
-from robomodel.compiled.forces import compile_forces
+from robomodel.compiled.force_module import compile_forces
 from robomodel.compiled.integrator import ForceKind
 from robomodel.compiled.model import CompiledModel
 from robomodel.description.robot import Robot

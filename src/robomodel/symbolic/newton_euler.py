@@ -1,7 +1,7 @@
 """Inverse dynamics with symbols: ``τ = ID(q, q̇, q̈)`` by recursive Newton–Euler
 (:func:`inverse_dynamics`), as sympy expressions.
 
-It is the algorithm of :mod:`robomodel.compiled.newton_euler`, evaluated on sympy symbols
+It is the algorithm of :mod:`robomodel.numeric.newton_euler_numeric`, evaluated on sympy symbols
 for the joint variables instead of numbers, with every constant of the chain (transforms,
 motion axes, inertias) folded in as a float. Its cost is O(n) in the number of links, where
 the Lagrange model's bias ``C q̇ + g`` from Christoffel symbols is O(n³): for a general

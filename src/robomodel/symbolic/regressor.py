@@ -7,7 +7,7 @@ its ten parameters ``π_i = (m, mx, my, mz, Ixx, Ixy, Iyy, Ixz, Iyz, Izz)`` abou
 ``O_i``'s axes, so it is a 6 × 10 matrix of expressions times ``π_i``; the backward pass
 carries each column to the joints below it, as the forces are carried. The chain's constants
 are numbers, intermediates are named (a code object, like the Newton–Euler one), and the
-columns are those of :class:`robomodel.compiled.regressor.Regressor` (per link, then each
+columns are those of :class:`robomodel.numeric.regressor_numeric.Regressor` (per link, then each
 joint's viscous and Coulomb friction and rotor armature where the robot has them), which
 evaluates the same quantity by a numeric recursion written independently, in ``O_i``.
 
@@ -75,7 +75,7 @@ class RegressorCode:
 
 def _wrench_columns(w: Vector, u: Vector, alpha: Vector, acc: Vector) -> list[Column]:
     """The wrench ``I a + v ×* (I v)`` of a body per unit of each of its ten parameters:
-    the columns of ``A(v, a)`` (see :func:`robomodel.compiled.regressor._wrench_map`, the
+    the columns of ``A(v, a)`` (see :func:`robomodel.numeric.regressor_numeric._wrench_map`, the
     same formulas written on numbers)."""
     zero: Vector = [sp.Integer(0)] * 3
     cols: list[Column] = [(zero, add(acc, cross(w, u)))]  # m

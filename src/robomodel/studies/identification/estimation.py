@@ -2,7 +2,7 @@
 that has them.
 
 The dynamics are linear in the parameters, ``τ = Y(q, q̇, q̈) π = Y_b(q, q̇, q̈) β``
-(:mod:`robomodel.compiled.regressor`, :mod:`robomodel.compiled.base_parameters`). Stacked over
+(:mod:`robomodel.numeric.regressor_numeric`, :mod:`robomodel.numeric.base_parameters`). Stacked over
 the samples, ``W_b β = τ`` is an over-determined linear system, solved by
 
 - ordinary least squares (``"ols"``), or
@@ -39,7 +39,7 @@ Examples
 --------
 >>> import numpy as np
 >>> from robomodel.description.robot_file import load_robot
->>> from robomodel.compiled.regressor import Regressor
+>>> from robomodel.numeric.regressor_numeric import Regressor
 >>> from robomodel.studies.identification.measurements import measurements_from_arrays
 >>> robot = load_robot("pendulum2")
 >>> y = Regressor(robot)
@@ -60,9 +60,9 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 import sympy as sp
 
-from robomodel.compiled.base_parameters import BaseParameters, base_parameters
-from robomodel.compiled.regressor import Regressor
 from robomodel.description.robot import Robot
+from robomodel.numeric.base_parameters import BaseParameters, base_parameters
+from robomodel.numeric.regressor_numeric import Regressor
 from robomodel.studies.identification.measurements import Measurements, Prepared, prepare
 
 __all__ = [

@@ -55,9 +55,9 @@ from typing import Any
 import numpy as np
 import scipy.optimize
 
-from robomodel.compiled.base_parameters import base_parameters
-from robomodel.compiled.regressor import Regressor
 from robomodel.description.robot import Robot
+from robomodel.numeric.base_parameters import base_parameters
+from robomodel.numeric.regressor_numeric import Regressor
 from robomodel.studies.planning import JointTrajectory
 
 __all__ = [
@@ -241,7 +241,7 @@ class Excitation:
         ``{"unscaled": ..., "scaled": ...}`` of the result, both criteria.
     limits : ExcitationLimits
     base_names, base_expressions : tuple of str
-        The base parameters (:func:`robomodel.compiled.base_parameters.base_parameters`).
+        The base parameters (:func:`robomodel.numeric.base_parameters.base_parameters`).
     status, message : str
         ``"converged"``, ``"iteration limit"``, ``"stopped"`` (SLSQP gave up; its message
         says why) or ``"interrupted"`` (Ctrl-C: the best point so far), and the detail.

@@ -3,7 +3,7 @@
 The generalized forces are linear in each link's mass, first moment and inertia, and in the
 joints' friction and rotor coefficients. :class:`Regressor` evaluates the regressor ``Y``
 (n × p) by recursive Newton–Euler written for the parameters: the link velocities and
-accelerations of :mod:`robomodel.compiled.newton_euler` forward, then, backward, the wrench
+accelerations of :mod:`robomodel.numeric.newton_euler_numeric` forward, then, backward, the wrench
 of each link as a 6 × 10 matrix times its parameters, carried to every joint it loads. It
 shares only the chain's constant data with the other algorithms
 (:mod:`robomodel.description.spatial`), and is vectorized over a batch of states.
@@ -19,7 +19,7 @@ Examples
 --------
 >>> import numpy as np
 >>> from robomodel.description.robot_file import load_robot
->>> from robomodel.compiled.newton_euler import Chain
+>>> from robomodel.numeric.newton_euler_numeric import Chain
 >>> robot = load_robot("mp5")
 >>> y = Regressor(robot)
 >>> y.names[:4], len(y.names)

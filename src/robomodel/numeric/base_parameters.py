@@ -1,6 +1,6 @@
 """The base parameters: the combinations of a robot's parameters that its motion can reveal.
 
-Not every column of the regressor ``Y`` (:class:`~robomodel.compiled.regressor.Regressor`)
+Not every column of the regressor ``Y`` (:class:`~robomodel.numeric.regressor_numeric.Regressor`)
 is independent of the others: a link's parameters that never move (the first link's mass)
 have zero columns, and others act only together (the first link's ``Izz`` and the second's
 mass times the squared length between their axes). Stacked over many random states, the
@@ -16,7 +16,7 @@ With ``Y_b`` the kept columns and ``Y_d = Y_b K`` the rest, ``Y π = Y_b β`` wi
 Examples
 --------
 >>> from robomodel.description.robot_file import load_robot
->>> from robomodel.compiled.regressor import Regressor
+>>> from robomodel.numeric.regressor_numeric import Regressor
 >>> base = base_parameters(Regressor(load_robot("mp5")))
 >>> base.count, base.expressions[0]       # of 50 parameters; joint 1's axis is y of O_1
 (15, 'Iyy1 + m2/25')
@@ -31,7 +31,7 @@ import numpy as np
 import scipy.linalg
 import sympy as sp
 
-from robomodel.compiled.regressor import Regressor
+from robomodel.numeric.regressor_numeric import Regressor
 
 __all__ = ["BaseParameters", "base_parameters", "sample_states"]
 
