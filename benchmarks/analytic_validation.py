@@ -78,7 +78,7 @@ def van_der_pol():
 
 
 def double_pendulum():
-    from robomodel.analytic.robot import analyse
+    from robomodel.analytic.robot_analysis import analyse
     from robomodel.description.robot_file import load_robot
 
     robot = load_robot("pendulum2")

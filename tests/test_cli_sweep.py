@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from robomodel.cli import main
-from robomodel.reports.sweep import read_results
+from robomodel.reports.sweep_report import read_results
 from robomodel.studies import sweep as sweep_module
 
 SWEEP = ["sweep", "mp5", "--param", "m5=5:40:4", "--param", "a4=0.2:0.5:3",

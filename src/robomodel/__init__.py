@@ -51,12 +51,12 @@ _API = {
     "Trajectory": "robomodel.studies.trajectory",
     "solve_ik": "robomodel.studies.inverse_kinematics",
     "reach": "robomodel.studies.reach",
-    "analyse": "robomodel.analytic.robot",
+    "analyse": "robomodel.analytic.robot_analysis",
     "normal_form": "robomodel.analytic.normal_form",
-    "run_reach": "robomodel.reports.reach",
+    "run_reach": "robomodel.reports.reach_report",
     "write_analytic": "robomodel.reports.analytic",
     "write_simulation": "robomodel.reports.simulate",
-    "write_sweep": "robomodel.reports.sweep",
+    "write_sweep": "robomodel.reports.sweep_report",
     "run_study": "robomodel.paper.study",
 }
 

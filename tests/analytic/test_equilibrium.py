@@ -12,7 +12,7 @@ import pytest
 import sympy as sp
 
 from robomodel.analytic.equilibrium import StaticBalance
-from robomodel.analytic.robot import analyse, force_expressions, robot_system
+from robomodel.analytic.robot_analysis import analyse, force_expressions, robot_system
 from robomodel.analytic.system import find_equilibrium
 from robomodel.compiled.model import compile_model
 from robomodel.description.robot_file import load_robot

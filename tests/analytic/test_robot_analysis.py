@@ -8,7 +8,12 @@ import pytest
 import sympy as sp
 
 from robomodel.analytic.normal_form import normal_form
-from robomodel.analytic.robot import analyse, coupled_groups, force_expressions, robot_system
+from robomodel.analytic.robot_analysis import (
+    analyse,
+    coupled_groups,
+    force_expressions,
+    robot_system,
+)
 from robomodel.analytic.system import System
 from robomodel.compiled.model import compile_model
 from robomodel.description.robot_file import catalog_path, load_robot

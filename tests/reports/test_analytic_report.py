@@ -18,7 +18,7 @@ from sympy.parsing.sympy_parser import (
     standard_transformations,
 )
 
-from robomodel.analytic.robot import analyse
+from robomodel.analytic.robot_analysis import analyse
 from robomodel.description.robot_file import load_robot
 from robomodel.reports.analytic import write_analytic
 

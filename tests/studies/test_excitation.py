@@ -15,7 +15,7 @@ from robomodel.description.robot_file import load_robot
 from robomodel.numeric.base_parameters import base_parameters
 from robomodel.numeric.newton_euler_numeric import Chain
 from robomodel.numeric.regressor_numeric import Regressor
-from robomodel.reports.excitation import excitation_summary, write_excitation
+from robomodel.reports.excitation_report import excitation_summary, write_excitation
 from robomodel.studies.identification.excitation import (
     DEFAULT_ACCELERATION,
     DEFAULT_HALF_RANGE,

@@ -17,7 +17,7 @@ from robomodel.description.robot_file import load_robot
 from robomodel.description.variants import perturbed_robot
 from robomodel.numeric.newton_euler_numeric import Chain
 from robomodel.numeric.regressor_numeric import Regressor
-from robomodel.reports.identification import write_identification
+from robomodel.reports.identification_report import write_identification
 from robomodel.studies.identification.estimation import identify, pseudo_inertia
 from robomodel.studies.identification.measurements import (
     MeasurementError,

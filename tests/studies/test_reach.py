@@ -11,7 +11,7 @@ import pytest
 from robomodel.cli import main
 from robomodel.compiled.model import compile_model
 from robomodel.description.robot_file import load_robot
-from robomodel.reports.reach import run_reach
+from robomodel.reports.reach_report import run_reach
 from robomodel.studies import planning
 from robomodel.studies.inverse_kinematics import solve_ik
 from robomodel.studies.simulation import simulate

@@ -1,7 +1,7 @@
 """Where a robot can rest: the equilibria ``g(q) = Q(q, 0)``, searched for from several
 starts, and the one the method of polynomial transformations expands about.
 
-With the generalized forces :func:`robomodel.analytic.robot.analyse` supports (constant
+With the generalized forces :func:`robomodel.analytic.robot_analysis.analyse` supports (constant
 forces ``Q0``, PD position control ``Kp (q_ref − q) − Kd q̇ [+ g(q)]``) the forces at rest
 are the gradient of a potential,
 

@@ -329,7 +329,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_reach(args: argparse.Namespace) -> int:
-    from robomodel.reports.reach import run_reach
+    from robomodel.reports.reach_report import run_reach
 
     robot = _robot(args)
     _movable(robot)
@@ -381,7 +381,7 @@ def _cmd_reach(args: argparse.Namespace) -> int:
 
 
 def _cmd_analytic(args: argparse.Namespace) -> int:
-    from robomodel.analytic.robot import analyse
+    from robomodel.analytic.robot_analysis import analyse
     from robomodel.reports.analytic import write_analytic
 
     robot = _robot(args)

@@ -75,7 +75,7 @@ def _bound(text: str | None, n: int, name: str):
 
 
 def excite_command(args: argparse.Namespace) -> int:
-    from robomodel.reports.excitation import run_excitation
+    from robomodel.reports.excitation_report import run_excitation
 
     robot = robot_from_args(args)
     if robot.symbolic_parameters:
@@ -126,7 +126,7 @@ def excite_command(args: argparse.Namespace) -> int:
 
 
 def identify_command(args: argparse.Namespace) -> None:
-    from robomodel.reports.identification import write_identification
+    from robomodel.reports.identification_report import write_identification
     from robomodel.studies.identification.estimation import identify
     from robomodel.studies.identification.measurements import read_measurements
 

@@ -19,7 +19,7 @@ def _run(args: argparse.Namespace, spec_of, *, extra=None, options=None) -> int:
     """Build the spec (``spec_of(robot)``), run it, say in one line what was written
     (``options``: the sweep's option names as this verb calls them)."""
     from robomodel.cli.arguments import settings
-    from robomodel.reports.sweep import write_sweep
+    from robomodel.reports.sweep_report import write_sweep
     from robomodel.studies.sweep import SweepError
 
     swept = {text.partition("=")[0].strip() for text in getattr(args, "param", [])}
@@ -54,8 +54,8 @@ def _run(args: argparse.Namespace, spec_of, *, extra=None, options=None) -> int:
         raise UsageError(message) from None
     except ValueError as exc:  # the model cannot take the parameters as inputs
         raise UsageError(f"{args.command}: {exc}") from None
-    from robomodel.reports.sweep import limit_warnings
     from robomodel.reports.sweep_figures import OK
+    from robomodel.reports.sweep_report import limit_warnings
 
     counts = ", ".join(f"{v:,} {k}" for k, v in sorted(outcome.statuses.items()))
     kept = f" ({outcome.kept:,} kept from before)" if outcome.kept else ""
@@ -118,7 +118,7 @@ def sweep_command(args: argparse.Namespace) -> int:
 
 
 def sizing_command(args: argparse.Namespace) -> int:
-    from robomodel.reports.sweep import sizing_section
+    from robomodel.reports.sweep_report import sizing_section
     from robomodel.studies.sweep import ParameterRange, SweepSpec
 
     if args.target_count < 1:

@@ -222,7 +222,7 @@ def _paper_comparison(
 
 def _paper_method(robot, symbolic, model, spec, t_end) -> dict[str, Any]:
     """What the method of polynomial transformations gives for the paper's own case."""
-    from robomodel.analytic.robot import analyse
+    from robomodel.analytic.robot_analysis import analyse
 
     analysis = analyse(robot, forces=list(spec.value), order=5, t_end=t_end, samples=2001,
                        model=symbolic, compiled=model)  # fmt: skip

@@ -29,7 +29,7 @@ import numpy as np
 import sympy as sp
 from sympy.printing.mathematica import mathematica_code
 
-from robomodel.analytic.robot import GroupAnalysis, RobotAnalysis
+from robomodel.analytic.robot_analysis import GroupAnalysis, RobotAnalysis
 from robomodel.analytic.solution import FORMULA_THRESHOLD, Formula
 from robomodel.core.formatting import format_number
 from robomodel.reports.results_folder import ResultsFolder

@@ -2,7 +2,7 @@
 drive must create along it, and optionally the closed-loop motion under a controller.
 
 :func:`reach` computes it all and returns a :class:`ReachResult`;
-:func:`robomodel.reports.reach.run_reach` (what ``robomodel reach`` does) also writes it into
+:func:`robomodel.reports.reach_report.run_reach` (what ``robomodel reach`` does) also writes it into
 one folder:
 
 * ``reach.json`` — ``target``, ``q_goal``, ``reached``, ``error`` (m), ``duration`` (s),

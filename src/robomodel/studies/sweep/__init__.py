@@ -10,7 +10,7 @@ on this machine's cores or a Dask cluster.
   distributed).
 
 :func:`prepare` builds the model and the inputs; the results folder and the report are
-written by :func:`robomodel.reports.sweep.write_sweep` (what ``robomodel sweep`` does).
+written by :func:`robomodel.reports.sweep_report.write_sweep` (what ``robomodel sweep`` does).
 
 Examples
 --------
