@@ -75,7 +75,7 @@ from robomodel.core.formatting import to_json  # noqa: E402
 from robomodel.description.robot_file import load_robot  # noqa: E402
 from robomodel.description.urdf_export import urdf_names, urdf_text  # noqa: E402
 from robomodel.export.c_code import c_files  # noqa: E402
-from robomodel.export.interface import prepare  # noqa: E402
+from robomodel.export.interface import export_model  # noqa: E402
 
 STATES, BATCH = 1024, 10_000
 RUNS, MIN_RUN = 7, 0.2  # best of RUNS runs of at least MIN_RUN s each
@@ -404,7 +404,7 @@ def build(spec: dict[str, Any], tmp: Path, cc: str) -> dict[str, Any]:
     folder.mkdir()
     t0 = time.perf_counter()
     say(f"{name}: deriving and exporting the C ...")
-    exported = prepare(robot, name=name)
+    exported = export_model(robot, name=name)
     files = c_files(exported)
     for file, text in files.items():
         (folder / file).write_text(text)

@@ -81,7 +81,7 @@ from robomodel.studies.sweep import (  # noqa: E402
     SweepSpec,
     chunk_size,
     chunks,
-    prepare,
+    model_and_inputs,
     run_chunks,
 )
 
@@ -288,7 +288,7 @@ def main(argv: list[str] | None = None) -> int:
                    dask=dask.__version__)  # fmt: skip
     spec, side = sweep_spec(args.points)
     start = time.perf_counter()
-    model, table = prepare(spec)  # the compiled model: from the cache, or built now
+    model, table = model_and_inputs(spec)  # the compiled model: from the cache, or built now
     load_seconds = time.perf_counter() - start
     table = {k: v[: args.points] for k, v in table.items()}
     count = len(table["point"])

@@ -27,7 +27,7 @@ from urdf_arms import urdf_path
 from robomodel.compiled.model import CompiledModel, compile_model
 from robomodel.description.robot import Robot
 from robomodel.description.robot_file import load_robot
-from robomodel.export.interface import ExportModel, prepare
+from robomodel.export.interface import ExportModel, export_model
 
 __all__ = [
     "ROBOTS",
@@ -67,7 +67,7 @@ def robot(key: str) -> Robot:
 @cache
 def exported(key: str) -> ExportModel:
     """The prepared export of a robot (derived once per test session)."""
-    return prepare(robot(key), name=key.replace("-", "_"))
+    return export_model(robot(key), name=key.replace("-", "_"))
 
 
 @cache

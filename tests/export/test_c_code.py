@@ -14,7 +14,7 @@ from export_cases import ROBOTS, arguments, compare, exported, massless_turntabl
 
 from robomodel.description.robot_file import parse_robot
 from robomodel.export.c_code import c_files
-from robomodel.export.interface import FUNCTIONS, prepare
+from robomodel.export.interface import FUNCTIONS, export_model
 
 
 @pytest.fixture(scope="module")
@@ -136,7 +136,7 @@ def test_forward_dynamics_reports_a_mass_matrix_that_is_not_positive_definite(tm
     # A massless turntable carrying a point mass on joint 2's arm: at q2 = 0 the mass sits
     # on joint 1's axis, so M is singular there (and only there).
     robot = massless_turntable()
-    model = prepare(robot)
+    model = export_model(robot)
     assert model.name == "massless_turntable"
     lib = CLibrary(model, write_files(c_files(model), tmp_path))
     zero = np.zeros(2)
@@ -175,7 +175,7 @@ def test_unusual_robots_build_strictly_and_agree_with_the_compiled_model(key, tm
     from robomodel.compiled.model import compile_model
 
     robot = parse_robot(UNUSUAL[key])
-    model = prepare(robot)
+    model = export_model(robot)
     lib = CLibrary(model, write_files(c_files(model), tmp_path))
     compiled = compile_model(robot)
     rng = np.random.default_rng(5)

@@ -12,7 +12,7 @@ from c_library import STRICT, compiler, write_files
 
 from robomodel.description.robot_file import parse_robot
 from robomodel.export.c_code import c_files
-from robomodel.export.interface import identifier, name_problem, prepare
+from robomodel.export.interface import export_model, identifier, name_problem
 from robomodel.export.octave_code import octave_files
 from robomodel.export.python_code import python_files
 
@@ -31,7 +31,7 @@ def _robot(name: str):
 
 @pytest.fixture(scope="module")
 def model():
-    return prepare(_robot("K-1 */ arm"))
+    return export_model(_robot("K-1 */ arm"))
 
 
 def test_the_identifier_is_made_from_the_name_and_avoids_the_code_s_own(model):
@@ -41,7 +41,7 @@ def test_the_identifier_is_made_from_the_name_and_avoids_the_code_s_own(model):
     for bad in ["k", "k_arm", "example", "int", "Arm", "9a", "a" * 41]:
         assert name_problem(bad) is not None, bad
         with pytest.raises(ValueError, match=f"name '{bad}'"):
-            prepare(_robot("x"), name=bad)
+            export_model(_robot("x"), name=bad)
 
 
 def test_c_with_hostile_labels_builds_strictly(model, tmp_path):

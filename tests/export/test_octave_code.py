@@ -22,7 +22,7 @@ from c_library import write_files
 from export_cases import ROBOTS, arguments, compare, exported, massless_turntable, states
 
 from robomodel.compiled.kernel_plan import plan_kernels
-from robomodel.export.interface import FUNCTIONS, ExportModel, prepare
+from robomodel.export.interface import FUNCTIONS, ExportModel, export_model
 from robomodel.export.octave_code import octave_expression, octave_files
 
 
@@ -140,7 +140,7 @@ def test_forward_dynamics_is_nan_where_the_mass_matrix_is_singular(recursive, oc
     # A massless turntable carrying a point mass on joint 2's arm: at q2 = 0 the mass sits
     # on joint 1's axis, so M is singular there (and only there).
     robot = massless_turntable()
-    model = prepare(robot)
+    model = export_model(robot)
     plan = plan_kernels(model.symbolic, recursive=recursive, tool_frame=True)
     assert (plan.forward is not None) == recursive  # both routes of forward dynamics
     model = dataclasses.replace(model, plan=plan)

@@ -17,7 +17,7 @@ from c_library import write_files
 from export_cases import ROBOTS, arguments, compare, exported, massless_turntable, states
 
 from robomodel.compiled.kernel_plan import plan_kernels
-from robomodel.export.interface import FUNCTIONS, ExportModel, prepare
+from robomodel.export.interface import FUNCTIONS, ExportModel, export_model
 from robomodel.export.python_code import python_files
 
 _names = itertools.count()
@@ -134,7 +134,7 @@ def turntable() -> ExportModel:
     """A massless turntable carrying a point mass on joint 2's arm: at q2 = 0 the mass sits
     on joint 1's axis, so M is singular there (and only there)."""
     robot = massless_turntable()
-    return prepare(robot)
+    return export_model(robot)
 
 
 @pytest.mark.parametrize("route", ["cholesky", "articulated-body"])

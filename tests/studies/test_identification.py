@@ -22,8 +22,8 @@ from robomodel.studies.identification.estimation import identify, pseudo_inertia
 from robomodel.studies.identification.measurements import (
     MeasurementError,
     measurements_from_arrays,
-    prepare,
     read_measurements,
+    regressor_samples,
 )
 from robomodel.studies.simulation import simulate
 
@@ -165,7 +165,7 @@ def noisy_log(planar3):
     errors = noise * rng.standard_normal(tau.shape)
     data = measurements_from_arrays(t, np.round(q / QUANTUM) * QUANTUM, tau + errors)
     # The noise as the estimate sees it: through the same filter (4 Hz) as the torques.
-    seen = prepare(measurements_from_arrays(t, np.zeros_like(q), errors), cutoff=4.0).tau
+    seen = regressor_samples(measurements_from_arrays(t, np.zeros_like(q), errors), cutoff=4.0).tau
     return data, noise, np.sqrt(np.mean(seen**2, axis=0))
 
 
@@ -226,7 +226,7 @@ def test_filtering_recovers_rates():
     t = np.arange(0.0, 4.0, 1e-3)
     q, qd, qdd = fourier(t, 2, seed=4, base=0.5)
     data = measurements_from_arrays(t, q, 3.0 * q)
-    p = prepare(data)
+    p = regressor_samples(data)
     assert p.cutoff == pytest.approx(20.0) and p.edge == 202 and p.derived
     keep = slice(p.edge, t.size - p.edge)
     assert np.allclose(p.t, t[keep])
@@ -234,10 +234,10 @@ def test_filtering_recovers_rates():
     assert np.max(np.abs(p.qdd - qdd[keep])) < 1e-4 * np.max(np.abs(qdd))
     assert np.max(np.abs(p.tau - 3.0 * p.q)) < 1e-10
     # Measured rates are used as given, unfiltered.
-    given = prepare(measurements_from_arrays(t, q, q, qd, qdd))
+    given = regressor_samples(measurements_from_arrays(t, q, q, qd, qdd))
     assert given.cutoff is None and given.edge == 0 and np.array_equal(given.qdd, qdd)
     with pytest.raises(MeasurementError, match="sampling step changes"):
-        prepare(measurements_from_arrays(np.r_[t[:100], t[100:] + 0.01], q, q))
+        regressor_samples(measurements_from_arrays(np.r_[t[:100], t[100:] + 0.01], q, q))
 
 
 def _csv(path: Path, text: str) -> Path:

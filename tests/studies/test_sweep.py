@@ -25,7 +25,7 @@ from robomodel.studies.sweep import (
     SweepSpec,
     chunks,
     evaluate_chunk,
-    prepare,
+    model_and_inputs,
     run_chunks,
     sample_points,
 )
@@ -114,7 +114,7 @@ def simulated():
         t_end=1.0,
         samples=51,
     )
-    model, table = prepare(spec)
+    model, table = model_and_inputs(spec)
     return spec, table, evaluate_chunk(spec, table)
 
 
@@ -160,7 +160,7 @@ def test_each_reach_point_is_reach_with_its_values_set(mp5_robot):
     targets = ((0.3, 0.2, 0.9), (5.0, 5.0, 5.0))  # the second is out of reach, m
     spec = SweepSpec(mp5_robot, (ParameterRange.parse("payload=0:6:2"),), targets=targets,
                      t_end=1.5, samples=61)  # fmt: skip
-    model, table = prepare(spec)
+    model, table = model_and_inputs(spec)
     result = evaluate_chunk(spec, table)
     assert list(result["status"]) == ["reached", "unreachable"] * 2
     assert "unreachable" in result["message"][1]
@@ -185,7 +185,7 @@ def test_each_reach_point_is_reach_with_its_values_set(mp5_robot):
 def test_a_point_that_fails_records_its_error_and_the_others_go_on(mp5_robot, monkeypatch):
     spec = SweepSpec(mp5_robot, (ParameterRange.parse("m5=10:30:3"),),
                      targets=((0.3, 0.2, 0.9),), t_end=1.0, samples=21)  # fmt: skip
-    model, table = prepare(spec)
+    model, table = model_and_inputs(spec)
     real = sweep_module.points.reach_forces
 
     def flaky(model, target, **options):
@@ -202,8 +202,8 @@ def test_a_point_that_fails_records_its_error_and_the_others_go_on(mp5_robot, mo
 
 def test_workspace_targets_are_reachable_and_repeat_with_the_seed(mp5_robot):
     spec = SweepSpec(mp5_robot, (), workspace_targets=6, t_end=1.0, samples=21, seed=3)
-    _, table = prepare(spec)
-    _, again = prepare(spec)
+    _, table = model_and_inputs(spec)
+    _, again = model_and_inputs(spec)
     assert np.array_equal(table["x"], again["x"]) and len(table["x"]) == 6
     result = evaluate_chunk(spec, table)
     assert set(result["status"]) == {"reached"}
@@ -221,7 +221,7 @@ def test_a_point_whose_values_make_no_robot_is_an_error_the_others_go_on(tmp_pat
     robot = load_robot(tmp_path / "p3.toml")
     spec = SweepSpec(robot, (ParameterRange.parse("w=0:2:5"),), forces=("0", "0", "0"),
                      t_end=0.2, samples=11, q0=(-1.5, 0.0, 0.0))  # fmt: skip
-    _, table = prepare(spec)
+    _, table = model_and_inputs(spec)
     result = evaluate_chunk(spec, table)
     assert list(result["status"]) == ["completed", "completed", "error", "completed", "completed"]
     assert "link 3 'hand': mass must not be negative (got -0.05)" in result["message"][2]

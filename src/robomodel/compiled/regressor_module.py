@@ -76,7 +76,7 @@ def _source(robot: Robot, name: str, n: int, p: int) -> str:
     return (
         template("regressor.c")
         .replace("@NDOF@", str(n))
-        .replace("@NPARAM@", str(p))
+        .replace("@NCOLUMNS@", str(p))
         .replace("@KERNEL@", function)
         .replace("@MODULE@", name)
     )

@@ -45,11 +45,11 @@ def export_files(robot: Robot, lang: str, *, name: str | None = None) -> dict[st
         An unknown language, a parameter still symbolic, or a name that is not an
         identifier.
     """
-    from robomodel.export.interface import prepare
+    from robomodel.export.interface import export_model
 
     if lang not in LANGUAGES:
         raise ValueError(f"lang must be one of {', '.join(LANGUAGES)}, not {lang!r}")
-    model = prepare(robot, name=name)
+    model = export_model(robot, name=name)
     if lang == "c":
         from robomodel.export.c_code import c_files
 

@@ -10,8 +10,8 @@ and needs only libm; it compiles cleanly with ``gcc -std=c99 -O2 -Wall -Wextra -
 Examples
 --------
 >>> from robomodel.description.robot_file import load_robot
->>> from robomodel.export.interface import prepare
->>> files = c_files(prepare(load_robot("mp5")))
+>>> from robomodel.export.interface import export_model
+>>> files = c_files(export_model(load_robot("mp5")))
 >>> sorted(files)
 ['Makefile', 'example.c', 'mp5.c', 'mp5.h']
 >>> "int mp5_forward_dynamics(const double q[], const double qd[], const double tau[]," in (
@@ -283,7 +283,7 @@ def c_files(model: ExportModel) -> dict[str, str]:
     Parameters
     ----------
     model
-        The prepared robot (:func:`robomodel.export.interface.prepare`).
+        The prepared robot (:func:`robomodel.export.interface.export_model`).
 
     Returns
     -------

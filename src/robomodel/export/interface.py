@@ -9,7 +9,7 @@ exported functions: each writer documents and emits exactly these.
 Examples
 --------
 >>> from robomodel.description.robot_file import load_robot
->>> model = prepare(load_robot("mp5"))
+>>> model = export_model(load_robot("mp5"))
 >>> model.name, model.n, model.joints[0]
 ('mp5', 5, Joint(label='q1', kind='revolute', unit='rad', force_unit='N·m'))
 >>> identifier("KUKA KR5 sixx R650")
@@ -40,7 +40,7 @@ __all__ = [
     "Joint",
     "identifier",
     "name_problem",
-    "prepare",
+    "export_model",
     "printable",
 ]
 
@@ -219,7 +219,7 @@ class ExportModel:
         return lines
 
 
-def prepare(robot: Robot, *, name: str | None = None, simplify: str = "auto") -> ExportModel:
+def export_model(robot: Robot, *, name: str | None = None, simplify: str = "auto") -> ExportModel:
     """Derive ``robot`` and plan its kernels for export.
 
     Parameters

@@ -19,8 +19,8 @@ Octave share (``%`` comments, ``end``, ``~=``) and plain ASCII.
 Examples
 --------
 >>> from robomodel.description.robot_file import load_robot
->>> from robomodel.export.interface import prepare
->>> files = octave_files(prepare(load_robot("mp5")))
+>>> from robomodel.export.interface import export_model
+>>> files = octave_files(export_model(load_robot("mp5")))
 >>> len(files), sorted(files)[:2]      # a file per function, and mp5_example.m
 (13, ['mp5_bias.m', 'mp5_coriolis.m'])
 >>> print(files["mp5_mass_matrix.m"].splitlines()[0])
@@ -407,7 +407,7 @@ def octave_files(model: ExportModel) -> dict[str, str]:
     Parameters
     ----------
     model
-        The prepared robot (:func:`robomodel.export.interface.prepare`).
+        The prepared robot (:func:`robomodel.export.interface.export_model`).
 
     Returns
     -------

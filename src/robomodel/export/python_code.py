@@ -15,8 +15,8 @@ Examples
 --------
 >>> import numpy as np
 >>> from robomodel.description.robot_file import load_robot
->>> from robomodel.export.interface import prepare
->>> files = python_files(prepare(load_robot("mp5")))
+>>> from robomodel.export.interface import export_model
+>>> files = python_files(export_model(load_robot("mp5")))
 >>> sorted(files)
 ['mp5.py']
 >>> "def forward_dynamics(q, qd, tau):" in files["mp5.py"]
@@ -306,7 +306,7 @@ def _kernels(model: ExportModel) -> list[str]:
         doc = "x with M x = b, M = L L^T (row-major); NaN where M is not positive definite."
         parts.append(_assembled("_cholesky_solve", "M, b", doc, _CHOLESKY_SOLVE))
     if plan.tool_frame is None:
-        raise ValueError("the plan has no tool frame: prepare the model with prepare()")
+        raise ValueError("the plan has no tool frame: build the model with export_model()")
     parts += [
         kernel("_k_tool", ("q",), plan.tool, "The tool point."),
         kernel("_k_jacobian", ("q",), plan.jacobian, "J(q), row-major."),
@@ -456,7 +456,7 @@ def python_files(model: ExportModel) -> dict[str, str]:
     Parameters
     ----------
     model
-        The prepared robot (:func:`robomodel.export.interface.prepare`).
+        The prepared robot (:func:`robomodel.export.interface.export_model`).
 
     Returns
     -------

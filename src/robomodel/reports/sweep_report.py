@@ -31,7 +31,7 @@ import numpy as np
 
 from robomodel.reports.results_folder import ResultsFolder
 from robomodel.reports.sweep_figures import OK, sweep_figures
-from robomodel.studies.sweep import SweepSpec, chunk_size, prepare, run_chunks
+from robomodel.studies.sweep import SweepSpec, chunk_size, model_and_inputs, run_chunks
 
 __all__ = ["SweepOutcome", "limit_warnings", "read_results", "sizing_section", "write_sweep"]
 
@@ -308,7 +308,7 @@ def write_sweep(
     SweepOutcome
     """
     out = Path(out)
-    model, table = prepare(spec, progress=progress)
+    model, table = model_and_inputs(spec, progress=progress)
     robot = model.robot
     inputs = hashlib.sha256(b"".join(np.ascontiguousarray(v).tobytes() for v in table.values()))
     key = spec.key(inputs.hexdigest())

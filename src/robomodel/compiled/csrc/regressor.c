@@ -1,6 +1,7 @@
 /* robomodel regressor Y(q, q', q'') of one robot: tau = Y pi, compiled from the symbolic
  * regressor (robomodel.symbolic.regressor). A template: robomodel.compiled.regressor_module
- * fills in the `@NAME@` markers. Y is row-major, NDOF x NPARAM doubles. */
+ * fills in the `@NAME@` markers. Y is row-major, NDOF x NCOLUMNS doubles (NCOLUMNS: its columns,
+ * the parameters pi of tau = Y pi; not the run-time parameters of module.c). */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 #define NPY_NO_DEPRECATED_API NPY_1_7_API_VERSION
@@ -8,7 +9,7 @@
 #include <math.h>
 
 #define NDOF @NDOF@
-#define NPARAM @NPARAM@
+#define NCOLUMNS @NCOLUMNS@
 #define ROBOMODEL_NOINLINE __attribute__((noinline))
 
 @KERNEL@
@@ -48,7 +49,7 @@ static PyObject *py_regressor(PyObject *self, PyObject *const *args, Py_ssize_t 
     }
     {
         npy_intp count = batch < 0 ? 1 : batch;
-        npy_intp dims[3] = {batch, NDOF, NPARAM};
+        npy_intp dims[3] = {batch, NDOF, NCOLUMNS};
         out = (PyArrayObject *)(batch < 0 ? PyArray_ZEROS(2, dims + 1, NPY_DOUBLE, 0)
                                           : PyArray_ZEROS(3, dims, NPY_DOUBLE, 0));
         if (out == NULL)
@@ -57,7 +58,7 @@ static PyObject *py_regressor(PyObject *self, PyObject *const *args, Py_ssize_t 
                      *qdd = PyArray_DATA(arr[2]);
         double *y = PyArray_DATA(out);
         for (npy_intp i = 0; i < count; i++)
-            k_regressor(q + i * NDOF, qd + i * NDOF, qdd + i * NDOF, y + i * NDOF * NPARAM);
+            k_regressor(q + i * NDOF, qd + i * NDOF, qdd + i * NDOF, y + i * NDOF * NCOLUMNS);
     }
     for (int k = 0; k < 3; k++)
         Py_XDECREF(arr[k]);
@@ -71,7 +72,7 @@ fail:
 
 static PyMethodDef METHODS[] = {
     {"regressor", (PyCFunction)(void (*)(void))py_regressor, METH_FASTCALL,
-     "Y(q, qd, qdd): (NDOF, NPARAM), or (N, NDOF, NPARAM) for a batch"},
+     "Y(q, qd, qdd): (NDOF, NCOLUMNS), or (N, NDOF, NCOLUMNS) for a batch"},
     {NULL, NULL, 0, NULL},
 };
 

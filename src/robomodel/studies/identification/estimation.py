@@ -63,7 +63,7 @@ import sympy as sp
 from robomodel.description.robot import Robot
 from robomodel.numeric.base_parameters import BaseParameters, base_parameters
 from robomodel.numeric.regressor_numeric import Regressor
-from robomodel.studies.identification.measurements import Measurements, Prepared, prepare
+from robomodel.studies.identification.measurements import Measurements, Prepared, regressor_samples
 
 __all__ = [
     "METHODS",
@@ -440,7 +440,7 @@ def _filtered_coulomb(columns: np.ndarray, regressor: Regressor, prepared: Prepa
 
     A filtered log's τ holds ``fc·sign(q̇)`` smoothed across every velocity reversal, while
     ``sign`` of the filtered q̇ is still a step: the two disagree near each reversal, which
-    biased the friction estimates by 5-10 % on noise-free data. :func:`prepare` filters
+    biased the friction estimates by 5-10 % on noise-free data. :func:`regressor_samples` filters
     ``sign(q̇)`` over the whole log like τ (parallel filtering of the regressor, Gautier
     1997); the other columns are smooth functions of the filtered motion already.
     """
@@ -470,8 +470,9 @@ def identify(
         The robot file to start from (its geometry is taken as exact; its masses, inertias,
         friction and armature are the starting values).
     data
-        The log (prepared with :func:`~robomodel.studies.identification.measurements.prepare`
-        and ``cutoff`` when it is raw :class:`Measurements`) or prepared samples.
+        The log (made into samples by
+        :func:`~robomodel.studies.identification.measurements.regressor_samples` with
+        ``cutoff`` when it is raw :class:`Measurements`) or such samples.
     method : {"ols", "wls"}
         Ordinary or weighted (per joint) least squares.
     consistent
@@ -502,7 +503,7 @@ def identify(
     """
     if method not in METHODS:
         raise ValueError(f"method must be one of {', '.join(METHODS)}, not {method!r}")
-    prepared = data if isinstance(data, Prepared) else prepare(data, cutoff=cutoff)
+    prepared = data if isinstance(data, Prepared) else regressor_samples(data, cutoff=cutoff)
     model = _with_friction(robot) if friction and not robot.has_friction else robot
     y = Regressor(model)
     if prepared.q.shape[1] != y.n:

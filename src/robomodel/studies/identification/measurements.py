@@ -6,7 +6,7 @@ rad/s² | m/s, m/s²), in any order; other columns are ignored with a warning.
 :func:`read_measurements` checks it and says what is wrong in one line naming the file,
 the column or row and the reason.
 
-:func:`prepare` turns the log into the samples the regressor is stacked over. Where the
+:func:`regressor_samples` turns the log into the samples the regressor is stacked over. Where the
 velocities and accelerations are measured they are taken as they are. Where they are not,
 they are derived from the positions, as identification practice does (Gautier, Khalil):
 
@@ -35,7 +35,7 @@ Examples
 >>> t = np.arange(0.0, 2.0, 1e-3)
 >>> q = np.stack([np.sin(2 * np.pi * t), np.cos(np.pi * t)], axis=1)
 >>> data = measurements_from_arrays(t, q, np.zeros_like(q))
->>> prepared = prepare(data)
+>>> prepared = regressor_samples(data)
 >>> prepared.derived, prepared.cutoff, prepared.edge
 (True, 20.0, 202)
 >>> bool(np.allclose(prepared.qd[:, 0], 2 * np.pi * np.cos(2 * np.pi * prepared.t), atol=1e-3))
@@ -61,7 +61,7 @@ __all__ = [
     "Prepared",
     "default_edge",
     "measurements_from_arrays",
-    "prepare",
+    "regressor_samples",
     "read_measurements",
 ]
 
@@ -375,7 +375,7 @@ def _second(x: np.ndarray, h: float) -> np.ndarray:
     return out
 
 
-def prepare(
+def regressor_samples(
     data: Measurements,
     *,
     cutoff: float | None = None,

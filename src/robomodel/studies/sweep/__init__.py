@@ -9,7 +9,7 @@ on this machine's cores or a Dask cluster.
 * :mod:`~robomodel.studies.sweep.execution` — where the chunks run (Dask local or
   distributed).
 
-:func:`prepare` builds the model and the inputs; the results folder and the report are
+:func:`model_and_inputs` builds the model and the inputs; the results folder and the report are
 written by :func:`robomodel.reports.sweep_report.write_sweep` (what ``robomodel sweep`` does).
 
 Examples
@@ -17,7 +17,7 @@ Examples
 >>> from robomodel.description.robot_file import load_robot
 >>> spec = SweepSpec(load_robot("mp5"), (ParameterRange.parse("m5=10:30:3"),),
 ...                  forces=("0", "0", "800", "0", "0"), t_end=0.5, samples=11)
->>> model, table = prepare(spec)
+>>> model, table = model_and_inputs(spec)
 >>> result = evaluate_chunk(spec, table)
 >>> [f"{z:.3f}" for z in result["q3_final"]]  # where the lift is after 0.5 s, m
 ['0.440', '0.202', '0.024']
@@ -53,14 +53,14 @@ __all__ = [
     "failed_chunk",
     "inputs_table",
     "metric_columns",
-    "prepare",
+    "model_and_inputs",
     "run_chunks",
     "sample_points",
     "sweep_model",
 ]
 
 
-def prepare(
+def model_and_inputs(
     spec: SweepSpec, *, progress: bool | None = None
 ) -> tuple[CompiledModel, dict[str, np.ndarray]]:
     """The sweep's compiled model (built or loaded once; ``progress`` as in
