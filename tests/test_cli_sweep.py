@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from robomodel.cli import main
-from robomodel.reports.sweep_report import read_results
 from robomodel.studies import sweep as sweep_module
+from robomodel.studies.sweep.run import read_results
 
 SWEEP = ["sweep", "mp5", "--param", "m5=5:40:4", "--param", "a4=0.2:0.5:3",
          "--forces", "10*sin(t),5,800,sin(3*t),0", "--t-end", "0.5", "--samples", "21",

@@ -26,7 +26,7 @@ import pytest
 from distributed import get_task_stream
 
 from robomodel.cli import main
-from robomodel.reports.sweep_report import read_results
+from robomodel.studies.sweep.run import read_results
 
 # A real cluster of three processes and whole sweeps, ~25 s (10 s of it the client's connect
 # timeout on an address where nothing listens).

@@ -54,8 +54,8 @@ def _run(args: argparse.Namespace, spec_of, *, extra=None, options=None) -> int:
         raise UsageError(message) from None
     except ValueError as exc:  # the model cannot take the parameters as inputs
         raise UsageError(f"{args.command}: {exc}") from None
-    from robomodel.reports.sweep_figures import OK
     from robomodel.reports.sweep_report import limit_warnings
+    from robomodel.studies.sweep import OK
 
     counts = ", ".join(f"{v:,} {k}" for k, v in sorted(outcome.statuses.items()))
     kept = f" ({outcome.kept:,} kept from before)" if outcome.kept else ""

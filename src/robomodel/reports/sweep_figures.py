@@ -23,12 +23,9 @@ from matplotlib.figure import Figure
 
 from robomodel.description.robot import Robot
 from robomodel.reports.figures import new_figure
-from robomodel.studies.sweep import SweepSpec
+from robomodel.studies.sweep import OK, SweepSpec
 
 __all__ = ["sweep_figures"]
-
-OK = ("completed", "reached")
-"""The statuses of points whose metrics count in the figures."""
 
 
 def _panels(n: int) -> tuple[int, int]:

@@ -7,10 +7,15 @@ on this machine's cores or a Dask cluster.
   metrics) and the table of inputs;
 * :mod:`~robomodel.studies.sweep.points` — one chunk of points computed (a worker's task);
 * :mod:`~robomodel.studies.sweep.execution` — where the chunks run (Dask local or
-  distributed).
+  distributed);
+* :mod:`~robomodel.studies.sweep.run` — a sweep run resumably into a results folder's chunk
+  store (its key, what the folder holds already, the chunks still to compute);
+* :mod:`~robomodel.studies.sweep.sizing` — what the points say of the drives (the largest
+  forces and where, per payload).
 
-:func:`model_and_inputs` builds the model and the inputs; the results folder and the report are
-written by :func:`robomodel.reports.sweep_report.write_sweep` (what ``robomodel sweep`` does).
+:func:`model_and_inputs` builds the model and the inputs; the results folder and the report
+are written by :func:`robomodel.reports.sweep_report.write_sweep` (what ``robomodel sweep``
+does).
 
 Examples
 --------
@@ -32,6 +37,7 @@ from robomodel.studies.inverse_kinematics import workspace
 from robomodel.studies.sweep.execution import chunk_size, failed_chunk, run_chunks
 from robomodel.studies.sweep.points import evaluate_chunk, sweep_model
 from robomodel.studies.sweep.sampling import METHODS, ParameterRange, SweepError, sample_points
+from robomodel.studies.sweep.sizing import OK
 from robomodel.studies.sweep.spec import (
     METRICS,
     SweepSpec,
@@ -44,6 +50,7 @@ from robomodel.studies.sweep.spec import (
 __all__ = [
     "METHODS",
     "METRICS",
+    "OK",
     "ParameterRange",
     "SweepError",
     "SweepSpec",
