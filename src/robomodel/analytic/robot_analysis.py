@@ -150,8 +150,9 @@ def force_expressions(
         Kp, Kd = _gains(kp, n, "kp"), _gains(kd, n, "kd")
         ref = np.zeros(n) if reference is None else np.asarray(reference, float).reshape(n)
         for i in range(n):
-            out[i] += sp.Float(Kp[i]) * (sp.Float(ref[i]) - model.q[i]) - sp.Float(
-                Kd[i]) * model.qd[i]  # fmt: skip
+            out[i] += (
+                sp.Float(Kp[i]) * (sp.Float(ref[i]) - model.q[i]) - sp.Float(Kd[i]) * model.qd[i]
+            )
             if gravity_compensation:
                 out[i] += model.g[i]
     return [sp.sympify(e) for e in out]
@@ -241,12 +242,12 @@ class GroupAnalysis:
             sol = self.solution
             out["solution"] = {
                 "frequencies_rad_s": sol.frequencies,
-                "q(t)": {name: sol.formula(i, digits=8).text
-                         for i, name in enumerate(self.names)},
-                "q(t)_printed": {name: sol.formula(i, digits=8).summary()
-                                 for i, name in enumerate(self.names)},
+                "q(t)": {name: sol.formula(i, digits=8).text for i, name in enumerate(self.names)},
+                "q(t)_printed": {
+                    name: sol.formula(i, digits=8).summary() for i, name in enumerate(self.names)
+                },
                 "harmonics": {name: sol.harmonics(i) for i, name in enumerate(self.names)},
-            }  # fmt: skip
+            }
         if self.backbone:
             out["backbone"] = self.backbone
         if self.taylor is not None:
@@ -292,9 +293,11 @@ class RobotAnalysis:
             "about": None if self.about is None else self.about.tolist(),
             "exact_reductions": self.reductions,
             "groups": [g.summary() for g in self.groups],
-            "simulation": {"message": self.trajectory.message,
-                           "samples": int(self.trajectory.t.size)},
-        }  # fmt: skip
+            "simulation": {
+                "message": self.trajectory.message,
+                "samples": int(self.trajectory.t.size),
+            },
+        }
 
 
 def _why_no_equilibrium(model: SymbolicModel, joints, forces, search: EquilibriumSearch) -> str:
@@ -316,8 +319,10 @@ def _why_no_equilibrium(model: SymbolicModel, joints, forces, search: Equilibriu
                 parts.append(f"{name}: g − Q = {value:.6g} {unit} at the closest state found")
     if not parts:
         return search.message
-    return (f"no equilibrium — {'; '.join(parts)} (minimizing the potential from "
-            f"{search.starts} starts)")  # fmt: skip
+    return (
+        f"no equilibrium — {'; '.join(parts)} (minimizing the potential from "
+        f"{search.starts} starts)"
+    )
 
 
 def analyse(
@@ -393,11 +398,17 @@ def analyse(
                 f"{MAX_SERIES_PAIRS:.0e}); lower --order"
             )
     ref = np.zeros(n) if reference is None else np.asarray(reference, float).reshape(n)
-    tau = force_expressions(model, forces, kp=kp, kd=kd, reference=ref,
-                          gravity_compensation=gravity_compensation)  # fmt: skip
+    tau = force_expressions(
+        model, forces, kp=kp, kd=kd, reference=ref, gravity_compensation=gravity_compensation
+    )
     compiled = compiled or compile_model(robot)
-    balance = StaticBalance(compiled, forces, kp=None if kp is None else _gains(kp, n, "kp"),
-                            reference=ref, gravity_compensation=gravity_compensation)  # fmt: skip
+    balance = StaticBalance(
+        compiled,
+        forces,
+        kp=None if kp is None else _gains(kp, n, "kp"),
+        reference=ref,
+        gravity_compensation=gravity_compensation,
+    )
     searches: list[EquilibriumSearch] = []
     for joints in groups_of_joints:
         found = balance.search(joints) if about is None else balance.given(about, joints)
@@ -419,8 +430,18 @@ def analyse(
     qd0 = np.zeros(n) if qd0 is None else np.asarray(qd0, dtype=float).reshape(n)
     say(f"integrating the full model for the comparison (0..{t_end:g} s)")
     t_eval = np.linspace(0.0, t_end, samples)
-    traj = simulate(compiled, tau, (0.0, t_end), q0, qd0, t_eval=t_eval, rtol=1e-12, atol=1e-12,
-                    limits=False, progress=False)  # fmt: skip
+    traj = simulate(
+        compiled,
+        tau,
+        (0.0, t_end),
+        q0,
+        qd0,
+        t_eval=t_eval,
+        rtol=1e-12,
+        atol=1e-12,
+        limits=False,
+        progress=False,
+    )
     reductions: list[str] = []
     if kp is None and model.simplify == "fourier":
         try:
@@ -430,7 +451,7 @@ def analyse(
                     model, list(np.zeros(n) if forces is None else forces), q0, qd0
                 )
             ]
-        except (ValueError, TypeError, NotImplementedError):  # fmt: skip
+        except (ValueError, TypeError, NotImplementedError):
             reductions = []
     groups = []
     for joints, found in zip(groups_of_joints, searches, strict=True):
@@ -443,14 +464,21 @@ def analyse(
         ga = GroupAnalysis(tuple(joints), names, True, equilibrium=found.summary())
         try:
             if found.chosen is None:
-                raise NotApplicable(_why_no_equilibrium(model, joints, tau, found),
-                                    {"equilibrium_search": found.summary()})  # fmt: skip
-            nf = normal_form(rs.system, order, point=np.concatenate([found.chosen.q,
-                             np.zeros(len(joints))]), near_resonance=near_resonance)  # fmt: skip
+                raise NotApplicable(
+                    _why_no_equilibrium(model, joints, tau, found),
+                    {"equilibrium_search": found.summary()},
+                )
+            nf = normal_form(
+                rs.system,
+                order,
+                point=np.concatenate([found.chosen.q, np.zeros(len(joints))]),
+                near_resonance=near_resonance,
+            )
             ga.normal_form = nf
             lam = nf.eigenvalues
-            ga.linear_frequencies = sorted({round(float(abs(v.imag)), 12) for v in lam
-                                            if abs(v.imag) > 1e-12})  # fmt: skip
+            ga.linear_frequencies = sorted(
+                {round(float(abs(v.imag)), 12) for v in lam if abs(v.imag) > 1e-12}
+            )
             try:
                 ga.solution = nf.solve(x0)
             except NotApplicable as exc:
@@ -482,9 +510,13 @@ def analyse(
         groups.append(ga)
     controller = {}
     if kp is not None:
-        controller = {"type": "pd", "kp": _gains(kp, n, "kp").tolist(),
-                      "kd": _gains(kd, n, "kd").tolist(), "reference": ref.tolist(),
-                      "gravity_compensation": gravity_compensation}  # fmt: skip
+        controller = {
+            "type": "pd",
+            "kp": _gains(kp, n, "kp").tolist(),
+            "kd": _gains(kd, n, "kd").tolist(),
+            "reference": ref.tolist(),
+            "gravity_compensation": gravity_compensation,
+        }
     given = None if about is None else np.asarray(about, dtype=float).ravel()
     return RobotAnalysis(robot, groups, tau, q0, qd0, order, traj, reductions, controller, given)
 
@@ -495,11 +527,22 @@ def _taylor_validity(compiled, tau, q0, qd0, taylor: TimeSeries, idx, t_end) -> 
     radius = taylor.radius()["overall"]
     span = t_end if not math.isfinite(radius) else min(t_end, 3 * radius)
     t = np.linspace(0.0, span, 2001)
-    ref = simulate(compiled, tau, (0.0, span), q0, qd0, t_eval=t, rtol=1e-12, atol=1e-12,
-                   limits=False, progress=False)  # fmt: skip
+    ref = simulate(
+        compiled,
+        tau,
+        (0.0, span),
+        q0,
+        qd0,
+        t_eval=t,
+        rtol=1e-12,
+        atol=1e-12,
+        limits=False,
+        progress=False,
+    )
     states = np.concatenate([ref.q, ref.qd], axis=1)[:, idx]
-    return {f"valid_until_{tol}": taylor.valid_until(t, states, float(tol))
-            for tol in ("1e-6", "1e-3")}  # fmt: skip
+    return {
+        f"valid_until_{tol}": taylor.valid_until(t, states, float(tol)) for tol in ("1e-6", "1e-3")
+    }
 
 
 def _compare(t, approx, reference, names, taylor: TimeSeries | None) -> dict[str, Any]:
@@ -520,5 +563,5 @@ def _compare(t, approx, reference, names, taylor: TimeSeries | None) -> dict[str
         "states": list(names),
         "max_abs_error": err.max(axis=0).tolist(),
         "table": rows,
-    }  # fmt: skip
+    }
     return out

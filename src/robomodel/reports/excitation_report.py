@@ -162,8 +162,12 @@ def _markdown(result: Excitation, summary: dict[str, Any], image: str | None) ->
     lines += ["```", ""]
     if image:
         lines += ["## Figures", ""]
-        for key, caption in (("q", "positions"), ("qd", "velocities"), ("qdd", "accelerations"),
-                             ("tau", "forces")):  # fmt: skip
+        for key, caption in (
+            ("q", "positions"),
+            ("qd", "velocities"),
+            ("qdd", "accelerations"),
+            ("tau", "forces"),
+        ):
             lines += [f"![{caption}](figures/{key}.{image})", ""]
     lines += ["Files: `trajectory.csv` (t, q, q̇, q̈), `excitation.json`, `figures/`.", ""]
     return "\n".join(lines)
