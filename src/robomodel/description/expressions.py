@@ -23,12 +23,13 @@ import math
 import re
 import unicodedata
 from collections.abc import Callable, Mapping
+from fractions import Fraction
 
 import sympy as sp
 
 __all__ = [
-    "ExpressionError", "exact", "parse_expression", "did_you_mean", "plain_name", "FUNCTIONS",
-    "CONSTANTS",
+    "ExpressionError", "exact", "nearest_exact", "parse_expression", "did_you_mean",
+    "plain_name", "FUNCTIONS", "CONSTANTS",
 ]  # fmt: skip
 
 FUNCTIONS: dict[str, Callable[..., sp.Expr]] = {
@@ -104,6 +105,28 @@ def exact(value: float | int | sp.Expr) -> sp.Expr:
     if not math.isfinite(value):
         raise ExpressionError(f"{value!r} is not a finite number")
     return sp.Rational(repr(value))
+
+
+def nearest_exact(value: float, *, relative: float = 1e-10) -> sp.Expr:
+    """A computed number (a least-squares coefficient, a product of lengths) as the exact
+    value it approximates, by the rule of :func:`exact`: the shortest decimal of up to ten
+    places within ``relative`` of it (``exact`` of that decimal), else a fraction of a
+    denominator up to 1000, else a float of 12 significant digits.
+
+    Examples
+    --------
+    >>> nearest_exact(0.0625000000000001), nearest_exact(0.4318 * 0.4318)
+    (1/16, 4661281/25000000)
+    """
+    tolerance = relative * max(1.0, abs(value))
+    for places in range(11):
+        rounded = round(value, places)
+        if abs(rounded - value) <= tolerance:
+            return exact(rounded)
+    fraction = Fraction(value).limit_denominator(1000)
+    if abs(float(fraction) - value) <= tolerance:
+        return sp.Rational(fraction.numerator, fraction.denominator)
+    return sp.Float(f"{value:.12g}")
 
 
 MAX_MAGNITUDE = 308

@@ -25,12 +25,12 @@ Examples
 from __future__ import annotations
 
 from dataclasses import dataclass
-from fractions import Fraction
 
 import numpy as np
 import scipy.linalg
 import sympy as sp
 
+from robomodel.description.expressions import nearest_exact
 from robomodel.numeric.regressor_numeric import Regressor
 
 __all__ = ["BaseParameters", "base_parameters", "sample_states"]
@@ -49,8 +49,9 @@ class BaseParameters:
     combination : numpy.ndarray, shape (count, p)
         ``β = combination @ π``; ``Y π = Y[..., independent] @ β`` for every state.
     symbolic : tuple of sympy.Expr
-        Each base parameter as a linear combination of the parameters' symbols, with
-        rational coefficients where they are fractions of up to six digits.
+        Each base parameter as a linear combination of the parameters' symbols, each
+        coefficient the exact number it approximates
+        (:func:`robomodel.description.expressions.nearest_exact`).
     """
 
     names: tuple[str, ...]
@@ -86,21 +87,6 @@ def sample_states(
     span = np.pi if revolute is None else np.where(revolute, np.pi, 1.0)
     q = rng.uniform(-1.0, 1.0, (count, n)) * span
     return q, rng.uniform(-2, 2, (count, n)), rng.uniform(-2, 2, (count, n))
-
-
-def _coefficient(x: float) -> sp.Expr:
-    """``x`` exactly where it is a decimal of up to ten places or a fraction of a small
-    denominator (to 1e-10 relative: the geometry and gear ratios of a robot file), else a
-    float of 12 significant digits."""
-    tolerance = 1e-10 * max(1.0, abs(x))
-    for places in range(11):
-        rounded = round(x, places)
-        if abs(rounded - x) <= tolerance:
-            return sp.Rational(repr(rounded))
-    fraction = Fraction(x).limit_denominator(1000)
-    if abs(float(fraction) - x) <= tolerance:
-        return sp.Rational(fraction.numerator, fraction.denominator)
-    return sp.Float(f"{x:.12g}")
 
 
 def _scan_order(regressor: Regressor) -> list[int]:
@@ -170,7 +156,7 @@ def base_parameters(
     symbols = [sp.Symbol(name) for name in regressor.names]
     symbolic = []
     for row in combination:
-        terms = [_coefficient(float(c)) * s for c, s in zip(row, symbols, strict=True) if c != 0]
+        terms = [nearest_exact(float(c)) * s for c, s in zip(row, symbols, strict=True) if c != 0]
         symbolic.append(sp.Add(*terms))
     return BaseParameters(
         names=tuple(regressor.names[k] for k in independent),
