@@ -5,8 +5,10 @@ from __future__ import annotations
 from dataclasses import replace
 
 import numpy as np
+import pinocchio as pin
 import pytest
-from robots import random_robot_data
+from pinocchio_builder import pinocchio_model
+from robots import random_robot, random_robot_data
 
 from robomodel.compiled.model import compile_model
 from robomodel.description.robot import Limits
@@ -21,6 +23,7 @@ from robomodel.studies.planning import (
     synchronized_min_duration,
     trapezoid,
 )
+from robomodel.studies.tool_acceleration import tool_bias_acceleration
 
 
 @pytest.fixture(scope="module")
@@ -268,3 +271,75 @@ def test_cartesian_line_unreachable_is_reported(mp5):
         cartesian_line(
             mp5, _newton_ik, p0, p0 + np.array([5.0, 0.0, 0.0]), 1.0, q_start=q_start, samples=21
         )
+
+
+def _robot_for_bias(key: str):
+    if key == "mp5":
+        return load_robot("mp5")
+    if key == "puma560":
+        return load_robot("examples/puma560.toml")
+    return random_robot(11, 6)
+
+
+def _finite_difference_bias(model, q, qd, step=1e-3):
+    """J̇ q̇ as cartesian_line computed it before: central differences of the Jacobian
+    along q̇ with one Richardson step."""
+    size = np.max(np.abs(qd), axis=1, keepdims=True)
+    eps = step / size
+
+    def central(e):
+        jp = model.jacobian(q + e * qd)[:, :3, :]
+        jm = model.jacobian(q - e * qd)[:, :3, :]
+        return np.einsum("kij,kj->ki", jp - jm, qd) / (2 * e)
+
+    return (4 * central(eps / 2) - central(eps)) / 3
+
+
+@pytest.mark.filterwarnings("ignore::robomodel.description.validation.RobotFileWarning")
+@pytest.mark.parametrize("key", ["mp5", "puma560", "random"])
+def test_tool_bias_acceleration_is_pinocchios_classical_acceleration(key, mp5):
+    robot = _robot_for_bias(key)
+    model = mp5 if key == "mp5" else compile_model(robot)
+    peer, frame = pinocchio_model(robot)
+    data = peer.createData()
+    rng = np.random.default_rng(5)
+    q = rng.uniform(-2, 2, (20, model.n))
+    qd = rng.uniform(-2, 2, (20, model.n))
+    got = tool_bias_acceleration(model, q, qd)
+    want = []
+    for qk, qdk in zip(q, qd, strict=True):
+        pin.forwardKinematics(peer, data, qk, qdk, np.zeros(model.n))
+        pin.updateFramePlacements(peer, data)
+        frame_acceleration = pin.getFrameClassicalAcceleration(
+            peer, data, frame, pin.LOCAL_WORLD_ALIGNED
+        )
+        want.append(frame_acceleration.linear)
+    want = np.array(want)
+    scale = max(1.0, float(np.max(np.abs(want))))
+    assert np.max(np.abs(got - want)) <= 1e-10 * scale
+    # the finite differences it replaces agreed to their own error (~1e-12 relative)
+    fd = _finite_difference_bias(model, q, qd)
+    assert np.max(np.abs(fd - got)) <= 1e-9 * scale
+    # one state as (n,) gives the same
+    np.testing.assert_allclose(tool_bias_acceleration(model, q[0], qd[0])[0], got[0], atol=0)
+
+
+def test_cartesian_line_is_the_finite_difference_one_up_to_its_error(mp5, monkeypatch):
+    from robomodel.studies import planning
+
+    q_start = np.array([0.2, 0.7, 0.05, -0.9, 0.0])
+    p0 = mp5.tool(q_start)
+    p1 = p0 + np.array([0.08, -0.05, 0.03])
+    exact = cartesian_line(mp5, _newton_ik, p0, p1, 1.5, q_start=q_start)
+
+    def differenced(model, q, qd):
+        moving = np.max(np.abs(qd), axis=1) > 0
+        out = np.zeros((len(q), 3))
+        out[moving] = _finite_difference_bias(model, q[moving], qd[moving])
+        return out
+
+    monkeypatch.setattr(planning, "tool_bias_acceleration", differenced)
+    before = cartesian_line(mp5, _newton_ik, p0, p1, 1.5, q_start=q_start)
+    np.testing.assert_array_equal(exact.q, before.q)
+    np.testing.assert_array_equal(exact.qd, before.qd)
+    np.testing.assert_allclose(exact.qdd, before.qdd, rtol=0, atol=1e-9)

@@ -38,6 +38,8 @@ from typing import Any
 import numpy as np
 from scipy.interpolate import PPoly, make_interp_spline
 
+from robomodel.studies.tool_acceleration import tool_bias_acceleration
+
 _trapezoid = getattr(np, "trapezoid", None) or np.trapz  # numpy < 2 has only trapz
 
 __all__ = [
@@ -364,22 +366,6 @@ def _quintic_scaling(tau: np.ndarray, T: float) -> tuple[np.ndarray, np.ndarray,
     return s, sd, sdd
 
 
-def _jdot_qd(model, q: np.ndarray, qd: np.ndarray, step: float = 1e-3) -> np.ndarray:
-    """J̇ q̇ of the tool point (N, 3): the directional derivative of J along q̇, times q̇, by
-    central differences with one Richardson step (error O(step⁴))."""
-    size = np.max(np.abs(qd), axis=1, keepdims=True)
-    eps = np.where(size > 0, step / np.where(size > 0, size, 1.0), 0.0)
-
-    def central(e):
-        jp = model.jacobian(q + e * qd)[:, :3, :]
-        jm = model.jacobian(q - e * qd)[:, :3, :]
-        with np.errstate(invalid="ignore", divide="ignore"):
-            d = np.einsum("kij,kj->ki", jp - jm, qd) / (2 * np.where(e > 0, e, 1.0))
-        return np.where(e > 0, d, 0.0)
-
-    return (4 * central(eps / 2) - central(eps)) / 3
-
-
 def cartesian_line(
     model,
     ik_solver: Callable[[Any, np.ndarray, np.ndarray], np.ndarray],
@@ -402,11 +388,11 @@ def cartesian_line(
     J the tool point's 3×n Jacobian, ``N = I − J⁺J`` its null-space projector and
     ``q̇ₛ = q'(s) ṡ``, ``q̈ₛ = q''(s) ṡ² + q'(s) s̈`` from a degree-5 interpolating spline
     (scipy ``make_interp_spline``) of the IK samples as functions of the path parameter s.
-    The task-space part is exact (``J̇q̇`` is the directional derivative of J along q̇, by
-    central differences of the compiled Jacobian with a Richardson step, error ~1e-12); the
-    spline only supplies the self-motion a redundant robot's IK chooses (zero when J has
-    full column rank). Between samples :meth:`JointTrajectory.at` is the quintic Hermite
-    interpolant of these exact ``q, q̇, q̈``.
+    The task-space part is exact (``J̇q̇`` from the Jacobian and the tool point,
+    :func:`~robomodel.studies.tool_acceleration.tool_bias_acceleration`); the spline only
+    supplies the self-motion a redundant robot's IK chooses (zero when J has full column
+    rank). Between samples :meth:`JointTrajectory.at` is the quintic Hermite interpolant of
+    these exact ``q, q̇, q̈``.
 
     Parameters
     ----------
@@ -483,7 +469,7 @@ def cartesian_line(
     pd = sd[:, None] * d
     pdd = sdd[:, None] * d
     qd = np.einsum("kij,kj->ki", pinv, pd) + np.einsum("kij,kj->ki", null, qd_s)
-    bias = _jdot_qd(model, q, qd)
+    bias = tool_bias_acceleration(model, q, qd)
     qdd = np.einsum("kij,kj->ki", pinv, pdd - bias) + np.einsum("kij,kj->ki", null, qdd_s)
     return JointTrajectory.from_samples(t, q, qd, qdd, kind="line")
 
