@@ -35,6 +35,7 @@ from robomodel.studies.sweep.run import (
     CHUNKS,
     RESULTS,
     SWEEP,
+    RunPlan,
     merge_results,
     plan_run,
     run_plan,
@@ -285,22 +286,14 @@ def write_sweep(
         log(f"writing {total:,} points' results, the figures and the report")
         folder.bytes(RESULTS, _table_bytes(results))
         folder.bytes("results.csv", _csv_bytes(results))
+        timing = _timing(plan, seconds, scheduler)
         summary = {
             "key": plan.key,
             "complete": True,
             "sweep": spec.describe(),
             "points": total,
             "statuses": statuses,
-            "timing": {
-                "computed_points": computed,
-                "kept_points": total - computed,
-                "seconds": seconds,
-                "points_per_second": computed / seconds if seconds > 0 else 0.0,
-                "scheduler": scheduler,
-                "workers": f"{plan.workers} local workers"
-                if scheduler == "local"
-                else "the cluster",
-            },
+            "timing": timing,
         } | drive_summary(spec, robot, results)
         folder.json(SWEEP, summary)  # the results in place first, then the chunks go
         for name in chunk_names:
@@ -316,6 +309,20 @@ def write_sweep(
         )
     outcome.files = folder.files
     return outcome
+
+
+def _timing(plan: RunPlan, seconds: float, scheduler: str) -> dict:
+    """``sweep.json``'s ``timing``: the points computed and kept, the seconds (s) the
+    computed ones took, their rate (points/s) and where they ran."""
+    computed = plan.computed
+    return {
+        "computed_points": computed,
+        "kept_points": plan.total - computed,
+        "seconds": seconds,
+        "points_per_second": computed / seconds if seconds > 0 else 0.0,
+        "scheduler": scheduler,
+        "workers": f"{plan.workers} local workers" if scheduler == "local" else "the cluster",
+    }
 
 
 def _unchanged(out: Path, total: int) -> SweepOutcome:
