@@ -19,6 +19,7 @@ from hypothesis import strategies as st
 from robomodel.description.expressions import (
     ExpressionError,
     did_you_mean,
+    nearest_exact,
     parse_expression,
     plain_name,
 )
@@ -410,3 +411,11 @@ def test_large_but_finite_powers_and_plain_unicode_names_are_kept():
     alpha = sp.Symbol("α1")
     assert parse_expression("2*α1", {"α1": alpha}) == 2 * alpha
     assert plain_name("α1") and not plain_name("ｍ1")
+
+
+def test_nearest_exact_takes_the_shortest_decimal_within_rounding():
+    assert nearest_exact(0.0625 + 1e-15) == R(1, 16)
+    assert nearest_exact(0.4318**2) == R(4661281, 25000000)  # 0.4318² exactly
+    assert nearest_exact(-2.5) == R(-5, 2)
+    assert nearest_exact(3.0) == 3 and isinstance(nearest_exact(3.0), sp.Integer)
+    assert nearest_exact(1 / 3) == R(3333333333, 10**10)  # ten places, within 1e-10

@@ -436,6 +436,23 @@ def test_symbolic_value_in_file(tmp_path):
     assert resolved.links[3].mass == 20
 
 
+def test_require_numeric_names_every_symbol_left_but_the_run_time_ones():
+    robot = load_robot("mp5", symbolic=["m5", "a2"])
+    assert robot.symbols_left() == (rsym("a2"), rsym("m5"))  # sorted by name
+    with pytest.raises(ValueError, match="symbolic parameters first: a2, m5$"):
+        robot.require_numeric()
+    with pytest.raises(ValueError, match="first: a2$"):
+        robot.require_numeric(["m5"])
+    robot.require_numeric(["m5", rsym("a2")])  # names or symbols
+    load_robot("mp5").require_numeric()
+    # symbols no parameter declares count too (the masses of with_symbolic_inertia)
+    inertial = load_robot("mp5").with_symbolic_inertia()
+    assert inertial.symbolic_parameters == ()
+    assert "m1" in {str(s) for s in inertial.symbols_left()}
+    with pytest.raises(ValueError, match="Ixx1"):
+        inertial.require_numeric()
+
+
 def test_symbolic_argument():
     robot = load_robot("mp5", symbolic=["a2", "m5"])
     assert set(robot.symbolic_parameters) == {rsym("a2"), rsym("m5")}
