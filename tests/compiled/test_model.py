@@ -16,11 +16,11 @@ from robots import random_robot, random_robot_data
 from robomodel.compiled import kernel_cache as build
 from robomodel.compiled import model as compiled
 from robomodel.compiled.codegen import kernel_source
-from robomodel.compiled.fallback import NumericModel
 from robomodel.compiled.model import NOT_IN_KERNELS, compile_model, robot_fingerprint
 from robomodel.description.robot import Frame, Limits, Robot
 from robomodel.description.robot_file import load_robot, parse_robot
 from robomodel.description.transforms import Elementary
+from robomodel.numeric.lambdified_model import NumericModel
 from robomodel.symbolic.lagrange import SymbolicModel, choose_simplify
 
 pin = pytest.importorskip("pinocchio")

@@ -12,11 +12,11 @@ import numpy as np
 import pytest
 
 import robomodel
-from robomodel.compiled.base_parameters import base_parameters
-from robomodel.compiled.newton_euler import Chain
-from robomodel.compiled.regressor import Regressor
 from robomodel.description.robot_file import load_robot
-from robomodel.reports.excitation import excitation_summary, write_excitation
+from robomodel.numeric.base_parameters import base_parameters
+from robomodel.numeric.newton_euler_numeric import Chain
+from robomodel.numeric.regressor_numeric import Regressor
+from robomodel.reports.excitation_report import excitation_summary, write_excitation
 from robomodel.studies.identification.excitation import (
     DEFAULT_ACCELERATION,
     DEFAULT_HALF_RANGE,

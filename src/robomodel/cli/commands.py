@@ -335,8 +335,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_reach(args: argparse.Namespace) -> int:
-    from robomodel.reports.reach import run_reach
-    from robomodel.studies.planning import PlanningError
+    from robomodel.reports.reach_report import run_reach
+    from robomodel.studies.planning_errors import PlanningError
 
     robot = _robot(args)
     _movable(robot)
@@ -405,7 +405,7 @@ def _say_reached(robot, result, out: str) -> int:
 
 
 def _cmd_analytic(args: argparse.Namespace) -> int:
-    from robomodel.analytic.robot import analyse
+    from robomodel.analytic.robot_analysis import analyse
     from robomodel.reports.analytic import write_analytic
 
     robot = _robot(args)

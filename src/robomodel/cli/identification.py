@@ -15,8 +15,8 @@ __all__ = ["excite_command", "identify_command", "regressor_command"]
 
 
 def regressor_command(args: argparse.Namespace) -> None:
-    from robomodel.compiled.base_parameters import base_parameters
-    from robomodel.compiled.regressor import Regressor
+    from robomodel.numeric.base_parameters import base_parameters
+    from robomodel.numeric.regressor_numeric import Regressor
 
     robot = robot_from_args(args)
     if robot.symbolic_parameters:
@@ -77,7 +77,7 @@ def _bound(text: str | None, n: int, name: str):
 
 
 def excite_command(args: argparse.Namespace) -> int:
-    from robomodel.reports.excitation import run_excitation
+    from robomodel.reports.excitation_report import run_excitation
 
     robot = robot_from_args(args)
     if robot.symbolic_parameters:
@@ -130,7 +130,7 @@ def excite_command(args: argparse.Namespace) -> int:
 
 
 def identify_command(args: argparse.Namespace) -> None:
-    from robomodel.reports.identification import write_identification
+    from robomodel.reports.identification_report import write_identification
     from robomodel.studies.identification.estimation import identify
     from robomodel.studies.identification.measurements import read_measurements
 

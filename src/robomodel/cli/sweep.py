@@ -18,7 +18,7 @@ def _tuple(values) -> tuple[float, ...] | None:
 def _run(args: argparse.Namespace, spec_of, *, extra=None) -> int:
     """Build the spec (``spec_of(robot)``), run it, say in one line what was written."""
     from robomodel.cli.arguments import settings
-    from robomodel.reports.sweep import write_sweep
+    from robomodel.reports.sweep_report import write_sweep
 
     swept = {text.partition("=")[0].strip() for text in getattr(args, "param", [])}
     if args.command == "sizing":
@@ -49,8 +49,8 @@ def _run(args: argparse.Namespace, spec_of, *, extra=None) -> int:
         log=log,
         report_extra=extra,
     )
-    from robomodel.reports.sweep import limit_warnings
-    from robomodel.reports.sweep_figures import OK
+    from robomodel.reports.sweep_report import limit_warnings
+    from robomodel.studies.sweep import OK
 
     counts = ", ".join(f"{v:,} {k}" for k, v in sorted(outcome.statuses.items()))
     kept = f" ({outcome.kept:,} kept from before)" if outcome.kept else ""
@@ -115,7 +115,7 @@ def sweep_command(args: argparse.Namespace) -> int:
 
 
 def sizing_command(args: argparse.Namespace) -> int:
-    from robomodel.reports.sweep import sizing_section
+    from robomodel.reports.sweep_report import sizing_section
     from robomodel.studies.sweep import ParameterRange, SweepSpec
 
     if args.target_count < 1:

@@ -89,7 +89,7 @@ _STALE_SECONDS = 60.0
 # The subpackages whose source a compiled model is built from: everything that reads the
 # description, derives the model and generates the C (layers at or below ``compiled``). The
 # layers above import none of them into a build, so their edits cannot change a kernel.
-KERNEL_PACKAGES = ("core", "description", "symbolic", "compiled")
+KERNEL_PACKAGES = ("core", "description", "symbolic", "numeric", "compiled")
 _PACKAGE_ROOT = Path(__file__).resolve().parents[1]
 _digest: str | None = None
 

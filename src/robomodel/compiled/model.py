@@ -6,7 +6,7 @@ gripper point, Jacobian, frames and energy, for one state or a batch of states.
 (:mod:`robomodel.compiled.kernel_cache`), keyed by the robot's content, the source of every
 module a model is built from and the package version, so a second run loads in
 milliseconds without deriving anything. Where no C compiler is installed it falls back to
-:class:`robomodel.compiled.fallback.NumericModel` (sympy ``lambdify``) and says so once.
+:class:`robomodel.numeric.lambdified_model.NumericModel` (sympy ``lambdify``) and says so once.
 
 Every function takes arrays in SI units: one state as arrays of shape ``(n,)``, or a batch
 of N states as ``(N, n)``; the result has the matching leading dimension.
@@ -39,8 +39,8 @@ import sympy as sp
 from robomodel.compiled import kernel_cache as build
 from robomodel.compiled import runtime
 from robomodel.compiled.codegen import module_source
-from robomodel.compiled.fallback import NumericModel
 from robomodel.description.robot import DescriptionError, Robot
+from robomodel.numeric.lambdified_model import NumericModel
 from robomodel.symbolic.lagrange import SymbolicModel, choose_simplify
 
 __all__ = ["NOT_IN_KERNELS", "CompiledModel", "compile_model", "robot_fingerprint"]
@@ -433,10 +433,7 @@ def compile_model(
     template, values = _runtime_template(robot, names)
     resolved = template.resolved()
     symbols = tuple(sp.Symbol(k, real=True) for k in names)
-    left = [s for s in resolved.symbolic_parameters if s not in symbols]
-    if left:
-        free = ", ".join(str(s) for s in left)
-        raise DescriptionError(f"give values for the symbolic parameters first: {free}")
+    resolved.require_numeric(names)
     bound = {"parameter_names": names, "parameter_values": values}
     if backend == "python":
         mode = choose_simplify(resolved) if simplify == "auto" else simplify

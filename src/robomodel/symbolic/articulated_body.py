@@ -349,9 +349,7 @@ _ZERO = sp.Integer(0)
 def _checked_inputs(r: Robot, q, qd, tau) -> tuple[list, list, list]:
     """``q``, ``qd``, ``tau`` (default the robot's symbols) sympified, ``n`` entries each;
     the robot numeric."""
-    if r.symbolic_parameters:  # its factors are gathered and merged as numbers
-        names = ", ".join(str(s) for s in r.symbolic_parameters)
-        raise ValueError(f"give values for the symbolic parameters first: {names}")
+    r.require_numeric()  # its factors are gathered and merged as numbers
     n = r.dof
     q = list(r.q if q is None else q)
     qd = list(r.qd if qd is None else qd)

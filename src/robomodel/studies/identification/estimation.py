@@ -2,7 +2,7 @@
 that has them.
 
 The dynamics are linear in the parameters, ``τ = Y(q, q̇, q̈) π = Y_b(q, q̇, q̈) β``
-(:mod:`robomodel.compiled.regressor`, :mod:`robomodel.compiled.base_parameters`). Stacked over
+(:mod:`robomodel.numeric.regressor_numeric`, :mod:`robomodel.numeric.base_parameters`). Stacked over
 the samples, ``W_b β = τ`` is an over-determined linear system, solved by
 
 - ordinary least squares (``"ols"``), or
@@ -39,7 +39,7 @@ Examples
 --------
 >>> import numpy as np
 >>> from robomodel.description.robot_file import load_robot
->>> from robomodel.compiled.regressor import Regressor
+>>> from robomodel.numeric.regressor_numeric import Regressor
 >>> from robomodel.studies.identification.measurements import measurements_from_arrays
 >>> robot = load_robot("pendulum2")
 >>> y = Regressor(robot)
@@ -60,14 +60,14 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 import sympy as sp
 
-from robomodel.compiled.base_parameters import BaseParameters, base_parameters
-from robomodel.compiled.regressor import Regressor
 from robomodel.description.robot import Robot
+from robomodel.numeric.base_parameters import BaseParameters, base_parameters
+from robomodel.numeric.regressor_numeric import Regressor
 from robomodel.studies.identification.measurements import (
     MeasurementError,
     Measurements,
     Prepared,
-    prepare,
+    regressor_samples,
 )
 
 __all__ = [
@@ -458,7 +458,7 @@ def _filtered_coulomb(columns: np.ndarray, regressor: Regressor, prepared: Prepa
 
     A filtered log's τ holds ``fc·sign(q̇)`` smoothed across every velocity reversal, while
     ``sign`` of the filtered q̇ is still a step: the two disagree near each reversal, which
-    biased the friction estimates by 5-10 % on noise-free data. :func:`prepare` filters
+    biased the friction estimates by 5-10 % on noise-free data. :func:`regressor_samples` filters
     ``sign(q̇)`` over the whole log like τ (parallel filtering of the regressor, Gautier
     1997); the other columns are smooth functions of the filtered motion already.
     """
@@ -488,8 +488,9 @@ def identify(
         The robot file to start from (its geometry is taken as exact; its masses, inertias,
         friction and armature are the starting values).
     data
-        The log (prepared with :func:`~robomodel.studies.identification.measurements.prepare`
-        and ``cutoff`` when it is raw :class:`Measurements`) or prepared samples.
+        The log (made into samples by
+        :func:`~robomodel.studies.identification.measurements.regressor_samples` with
+        ``cutoff`` when it is raw :class:`Measurements`) or such samples.
     method : {"ols", "wls"}
         Ordinary or weighted (per joint) least squares.
     consistent
@@ -520,7 +521,7 @@ def identify(
     """
     if method not in METHODS:
         raise ValueError(f"method must be one of {', '.join(METHODS)}, not {method!r}")
-    prepared = data if isinstance(data, Prepared) else prepare(data, cutoff=cutoff)
+    prepared = data if isinstance(data, Prepared) else regressor_samples(data, cutoff=cutoff)
     model = _with_friction(robot) if friction and not robot.has_friction else robot
     y = Regressor(model)
     if prepared.q.shape[1] != y.n:
