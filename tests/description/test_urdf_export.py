@@ -401,7 +401,9 @@ def test_a_symbolic_parameter_is_refused_in_one_line():
         urdf_text(load_robot("mp5", symbolic=["a2"]))
     message = str(info.value)
     assert "\n" not in message
-    assert message.startswith("mp5.toml: parameter 'a2' is symbolic")
+    # the library's argument first (the command line names its own option instead)
+    assert (info.value.argument, info.value.item) == ("values", "a2")
+    assert message.startswith("values a2: mp5.toml: parameter 'a2' is symbolic")
 
 
 def test_a_symbolic_value_is_refused_in_one_line():
