@@ -30,9 +30,15 @@ import sympy as sp
 from robomodel.core.errors import Error
 
 __all__ = [
-    "ExpressionError", "exact", "nearest_exact", "parse_expression", "did_you_mean",
-    "plain_name", "FUNCTIONS", "CONSTANTS",
-]  # fmt: skip
+    "ExpressionError",
+    "exact",
+    "nearest_exact",
+    "parse_expression",
+    "did_you_mean",
+    "plain_name",
+    "FUNCTIONS",
+    "CONSTANTS",
+]
 
 FUNCTIONS: dict[str, Callable[..., sp.Expr]] = {
     "sin": sp.sin,

@@ -62,10 +62,11 @@ __all__ = [
 ]
 
 TOP_KEYS = {"name", "description", "gravity", "parameters", "links", "tool", "frames"}
-LINK_KEYS = {
-    "name", "joint", "joint_name", "transform", "dh", "mdh", "axis", "mass", "com", "inertia",
-    "inertia_frame", "limits", "friction", "armature", "gear_ratio",
-}  # fmt: skip
+_LINK_WORDS = """
+    name joint joint_name transform dh mdh axis mass com inertia
+    inertia_frame limits friction armature gear_ratio
+"""
+LINK_KEYS = set(_LINK_WORDS.split())
 DH_KEYS = {"theta", "d", "a", "alpha"}
 TOOL_KEYS = {"point", "transform"}
 FRAME_KEYS = {"name", "link", "transform"}
@@ -366,9 +367,9 @@ def _parse_frames(
                     'give a link\'s name or "base"'
                 )
             text = fd.get("transform", "")
-            factors = () if text == "" else _constant_factors(
-                text, params, f"{where}, field 'transform'"
-            )  # fmt: skip
+            factors = (
+                () if text == "" else _constant_factors(text, params, f"{where}, field 'transform'")
+            )
             frames.append(Frame(name, index, factors))
     mistakes.raise_any()
     return tuple(frames)

@@ -307,9 +307,11 @@ class _Writer:
                     "robot file reads (its parameter or joint variable of that name)",
                 )
             if s.name not in allowed:
-                what = "another link's joint variable" if s.name in self.joints else (
-                    "neither a parameter nor a joint variable"
-                )  # fmt: skip
+                what = (
+                    "another link's joint variable"
+                    if s.name in self.joints
+                    else ("neither a parameter nor a joint variable")
+                )
                 raise self.fail(where, f"'{s.name}' is {what}; a robot file cannot name it here")
         try:
             return expression_text(value)

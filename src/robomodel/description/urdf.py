@@ -256,9 +256,11 @@ def _read_joint(el: ET.Element, source: str) -> _Joint:
     if parent is None or child is None:
         raise RobotFileError(f"{where}: needs <parent link=...> and <child link=...>")
     axis_el = el.find("axis")
-    axis = ("1", "0", "0") if axis_el is None else _numbers(
-        axis_el.get("xyz", "1 0 0"), 3, f"{where} <axis xyz>"
-    )  # fmt: skip
+    axis = (
+        ("1", "0", "0")
+        if axis_el is None
+        else _numbers(axis_el.get("xyz", "1 0 0"), 3, f"{where} <axis xyz>")
+    )
     limit_el, dyn_el, mimic_el = el.find("limit"), el.find("dynamics"), el.find("mimic")
     limit = {} if limit_el is None else dict(limit_el.attrib)
     dynamics = {} if dyn_el is None else dict(dyn_el.attrib)

@@ -413,9 +413,10 @@ class _Writer:
         open_ended = [
             n
             for n, link in zip(names, r.links, strict=True)
-            if link.joint.kind == "prismatic" and link.limits.lower is None
+            if link.joint.kind == "prismatic"
+            and link.limits.lower is None
             and link.limits.upper is None
-        ]  # fmt: skip
+        ]
         if open_ended:
             self._warning(
                 "URDF has no unlimited prismatic joint; written without lower/upper, which "

@@ -63,10 +63,16 @@ def _with_point_mass(link: Link, mass: sp.Expr, at: sp.Matrix, tidy) -> Link:
         link,
         mass=total,
         com=tuple(c_new),
-        inertia=(tensor[0, 0], tensor[1, 1], tensor[2, 2], tensor[0, 1], tensor[0, 2],
-                 tensor[1, 2]),
+        inertia=(
+            tensor[0, 0],
+            tensor[1, 1],
+            tensor[2, 2],
+            tensor[0, 1],
+            tensor[0, 2],
+            tensor[1, 2],
+        ),
         inertia_frame=(),  # the tensor is in O_i's axes now
-    )  # fmt: skip
+    )
 
 
 def perturbed_robot(

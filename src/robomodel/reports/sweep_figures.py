@@ -96,11 +96,19 @@ def _parameter_figure(
             image = np.full((len(ys), len(xs)), np.nan)
             image[np.searchsorted(ys, keys[:, 1]), np.searchsorted(xs, keys[:, 0])] = best
             # rasterized: a 500 x 400 grid as vectors is a 190 MB SVG
-            shown = ax.pcolormesh(xs, ys, image, shading="nearest", cmap="viridis",
-                                  rasterized=True, **_scale(best, column))  # fmt: skip
+            shown = ax.pcolormesh(
+                xs,
+                ys,
+                image,
+                shading="nearest",
+                cmap="viridis",
+                rasterized=True,
+                **_scale(best, column),
+            )
         else:
-            shown = ax.scatter(x, y, c=peak, s=12, cmap="viridis", rasterized=len(x) > 2000,
-                               **_scale(peak, column))  # fmt: skip
+            shown = ax.scatter(
+                x, y, c=peak, s=12, cmap="viridis", rasterized=len(x) > 2000, **_scale(peak, column)
+            )
         fig.colorbar(shown, ax=ax, label=label)
         ax.set_xlabel(_axis(names[0]))
         ax.set_ylabel(_axis(names[1]))
@@ -125,8 +133,14 @@ def _workspace_figure(spec: SweepSpec, robot: Robot, results: dict) -> Figure | 
         keys, best = _largest_by(points, peak)
         reached = np.isfinite(best)
         colours = _scale(best[reached], "peak_Q")
-        shown = ax.scatter(*keys[reached].T, c=best[reached], s=10, cmap="plasma",
-                           rasterized=len(keys) > 2000, **colours)  # fmt: skip
+        shown = ax.scatter(
+            *keys[reached].T,
+            c=best[reached],
+            s=10,
+            cmap="plasma",
+            rasterized=len(keys) > 2000,
+            **colours,
+        )
         if np.any(~reached):
             ax.scatter(*keys[~reached].T, marker="x", color="grey", s=10, label="not reached")
             ax.legend(loc="upper left", fontsize="small")

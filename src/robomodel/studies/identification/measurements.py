@@ -200,8 +200,11 @@ def _columns(source: str, header: list[str]) -> tuple[dict[str, int], int]:
     """Column name -> index of the columns used, and the joint count n."""
     names = [_plain(h) for h in header]
     if names and all(_is_number(name) for name in names):
-        raise _fail(source, "row 1", "numbers, not a header: the first line must name the "
-                    "columns t, q1..qn, tau1..taun")  # fmt: skip
+        raise _fail(
+            source,
+            "row 1",
+            "numbers, not a header: the first line must name the columns t, q1..qn, tau1..taun",
+        )
     seen: dict[str, int] = {}
     for k, name in enumerate(names):
         if name in seen:

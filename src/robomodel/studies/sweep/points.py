@@ -127,17 +127,22 @@ def _physical_checks(spec: SweepSpec, model: CompiledModel) -> list:
         for i, link in enumerate(model.parametric_robot.links, start=1):
             where = f"link {i} '{link.name}'"
             j = link.joint
-            quantities = [(f"{where}: mass", "mass", link.mass),
-                          (f"{where}: inertia", "inertia", link.inertia_matrix),
-                          (f"joint {j.name}: viscous friction", "coefficient", j.viscous),
-                          (f"joint {j.name}: Coulomb friction", "coefficient", j.coulomb),
-                          (f"joint {j.name}: armature", "coefficient", j.armature),
-                          (f"joint {j.name}: gear ratio", "ratio", j.gear_ratio)]  # fmt: skip
+            quantities = [
+                (f"{where}: mass", "mass", link.mass),
+                (f"{where}: inertia", "inertia", link.inertia_matrix),
+                (f"joint {j.name}: viscous friction", "coefficient", j.viscous),
+                (f"joint {j.name}: Coulomb friction", "coefficient", j.coulomb),
+                (f"joint {j.name}: armature", "coefficient", j.armature),
+                (f"joint {j.name}: gear ratio", "ratio", j.gear_ratio),
+            ]
             for what, kind, expr in quantities:
                 # the 9 entries of an inertia as a list: lambdify makes no ragged array of it
                 expr = list(sp.Matrix(expr)) if kind == "inertia" else sp.sympify(expr)
-                free = (set().union(*(sp.sympify(e).free_symbols for e in expr))
-                        if kind == "inertia" else expr.free_symbols)  # fmt: skip
+                free = (
+                    set().union(*(sp.sympify(e).free_symbols for e in expr))
+                    if kind == "inertia"
+                    else expr.free_symbols
+                )
                 if free & wanted:
                     checks.append((what, kind, sp.lambdify(symbols, expr, "numpy")))
         _checks[key] = checks
@@ -154,8 +159,10 @@ def _invalid_points(spec: SweepSpec, model: CompiledModel, params: np.ndarray) -
         with np.errstate(all="ignore"):
             value = function(*columns)
         if kind == "inertia":
-            tensor = np.stack([np.broadcast_to(np.asarray(e, dtype=float), (len(params),))
-                               for e in value], axis=-1)  # fmt: skip
+            tensor = np.stack(
+                [np.broadcast_to(np.asarray(e, dtype=float), (len(params),)) for e in value],
+                axis=-1,
+            )
             tensor = tensor.reshape(-1, 3, 3)
             scale = np.maximum(1.0, np.max(np.abs(tensor), axis=(1, 2)))
             finite = np.all(np.isfinite(tensor), axis=(1, 2))
@@ -178,9 +185,17 @@ def _simulated(spec: SweepSpec, model: CompiledModel, params, out: dict) -> None
     for all runs at once (the per-run Python of a loop would cost more than the runs)."""
     n = model.n
     runs = simulate_batch(
-        model, list(spec.forces), spec.t_end, spec.q0, spec.qd0, params=params,
-        samples=spec.samples, max_samples=max(spec.samples, 2), rtol=spec.rtol, atol=spec.atol,
-    )  # fmt: skip
+        model,
+        list(spec.forces),
+        spec.t_end,
+        spec.q0,
+        spec.qd0,
+        params=params,
+        samples=spec.samples,
+        max_samples=max(spec.samples, 2),
+        rtol=spec.rtol,
+        atol=spec.atol,
+    )
     raw = runs.raw
     offsets = np.asarray(raw["offsets"])
     start, last = offsets[:-1], offsets[1:] - 1

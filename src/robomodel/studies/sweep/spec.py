@@ -64,8 +64,11 @@ def metric_columns(metric: str, n: int) -> list[str]:
     if metric == "peak_velocity":
         return [f"peak_qd{j}" for j in joints]
     if metric == "final_state":
-        return [f"q{j}_final" for j in joints] + [f"qd{j}_final" for j in joints] + [
-            "x_final", "y_final", "z_final"]  # fmt: skip
+        return (
+            [f"q{j}_final" for j in joints]
+            + [f"qd{j}_final" for j in joints]
+            + ["x_final", "y_final", "z_final"]
+        )
     if metric == "status":
         return ["status", "message"]
     return [metric]
@@ -218,8 +221,10 @@ class SweepSpec:
         as ``--set`` applies them to one value."""
         ranges = [r for r in self.ranges if r.name in self.robot.parameters]
         if len(ranges) <= 6:
-            corners = [dict(zip([r.name for r in ranges], c, strict=True))
-                       for c in itertools.product(*[(r.lo, r.hi) for r in ranges])]  # fmt: skip
+            corners = [
+                dict(zip([r.name for r in ranges], c, strict=True))
+                for c in itertools.product(*[(r.lo, r.hi) for r in ranges])
+            ]
         else:
             corners = [{r.name: v} for r in ranges for v in (r.lo, r.hi)]
         for values in corners:
@@ -303,9 +308,15 @@ class SweepSpec:
 
         template = self.template()
         limits = [link.limits for link in template.links]
-        parts = [to_json(self.describe()), self.model_key,
-                 robot_fingerprint(template.resolved()), repr(limits), __version__,
-                 kernel_cache.source_digest(), *texts]  # fmt: skip
+        parts = [
+            to_json(self.describe()),
+            self.model_key,
+            robot_fingerprint(template.resolved()),
+            repr(limits),
+            __version__,
+            kernel_cache.source_digest(),
+            *texts,
+        ]
         return hashlib.sha256("\n".join(parts).encode()).hexdigest()[:20]
 
 
