@@ -117,3 +117,52 @@ def test_compiled_integrator_answers_with_the_enum_values():
 def test_python_engine_answers_with_the_same_statuses():
     traj = simulate(_limited(), [5.0, 0.0], 5.0, engine="python")
     assert traj.status == Status.VELOCITY_LIMIT.text
+
+
+def _options(model, **changed) -> dict:
+    """The integrator's keyword options for a 1 s run of ``model`` at rest, with ``changed``."""
+    n = model.n
+    inf = np.full(n, np.inf)
+    options = dict(
+        y0=np.zeros(2 * n + 1),
+        t_eval=np.linspace(0.0, 1.0, 5),
+        t_end=1.0,
+        rtol=1e-10,
+        atol=1e-12,
+        max_step=np.inf,
+        first_step=0.0,
+        dt=0.0,
+        every=1,
+        force=np.zeros(n),
+        force_kind=int(ForceKind.CONSTANT),
+        lower=-inf,
+        upper=inf,
+        velocity=inf,
+        force_limit=inf,
+    )
+    return options | changed
+
+
+def test_the_options_take_numpy_integers_and_name_an_unknown_one():
+    model = _limited()
+    run = model.integrator(**_options(model, max_steps=np.int64(5000), max_samples=np.int64(9)))
+    assert Status(run["status"]) == Status.COMPLETED
+    with pytest.raises(TypeError, match=r"^integrate\(\) has no option 'bogus'$"):
+        model.integrator(**_options(model, bogus=1))
+    with pytest.raises(TypeError, match=r"^integrate\(\) needs the option rtol$"):
+        model.integrator(**{k: v for k, v in _options(model).items() if k != "rtol"})
+    batch = _options(model, y0=np.zeros((2, 2 * model.n + 1)), force=np.zeros((2, model.n)))
+    with pytest.raises(TypeError, match="no progress option"):  # it runs without the GIL
+        model.batch_integrator(**batch, progress=print, progress_steps=1)
+    assert len(model.batch_integrator(**batch)["status"]) == 2
+
+
+def test_a_force_that_fails_with_a_long_non_ascii_message_ends_the_run_with_it():
+    # The message is cut at 511 bytes, maybe inside a character: read with "replace".
+    def force(t, q, qd):
+        raise RuntimeError("é" * 300)
+
+    model = _limited()
+    run = model.integrator(**_options(model, force=force, force_kind=int(ForceKind.PYTHON)))
+    assert Status(run["status"]) == Status.FORCE_ERROR
+    assert run["message"].startswith("RuntimeError: éé") and len(run["message"]) < 300

@@ -40,7 +40,7 @@
 typedef struct {
     PyObject_HEAD
     const robomodel_kernels *k;
-    PyObject *capsule; /* keeps the robot's module loaded while bound */
+    PyObject *capsule; /* the table's capsule (CPython never unloads an extension module) */
     double *values;    /* the run-time parameters this binding computes at, or NULL */
     int ndof, nparam, ny, has_friction;
 } KernelsObject;
@@ -70,8 +70,12 @@ static PyObject *kernels_new(PyTypeObject *type, PyObject *args, PyObject *kwarg
     const robomodel_kernels *k = PyCapsule_GetPointer(capsule, "robomodel.kernels");
     if (k == NULL)
         return NULL;
+    /* The state's width follows the friction flag and rhs() the friction kernel: the two
+     * must agree, or the work of friction would be written past the state. */
+    int friction = (k->flags & KERNELS_HAVE_FRICTION) != 0;
     if (k->abi != ROBOMODEL_KERNEL_TABLE_ABI || k->ndof < 1 || k->nparam < 0 ||
-        k->nparam > MAX_PARAMETERS) {
+        k->nparam > MAX_PARAMETERS || friction != (k->friction != NULL) ||
+        ((k->flags & KERNELS_HAVE_PAIR) != 0) != (k->forward_pair != NULL)) {
         PyErr_Format(PyExc_ValueError,
                      "the kernels' table (ABI %d, %d joints, %d parameters) is not one this "
                      "runtime reads (ABI %d)",

@@ -181,6 +181,11 @@ static PyObject *py_integrate_batch(KernelsObject *self, PyObject *args, PyObjec
     run_options o;
     if (parse_options("integrate_batch", args, kwargs, &o) < 0)
         return NULL;
+    if (o.progress != Py_None || o.progress_steps != 0) {
+        PyErr_SetString(PyExc_TypeError,
+                        "integrate_batch() has no progress option (it runs without the GIL)");
+        return NULL;
+    }
     if (o.force_kind != FORCE_CONSTANT && o.force_kind != FORCE_C) {
         PyErr_SetString(PyExc_ValueError,
                         "integrate_batch: the forces must be constants or compiled (no Python)");

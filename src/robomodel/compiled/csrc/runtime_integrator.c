@@ -885,7 +885,7 @@ static int parse_options(const char *what, PyObject *args, PyObject *kwargs, run
                 PyErr_SetString(PyExc_OverflowError, "beyond an int");
             *(int *)field = (int)value;
         } else {
-            *(Py_ssize_t *)field = PyLong_AsSsize_t(v);
+            *(Py_ssize_t *)field = PyNumber_AsSsize_t(v, PyExc_OverflowError);
         }
         if (PyErr_Occurred()) {
             PyErr_Clear();
@@ -894,9 +894,20 @@ static int parse_options(const char *what, PyObject *args, PyObject *kwargs, run
             return -1;
         }
     }
-    if (found != given) {
-        PyErr_Format(PyExc_TypeError, "%s(): an unknown option among %R", what, kwargs);
-        return -1;
+    if (found != given) { /* name the one that is not an option */
+        PyObject *key, *value;
+        Py_ssize_t pos = 0;
+        while (PyDict_Next(kwargs, &pos, &key, &value)) {
+            const char *s = PyUnicode_AsUTF8(key);
+            int known = 0;
+            for (int f = 0; s != NULL && f < N_RUN_OPTIONS && !known; f++)
+                known = strcmp(s, RUN_OPTIONS[f].name) == 0;
+            if (!known) {
+                PyErr_Clear();
+                PyErr_Format(PyExc_TypeError, "%s() has no option %R", what, key);
+                return -1;
+            }
+        }
     }
     if (o->every < 1)
         o->every = 1;
@@ -947,7 +958,10 @@ static PyObject *run_result_dict(const output_t *out, const forces_t *F, const l
     PyObject *ya = array_from(out->data, out->rows, ny, row, 1);
     PyObject *qa = array_from(out->data, out->rows, n, row, 1 + ny);
     PyObject *aa = array_from(out->data, out->rows, n, row, 1 + ny + n);
-    if (!(ta && ya && qa && aa)) {
+    /* "replace": snprintf may have cut a Python exception's text inside a character */
+    PyObject *msg = PyUnicode_DecodeUTF8(F->message, strlen(F->message), "replace");
+    if (!(ta && ya && qa && aa && msg)) {
+        Py_XDECREF(msg);
         Py_XDECREF(ta);
         Py_XDECREF(ya);
         Py_XDECREF(qa);
@@ -955,10 +969,10 @@ static PyObject *run_result_dict(const output_t *out, const forces_t *F, const l
         return NULL;
     }
     return Py_BuildValue(
-        "{s:N,s:N,s:N,s:N,s:i,s:i,s:d,s:d,s:d,s:n,s:n,s:n,s:s,s:d,s:d,s:i,s:i,s:n}", "t", ta,
+        "{s:N,s:N,s:N,s:N,s:i,s:i,s:d,s:d,s:d,s:n,s:n,s:n,s:N,s:d,s:d,s:i,s:i,s:n}", "t", ta,
         "y", ya, "Q", qa, "qdd", aa, "status", R->status, "joint", L->joint, "value", L->value,
         "bound", L->bound, "t_stop", R->t_stop, "steps", (Py_ssize_t)R->steps, "rejected",
-        (Py_ssize_t)R->rejected, "nfev", F->nfev, "message", F->message, "h", R->h_last,
+        (Py_ssize_t)R->rejected, "nfev", F->nfev, "message", msg, "h", R->h_last,
         "hlamb", R->hlamb, "stiff", R->stiff, "every", R->every, "switches",
         (Py_ssize_t)R->switches);
 }
