@@ -138,7 +138,8 @@ print(time.perf_counter() - t0)
 
 
 def _run(code: str, cache: str) -> tuple[str, float]:
-    env = {"ROBOMODEL_CACHE_DIR": cache, "PATH": "/usr/bin:/bin"}
+    # This checkout's source, whichever robomodel the environment has installed.
+    env = {"ROBOMODEL_CACHE_DIR": cache, "PATH": "/usr/bin:/bin", "PYTHONPATH": str(ROOT / "src")}
     start = time.perf_counter()
     done = subprocess.run(
         [sys.executable, "-c", code], capture_output=True, text=True, env=env, check=False

@@ -369,9 +369,14 @@ def cached_metadata(module: str, directory: Path | None = None) -> dict:
 
 
 def build_module(
-    module: str, source: str, directory: Path | None = None, info: dict | None = None
+    module: str,
+    source: str,
+    directory: Path | None = None,
+    info: dict | None = None,
+    flags: list[str] | None = None,
 ) -> ModuleType:
-    """Compile ``source`` into the extension ``module`` in the cache, and load it.
+    """Compile ``source`` into the extension ``module`` in the cache, and load it, with the
+    compiler ``flags`` (default :data:`FLAGS`; a build with others keys them in its name).
 
     The entry's ``.json`` records ``info`` and the SHA-256 of the ``.so`` and the ``.c``
     (under ``"sha256"``, by file name), which :func:`cached_module` checks before a load.
@@ -401,7 +406,8 @@ def build_module(
             src = Path(work) / f"{module}.c"
             src.write_bytes(code)
             out = Path(work) / f"{module}{_suffix()}"
-            cmd = [*cc, *FLAGS, *(f"-I{i}" for i in includes), str(src), "-o", str(out), "-lm"]
+            flags = FLAGS if flags is None else flags
+            cmd = [*cc, *flags, *(f"-I{i}" for i in includes), str(src), "-o", str(out), "-lm"]
             try:
                 done = subprocess.run(cmd, capture_output=True, text=True, check=False)
             except OSError as exc:
@@ -411,7 +417,7 @@ def build_module(
                 raise BuildError(f"the C compiler failed on {module}.c:\n{tail}")
             seconds = time.perf_counter() - start
             final = directory / out.name
-            meta = {"module": module, "compiler": " ".join(cc), "flags": FLAGS, "seconds": seconds}
+            meta = {"module": module, "compiler": " ".join(cc), "flags": flags, "seconds": seconds}
             meta.update(info or {})
             meta["sha256"] = {out.name: _sha256(out), src.name: hashlib.sha256(code).hexdigest()}
             # The .json last: an entry is only taken once its record of the .so is in place.

@@ -38,9 +38,15 @@ import numpy as np
 from robomodel.compiled import kernel_cache as build
 from robomodel.compiled.codegen import runtime_source
 
-__all__ = ["RUNTIME_PREFIX", "bind", "runtime_module"]
+__all__ = ["RUNTIME_FLAGS", "RUNTIME_PREFIX", "bind", "runtime_module"]
 
 RUNTIME_PREFIX = "_robomodel_runtime_"
+# -O3, where the kernels take -O2: the runtime's loops run over sizes known only at run time
+# (the state's width), which -O3 unrolls and vectorizes across entries, each entry's sum in
+# its order (bitwise the -O2 results); it kept the 10 s simulations at the speed of the
+# per-robot integrator they replace (mp5 0.397 against 0.399 ms; -O2 was 5-10 % slower),
+# for 0.3 s more of a build done once per version. No -ffast-math, as for the kernels.
+RUNTIME_FLAGS = ["-O3", *(f for f in build.FLAGS if f != "-O2")]
 _MARKER = "@RUNTIME_MODULE@"  # the module's name in the text that makes its key
 
 
@@ -64,13 +70,15 @@ def runtime_module(progress: Callable[[str], None] | None = None) -> ModuleType:
     if _loaded is None:
         # The key is the source itself (with a placeholder for its own name): only an edit
         # of the runtime's C or of the integrator's enums builds it again.
-        key = build.content_key("runtime", runtime_source(_MARKER), sources=False)
+        key = build.content_key("runtime", runtime_source(_MARKER), *RUNTIME_FLAGS, sources=False)
         name = f"{RUNTIME_PREFIX}{key}"
         found = build.cached_module(name)
         if found is None:
             if progress is not None:
                 progress("building robomodel's runtime (integrator, bindings; once per version)")
-            found = build.build_module(name, runtime_source(name), info={"runtime": True})
+            found = build.build_module(
+                name, runtime_source(name), info={"runtime": True}, flags=RUNTIME_FLAGS
+            )
         _loaded = found
     return _loaded
 

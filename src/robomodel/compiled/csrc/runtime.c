@@ -67,9 +67,12 @@ static PyObject *kernels_new(PyTypeObject *type, PyObject *args, PyObject *kwarg
     PyObject *capsule, *values_obj = Py_None;
     if (!PyArg_ParseTupleAndKeywords(args, kwargs, "O|O", kw, &capsule, &values_obj))
         return NULL;
-    const robomodel_kernels *k = PyCapsule_GetPointer(capsule, "robomodel.kernels");
-    if (k == NULL)
+    if (!PyCapsule_IsValid(capsule, "robomodel.kernels")) {
+        PyErr_SetString(PyExc_TypeError,
+                        "kernels must be the capsule `kernels` of a robot's compiled module");
         return NULL;
+    }
+    const robomodel_kernels *k = PyCapsule_GetPointer(capsule, "robomodel.kernels");
     /* The state's width follows the friction flag and rhs() the friction kernel: the two
      * must agree, or the work of friction would be written past the state. */
     int friction = (k->flags & KERNELS_HAVE_FRICTION) != 0;

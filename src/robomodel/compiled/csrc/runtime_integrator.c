@@ -354,31 +354,43 @@ static const double *times_from(PyObject *obj, PyArrayObject **keep, npy_intp *c
     return PyArray_DATA(*keep);
 }
 
+/* acc = sum_j a[j] K[j] over the first `stages` stages. Stage by stage over rows of K (the
+ * accesses contiguous, where the state's width is known only at run time), each entry summed
+ * in the order of j: the sums of scipy's DOP853, bitwise. */
+static void weighted_sum(int ny, int stages, const double *a, double K[][ny], double *acc)
+{
+    for (int i = 0; i < ny; i++)
+        acc[i] = 0.0;
+    for (int j = 0; j < stages; j++) {
+        const double c = a[j];
+        const double *row = K[j];
+        for (int i = 0; i < ny; i++)
+            acc[i] += c * row[i];
+    }
+}
+
 /* The coefficients of DOP853's dense output over a step of size h from (t, y). */
 static void dense_prepare(forces_t *F, int ny, double t, double h, const double *y,
                           const double *ynew, double K[16][ny], double Fd[7][ny])
 {
-    double ytmp[ny], Q[F->n];
+    double ytmp[ny], Q[F->n], acc[4][ny];
     int status = F->status;
     for (int s = N_STAGES + 1; s < N_STAGES_EXTENDED; s++) {
-        for (int i = 0; i < ny; i++) {
-            double acc = 0.0;
-            for (int j = 0; j < s; j++) acc += DOP_A[s][j] * K[j][i];
-            ytmp[i] = y[i] + h * acc;
-        }
+        weighted_sum(ny, s, DOP_A[s], K, ytmp);
+        for (int i = 0; i < ny; i++)
+            ytmp[i] = y[i] + h * ytmp[i];
         rhs(F, t + DOP_C[s] * h, ytmp, K[s], Q);
     }
+    for (int r = 0; r < 4; r++)
+        weighted_sum(ny, N_STAGES_EXTENDED, DOP_D[r], K, acc[r]);
     F->status = status;
     for (int i = 0; i < ny; i++) {
         double dyv = ynew[i] - y[i];
         Fd[0][i] = dyv;
         Fd[1][i] = h * K[0][i] - dyv;
         Fd[2][i] = 2.0 * dyv - h * (K[N_STAGES][i] + K[0][i]);
-        for (int r = 0; r < 4; r++) {
-            double acc = 0.0;
-            for (int j = 0; j < N_STAGES_EXTENDED; j++) acc += DOP_D[r][j] * K[j][i];
-            Fd[3 + r][i] = h * acc;
-        }
+        for (int r = 0; r < 4; r++)
+            Fd[3 + r][i] = h * acc[r][i];
     }
 }
 
@@ -642,31 +654,24 @@ static int integrate_run(const run_spec *S, forces_t *F, limits_t *L, output_t *
             h_abs = fabs(h);
             memcpy(K[0], f, sizeof f);
             for (int s = 1; s < N_STAGES; s++) {
-                for (int i = 0; i < ny; i++) {
-                    double acc = 0.0;
-                    for (int j = 0; j < s; j++) acc += DOP_A[s][j] * K[j][i];
-                    ytmp[i] = y[i] + h * acc;
-                }
+                weighted_sum(ny, s, DOP_A[s], K, ytmp);
+                for (int i = 0; i < ny; i++)
+                    ytmp[i] = y[i] + h * ytmp[i];
                 rhs(F, t + DOP_C[s] * h, ytmp, K[s], Qnew);
                 if (s == N_STAGES - 1) /* the last stage, at t + h: for the stiffness test */
                     memcpy(ysti, ytmp, sizeof ysti);
             }
-            for (int i = 0; i < ny; i++) {
-                double acc = 0.0;
-                for (int j = 0; j < N_STAGES; j++) acc += DOP_B[j] * K[j][i];
-                ynew[i] = y[i] + h * acc;
-            }
+            weighted_sum(ny, N_STAGES, DOP_B, K, ynew);
+            for (int i = 0; i < ny; i++)
+                ynew[i] = y[i] + h * ynew[i];
             rhs(F, t_new, ynew, K[N_STAGES], Qnew);
             double n5 = 0.0, n3 = 0.0;
+            weighted_sum(ny, N_STAGES + 1, DOP_E5, K, e5);
+            weighted_sum(ny, N_STAGES + 1, DOP_E3, K, e3);
             for (int i = 0; i < ny; i++) {
-                double a5 = 0.0, a3 = 0.0;
-                for (int j = 0; j <= N_STAGES; j++) {
-                    a5 += DOP_E5[j] * K[j][i];
-                    a3 += DOP_E3[j] * K[j][i];
-                }
                 scale[i] = atol + fmax(fabs(y[i]), fabs(ynew[i])) * rtol;
-                e5[i] = a5 / scale[i];
-                e3[i] = a3 / scale[i];
+                e5[i] = e5[i] / scale[i];
+                e3[i] = e3[i] / scale[i];
                 n5 += e5[i] * e5[i];
                 n3 += e3[i] * e3[i];
             }
