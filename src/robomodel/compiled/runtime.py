@@ -43,10 +43,15 @@ __all__ = ["RUNTIME_FLAGS", "RUNTIME_PREFIX", "bind", "runtime_module"]
 RUNTIME_PREFIX = "_robomodel_runtime_"
 # -O3, where the kernels take -O2: the runtime's loops run over sizes known only at run time
 # (the state's width), which -O3 unrolls and vectorizes across entries, each entry's sum in
-# its order (bitwise the -O2 results); it kept the 10 s simulations at the speed of the
-# per-robot integrator they replace (mp5 0.397 against 0.399 ms; -O2 was 5-10 % slower),
-# for 0.3 s more of a build done once per version. No -ffast-math, as for the kernels.
-RUNTIME_FLAGS = ["-O3", *(f for f in build.FLAGS if f != "-O2")]
+# its order (bitwise the -O2 results); and its few-entry copies stay loops instead of calls
+# of the library's memcpy (-fno-tree-loop-distribute-patterns). With both, mp5's constant-force
+# 10 s simulation takes 3-6 % more than the per-robot integrator it replaces (11 % at -O2,
+# with memcpy), for 0.3 s more of a build done once per version. No -ffast-math.
+RUNTIME_FLAGS = [
+    "-O3",
+    "-fno-tree-loop-distribute-patterns",
+    *(f for f in build.FLAGS if f != "-O2"),
+]
 _MARKER = "@RUNTIME_MODULE@"  # the module's name in the text that makes its key
 
 

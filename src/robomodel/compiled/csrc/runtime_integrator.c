@@ -5,6 +5,14 @@
 
 typedef void (*force_fn)(double t, const double *q, const double *qd, double *Q);
 
+/* dst = src, n doubles: a loop, not memcpy, for the few entries of a state (a call of the
+ * library's memcpy per copy was a tenth of a right-hand side's time). */
+static inline void copy(double *dst, const double *src, int n)
+{
+    for (int i = 0; i < n; i++)
+        dst[i] = src[i];
+}
+
 typedef struct {
     const robomodel_kernels *k;
     int n, ny; /* the joints; the state q, q', W (, W_f) */
@@ -44,11 +52,11 @@ static int evaluate_force(forces_t *F, double t, const double *y, double *Q)
 {
     const int n = F->n;
     if (F->hold) {
-        memcpy(Q, F->held, n * sizeof(double));
+        copy(Q, F->held, n);
         return 0;
     }
     if (F->mode == FORCE_CONSTANT) {
-        memcpy(Q, F->constant, n * sizeof(double));
+        copy(Q, F->constant, n);
         return 0;
     }
     if (F->mode == FORCE_C) {
@@ -177,7 +185,7 @@ static void rhs(forces_t *F, double t, const double *y, double *dy, double *Q)
         return;
     }
     const double *qd = y + n;
-    memcpy(dy, qd, n * sizeof(double));
+    copy(dy, qd, n);
     int failed = F->modes ? mode_dynamics(F, y, Q, dy + n, NULL)
                           : F->k->forward(y, qd, Q, dy + n);
     if (failed) {
@@ -652,14 +660,14 @@ static int integrate_run(const run_spec *S, forces_t *F, limits_t *L, output_t *
             if (t_new > t_end) t_new = t_end;
             h = t_new - t;
             h_abs = fabs(h);
-            memcpy(K[0], f, sizeof f);
+            copy(K[0], f, ny);
             for (int s = 1; s < N_STAGES; s++) {
                 weighted_sum(ny, s, DOP_A[s], K, ytmp);
                 for (int i = 0; i < ny; i++)
                     ytmp[i] = y[i] + h * ytmp[i];
                 rhs(F, t + DOP_C[s] * h, ytmp, K[s], Qnew);
                 if (s == N_STAGES - 1) /* the last stage, at t + h: for the stiffness test */
-                    memcpy(ysti, ytmp, sizeof ysti);
+                    copy(ysti, ytmp, ny);
             }
             weighted_sum(ny, N_STAGES, DOP_B, K, ynew);
             for (int i = 0; i < ny; i++)
@@ -795,8 +803,8 @@ static int integrate_run(const run_spec *S, forces_t *F, limits_t *L, output_t *
             F->status = STATUS_COMPLETED; /* a failure here is met again by the next step */
         } else {
             t = t_new;
-            memcpy(y, ynew, sizeof y);
-            memcpy(f, K[N_STAGES], sizeof f);
+            copy(y, ynew, ny);
+            copy(f, K[N_STAGES], ny);
         }
         if (progress_steps > 0 && steps % progress_steps == 0 &&
             (status = report_progress(progress, t)) != STATUS_COMPLETED)
