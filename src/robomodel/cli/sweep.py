@@ -1,5 +1,5 @@
 """The parameter-study verbs: ``sweep`` and its preset ``sizing`` (argument checks and
-messages; the work is :func:`robomodel.reports.sweep.write_sweep`)."""
+messages; the work is :func:`robomodel.reports.sweep_report.write_sweep`)."""
 
 from __future__ import annotations
 

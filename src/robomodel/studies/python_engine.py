@@ -114,7 +114,7 @@ class _Run:
     and state, the counters and the history recorded so far.
 
     Its methods are the steps of ``integrate_run`` in the compiled integrator
-    (``compiled/csrc/module.c``): ``mode_dynamics``, ``mode_event``, ``switch_modes``,
+    (``compiled/csrc/runtime_integrator.c``): ``mode_dynamics``, ``mode_event``, ``switch_modes``,
     ``check_state`` (its ``violates``), the fixed RK4 steps and the adaptive DOP853 steps
     with the location of an event on the dense output, and the sampling of the outputs.
     """
@@ -365,8 +365,6 @@ class _Run:
     def adaptive_steps(self, times, t_end: float, tolerances: dict, max_steps: int, bar) -> Status:
         """DOP853 steps to ``t_end``, each accepted one checked and cut at its first
         violation or change of friction mode; the outputs ``times`` sampled on the way."""
-        from scipy.integrate._ivp.dop853_coefficients import A as DOP_A
-
         solver = self.solver(t_end, tolerances)
         while solver.status == "running":
             if max_steps and self.steps + self.retried >= max_steps:
@@ -377,7 +375,8 @@ class _Run:
                 continue  # shrunk to close in on a failure: try again
             if status:
                 return status
-            _stiffness_test(self.stiffness, solver, y_old, DOP_A, 2 * self.n)
+            # the stages' coefficients of the solver stepped here (its class's A, 12 x 12)
+            _stiffness_test(self.stiffness, solver, y_old, solver.A, 2 * self.n)
             end = self.end_of_step(solver)
             self.sample_outputs(times, solver, end.t_sampled, end.dense)
             self.t, self.y = end.t, end.y
