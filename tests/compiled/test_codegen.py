@@ -6,10 +6,22 @@ from __future__ import annotations
 import re
 
 import numpy as np
+import pytest
 import sympy as sp
+from repo_paths import EXAMPLES
 from scipy.integrate._ivp import dop853_coefficients as dop
 
-from robomodel.compiled.codegen import c_expression, kernel_source, module_source, runtime_source
+from robomodel.compiled import kernel_cache as build
+from robomodel.compiled.codegen import (
+    c_expression,
+    kernel_source,
+    module_parts,
+    module_source,
+    runtime_source,
+)
+from robomodel.compiled.runtime import bind
+from robomodel.description.robot_file import load_robot
+from robomodel.symbolic.lagrange import SymbolicModel
 
 x, y = sp.symbols("x y", real=True)
 
@@ -69,3 +81,30 @@ def test_kernels_of_mp5_are_small_and_read_only_the_joint_arrays(mp5_symbolic):
     assert "pow(" not in code
     assert not re.search(r"\bq[1-9]\b|\bqd[1-9]\b", code)  # symbols became q[i], qd[i]
     assert code.count(";") < 400  # the canonical form folds mp5 to a few hundred statements
+
+
+def test_long_kernels_are_two_parts_that_build_the_same_module(tmp_path, mp5_symbolic):
+    # PUMA 560's kernels (~100 KiB) are laid out for two compiles at once; a compile of the
+    # whole source and the two parts linked give the same numbers, bit for bit.
+    if build.compiler() is None:
+        pytest.skip("no C compiler")
+    model = SymbolicModel(load_robot(EXAMPLES / "puma560.toml"))
+    source = module_source(model, "_robomodel_parts")
+    assert module_parts(source) == 2 and module_parts(module_source(mp5_symbolic, "_x")) == 1
+    first = source[source.index("#if IN_PART(1)\n") : source.index("#if IN_PART(2)\n")]
+    second = source[source.index("#if IN_PART(2)\n") : source.index("#if IN_PART(1) /*")]
+    defined = [re.findall(r"^ROBOMODEL_KERNEL \w+ (k_\w+)\(", p, re.M) for p in (first, second)]
+    for part, names in zip((first, second), defined, strict=True):  # callers with callees
+        called = set(re.findall(r"\b(k_\w+)\(", part)) - set(names)
+        assert not called & set(defined[0] + defined[1]), called
+    assert 0.7 < len(first) / len(second) < 1.4  # about equal halves
+    renamed = source.replace("_robomodel_parts", "_robomodel_whole")
+    whole = bind(build.build_module("_robomodel_whole", renamed, tmp_path / "a"))
+    parts = bind(build.build_module("_robomodel_parts", source, tmp_path / "b", parts=2))
+    q, qd, tau = np.random.default_rng(3).normal(size=(3, 9, 6))
+    for name, args in (
+        ("forward_dynamics", (q, qd, tau)),
+        ("mass_matrix", (q,)),
+        ("bias", (q, qd)),
+    ):
+        assert np.array_equal(getattr(parts, name)(*args), getattr(whole, name)(*args)), name

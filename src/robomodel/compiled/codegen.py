@@ -72,8 +72,11 @@ __all__ = [
     "c_statements",
     "force_source",
     "kernel_source",
+    "SPLIT_CHARS",
+    "module_parts",
     "module_source",
     "operation_count",
+    "plan_functions",
     "plan_source",
     "runtime_source",
     "template",
@@ -325,6 +328,15 @@ _INVERSE_FROM_PARTS = [
 def plan_source(plan: KernelPlan, names: dict[sp.Symbol, str], *, pair: bool = True) -> str:
     """The C functions of a kernel plan (see :func:`kernel_source`); ``pair=False`` leaves
     out ``k_forward_pair`` and its GNU vector type, for portable C99."""
+    return "\n".join(plan_functions(plan, names, pair=pair))
+
+
+def plan_functions(
+    plan: KernelPlan, names: dict[sp.Symbol, str], *, pair: bool = True
+) -> list[str]:
+    """:func:`plan_source`'s parts: each C function, and the ``#define`` lines that say
+    which the plan has (``ROBOMODEL_FRICTION``, ``ROBOMODEL_ABA``), in the order they are
+    defined (a kernel after those it calls)."""
     n = plan.n
 
     def kernel(signature: str, k: Kernel) -> str:
@@ -380,7 +392,7 @@ def plan_source(plan: KernelPlan, names: dict[sp.Symbol, str], *, pair: bool = T
     ]
     if plan.tool_frame is not None:
         parts.append(kernel("k_tool_frame(const double *q, double *out)", plan.tool_frame))
-    return "\n".join(parts)
+    return parts
 
 
 def kernel_source(
@@ -425,6 +437,14 @@ def template(name: str) -> str:
     return resources.files("robomodel.compiled").joinpath("csrc", name).read_text(encoding="utf-8")
 
 
+# A robot's kernels longer than this (characters of C) are compiled in two parts at once and
+# linked (kernel_cache.build_module's ``parts``): a 7-axis arm's 140 KiB take 0.65 s instead
+# of 1.24 s on two cores. Below it a second compiler process and the link cost more than
+# they save (mp5's kernels are 6 KiB).
+SPLIT_CHARS = 40_000
+_STATIC = "static ROBOMODEL_NOINLINE "
+
+
 def module_source(
     model: SymbolicModel,
     module: str,
@@ -436,17 +456,77 @@ def module_source(
     (``recursive`` and the run-time ``parameters`` as in :func:`kernel_source`) and their
     table (``csrc/kernel_table.h``), published as the capsule ``kernels``. The bindings and
     the integrator are the runtime's (:func:`runtime_source`), compiled once for every
-    robot; :func:`robomodel.compiled.runtime.bind` joins the two."""
-    kernels = kernel_source(model, recursive=recursive, parameters=parameters)
+    robot; :func:`robomodel.compiled.runtime.bind` joins the two.
+
+    Kernels longer than :data:`SPLIT_CHARS` are laid out as two parts of about equal size
+    (``ROBOMODEL_PART`` 1 and 2, see :func:`module_parts`), with external, hidden linkage so
+    that each part calls the other's; a compile without ``ROBOMODEL_PART`` builds the whole.
+    """
+    plan = plan_kernels(model, recursive=recursive, parameters=parameters)
+    functions = plan_functions(plan, c_names(model, parameters=parameters))
+    defines = [f for f in functions if f.startswith("#define")]
+    kernels = [f for f in functions if not f.startswith("#define")]
+    split = sum(map(len, kernels)) > SPLIT_CHARS
+    prototypes = []
+    if split:
+        # kernels of two compiles call each other: hidden (no PLT), not static
+        kernels = ["ROBOMODEL_KERNEL " + f.removeprefix(_STATIC) for f in kernels]
+        prototypes = [f.split("\n", 1)[0] + ";" for f in kernels]
+    first, second = _halves(kernels) if split else (kernels, [])
     return (
         template("kernels.c")
         .replace("@KERNEL_TABLE@", template("kernel_table.h"))
+        .replace("@PARTS@", "2" if split else "1")
         .replace("@NDOF@", str(model.n))
         .replace("@NPARAM@", str(len(parameters)))
-        .replace("@KERNELS@", kernels)
+        .replace("@KERNEL_DEFINES@", "\n".join(defines))
+        .replace("@PROTOTYPES@", "\n".join(prototypes))
+        .replace("@KERNELS_1@", "\n".join(first))
+        .replace("@KERNELS_2@", "\n".join(second))
         .replace("@CHOLESKY@", template("cholesky_solve.c"))
         .replace("@MODULE@", module)
     )
+
+
+def _halves(functions: list[str]) -> tuple[list[str], list[str]]:
+    """``functions`` in two lists of about equal length in characters, each in the order
+    given. Functions that call each other stay in one list (the compiler then sees callee
+    and caller together, as in one compile: h and M of a 7-axis arm measured 6-7 % slower
+    in batches with their parts split); whole groups go, the largest first, to the shorter
+    list."""
+    names = [re.search(r"\b(k_\w+)\(", f.split("\n", 1)[0]).group(1) for f in functions]
+    group = list(range(len(functions)))  # union-find over "calls"
+
+    def root(k: int) -> int:
+        while group[k] != k:
+            k = group[k]
+        return k
+
+    for k, f in enumerate(functions):
+        body = f.split("\n", 1)[1]
+        for other, name in enumerate(names):
+            if other != k and re.search(rf"\b{name}\(", body):
+                group[root(k)] = root(other)
+    members: dict[int, list[int]] = {}
+    for k in range(len(functions)):
+        members.setdefault(root(k), []).append(k)
+    sizes, part = [0, 0], {}
+    for ks in sorted(members.values(), key=lambda ks: -sum(len(functions[k]) for k in ks)):
+        p = 0 if sizes[0] <= sizes[1] else 1
+        for k in ks:
+            part[k] = p
+            sizes[p] += len(functions[k])
+    return tuple([f for k, f in enumerate(functions) if part[k] == p] for p in (0, 1))
+
+
+def module_parts(source: str) -> int:
+    """How many compiles a module's source is made for (:func:`module_source`): 1 or 2.
+
+    >>> module_parts("#define ROBOMODEL_PARTS 2")
+    2
+    """
+    found = re.search(r"^#define ROBOMODEL_PARTS (\d+)$", source, flags=re.MULTILINE)
+    return int(found.group(1)) if found else 1
 
 
 def runtime_source(module: str) -> str:

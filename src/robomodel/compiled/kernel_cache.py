@@ -374,9 +374,16 @@ def build_module(
     directory: Path | None = None,
     info: dict | None = None,
     flags: list[str] | None = None,
+    parts: int = 1,
 ) -> ModuleType:
     """Compile ``source`` into the extension ``module`` in the cache, and load it, with the
     compiler ``flags`` (default :data:`FLAGS`; a build with others keys them in its name).
+
+    With ``parts`` > 1 the source is compiled that many times at once, with
+    ``-DROBOMODEL_PART=1``, ``2``, ..., and the objects linked into the module: a source
+    laid out in parts (a robot's long kernels, see
+    :func:`robomodel.compiled.codegen.module_source`) builds in about the time of its
+    largest part where cores are free.
 
     The entry's ``.json`` records ``info`` and the SHA-256 of the ``.so`` and the ``.c``
     (under ``"sha256"``, by file name), which :func:`cached_module` checks before a load.
@@ -407,14 +414,7 @@ def build_module(
             src.write_bytes(code)
             out = Path(work) / f"{module}{_suffix()}"
             flags = FLAGS if flags is None else flags
-            cmd = [*cc, *flags, *(f"-I{i}" for i in includes), str(src), "-o", str(out), "-lm"]
-            try:
-                done = subprocess.run(cmd, capture_output=True, text=True, check=False)
-            except OSError as exc:
-                raise BuildError(f"cannot run the C compiler {cc[0]}: {exc}") from exc
-            if done.returncode != 0:
-                tail = "\n".join(done.stderr.strip().splitlines()[-15:])
-                raise BuildError(f"the C compiler failed on {module}.c:\n{tail}")
+            _compile(cc, flags, [f"-I{i}" for i in includes], src, out, parts)
             seconds = time.perf_counter() - start
             final = directory / out.name
             meta = {"module": module, "compiler": " ".join(cc), "flags": flags, "seconds": seconds}
@@ -428,6 +428,36 @@ def build_module(
     except OSError as exc:
         raise BuildError(f"cannot write {module} to the kernel cache {directory}: {exc}") from exc
     return _load(module, final)
+
+
+def _compile(
+    cc: list[str], flags: list[str], includes: list[str], src: Path, out: Path, parts: int
+) -> None:
+    """``src`` compiled and linked into the shared object ``out`` (in ``parts`` compiles at
+    once, see :func:`build_module`); a :class:`BuildError` with the compiler's last words
+    where it fails."""
+    if parts <= 1:
+        commands = [[*cc, *flags, *includes, str(src), "-o", str(out), "-lm"]]
+    else:
+        objects = [out.with_name(f"{src.stem}.part{k}.o") for k in range(1, parts + 1)]
+        compile_flags = [f for f in flags if f != "-shared"]
+        commands = [
+            [*cc, *compile_flags, f"-DROBOMODEL_PART={k}", *includes, "-c", str(src), "-o", str(o)]
+            for k, o in enumerate(objects, start=1)
+        ]
+    try:
+        running = [subprocess.Popen(c, stderr=subprocess.PIPE, text=True) for c in commands]
+    except OSError as exc:
+        raise BuildError(f"cannot run the C compiler {cc[0]}: {exc}") from exc
+    errors = [p.communicate()[1] for p in running]
+    failed = [e for p, e in zip(running, errors, strict=True) if p.returncode != 0]
+    if not failed and parts > 1:
+        link = [*cc, "-shared", "-fPIC", *map(str, objects), "-o", str(out), "-lm"]
+        done = subprocess.run(link, capture_output=True, text=True, check=False)
+        failed = [done.stderr] if done.returncode != 0 else []
+    if failed:
+        tail = "\n".join(failed[0].strip().splitlines()[-15:])
+        raise BuildError(f"the C compiler failed on {src.name}:\n{tail}")
 
 
 def _entry_files(directory: Path, module: str) -> list[Path]:

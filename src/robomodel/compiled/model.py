@@ -38,7 +38,7 @@ import sympy as sp
 
 from robomodel.compiled import kernel_cache as build
 from robomodel.compiled import runtime
-from robomodel.compiled.codegen import module_source
+from robomodel.compiled.codegen import module_parts, module_source
 from robomodel.description.robot import DescriptionError, Robot
 from robomodel.numeric.lambdified_model import NumericModel
 from robomodel.symbolic.lagrange import SymbolicModel, choose_simplify
@@ -496,6 +496,7 @@ def _build(
         module = build.build_module(
             module_name,
             source,
+            parts=module_parts(source),
             info={
                 "robot": resolved.name,
                 "dof": resolved.dof,

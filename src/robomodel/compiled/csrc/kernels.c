@@ -8,8 +8,20 @@
  * kernels through the table published as the capsule `kernels`. Arrays are row-major
  * doubles in SI units.
  */
+/* The compiles this source is made for: 1, or 2 for a robot with long kernels, whose two
+ * halves are compiled at once (with ROBOMODEL_PART 1 and 2) and linked (see
+ * robomodel.compiled.kernel_cache.build_module). Without ROBOMODEL_PART a compile builds
+ * the whole module. */
+#define ROBOMODEL_PARTS @PARTS@
+#ifndef ROBOMODEL_PART
+#define ROBOMODEL_PART 0
+#endif
+#define IN_PART(k) (ROBOMODEL_PART == 0 || ROBOMODEL_PART == (k))
+
 #define PY_SSIZE_T_CLEAN
+#if IN_PART(1)
 #include <Python.h>
+#endif
 #include <math.h>
 #include <string.h>
 
@@ -33,18 +45,38 @@ static inline pair_t pair_sign(pair_t x)
  * kernels' `param[k]`): one build serves every value. One copy per thread, so that batches
  * run in threads at once do not share them. */
 #define NPARAM @NPARAM@
-#if NPARAM > 0
+#if NPARAM > 0 && ROBOMODEL_PARTS == 1
 static __thread double param[NPARAM];
+#elif NPARAM > 0 && ROBOMODEL_PART == 2 /* the other part's */
+extern __attribute__((visibility("hidden"))) __thread double param[NPARAM];
+#elif NPARAM > 0
+__attribute__((visibility("hidden"))) __thread double param[NPARAM];
+#endif
+
+/* ---- generated kernels ------------------------------------------------------------- */
+/* noinline: inlined into one huge caller, the kernels compile to code twice as slow. Those
+ * of a module in two parts call each other across them: external and hidden (no PLT). */
+#define ROBOMODEL_NOINLINE __attribute__((noinline))
+#define ROBOMODEL_KERNEL __attribute__((noinline, visibility("hidden")))
+@KERNEL_DEFINES@
+@PROTOTYPES@
+
+#if IN_PART(1)
+@KERNELS_1@
+#endif
+
+#if IN_PART(2)
+@KERNELS_2@
+#endif
+
+#if IN_PART(1) /* the rest: the table and the module */
+#if NPARAM > 0
 static void set_parameters(const double *values) { memcpy(param, values, sizeof param); }
 static void get_parameters(double *values) { memcpy(values, param, sizeof param); }
 #else
 static void set_parameters(const double *values) { (void)values; }
 static void get_parameters(double *values) { (void)values; }
 #endif
-
-/* ---- generated kernels ------------------------------------------------------------- */
-#define ROBOMODEL_NOINLINE __attribute__((noinline))
-@KERNELS@
 
 /* ---- forward dynamics ---------------------------------------------------------------- */
 #ifdef ROBOMODEL_ABA
@@ -104,3 +136,4 @@ PyMODINIT_FUNC PyInit_@MODULE@(void)
     PyModule_AddIntConstant(m, "NPARAM", NPARAM);
     return m;
 }
+#endif /* IN_PART(1) */
