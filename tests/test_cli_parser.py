@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import argparse
 import re
+import subprocess
+import sys
 from importlib import import_module
 
 from cli_runner import run_cli
@@ -48,3 +50,14 @@ def test_the_metrics_help_names_every_metric():
     ]
     for metric in METRICS:
         assert metric in action.help
+
+
+def test_help_answers_before_numpy_and_sympy_load():
+    # `robomodel --help` is the first command people type: it lists the verbs in ~0.1 s.
+    probe = (
+        "import sys\nfrom robomodel.cli import main\ncode = main(['--help'])\n"
+        "print(code, sorted(m for m in ('numpy', 'sympy', 'scipy') if m in sys.modules))"
+    )
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True)
+    assert "robomodel" in done.stdout and "simulate" in done.stdout
+    assert done.stdout.splitlines()[-1] == "0 []"

@@ -46,6 +46,13 @@ def main(argv: Sequence[str] | None = None) -> int:
 
         print(f"robomodel {__version__}")
         return 0
+    if arguments in (["--help"], ["-h"]):  # the verbs, also before numpy and sympy load
+        from robomodel.cli.parser import build_parser
+
+        try:
+            build_parser(only="").parse_args(arguments)
+        except SystemExit as exc:  # argparse ends --help so
+            return exc.code if isinstance(exc.code, int) else 0
     try:
         previous = {s: signal.signal(s, _stop) for s in (signal.SIGTERM, signal.SIGINT)}
     except ValueError:  # not the main thread: leave signals alone
