@@ -446,15 +446,9 @@ def compile_model(
     key = build.content_key("kernels", simplify, fingerprint)
     module_name = f"_robomodel_{key}"
     say = _progress(progress)
-    try:
-        runtime.runtime_module(say)  # built once per version; the kernels need it
-    except build.BuildError as exc:
-        if backend == "c":
-            raise
-        mode = choose_simplify(resolved) if simplify == "auto" else simplify
-        return _python_fallback(
-            exc, template, BuildInfo("python", None, False, 0.0, mode), None, bound
-        )
+    # Built once per version: where it is not in the cache yet, it compiles in the
+    # background while the kernels are derived (the model is waited for before binding).
+    runtime.start_build(say)
     if cache:
         found = build.cached_module(module_name)
         if found is not None:
@@ -462,7 +456,7 @@ def compile_model(
             if mode == "auto":  # an entry without its metadata: decide again (cheaply)
                 mode = choose_simplify(resolved)
             info = BuildInfo("c", module_name, True, 0.0, mode)
-            return CompiledModel(template, found, info, **bound)
+            return _bound(template, found, info, None, bound, backend)
     return _build(template, module_name, simplify, symbols, backend, say, bound)
 
 
@@ -510,8 +504,29 @@ def _build(
         info = BuildInfo("python", None, False, time.perf_counter() - start, mode)
         return _python_fallback(exc, template, info, None if names else symbolic, bound)
     info = BuildInfo("c", module_name, False, time.perf_counter() - start, mode)
-    say(f"built in {info.seconds:.1f} s; kept in the cache for the next run")
-    return CompiledModel(template, module, info, None if names else symbolic, **bound)
+    model = _bound(template, module, info, None if names else symbolic, bound, backend)
+    say(f"built in {time.perf_counter() - start:.1f} s; kept in the cache for the next run")
+    return model
+
+
+def _bound(
+    template: Robot,
+    module: ModuleType,
+    info: BuildInfo,
+    symbolic: SymbolicModel | None,
+    bound: dict,
+    backend: str,
+) -> CompiledModel:
+    """The model of the kernels ``module`` once the runtime is there (waiting for its
+    build); the Python kernels where it cannot be built and ``backend`` allows."""
+    try:
+        runtime.runtime_module()
+    except build.BuildError as exc:
+        if backend == "c":
+            raise
+        fallback = dataclasses.replace(info, backend="python", module=None, from_cache=False)
+        return _python_fallback(exc, template, fallback, symbolic, bound)
+    return CompiledModel(template, module, info, symbolic, **bound)
 
 
 def _python_fallback(

@@ -29,6 +29,7 @@ array([  0. ,   0. , 686.7,   0. ,   0. ])
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Callable
 from types import ModuleType
 from typing import Any
@@ -38,7 +39,7 @@ import numpy as np
 from robomodel.compiled import kernel_cache as build
 from robomodel.compiled.codegen import runtime_source
 
-__all__ = ["RUNTIME_FLAGS", "RUNTIME_PREFIX", "bind", "runtime_module"]
+__all__ = ["RUNTIME_FLAGS", "RUNTIME_PREFIX", "bind", "runtime_module", "start_build"]
 
 RUNTIME_PREFIX = "_robomodel_runtime_"
 # -O3, where the kernels take -O2: the runtime's loops run over sizes known only at run time
@@ -56,10 +57,59 @@ _MARKER = "@RUNTIME_MODULE@"  # the module's name in the text that makes its key
 
 
 _loaded: ModuleType | None = None  # one runtime per process, whichever folder it came from
+_building: threading.Thread | None = None  # its build, where one runs in the background
+_failure: BaseException | None = None  # how that build failed
+_lock = threading.Lock()
+
+
+def _name() -> str:
+    """The runtime's module name: its key is the source itself (with a placeholder for its
+    own name) and its flags, so only an edit of the runtime's C or of the integrator's enums
+    builds it again."""
+    key = build.content_key("runtime", runtime_source(_MARKER), *RUNTIME_FLAGS, sources=False)
+    return f"{RUNTIME_PREFIX}{key}"
+
+
+def start_build(progress: Callable[[str], None] | None = None) -> None:
+    """Load the runtime from the cache, or start building it in a background thread, and
+    return at once: a robot's first build derives its model (Python, one core) while the
+    runtime compiles (the compiler, another), and :func:`runtime_module` waits for it.
+
+    Parameters
+    ----------
+    progress
+        Told, in one line, when the build starts.
+    """
+    global _loaded, _building, _failure
+    with _lock:
+        if _loaded is not None or _building is not None:
+            return
+        name = _name()
+        _loaded = build.cached_module(name)
+        if _loaded is not None:
+            return
+        if progress is not None:
+            progress("building robomodel's runtime (integrator, bindings; once per version)")
+        _failure = None
+
+        def run() -> None:
+            global _loaded, _failure
+            try:
+                _loaded = build.build_module(
+                    name, runtime_source(name), info={"runtime": True}, flags=RUNTIME_FLAGS
+                )
+            except BaseException as exc:  # handed to the caller of runtime_module
+                _failure = exc
+
+        # A daemon: a process that ends meanwhile leaves no half-written cache entry (each
+        # file is written aside and renamed into place).
+        _building = threading.Thread(target=run, name="robomodel-runtime-build", daemon=True)
+        _building.start()
 
 
 def runtime_module(progress: Callable[[str], None] | None = None) -> ModuleType:
-    """The runtime extension, built on first use and loaded from the kernel cache after.
+    """The runtime extension, built on first use (or waited for, where :func:`start_build`
+    started it) and loaded from the kernel cache after.
 
     Parameters
     ----------
@@ -69,22 +119,20 @@ def runtime_module(progress: Callable[[str], None] | None = None) -> ModuleType:
     Raises
     ------
     robomodel.compiled.kernel_cache.BuildError
-        No C compiler works, or the cache cannot be written.
+        No C compiler works, or the cache cannot be written (a later call tries again).
     """
-    global _loaded
+    global _building
+    start_build(progress)
+    building = _building
+    if building is not None:
+        building.join()
+        with _lock:
+            _building = None
     if _loaded is None:
-        # The key is the source itself (with a placeholder for its own name): only an edit
-        # of the runtime's C or of the integrator's enums builds it again.
-        key = build.content_key("runtime", runtime_source(_MARKER), *RUNTIME_FLAGS, sources=False)
-        name = f"{RUNTIME_PREFIX}{key}"
-        found = build.cached_module(name)
-        if found is None:
-            if progress is not None:
-                progress("building robomodel's runtime (integrator, bindings; once per version)")
-            found = build.build_module(
-                name, runtime_source(name), info={"runtime": True}, flags=RUNTIME_FLAGS
-            )
-        _loaded = found
+        failure = _failure
+        if isinstance(failure, Exception):
+            raise failure
+        raise build.BuildError(f"the runtime was not built: {failure!r}")
     return _loaded
 
 
