@@ -343,3 +343,71 @@ def test_cartesian_line_is_the_finite_difference_one_up_to_its_error(mp5, monkey
     np.testing.assert_array_equal(exact.q, before.q)
     np.testing.assert_array_equal(exact.qd, before.qd)
     np.testing.assert_allclose(exact.qdd, before.qdd, rtol=0, atol=1e-9)
+
+
+@pytest.fixture(scope="module")
+def ur5_with_friction():
+    """examples/ur5.toml (UR5 from its URDF) with Coulomb 1 N·m and viscous 0.3 N·m·s/rad
+    on every joint: a real arm whose planned forces at rest depend on sign(0)."""
+    import sympy as sp
+    from repo_paths import EXAMPLES
+
+    robot = load_robot(EXAMPLES / "ur5.toml")
+    joint = {"coulomb": sp.Integer(1), "viscous": sp.Rational(3, 10)}
+    links = tuple(replace(link, joint=replace(link.joint, **joint)) for link in robot.links)
+    robot = replace(robot, links=links)
+    return robot, compile_model(robot)
+
+
+def _pinocchio_forces_with_friction(robot, traj) -> np.ndarray:
+    """Pinocchio's rnea plus the joints' friction ``viscous·q̇ + coulomb·sign(q̇)``, sign(0)
+    = 0: the independent value of the forces along a plan."""
+    peer, _ = pinocchio_model(robot)
+    data = peer.createData()
+    viscous = np.array([float(j.viscous) for j in robot.joints])
+    coulomb = np.array([float(j.coulomb) for j in robot.joints])
+    states = zip(traj.q, traj.qd, traj.qdd, strict=True)
+    rigid = np.array([pin.rnea(peer, data, q, qd, qdd) for q, qd, qdd in states])
+    return rigid + viscous * traj.qd + coulomb * np.sign(traj.qd)
+
+
+@pytest.mark.parametrize("planner", ["quintic", "trapezoid", "line"])
+def test_planned_motions_end_at_rest_and_friction_is_off_there(ur5_with_friction, planner):
+    # A plan's end velocity came out as ±1e-15 rad/s, which switched the whole Coulomb
+    # friction on at rest in a direction chosen by round-off (issue 24: a holding torque
+    # 1 N·m off). The ends are exactly at rest, and the forces are Pinocchio's at every sample.
+    robot, model = ur5_with_friction
+    q0 = np.array([0.1, -1.2, 1.0, -0.4, 0.3, 0.2])
+    q1 = np.array([0.9, -0.5, 0.4, 0.6, -0.7, 1.1])
+    if planner == "quintic":
+        traj = quintic(q0, q1, 1.5)
+    elif planner == "trapezoid":
+        traj = trapezoid(q0, q1, v_max=1.5, a_max=3.0)
+    else:  # the tool on a straight line, as reach plans it (IK at every sample)
+        from robomodel.studies.reach import reach_forces
+
+        target = model.tool(q1) * 0.9 + model.tool(q0) * 0.1
+        _, _, traj, _ = reach_forces(model, target, q_start=q0, duration=1.5, profile="line")
+    for k in (0, -1):
+        assert np.all(traj.qd[k] == 0.0), traj.qd[k]
+        _, qd, _ = traj.at(traj.t[k])
+        assert np.all(qd == 0.0), qd
+    tau = required_forces(model, traj)
+    want = _pinocchio_forces_with_friction(robot, traj)
+    scale = float(np.max(np.abs(want)))
+    assert np.max(np.abs(tau - want)) <= 1e-10 * scale
+    # at rest the drives hold the arm against gravity alone: no friction term
+    peer, _ = pinocchio_model(robot)
+    hold = pin.rnea(peer, peer.createData(), traj.q[-1], np.zeros(6), np.zeros(6))
+    inertial = model.mass_matrix(traj.q[-1]) @ traj.qdd[-1]  # a trapezoid ends decelerating
+    np.testing.assert_allclose(tau[-1], hold + inertial, rtol=0, atol=1e-10 * scale)
+
+
+def test_at_rest_keeps_real_rates():
+    from robomodel.studies.planning import ROUNDOFF, at_rest
+
+    rates = np.array([[2.0, 3e-15, -1e-6], [0.0, -2.0 * ROUNDOFF, 5e-12]])
+    got = at_rest(rates)
+    np.testing.assert_array_equal(got, [[2.0, 0.0, -1e-6], [0.0, 0.0, 5e-12]])
+    # a motion that is round-off everywhere is left as it is only when nothing is larger
+    np.testing.assert_array_equal(at_rest(np.array([[1e-17]])), [[1e-17]])

@@ -33,6 +33,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -44,6 +45,8 @@ from robomodel.studies.tool_acceleration import tool_bias_acceleration
 _trapezoid = getattr(np, "trapezoid", None) or np.trapz  # numpy < 2 has only trapz
 
 __all__ = [
+    "ROUNDOFF",
+    "at_rest",
     "JointTrajectory",
     "quintic",
     "trapezoid",
@@ -73,6 +76,13 @@ class JointTrajectory:
         interpolant of exact ``q, q̇, q̈`` at the samples (Cartesian line).
     kind : str
         Which planner made it (``"quintic"``, ``"trapezoid"``, ``"line"``, ``"samples"``).
+
+    Notes
+    -----
+    A velocity or acceleration within round-off of zero (``ROUNDOFF`` times the motion's
+    largest, :func:`at_rest`) is exactly zero, in the samples and in :meth:`at`: a motion
+    planned to end at rest ends at rest, so a Coulomb friction ``c·sign(q̇)`` is not switched
+    on there by a velocity of 1e-15 rad/s in a direction set by round-off.
     """
 
     t: np.ndarray
@@ -113,11 +123,18 @@ class JointTrajectory:
         inside = (tt >= t0) & (tt <= t1)
         clipped = np.clip(tt, t0, t1)
         q = self.pieces(clipped)
-        qd = self.pieces(clipped, nu=1) * inside[:, None]
-        qdd = self.pieces(clipped, nu=2) * inside[:, None]
+        qd = at_rest(self.pieces(clipped, nu=1) * inside[:, None], self._rate_scales[0])
+        qdd = at_rest(self.pieces(clipped, nu=2) * inside[:, None], self._rate_scales[1])
         if scalar:
             return q[0], qd[0], qdd[0]
         return q, qd, qdd
+
+    @cached_property
+    def _rate_scales(self) -> tuple[float, float]:
+        """The largest sampled |q̇| and |q̈|: the scales of round-off in :meth:`at`."""
+        return float(np.max(np.abs(self.qd), initial=0.0)), float(
+            np.max(np.abs(self.qdd), initial=0.0)
+        )
 
     @classmethod
     def from_samples(
@@ -150,8 +167,40 @@ class JointTrajectory:
         return _from_pieces(PPoly(coeffs, t), t, kind)
 
 
+ROUNDOFF = 1e3 * np.finfo(float).eps
+"""A rate within this fraction of the motion's largest is round-off: exactly zero."""
+
+
+def at_rest(rates: np.ndarray, scale: float | None = None) -> np.ndarray:
+    """``rates`` with the entries within round-off of zero set to exactly zero.
+
+    Parameters
+    ----------
+    rates : ndarray, shape (m, n)
+        Velocities or accelerations of a motion (rad/s, m/s; rad/s², m/s²).
+    scale : float, optional
+        The motion's largest |rate|; default: the largest in ``rates``.
+
+    Returns
+    -------
+    ndarray, shape (m, n)
+        A new array; entries with ``|x| <= ROUNDOFF * scale`` are 0.
+
+    Examples
+    --------
+    >>> at_rest(np.array([[1.0, -3.6e-15], [0.5, 2e-3]])).tolist()
+    [[1.0, 0.0], [0.5, 0.002]]
+    """
+    rates = np.asarray(rates, dtype=float)
+    if scale is None:
+        scale = float(np.max(np.abs(rates), initial=0.0))
+    return np.where(np.abs(rates) <= ROUNDOFF * scale, 0.0, rates)
+
+
 def _from_pieces(pieces: PPoly, t: np.ndarray, kind: str) -> JointTrajectory:
-    return JointTrajectory(t, pieces(t), pieces(t, nu=1), pieces(t, nu=2), pieces, kind)
+    """The motion ``pieces`` sampled at ``t``, its round-off rates exactly zero."""
+    qd, qdd = at_rest(pieces(t, nu=1)), at_rest(pieces(t, nu=2))
+    return JointTrajectory(t, pieces(t), qd, qdd, pieces, kind)
 
 
 def _hermite5(h, p0, v0, a0, p1, v1, a1) -> np.ndarray:
@@ -479,8 +528,13 @@ def cartesian_line(
 def required_forces(model, traj: JointTrajectory) -> np.ndarray:
     """The generalized forces the drives must create along ``traj``.
 
-    ``Q(t) = M(q) q̈ + C(q, q̇) q̇ + g(q)`` at every sample, one batch call of the model's
-    inverse dynamics.
+    ``Q(t) = M(q) q̈ + C(q, q̇) q̇ + g(q) + F(q̇)`` at every sample, one batch call of the
+    model's inverse dynamics, with the friction ``F = viscous·q̇ + coulomb·sign(q̇)``.
+
+    At rest (q̇ exactly 0, as a planned motion is at its ends: see :class:`JointTrajectory`)
+    ``sign(0) = 0``: the force is the one that holds the arm with no friction term. Static
+    friction can only help a drive there, so this is the most it has to give; the least is
+    ``sign(Q)·max(|Q| − coulomb, 0)``.
 
     Parameters
     ----------
