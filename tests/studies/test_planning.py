@@ -13,13 +13,11 @@ from robots import random_robot, random_robot_data
 from robomodel.compiled.model import compile_model
 from robomodel.description.robot import Limits
 from robomodel.description.robot_file import load_robot, parse_robot
+from robomodel.studies.drive_forces import drive_report, fastest_duration, required_forces
 from robomodel.studies.planning import (
     JointTrajectory,
     cartesian_line,
-    drive_report,
-    fastest_duration,
     quintic,
-    required_forces,
     synchronized_min_duration,
     trapezoid,
 )

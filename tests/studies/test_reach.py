@@ -12,7 +12,7 @@ from cli_runner import run_cli
 from robomodel.compiled.model import compile_model
 from robomodel.description.robot_file import load_robot
 from robomodel.reports.reach_report import run_reach
-from robomodel.studies import planning
+from robomodel.studies import drive_forces, planning
 from robomodel.studies.inverse_kinematics import solve_ik
 from robomodel.studies.simulation import simulate
 
@@ -33,7 +33,7 @@ def test_required_forces_drive_the_open_loop_robot_along_the_plan():
     assert traj.completed
     assert np.max(np.abs(traj.q - plan.q)) < 1e-6
     assert np.linalg.norm(traj.tool[-1] - TARGET) < 1e-6
-    assert np.allclose(traj.tau, planning.required_forces(model, plan), rtol=0, atol=1e-6)
+    assert np.allclose(traj.tau, drive_forces.required_forces(model, plan), rtol=0, atol=1e-6)
 
 
 @pytest.mark.parametrize("profile", ["quintic", "trapezoid", "line"])

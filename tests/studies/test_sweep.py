@@ -15,7 +15,7 @@ from robomodel.compiled.model import compile_model
 from robomodel.description.robot_file import load_robot
 from robomodel.description.variants import perturbed_robot
 from robomodel.studies import sweep as sweep_module
-from robomodel.studies.planning import force_statistics
+from robomodel.studies.drive_forces import force_statistics
 from robomodel.studies.reach import reach_forces
 from robomodel.studies.simulation import simulate
 from robomodel.studies.sweep import (

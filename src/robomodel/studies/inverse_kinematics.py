@@ -32,6 +32,8 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from robomodel.compiled.model import CompiledModel
+from robomodel.studies.ik_task import PoseTask, polish
+from robomodel.studies.redundancy import nearest_solution, preferred_configuration
 
 __all__ = [
     "IKResult",
@@ -83,10 +85,14 @@ class IKResult:
         Plain words: ``"reached"``, ``"unreachable: ..."``, with ``"; singular configuration
         (manipulability ...)"`` appended where it applies.
     orientation_error : float or None
-        Rotation angle between the last frame at ``q`` and the asked orientation, rad
+        Rotation angle between the tool frame at ``q`` and the asked orientation, rad
         (``None`` for a position-only task).
     target : numpy.ndarray, shape (3,)
         The asked tool point, m.
+    redundancy : str or None
+        The rule that chose ``q`` among infinitely many solutions (``"start"``,
+        ``"centre"``: see :mod:`robomodel.studies.redundancy`); ``None`` where the task
+        leaves the arm no freedom (as many equations as joints).
     """
 
     q: np.ndarray
@@ -99,6 +105,7 @@ class IKResult:
     message: str
     orientation_error: float | None = None
     target: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    redundancy: str | None = None
 
 
 def joint_bounds(model: CompiledModel) -> tuple[np.ndarray, np.ndarray]:
@@ -173,70 +180,8 @@ def manipulability(model: CompiledModel, q) -> float:
     return float(np.sqrt(max(np.linalg.det(jv @ jv.T), 0.0)))
 
 
-def _rotation_angle(r: np.ndarray, r_target: np.ndarray) -> float:
-    """The angle of ``r_targetᵀ r``, rad, accurate for small angles."""
-    frob = np.linalg.norm(r - r_target)  # = 2√2 sin(angle/2)
-    return float(2.0 * np.arcsin(min(frob / (2.0 * np.sqrt(2.0)), 1.0)))
-
-
-def _skew(w: np.ndarray) -> np.ndarray:
-    return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
-
-
-class _Task:
-    """Residual and Jacobian of the task: position (3,), plus ``R(q) − R*`` (9,) if asked."""
-
-    def __init__(self, model: CompiledModel, target: np.ndarray, rotation: np.ndarray | None):
-        self.model = model
-        self.target = target
-        self.rotation = rotation
-
-    def residual(self, q: np.ndarray) -> np.ndarray:
-        dp = np.asarray(self.model.tool(q)) - self.target
-        if self.rotation is None:
-            return dp
-        r = np.asarray(self.model.frames(q))[-1, :3, :3]
-        return np.concatenate([dp, (r - self.rotation).ravel()])
-
-    def jacobian(self, q: np.ndarray) -> np.ndarray:
-        jac = np.asarray(self.model.jacobian(q))
-        if self.rotation is None:
-            return jac[:3]
-        r = np.asarray(self.model.frames(q))[-1, :3, :3]
-        # dR/dq_j = [ω_j]× R with ω_j the j-th angular column (in O_0).
-        drot = np.stack([(_skew(jac[3:, j]) @ r).ravel() for j in range(self.model.n)], axis=1)
-        return np.vstack([jac[:3], drot])
-
-    def errors(self, q: np.ndarray) -> tuple[float, float | None]:
-        pos = float(np.linalg.norm(np.asarray(self.model.tool(q)) - self.target))
-        if self.rotation is None:
-            return pos, None
-        r = np.asarray(self.model.frames(q))[-1, :3, :3]
-        return pos, _rotation_angle(r, self.rotation)
-
-
-def _polish(
-    task: _Task, q: np.ndarray, lower: np.ndarray, upper: np.ndarray, steps: int = 8
-) -> np.ndarray:
-    """A few damped Gauss–Newton steps, clipped to the limits, each kept only if it helps."""
-    r = task.residual(q)
-    cost = float(r @ r)
-    for _ in range(steps):
-        if cost == 0.0:
-            break
-        jac = task.jacobian(q)
-        step = np.linalg.lstsq(jac, -r, rcond=1e-12)[0]
-        trial = np.clip(q + step, lower, upper)
-        r_trial = task.residual(trial)
-        cost_trial = float(r_trial @ r_trial)
-        if not cost_trial < cost:
-            break
-        q, r, cost = trial, r_trial, cost_trial
-    return q
-
-
 def _batched_lm(
-    task: _Task,
+    task: PoseTask,
     q: np.ndarray,
     lower: np.ndarray,
     upper: np.ndarray,
@@ -314,6 +259,7 @@ def solve_ik(
     max_iter: int = 200,
     seed: int = 0,
     singular_threshold: float = SINGULAR_THRESHOLD,
+    redundancy: str = "start",
 ) -> IKResult:
     """Joint values that put the tool point at ``target`` (and the last frame in
     ``orientation``), respecting the joint limits.
@@ -337,7 +283,9 @@ def solve_ik(
         The current configuration (rad / m): the first start, and the reference for "nearest".
         Default zeros, clipped to the limits.
     orientation : array_like, shape (3, 3), optional
-        The wanted rotation of the last frame, ``frames(q)[-1][:3, :3]``. Needs n ≥ 6.
+        The wanted rotation of the tool frame in ``O_0`` (the last link's frame times the
+        robot's tool transform; :func:`robomodel.studies.orientation.rotation_matrix` makes
+        one from roll-pitch-yaw angles, a quaternion or an axis and angle). Needs n ≥ 6.
     starts : int
         Number of starts: ``q0`` and ``starts − 1`` random configurations within the limits
         (±π rad or ±1 m for unlimited joints), per round.
@@ -350,6 +298,10 @@ def solve_ik(
         Seed of the random starts.
     singular_threshold : float
         See :data:`SINGULAR_THRESHOLD`.
+    redundancy : {"start", "centre"}
+        Where the arm has more joints than the task has equations (3 for a point, 6 for a
+        pose), the solution taken: the one nearest ``q0``, or nearest the centres of the
+        joint ranges (see :mod:`robomodel.studies.redundancy`).
 
     Returns
     -------
@@ -362,19 +314,26 @@ def solve_ik(
         joints.
     """
     target, rotation, q0, lower, upper = _checked_inputs(model, target, q0, orientation, starts)
+    q_ref = preferred_configuration(redundancy, q0, lower, upper)
     revolute = _revolute(model)
-    task = _Task(model, target, rotation)
+    task = PoseTask(model, target, rotation)
     box = (lower, upper, revolute)
     found = _search(task, q0, box, starts, tol, max_iter, seed)
     if not any(_reaches(task, f[2], tol) for f in found):
         _refine(task, found, q0, box, max_iter)
+    reaching = [f[2] for f in found if _reaches(task, f[2], tol)]
+    free = model.n > (3 if rotation is None else 6)
+    if free and reaching:  # a manifold of solutions: the rule's point of it, for each found
+        reaching = [nearest_solution(task, q, q_ref, lower, upper, tol) for q in reaching]
     solutions: list[np.ndarray] = []
-    for _, _, q in sorted((f for f in found if _reaches(task, f[2], tol)), key=lambda f: f[1]):
+    for q in sorted(reaching, key=lambda q: float(np.linalg.norm(q - q_ref))):
         if all(np.linalg.norm(q - s) > _DISTINCT for s in solutions):
             solutions.append(q)
     reached = bool(solutions)
     best = solutions[0] if reached else min(found, key=lambda f: (f[0], f[1]))[2]
-    return _result(task, best, solutions, singular_threshold)
+    result = _result(task, best, solutions, singular_threshold)
+    result.redundancy = redundancy if free else None
+    return result
 
 
 def _checked_inputs(model: CompiledModel, target, q0, orientation, starts: int):
@@ -402,7 +361,7 @@ def _checked_inputs(model: CompiledModel, target, q0, orientation, starts: int):
     return target, rotation, np.clip(q0, lower, upper), lower, upper
 
 
-def _search(task: _Task, q0, box, starts: int, tol: float, max_iter: int, seed: int) -> list:
+def _search(task: PoseTask, q0, box, starts: int, tol: float, max_iter: int, seed: int) -> list:
     """Levenberg–Marquardt from ``q0`` and random starts, in up to ``_ROUNDS`` rounds until
     one reaches: every end point as ``(cost, distance to q0, q)``."""
     lower, upper, revolute = box
@@ -422,7 +381,7 @@ def _search(task: _Task, q0, box, starts: int, tol: float, max_iter: int, seed: 
     return found
 
 
-def _refine(task: _Task, found: list, q0, box, max_iter: int) -> None:
+def _refine(task: PoseTask, found: list, q0, box, max_iter: int) -> None:
     """No start reached: refine the best end points in ``found`` (sorted by cost) with
     scipy's bounded trust-region method, which also settles properly on the limits and on
     the workspace boundary, and damped Gauss–Newton steps."""
@@ -440,14 +399,14 @@ def _refine(task: _Task, found: list, q0, box, max_iter: int) -> None:
             gtol=1e-15,
             max_nfev=max_iter,
         )
-        q = _polish(task, np.clip(fit.x, lower, upper), lower, upper)
+        q = polish(task, np.clip(fit.x, lower, upper), lower, upper)
         q = _nearest_turn(q, q0, lower, upper, revolute)
         r = task.residual(q)
         if float(r @ r) < found[k][0]:
             found[k] = (float(r @ r), float(np.linalg.norm(q - q0)), q)
 
 
-def _result(task: _Task, best, solutions: list, singular_threshold: float) -> IKResult:
+def _result(task: PoseTask, best, solutions: list, singular_threshold: float) -> IKResult:
     """The :class:`IKResult` of ``best`` (reached where there are ``solutions``), with the
     closest point, the manipulability and the message."""
     model, reached = task.model, bool(solutions)
@@ -480,7 +439,7 @@ def _result(task: _Task, best, solutions: list, singular_threshold: float) -> IK
     )
 
 
-def _reaches(task: _Task, q: np.ndarray, tol: float) -> bool:
+def _reaches(task: PoseTask, q: np.ndarray, tol: float) -> bool:
     pos, rot = task.errors(q)
     return pos <= tol and (rot is None or rot <= tol)
 

@@ -29,7 +29,7 @@ import numpy as np
 from robomodel.compiled.model import CompiledModel, compile_model
 from robomodel.description.robot import Robot
 from robomodel.description.variants import perturbed_robot
-from robomodel.studies import control, planning
+from robomodel.studies import control, drive_forces, planning
 from robomodel.studies.inverse_kinematics import IKResult, solve_ik, workspace
 from robomodel.studies.simulation import simulate
 from robomodel.studies.trajectory import Trajectory
@@ -181,13 +181,13 @@ def reach_forces(
     plan_fn = _plan_fn(model, profile, q0, ik.q, p_start, target, v, a, samples)
     if fastest:
         log("searching the shortest duration within the drives' limits")
-        duration = planning.fastest_duration(model, plan_fn, lo=0.05, hi=60.0)
+        duration = drive_forces.fastest_duration(model, plan_fn, lo=0.05, hi=60.0)
     elif profile == "trapezoid" and duration is None:
         duration = planning.synchronized_min_duration(q0, ik.q, v, a)
     log(f"planning a {profile} motion of {duration:.6g} s")
     plan = plan_fn(float(duration))
-    tau = planning.required_forces(model, plan)
-    report = planning.drive_report(model, plan, tau)
+    tau = drive_forces.required_forces(model, plan)
+    report = drive_forces.drive_report(model, plan, tau)
     summary |= {
         "profile": profile,
         "duration": plan.duration,
