@@ -136,3 +136,22 @@ def test_orientation_mistakes_name_the_argument(kind, values, message):
     with pytest.raises(Error, match=message) as caught:
         rotation_matrix(kind, values)
     assert caught.value.argument == "orientation"
+
+
+def test_reach_plans_to_a_pose_and_refuses_a_line_to_one(panda):
+    from robomodel.studies.reach import reach_forces
+
+    model = panda[0]
+    q0 = np.array([0.0, -0.3, 0.0, -2.0, 0.0, 1.8, 0.8])
+    pose = _pinocchio_pose(panda, np.array([0.4, 0.1, -0.3, -1.7, 0.3, 2.0, 0.2]))
+    rotation = rotation_matrix("rpy", pin.rpy.matrixToRpy(pose.rotation))
+    ik, summary, plan, _ = reach_forces(
+        model, pose.translation, q_start=q0, orientation=rotation, duration=1.0
+    )
+    assert ik.reached and summary["orientation_error"] <= 1e-9
+    assert summary["redundancy"] == "start"
+    end = _pinocchio_pose(panda, plan.q[-1])
+    assert np.linalg.norm(end.translation - pose.translation) <= 1e-9
+    assert np.linalg.norm(pin.log3(end.rotation.T @ pose.rotation)) <= 1e-9
+    with pytest.raises(Error, match="straight line moves the tool point only"):
+        reach_forces(model, pose.translation, orientation=rotation, profile="line")

@@ -31,6 +31,7 @@ from robomodel.description.robot import Robot
 from robomodel.description.variants import perturbed_robot
 from robomodel.studies import control, drive_forces, planning
 from robomodel.studies.inverse_kinematics import IKResult, solve_ik, workspace
+from robomodel.studies.planning_errors import PlanningError
 from robomodel.studies.simulation import simulate
 from robomodel.studies.trajectory import Trajectory
 
@@ -130,6 +131,8 @@ def reach_forces(
     a_max: float | Sequence[float] | None = None,
     samples: int = 501,
     log: Callable[[str], None] = lambda m: None,
+    orientation: np.ndarray | None = None,
+    redundancy: str = "start",
 ) -> tuple[IKResult, dict, planning.JointTrajectory | None, np.ndarray | None]:
     """The open-loop part of :func:`reach` on a compiled model: inverse kinematics, the
     planned motion and the forces the drives must create along it (what a sweep computes
@@ -149,19 +152,29 @@ def reach_forces(
     """
     if profile not in PROFILES:
         raise ValueError(f"profile must be one of {', '.join(PROFILES)}, not {profile!r}")
+    if orientation is not None and profile == "line":
+        raise PlanningError(
+            "the straight line moves the tool point only: a pose target needs the "
+            "quintic or trapezoid profile",
+            argument="orientation",
+        )
     robot = model.robot
     n = model.n
     target = np.asarray(target, dtype=float).reshape(3)
     q0 = np.zeros(n) if q_start is None else np.asarray(q_start, dtype=float).reshape(n)
-    log(f"inverse kinematics for the target {target.tolist()} m")
-    ik = solve_ik(model, target, q0=q0)
+    what = "pose" if orientation is not None else "point"
+    log(f"inverse kinematics for the target {what} {target.tolist()} m")
+    ik = solve_ik(model, target, q0=q0, orientation=orientation, redundancy=redundancy)
     summary: dict[str, Any] = {
         "robot": robot.name,
         "target": target.tolist(),
+        "target_orientation": None if orientation is None else np.asarray(orientation).tolist(),
         "q_start": q0.tolist(),
         "q_goal": ik.q.tolist(),
         "reached": [float(x) for x in model.tool(ik.q)],
         "error": ik.error,
+        "orientation_error": ik.orientation_error,
+        "redundancy": ik.redundancy,
         "ik": {
             "reachable": ik.reached,
             "message": ik.message,
@@ -214,6 +227,8 @@ def reach(
     a_max: float | Sequence[float] | None = None,
     samples: int = 501,
     log: Callable[[str], None] = lambda m: None,
+    orientation: np.ndarray | None = None,
+    redundancy: str = "start",
 ) -> ReachResult:
     """Plan and check the motion of the gripper from ``q_start`` to ``target``.
 
@@ -236,6 +251,14 @@ def reach(
         are ``1 + mismatch/100`` times the controller's model.
     natural_frequency
         ω of the error dynamics (rad/s); PD gains are ``ω² diag M`` and ``2ω diag M``.
+    orientation : ndarray, shape (3, 3), optional
+        The tool frame's rotation in ``O_0`` at the target (a pose target: the inverse
+        kinematics solves the full pose; quintic and trapezoid profiles only);
+        :func:`robomodel.studies.orientation.rotation_matrix` writes one from rpy angles, a
+        quaternion or an axis and angle.
+    redundancy : {"start", "centre"}
+        Which solution a redundant arm takes: the one nearest ``q_start``, or nearest the
+        joint-range centres (:mod:`robomodel.studies.redundancy`).
 
     Returns
     -------
@@ -257,6 +280,8 @@ def reach(
         a_max=a_max,
         samples=samples,
         log=log,
+        orientation=orientation,
+        redundancy=redundancy,
     )
     target = np.asarray(summary["target"])
     cloud = workspace(model, samples=4000)
