@@ -258,3 +258,49 @@ def test_a_robot_without_friction_keeps_its_energy_columns(mp5_compiled):
     assert traj.friction_work is None
     assert traj.energy_csv().splitlines()[0] == "t,T,P,E,W,residual"
     assert "friction_work_final" not in traj.summary()["energy"]
+
+
+@pytest.fixture(scope="module")
+def ur5():
+    from repo_paths import EXAMPLES
+
+    return compile_model(load_robot(EXAMPLES / "ur5.toml"))
+
+
+# The arm upright (gravity held at ~0), a PD law per joint that steps q2 by 0.5 rad: it asks
+# Q2 = 200 N·m at t = 0, beyond the UR5's 150 N·m.
+_UP = np.array([0.0, -1.5708, 0.0, -1.5708, 0.0, 0.0])
+_GOAL = _UP + np.array([0.0, 0.5, 0.0, 0.0, 0.0, 0.0])
+_PD = [f"400*({g}-q{i + 1}) - 60*qd{i + 1}" for i, g in enumerate(_GOAL)]
+_LIMITS = np.array([150.0, 150.0, 150.0, 28.0, 28.0, 28.0])  # N·m, examples/ur5.toml
+
+
+def _clipped_pd(q, qd):
+    return np.clip(400 * (_GOAL - q) - 60 * qd, -_LIMITS, _LIMITS)
+
+
+@pytest.mark.parametrize("engine", ["c", "python"])
+def test_saturate_clips_the_drives_where_the_limit_would_stop_the_run(ur5, engine):
+    stopped = simulate(ur5, _PD, 0.6, _UP, engine=engine)
+    assert stopped.status == "force limit" and stopped.t[-1] == 0.0
+    traj = simulate(ur5, _PD, 0.6, _UP, saturate=True, engine=engine, samples=61, rtol=1e-11)
+    assert traj.completed, traj.message
+    assert traj.settings["saturate"] is True
+    law = np.array([_clipped_pd(q, qd) for q, qd in zip(traj.q, traj.qd, strict=True)])
+    np.testing.assert_allclose(traj.tau, law, rtol=0, atol=1e-9)
+    assert np.max(np.abs(traj.tau[:, 1])) == pytest.approx(150.0)  # it did saturate
+    # the motion: scipy with Pinocchio's ABA under the same clipped law
+    pm, _ = pinocchio_model(ur5.robot)
+    pd = pm.createData()
+
+    def rhs(t, y):
+        q, qd = y[:6], y[6:]
+        return np.concatenate([qd, pin.aba(pm, pd, q, qd, _clipped_pd(q, qd))])
+
+    y0 = np.concatenate([_UP, np.zeros(6)])
+    sol = solve_ivp(rhs, (0, 0.6), y0, method="DOP853", rtol=1e-12, atol=1e-12, t_eval=traj.t)
+    assert sol.success
+    assert np.max(np.abs(np.hstack([traj.q, traj.qd]) - sol.y.T)) <= 1e-7
+    # without limits there is nothing to clip at
+    free = simulate(ur5, _PD, 0.6, _UP, saturate=True, limits=False, engine=engine, samples=61)
+    assert free.completed and np.max(np.abs(free.tau[:, 1])) > 150.0

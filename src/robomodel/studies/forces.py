@@ -39,6 +39,7 @@ __all__ = [
     "TIME",
     "forces_from",
     "lambdified_force",
+    "saturated",
 ]
 
 
@@ -122,3 +123,54 @@ def lambdified_force(robot: Robot, exprs: Sequence[sp.Expr]) -> Callable:
     they cannot be compiled, and the forces of the Python engine)."""
     f = sp.lambdify((TIME, robot.q, robot.qd), list(exprs), modules="math")
     return lambda t, q, qd: np.array(f(t, q, qd), dtype=float)
+
+
+def saturated(forces: Forces, limits: np.ndarray) -> Forces:
+    """``forces`` clipped at each drive's force limit: ``Q_i = clip(Q_i, -L_i, L_i)``.
+
+    What a drive that cannot give more does, instead of a run that stops at the first
+    instant a force law asks for more (``simulate(..., saturate=True)``). Expressions stay
+    expressions (``Max(-L, Min(L, Q))``, compiled like any other), so the run keeps its
+    compiled forces.
+
+    Parameters
+    ----------
+    forces
+        As :func:`forces_from` made them.
+    limits : ndarray, shape (n,)
+        N·m | N per joint, ``inf`` where a drive has no limit.
+
+    Returns
+    -------
+    Forces
+        The same kind; ``text`` says the clipping (``sat(±150) ...``).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> f = Forces("constant", np.array([200.0, -5.0]), ("200", "-5"))
+    >>> saturated(f, np.array([150.0, np.inf])).value.tolist()
+    [150.0, -5.0]
+    """
+    limits = np.asarray(limits, dtype=float)
+    finite = np.isfinite(limits)
+    if not finite.any():
+        return forces
+    text = tuple(
+        f"sat(±{lim:g}) {t}" if ok else t
+        for t, lim, ok in zip(forces.text, limits, finite, strict=True)
+    )
+    if forces.kind == "constant":
+        return Forces("constant", np.clip(forces.value, -limits, limits), text)
+    if forces.kind == "expression":
+        exprs = tuple(
+            sp.Max(-sp.Float(lim), sp.Min(sp.Float(lim), e)) if ok else e
+            for e, lim, ok in zip(forces.value, limits, finite, strict=True)
+        )
+        return Forces("expression", exprs, text)
+    law = forces.value
+
+    def clipped(t, q, qd):
+        return np.clip(np.asarray(law(t, q, qd), dtype=float), -limits, limits)
+
+    return Forces("callable", clipped, text)

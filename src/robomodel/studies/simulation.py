@@ -62,7 +62,7 @@ import numpy as np
 from robomodel.compiled.integrator import ForceKind, Status
 from robomodel.compiled.model import CompiledModel, compile_model
 from robomodel.description.robot import Robot
-from robomodel.studies.forces import SimulationError, forces_from, lambdified_force
+from robomodel.studies.forces import SimulationError, forces_from, lambdified_force, saturated
 from robomodel.studies.python_engine import integrate_python
 from robomodel.studies.run_setup import (
     MAX_FIXED_STEPS,
@@ -158,6 +158,7 @@ def simulate(
     engine: str = "auto",
     max_steps: int | None = None,
     max_samples: int = DEFAULT_MAX_SAMPLES,
+    saturate: bool = False,
 ) -> Trajectory:
     """Integrate the equations of motion under ``forces``.
 
@@ -184,6 +185,11 @@ def simulate(
         (zero-order hold). Samples are every ``every`` steps.
     limits
         Stop at the joint limits of the robot file.
+    saturate
+        Clip each drive's force at the robot file's force limit (what a drive that can
+        give no more does) instead of stopping the run when a force exceeds it; the
+        position and velocity limits still stop it. Without ``limits`` there is no limit
+        to clip at. The recorded forces are the clipped ones.
     progress
         Show a progress bar; default: when stderr is a terminal.
     engine : {"auto", "c", "python"}
@@ -224,6 +230,10 @@ def simulate(
     use_c = _uses_compiled_integrator(model, engine)
     q0v, qd0v = _vector(q0, r.dof, "q0"), _vector(qd0, r.dof, "qd0")
     spec = forces_from(forces, r)
+    stops = integrator_limits(r, limits)
+    if saturate:  # the drives give at most their limit: clipped, not a stop
+        spec = saturated(spec, stops[3])  # without limits, none: nothing is clipped
+        stops = (*stops[:3], np.full(r.dof, np.inf))
     kind, fobj = integrator_forces(model, spec) if use_c else (ForceKind.PYTHON, None)
     if max_steps is None and not dt:
         max_steps = DEFAULT_MAX_STEPS_PYTHON if kind == ForceKind.PYTHON else DEFAULT_MAX_STEPS
@@ -241,10 +251,11 @@ def simulate(
         every=keep_every,
         max_steps=budget,
         max_samples=max_samples,
-        limits=integrator_limits(r, limits),
+        limits=stops,
         coulomb=_followed_coulomb(r, dt),
     )
     settings = _settings(run, t0, spec, limits, "c" if use_c else "python", decimated)
+    settings["saturate"] = saturate
     bar = _Progress(t0, t1, progress)
     start = time.perf_counter()
     try:
