@@ -250,5 +250,7 @@ def test_numbers_beyond_double_precision_are_the_robot_file_s(tmp_path, cache, c
     )
     code, _, err = run_cli("fk", big, "--q", "0")
     assert code == 2
-    assert "robomodel: error: a constant of the model (inf) is beyond double precision" in err
+    # the file's own field says it, before any product of the model is formed
+    assert "robomodel: error: big.toml: link 1 'link1', field 'transform': Tx: too large" in err
+    assert "field 'mass': too large (1e+300)" in err
     assert not (cache / "crash-reports").exists()

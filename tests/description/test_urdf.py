@@ -189,10 +189,10 @@ def _error(text: str, **kw) -> str:
          {"tip": "tool0"}, "joint 'j4' mimics joint 'j3'"),
         (('<child link="l3"/>', '<child link="l2"/>'), {}, "already the child of joint 'j2'"),
         (('<child link="l3"/>', '<child link="l33"/>'), {}, "no link 'l33'"),
-        (('xyz="0.4 0 0"', 'xyz="0.4 zero 0"'), {}, "'j3' <origin xyz>: 'zero' is not a number"),
+        (('xyz="0.4 0 0"', 'xyz="0.4 zero 0"'), {}, "'zero' is not a decimal number"),
         (('<mass value="1.3"/>', '<mass value="nan"/>'), {}, "link 'l3'"),
         (('lower="-0.1" upper="0.2"', 'lower="0.2" upper="-0.1"'), {}, "lower (0.2) must be below"),
-        (('<mass value="2.1"/>', '<mass value="-2.1"/>'), {}, "field 'mass': must not be negative"),
+        (('<mass value="2.1"/>', '<mass value="-2.1"/>'), {}, "<mass>: must not be negative"),
     ],
 )  # fmt: skip
 def test_refusals_are_one_line_each(change, kw, expected):

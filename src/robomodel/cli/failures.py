@@ -52,6 +52,7 @@ FLAGS = {
     "metrics": "--metrics",
     "name": "--name",
     "order": "--order",
+    "orientation": "--orientation",
     "payload_at": "--payload-at",
     "periods": "--periods",
     "points": "--points",

@@ -55,7 +55,7 @@ tool frame: Tx(1/2) Rz(15707963/10000000)
 
 from __future__ import annotations
 
-import math
+import re
 import warnings
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
@@ -81,10 +81,16 @@ from robomodel.description.validation import (
     Mistakes,
     RobotFileError,
     RobotFileWarning,
+    check_inertia,
+    magnitude_problem,
     validate_values,
 )
 
 __all__ = ["read_urdf", "parse_urdf", "MOVING", "GRAVITY"]
+
+_DECIMAL = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
+"""A number as URDF writes one: ASCII digits, an optional point and exponent."""
+_DECLARATION = re.compile(r"\A\s*<\?xml[^>]*\?>")
 
 MOVING = {"revolute": "revolute", "continuous": "revolute", "prismatic": "prismatic"}
 """URDF joint types a chain may hold, and the kind of joint each is."""
@@ -157,20 +163,34 @@ def read_urdf(path: str | Path, *, base: str | None = None, tip: str | None = No
             f"{path.name}: xacro files are not read; expand it first: xacro {path.name} > arm.urdf"
         )
     try:
-        text = path.read_text(encoding="utf-8-sig")
-    except (OSError, UnicodeDecodeError) as exc:
+        data = path.read_bytes()  # as bytes: the XML declaration says the encoding
+    except OSError as exc:
         raise RobotFileError(f"{path.name}: cannot read: {exc}") from None
-    return parse_urdf(text, base=base, tip=tip, source=path.name)
+    return parse_urdf(data, base=base, tip=tip, source=path.name)
 
 
 def parse_urdf(
-    text: str, *, base: str | None = None, tip: str | None = None, source: str = "<urdf>"
+    text: str | bytes,
+    *,
+    base: str | None = None,
+    tip: str | None = None,
+    source: str = "<urdf>",
 ) -> Robot:
-    """Read the chain ``base`` → ``tip`` of URDF text; see :func:`read_urdf`."""
+    """Read the chain ``base`` → ``tip`` of URDF text; see :func:`read_urdf`.
+
+    ``text`` may be the file's bytes, in the encoding its XML declaration names (UTF-8 by
+    default; ISO-8859-1, UTF-16 with its byte-order mark…).
+    """
+    if isinstance(text, str):
+        # a declared encoding means nothing to text already decoded (and expat refuses a
+        # multi-byte one): drop the declaration
+        text = _DECLARATION.sub("", text.lstrip("\ufeff"), count=1)
     try:
         root = ET.fromstring(text)
     except ET.ParseError as exc:
         raise RobotFileError(f"{source}: not valid XML: {exc}") from None
+    except (LookupError, ValueError) as exc:  # an encoding Python does not know
+        raise RobotFileError(f"{source}: cannot read its encoding: {exc}") from None
     if any(str(el.tag).startswith("{") and "xacro" in str(el.tag) for el in root.iter()):
         raise RobotFileError(f"{source}: uses xacro macros; expand it first: xacro FILE > arm.urdf")
     if root.tag != "robot":
@@ -213,13 +233,17 @@ def _numbers(text: str, count: int, where: str) -> tuple[str, ...]:
     return tuple(parts)
 
 
-def _number(text: str, where: str) -> str:
-    try:
-        value = float(text)
-    except ValueError:
-        raise RobotFileError(f"{where}: '{text[:40]}' is not a number") from None
-    if not math.isfinite(value):
-        raise RobotFileError(f"{where}: '{text[:40]}' is not a finite number")
+def _number(text: str, where: str, *, in_products: bool = True) -> str:
+    """``text`` checked to be a number as URDF writes one: an ASCII decimal (``float``
+    alone would also take ``'١'``, an Arabic-Indic one, ``'1_000'`` and ``'inf'``), finite
+    and, where it enters the model's products (``in_products``; not a joint limit, which
+    files set to ±1e300 for none), within the magnitudes those products keep."""
+    if not _DECIMAL.fullmatch(text.strip()):
+        raise RobotFileError(f"{where}: {text[:40]!r} is not a decimal number")
+    value = float(text)
+    problem = magnitude_problem(value) if in_products else None
+    if problem is not None:
+        raise RobotFileError(f"{where}: {problem}")
     return text.strip()
 
 
@@ -239,12 +263,19 @@ def _read_link(el: ET.Element, source: str) -> _Link:
     if inertial is None:
         return _Link(name, None)
     mass_el = inertial.find("mass")
-    mass = "0" if mass_el is None else _number(_attr(mass_el, "value", f"{where} <mass>"), where)
+    if mass_el is None:  # urdfdom refuses such a link; reading it as massless would guess
+        raise RobotFileError(f"{where} <inertial>: needs <mass value=...> (kg)")
+    mass = _number(_attr(mass_el, "value", f"{where} <mass>"), f"{where} <mass>")
     inertia_el = inertial.find("inertia")
     keys = ("ixx", "iyy", "izz", "ixy", "ixz", "iyz")
     values = ("0",) * 6
     if inertia_el is not None:
         values = tuple(_number(inertia_el.get(k, "0"), f"{where} <inertia {k}>") for k in keys)
+    # Each link of the file is checked as written, before fixed links are merged into the
+    # moving one that carries them (or dropped with the base): a merged sum can hide it.
+    if float(mass) < 0:
+        raise RobotFileError(f"{where} <mass>: must not be negative (got {float(mass):g} kg)")
+    check_inertia(np.array([float(v) for v in values]), f"{where} <inertia>")
     return _Link(name, _Inertial(mass, _read_origin(inertial.find("origin"), where), values))
 
 
@@ -266,7 +297,7 @@ def _read_joint(el: ET.Element, source: str) -> _Joint:
     dynamics = {} if dyn_el is None else dict(dyn_el.attrib)
     for what, table in (("limit", limit), ("dynamics", dynamics)):
         for k, v in table.items():
-            _number(v, f"{where} <{what} {k}>")
+            _number(v, f"{where} <{what} {k}>", in_products=what == "dynamics")
     return _Joint(
         name,
         kind,

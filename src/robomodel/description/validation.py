@@ -43,10 +43,54 @@ __all__ = [
     "as_float",
     "idle_joints",
     "MAX_MESSAGE",
+    "LARGEST",
+    "SMALLEST",
+    "magnitude_problem",
 ]
 
 MAX_MESSAGE = 300
 """Longest message line kept, in characters: a mistake never echoes kilobytes of input."""
+
+LARGEST = 1e60
+"""The largest magnitude a robot's number may have (m, kg, kg·m², m/s², N·m …). The model's
+terms multiply up to five of them (a mass, two lengths, two rates): beyond 1e60 such a
+product can overflow double precision (1.8e308), and no real robot comes near."""
+SMALLEST = 1e-60
+"""The smallest magnitude a robot's non-zero number may have: below it the products of a
+few such numbers fall under double precision's normal range (2.2e-308) and lose their digits
+or vanish, where the file meant something physical (or meant 0: write 0)."""
+
+
+def magnitude_problem(value: float) -> str | None:
+    """Why ``value`` cannot be one of a robot's numbers, or None where it can.
+
+    Examples
+    --------
+    >>> magnitude_problem(0.425), magnitude_problem(0.0)
+    (None, None)
+    >>> magnitude_problem(1e308)
+    'too large (1e+308): products of the model overflow double precision; at most 1e+60'
+    """
+    if not math.isfinite(value):
+        return "not a finite number"
+    size = abs(value)
+    if size > LARGEST:
+        return (
+            f"too large ({value:g}): products of the model overflow double precision; "
+            f"at most {LARGEST:g}"
+        )
+    if 0 < size < SMALLEST:
+        return (
+            f"too small ({value:g}): products of the model underflow double precision; "
+            f"write 0, or at least {SMALLEST:g}"
+        )
+    return None
+
+
+def _check_magnitude(value: float | None, where: str) -> None:
+    problem = None if value is None else magnitude_problem(value)
+    if problem is not None:
+        raise RobotFileError(f"{where}: {problem}")
 
 
 class RobotFileError(Error, ValueError):
@@ -156,6 +200,7 @@ def validate_values(robot: Robot, *, numbers: list[int] | None = None) -> None:
                 v = as_float(f.value.subs(link.joint.symbol, 0))
                 if v is not None and not math.isfinite(v):
                     raise RobotFileError(f"{where}, field 'transform': {f} is not finite")
+                _check_magnitude(v, f"{where}, field 'transform': {f.kind}{f.axis}")
         with mistakes.check():
             m = as_float(link.mass)
             if m is not None:
@@ -165,12 +210,17 @@ def validate_values(robot: Robot, *, numbers: list[int] | None = None) -> None:
                     raise RobotFileError(
                         f"{where}, field 'mass': must not be negative (got {m:g} kg)"
                     )
+                _check_magnitude(m, f"{where}, field 'mass'")
         with mistakes.check():
             com = [as_float(c) for c in link.com]
             if any(c is not None and not math.isfinite(c) for c in com):
                 raise RobotFileError(f"{where}, field 'com': not finite")
+            for c in com:
+                _check_magnitude(c, f"{where}, field 'com'")
         with mistakes.check():
             inertia = [as_float(c) for c in link.inertia]
+            for c in inertia:
+                _check_magnitude(c, f"{where}, field 'inertia'")
             if all(c is not None for c in inertia):
                 check_inertia(np.array(inertia, dtype=float), f"{where}, field 'inertia'")
         j = link.joint
@@ -188,6 +238,7 @@ def validate_values(robot: Robot, *, numbers: list[int] | None = None) -> None:
                     continue
                 if not math.isfinite(v):
                     raise RobotFileError(f"{where}, field '{field_name}': not a finite number")
+                _check_magnitude(v, f"{where}, field '{field_name}'")
                 if v < 0 or (strict and v == 0):
                     need = "positive" if strict else "not negative"
                     raise RobotFileError(
@@ -209,6 +260,8 @@ def validate_values(robot: Robot, *, numbers: list[int] | None = None) -> None:
             vals = [as_float(v) for v in vec]
             if any(v is not None and not math.isfinite(v) for v in vals):
                 raise RobotFileError(f"{src}: {label}: not finite")
+            for v in vals:
+                _check_magnitude(v, f"{src}: {label}")
     mistakes.raise_any()
 
 
