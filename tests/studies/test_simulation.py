@@ -304,3 +304,17 @@ def test_saturate_clips_the_drives_where_the_limit_would_stop_the_run(ur5, engin
     # without limits there is nothing to clip at
     free = simulate(ur5, _PD, 0.6, _UP, saturate=True, limits=False, engine=engine, samples=61)
     assert free.completed and np.max(np.abs(free.tau[:, 1])) > 150.0
+
+
+def test_a_long_span_gets_a_budget_that_scales_and_a_short_budget_says_so(ur5):
+    # A run of ordinary steps is not "too fast to follow": the default budget grows with
+    # the span (issue 25: 10 000 s stopped at 1 070 s), and a budget that is too small for
+    # the span says how many steps the span needs.
+    pd = [f"400*({g}-q{i + 1}) - 60*qd{i + 1}" for i, g in enumerate(_GOAL)]
+    short = simulate(ur5, pd, 200.0, _UP, saturate=True, max_steps=3000, samples=11)
+    assert short.status == "step budget"
+    assert "with ordinary steps of" in short.message and "the span needs about" in short.message
+    assert "too fast" not in short.message
+    long = simulate(ur5, pd, 200.0, _UP, saturate=True, samples=11)
+    assert long.completed, long.message
+    assert long.settings["max_steps"] == 2 * 10**6  # twice the 100 s budget

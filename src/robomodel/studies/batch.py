@@ -38,6 +38,7 @@ from robomodel.compiled.model import CompiledModel
 from robomodel.studies.forces import SimulationError, forces_from
 from robomodel.studies.run_setup import (
     check_options,
+    default_max_steps,
     integrator_forces,
     integrator_limits,
     run_times,
@@ -215,7 +216,7 @@ def simulate_batch(
         t1,
         dt,
         every,
-        DEFAULT_MAX_STEPS if max_steps is None and not dt else max_steps,
+        default_max_steps(DEFAULT_MAX_STEPS, t0, t1) if max_steps is None and not dt else max_steps,
         max_samples,
     )
     lower, upper, velocity, force_limit = integrator_limits(r, limits)

@@ -19,7 +19,9 @@ from robomodel.description.robot import Robot
 from robomodel.studies.forces import Forces, SimulationError, lambdified_force
 
 __all__ = [
+    "BUDGET_SPAN",
     "MAX_FIXED_STEPS",
+    "default_max_steps",
     "check_options",
     "integrator_forces",
     "integrator_limits",
@@ -29,6 +31,25 @@ __all__ = [
 
 MAX_FIXED_STEPS = 10**9
 """The most steps a fixed step ``dt`` may need when no ``max_steps`` is given."""
+
+BUDGET_SPAN = 100.0
+"""s: the span a default step budget is counted for; a longer run gets a budget as many
+times larger as its span is longer."""
+
+
+def default_max_steps(base: int, t0: float, t1: float) -> int:
+    """The default step budget of an adaptive run from ``t0`` to ``t1`` (s): ``base`` for
+    a span of up to :data:`BUDGET_SPAN`, growing in proportion beyond it, so that a long run
+    of ordinary steps finishes (a 10 000 s run of 0.67 ms steps needs 1.5·10⁷) while a run
+    the steps cannot follow still stops after the same number of steps per simulated second.
+
+    Examples
+    --------
+    >>> default_max_steps(10**6, 0.0, 10.0), default_max_steps(10**6, 0.0, 10_000.0)
+    (1000000, 100000000)
+    """
+    span = max(float(t1) - float(t0), 0.0)
+    return int(base * max(1.0, span / BUDGET_SPAN))
 
 
 def integrator_limits(robot: Robot, use: bool) -> tuple[np.ndarray, ...]:

@@ -67,6 +67,7 @@ from robomodel.studies.python_engine import integrate_python
 from robomodel.studies.run_setup import (
     MAX_FIXED_STEPS,
     check_options,
+    default_max_steps,
     integrator_forces,
     integrator_limits,
     run_times,
@@ -200,7 +201,9 @@ def simulate(
         it runs out the run stops with status ``"step budget"``, keeping its history, and
         the message says what the steps were following. Default for DOP853:
         ``DEFAULT_MAX_STEPS`` (10⁶) with forces in C, ``DEFAULT_MAX_STEPS_PYTHON`` (10⁵)
-        with a Python force function or controller or the Python engine. A robot's smooth
+        with a Python force function or controller or the Python engine, for a span of up
+        to 100 s, and as many times more as the span is longer
+        (:func:`~robomodel.studies.run_setup.default_max_steps`). A robot's smooth
         motion takes 10²–10⁴ steps per simulated second at the default tolerances (a
         controller of 10⁴ rad/s bandwidth about 3·10³), so this leaves room for long runs,
         while a run that cannot finish (a motion too fast to follow, a stiff one) stops
@@ -236,7 +239,8 @@ def simulate(
         stops = (*stops[:3], np.full(r.dof, np.inf))
     kind, fobj = integrator_forces(model, spec) if use_c else (ForceKind.PYTHON, None)
     if max_steps is None and not dt:
-        max_steps = DEFAULT_MAX_STEPS_PYTHON if kind == ForceKind.PYTHON else DEFAULT_MAX_STEPS
+        base = DEFAULT_MAX_STEPS_PYTHON if kind == ForceKind.PYTHON else DEFAULT_MAX_STEPS
+        max_steps = default_max_steps(base, t0, t1)
     budget, keep_every, decimated = step_budget(t0, t1, dt, every, max_steps, max_samples)
     # The works W and, with friction, W_f start at zero (the compiled integrator carries W_f
     # exactly where the robot has friction, as its kernels were generated).

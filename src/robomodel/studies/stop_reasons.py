@@ -242,6 +242,16 @@ def budget_reason(
     head = f"the step budget of {settings['max_steps']:,} steps ran out ({tried:,} tried)"
     if settings.get("dt"):
         return f"{head}, {t_end - t:.6g} s before the end (raise max_steps or a coarser dt)"
+    t0 = settings["t_span"][0]
+    if h > 0 and tried > 0 and h >= 0.1 * (t - t0) / tried:
+        # the last step is no shorter than a tenth of the average: nothing collapsed, the
+        # span is long for its budget
+        more = (t_end - t) / h
+        return (
+            f"{head} at t = {t:.6g} s with ordinary steps of {_num(h)} s: the span needs "
+            f"about {_num(tried + more)} steps in all; raise max_steps to that (or a "
+            "shorter span, coarser tolerances)"
+        )
     if h > 0:
         head += (
             f": the step size fell to {_num(h)} s, so the remaining {_num(t_end - t)} s "
