@@ -99,8 +99,11 @@ def test_unreachable_target_is_reported(tmp_path):
         (["--to", "0.2,0.3,0.7", "--from", "1,2"], "--from: expected 5"),
         (["--to", "0.2,0.3,0.7", "--duration", "-1"], "--duration"),
         (["--to", "0.2,0.3,0.7", "--profile", "line"], "singular configuration"),
+        # a bandwidth no integration can follow is refused before it runs for minutes
+        (["--to", "0.1,0.25,0.7", "--control", "computed-torque", "--omega", "1e6"],
+         "--omega: 1e+06 rad/s makes the error dynamics too fast to simulate"),
     ],
-)
+)  # fmt: skip
 def test_reach_mistakes_are_one_line(tmp_path, args, message):
     code, _, err = run_cli("reach", "mp5", *args, "--out", tmp_path)
     errors = [line for line in err.splitlines() if line.startswith("robomodel: error:")]

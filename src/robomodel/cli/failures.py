@@ -51,6 +51,7 @@ FLAGS = {
     "max_iterations": "--max-iterations",
     "metrics": "--metrics",
     "name": "--name",
+    "natural_frequency": "--omega",
     "order": "--order",
     "orientation": "--orientation",
     "payload_at": "--payload-at",

@@ -19,6 +19,7 @@ one folder:
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -32,7 +33,8 @@ from robomodel.description.variants import perturbed_robot
 from robomodel.studies import control, drive_forces, planning
 from robomodel.studies.inverse_kinematics import IKResult, solve_ik, workspace
 from robomodel.studies.planning_errors import PlanningError
-from robomodel.studies.simulation import simulate
+from robomodel.studies.run_setup import default_max_steps
+from robomodel.studies.simulation import DEFAULT_MAX_STEPS_PYTHON, simulate
 from robomodel.studies.trajectory import Trajectory
 
 __all__ = ["ReachResult", "planned_trajectory", "reach", "reach_forces", "PROFILES", "CONTROLS"]
@@ -291,6 +293,7 @@ def reach(
     q0 = np.asarray(summary["q_start"])
     closed = None
     if controller != "none":
+        _check_followable(natural_frequency, plan.duration)
         log(f"simulating the closed loop ({controller}, mass mismatch {mismatch:g} %)")
         actual = compile_model(perturbed_robot(robot, 1 + mismatch / 100))
 
@@ -319,3 +322,30 @@ def reach(
             "final_error": float(np.linalg.norm(closed.tool[-1] - target)),
         }
     return ReachResult(ik, summary, target, cloud, plan, planned, closed)
+
+
+# DOP853 is stable for steps h with |λ| h below about 6 on the negative real axis; the
+# closed loop's error dynamics have the double eigenvalue −ω.
+_STABLE_STEP = 6.0
+
+
+def _check_followable(natural_frequency: float, duration: float) -> None:
+    """Refuse, before it starts, a closed loop whose error dynamics need more steps than a
+    run with a Python controller may take: ω·T/6 steps at DOP853's stability limit (a
+    bandwidth of 1e6 rad/s ran 191 s of CPU before its budget stopped it)."""
+    if not (math.isfinite(natural_frequency) and natural_frequency > 0):
+        raise PlanningError(
+            f"must be a positive number of rad/s, got {natural_frequency:g}",
+            argument="natural_frequency",
+        )
+    budget = default_max_steps(DEFAULT_MAX_STEPS_PYTHON, 0.0, duration)
+    needed = natural_frequency * duration / _STABLE_STEP
+    if needed > budget:
+        top = _STABLE_STEP * budget / duration
+        raise PlanningError(
+            f"{natural_frequency:g} rad/s makes the error dynamics too fast to simulate: "
+            f"steps of {_STABLE_STEP / natural_frequency:.2g} s, some {needed:.2g} for "
+            f"{duration:g} s, beyond the {budget:,} a controller in Python may take; at "
+            f"most {top:.3g} rad/s for this motion (a real drive's bandwidth is far lower)",
+            argument="natural_frequency",
+        )
