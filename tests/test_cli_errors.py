@@ -79,3 +79,18 @@ def test_out_is_never_the_current_folder(tmp_path, monkeypatch):
                       "--out", ".")  # fmt: skip
     assert "is the current folder or above it" in line
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize(
+    "verb",
+    [["derive", "mp5"], ["export", "mp5", "--lang", "python"], ["export-urdf", "mp5"]],
+    ids=lambda v: v[0],
+)
+def test_an_out_path_that_cannot_be_written_is_one_line_naming_it(tmp_path, verb):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    out = blocker / "x"
+    code, _, err = run_cli(*verb, "--out", out)
+    errors = [line for line in err.splitlines() if line.startswith("robomodel: error:")]
+    assert code == 2 and len(errors) == 1, err
+    assert str(blocker) in errors[0] and ".tmp" not in errors[0] and "Traceback" not in err

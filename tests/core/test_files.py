@@ -87,3 +87,40 @@ def test_a_missing_folder_is_an_error_naming_it(tmp_path):
     with pytest.raises(FileNotFoundError, match="missing"):
         atomic_write_bytes(tmp_path / "missing" / "x.bin", b"1")
     assert files.__all__ == ["atomic_write_bytes", "atomic_write_text"]
+
+
+def test_a_full_disk_names_the_target_and_leaves_nothing(monkeypatch, tmp_path):
+    import errno
+
+    target = tmp_path / "trajectory.csv"
+    real_fdopen = os.fdopen
+
+    class Full:
+        def __init__(self, fd, mode):
+            self.fh = real_fdopen(fd, mode)
+
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *exc):
+            self.fh.close()
+
+        def write(self, data):
+            raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(os, "fdopen", Full)
+    with pytest.raises(OSError) as caught:
+        atomic_write_text(target, "t,q1\n0,0\n")
+    assert caught.value.errno == errno.ENOSPC and caught.value.filename == str(target)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_folder_that_cannot_hold_files_is_named_as_asked(tmp_path):
+    # /proc/self/x is a path no temporary can be made beside: the error names x, not the
+    # temporary's name (issue 25: the CLI then says one line about the user's own path)
+    target = tmp_path / "not-a-folder" / "x"
+    (tmp_path / "not-a-folder").write_text("a file")
+    with pytest.raises(OSError) as caught:
+        atomic_write_text(target, "1")
+    assert caught.value.filename == str(target)
+    assert "cannot write here" in str(caught.value)

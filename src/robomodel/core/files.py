@@ -38,6 +38,8 @@ def _create_beside(path: Path) -> tuple[int, Path]:
             return os.open(tmp, _FLAGS, 0o666), tmp
         except FileExistsError:
             continue
+        except OSError as exc:  # say the file asked for, not the temporary name beside it
+            raise type(exc)(exc.errno, f"cannot write here: {exc.strerror}", str(path)) from None
     raise FileExistsError(errno.EEXIST, "no free temporary name beside the file", str(path))
 
 
@@ -67,6 +69,9 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
         os.replace(tmp, path)
+    except OSError as exc:  # a full disk, a target that is a folder: named as the target
+        tmp.unlink(missing_ok=True)
+        raise type(exc)(exc.errno, exc.strerror, str(path)) from None
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
