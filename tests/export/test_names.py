@@ -72,3 +72,12 @@ def test_octave_comments_stay_comments(model):
             stripped = line.strip()
             if "elbow" in stripped or 'a"""b' in stripped:
                 assert stripped.startswith("%"), (name, line)
+
+
+@pytest.mark.parametrize("name", ["os", "math", "json", "random", "numpy", "casadi", "typing"])
+def test_a_name_that_would_shadow_a_module_is_refused_and_avoided(name):
+    # export --name os wrote os.py, which every script beside it then imported instead of
+    # Python's os (issue 25)
+    assert name_problem(name) is not None
+    made = identifier(name)
+    assert made != name and name_problem(made) is None

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import keyword
 import re
+import sys
 import unicodedata
 from dataclasses import dataclass
 
@@ -52,6 +53,13 @@ _RESERVED_WORDS = """
     typedef union unsigned void volatile while end function numpy np math
 """
 _RESERVED = frozenset(_RESERVED_WORDS.split())
+# The Python export is a module NAME.py: a name of the standard library or of a package the
+# field imports would shadow it for every script beside the file (`import os` would load it).
+_COMMON_MODULES = (
+    "numpy scipy sympy matplotlib pandas casadi pinocchio pin mujoco torch jax robomodel "
+    "example_robot_data toppra trimesh dask pyarrow pytest setuptools pip"
+)
+_SHADOWED = frozenset(sys.stdlib_module_names) | frozenset(_COMMON_MODULES.split(" "))
 
 
 MAX_NAME = 40
@@ -72,6 +80,11 @@ def name_problem(name: str) -> str | None:
         )
     if name in _RESERVED:
         return f"it is a reserved word (try {identifier(name)!r})"
+    if name in _SHADOWED:
+        return (
+            f"the Python module {name}.py would shadow Python's own '{name}' for the scripts "
+            f"beside it (try {identifier(name)!r})"
+        )
     if name == "k" or name.startswith("k_"):
         return f"it would clash with the code's own k_* kernels (try {identifier(name)!r})"
     if name == "example":
@@ -97,6 +110,7 @@ def identifier(name: str) -> str:
     text = unicodedata.normalize("NFKD", name).encode("ascii", "ignore").decode()
     text = re.sub(r"[^0-9A-Za-z]+", "_", text).strip("_").lower()
     clash = text in ("k", "example") or text.startswith("k_")  # the code's own names
+    clash = clash or text in _SHADOWED
     if not text or text[0].isdigit() or text in _RESERVED or keyword.iskeyword(text) or clash:
         text = f"robot_{text}".rstrip("_")
     # MATLAB names are at most 63 characters, and NAME_potential_energy adds 17.
