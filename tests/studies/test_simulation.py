@@ -318,3 +318,29 @@ def test_a_long_span_gets_a_budget_that_scales_and_a_short_budget_says_so(ur5):
     long = simulate(ur5, pd, 200.0, _UP, saturate=True, samples=11)
     assert long.completed, long.message
     assert long.settings["max_steps"] == 2 * 10**6  # twice the 100 s budget
+
+
+def test_force_laws_may_use_the_model_gravity_and_bias(ur5):
+    # PD plus gravity compensation, written as a user would (issue 24): against scipy with
+    # Pinocchio's own gravity in the law and its ABA for the motion
+    q_star = np.array([0.3, -1.2, 1.1, -0.6, 0.4, 0.2])
+    law = [f"g{i + 1} + 100*({q_star[i]}-q{i + 1}) - 20*qd{i + 1}" for i in range(6)]
+    q0 = q_star + np.array([0.05, -0.04, 0.03, 0.0, -0.02, 0.01])
+    traj = simulate(ur5, law, 0.5, q0, samples=26, rtol=1e-11)
+    assert traj.completed, traj.message
+    pm, _ = pinocchio_model(ur5.robot)
+    pd = pm.createData()
+
+    def rhs(t, y):
+        q, qd = y[:6], y[6:]
+        tau = pin.computeGeneralizedGravity(pm, pd, q) + 100 * (q_star - q) - 20 * qd
+        return np.concatenate([qd, pin.aba(pm, pd, q, qd, tau)])
+
+    y0 = np.concatenate([q0, np.zeros(6)])
+    sol = solve_ivp(rhs, (0, 0.5), y0, method="DOP853", rtol=1e-12, atol=1e-12, t_eval=traj.t)
+    assert np.max(np.abs(np.hstack([traj.q, traj.qd]) - sol.y.T)) <= 1e-7
+    # Q = h(q, q̇) cancels every term but M q̈: the joints move at constant velocity
+    qd0 = np.array([0.4, -0.3, 0.2, 0.5, -0.6, 0.7])
+    coast = simulate(ur5, [f"h{i + 1}" for i in range(6)], 0.5, q0, qd0, samples=11, rtol=1e-12)
+    assert coast.completed, coast.message
+    np.testing.assert_allclose(coast.q, q0 + np.outer(coast.t, qd0), rtol=0, atol=1e-8)

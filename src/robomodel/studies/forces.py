@@ -6,6 +6,11 @@ safely; compiled to C by :func:`robomodel.compiled.force_module.compile_forces`,
 :func:`lambdified_force` where there is no compiler), a Python callable ``Q(t, q, qd)`` or a
 :class:`Controller` object with a ``force(t, q, qd)`` method.
 
+Expressions may also use the model's own terms at the current state: ``g1..gn`` (gravity,
+``g(q)``) and ``h1..hn`` (the whole bias ``C(q, q̇) q̇ + g(q) + F(q̇)``), so that "PD plus
+gravity compensation" is written ``g2 + 200*(0.5 - q2) - 20*qd2``
+(:func:`with_model_terms` evaluates them with the compiled model).
+
 :class:`SimulationError` lives here, the lowest module that raises it: :func:`forces_from`
 refuses bad forces with it, and :func:`~robomodel.studies.simulation.simulate` every other
 bad input.
@@ -39,7 +44,9 @@ __all__ = [
     "TIME",
     "forces_from",
     "lambdified_force",
+    "model_terms",
     "saturated",
+    "with_model_terms",
 ]
 
 
@@ -94,6 +101,8 @@ def forces_from(spec: Any, robot: Robot) -> Forces:
     if len(items) != n:
         raise SimulationError(f"forces: expected {n} values (one per joint), got {len(items)}")
     names = {str(s): s for s in robot.q} | {str(s): s for s in robot.qd} | {"t": TIME}
+    gravity, bias = model_terms(n)
+    names |= {str(s): s for s in (*gravity, *bias)}
     exprs = []
     for k, item in enumerate(items, start=1):
         try:
@@ -174,3 +183,46 @@ def saturated(forces: Forces, limits: np.ndarray) -> Forces:
         return np.clip(np.asarray(law(t, q, qd), dtype=float), -limits, limits)
 
     return Forces("callable", clipped, text)
+
+
+def model_terms(n: int) -> tuple[tuple[sp.Symbol, ...], tuple[sp.Symbol, ...]]:
+    """The symbols ``g1..gn`` and ``h1..hn`` a force expression may use for the model's
+    gravity ``g(q)`` and bias ``h(q, q̇)`` (N·m | N)."""
+    gravity = tuple(sp.Symbol(f"g{i}", real=True) for i in range(1, n + 1))
+    bias = tuple(sp.Symbol(f"h{i}", real=True) for i in range(1, n + 1))
+    return gravity, bias
+
+
+def with_model_terms(forces: Forces, model: Any) -> Forces:
+    """``forces`` with the model's terms ``g1..gn``, ``h1..hn`` evaluated by ``model`` (a
+    :class:`~robomodel.compiled.model.CompiledModel`) at each state, as a callable; forces
+    without them are returned as they are (and stay compiled).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from robomodel.compiled.model import compile_model
+    >>> from robomodel.description.robot_file import load_robot
+    >>> model = compile_model(load_robot("mp5"), progress=False)
+    >>> spec = with_model_terms(forces_from("0, 0, g3, 0, 0", model.robot), model)
+    >>> spec.kind, float(spec.value(0.0, np.zeros(5), np.zeros(5))[2])
+    ('callable', 686.7)
+    """
+    if forces.kind != "expression":
+        return forces
+    n = model.n
+    gravity, bias = model_terms(n)
+    used = set().union(*(e.free_symbols for e in forces.value))
+    needs_g, needs_h = bool(used & set(gravity)), bool(used & set(bias))
+    if not (needs_g or needs_h):
+        return forces
+    robot = model.robot
+    f = sp.lambdify((TIME, robot.q, robot.qd, gravity, bias), list(forces.value), modules="math")
+    zeros = np.zeros(n)
+
+    def law(t: float, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        g = model.gravity(q) if needs_g else zeros
+        h = model.bias(q, qd) if needs_h else zeros
+        return np.array(f(t, q, qd, g, h), dtype=float)
+
+    return Forces("callable", law, forces.text)

@@ -62,7 +62,13 @@ import numpy as np
 from robomodel.compiled.integrator import ForceKind, Status
 from robomodel.compiled.model import CompiledModel, compile_model
 from robomodel.description.robot import Robot
-from robomodel.studies.forces import SimulationError, forces_from, lambdified_force, saturated
+from robomodel.studies.forces import (
+    SimulationError,
+    forces_from,
+    lambdified_force,
+    saturated,
+    with_model_terms,
+)
 from robomodel.studies.python_engine import integrate_python
 from robomodel.studies.run_setup import (
     MAX_FIXED_STEPS,
@@ -169,8 +175,9 @@ def simulate(
         A description (compiled on first use, cached) or a :class:`CompiledModel`.
     forces
         ``n`` numbers (N·m | N); ``n`` expressions in ``t`` (s), the joint variables
-        (``q1``...) and velocities (``qd1``...), as strings or sympy; a callable
-        ``Q(t, q, qd)``; or a :class:`robomodel.studies.forces.Controller`.
+        (``q1``...) and velocities (``qd1``...) and the model's gravity ``g1..gn`` and bias
+        ``h1..hn`` at the state, as strings or sympy; a callable ``Q(t, q, qd)``; or a
+        :class:`robomodel.studies.forces.Controller`.
     t_span
         ``t_end`` or ``(t0, t_end)``, s.
     q0, qd0
@@ -232,7 +239,7 @@ def simulate(
     check_options(rtol, atol, max_step, dt, every, max_steps, max_samples)
     use_c = _uses_compiled_integrator(model, engine)
     q0v, qd0v = _vector(q0, r.dof, "q0"), _vector(qd0, r.dof, "qd0")
-    spec = forces_from(forces, r)
+    spec = with_model_terms(forces_from(forces, r), model)  # g1.., h1..: the model's
     stops = integrator_limits(r, limits)
     if saturate:  # the drives give at most their limit: clipped, not a stop
         spec = saturated(spec, stops[3])  # without limits, none: nothing is clipped
