@@ -169,3 +169,11 @@ def test_an_extreme_toml_number_is_refused_in_one_line(tmp_path, old, new, field
 def test_an_extreme_parameter_value_is_refused_in_one_line():
     with pytest.raises(RobotFileError, match=r"field 'transform': Tz: too large \(1e\+308\)"):
         load_robot("mp5", values={"a2": 1e308})
+
+
+def test_an_unknown_tip_lists_the_links():
+    with pytest.raises(RobotFileError) as caught:
+        parse_urdf(_arm(), tip="gripper", source="arm.urdf")
+    message = str(caught.value)
+    assert "no link 'gripper'; its links: tool, base, l1, l2" in message, message
+    assert caught.value.argument == "tip"

@@ -360,6 +360,14 @@ class _Tree:
     def _link(self, name: str | None, what: str) -> str:
         if name not in self.links:
             hint = did_you_mean(str(name), list(self.links))
+            if not hint:  # no near miss: say what there is (the chain's ends first)
+                ends = [k for k in self.links if not self.children[k]]
+                rest = [k for k in self.links if self.children[k]]
+                names = ends + rest
+                shown = ", ".join(names[:12]) + (
+                    f" … ({len(names)} in all)" if len(names) > 12 else ""
+                )
+                hint = f"; its links: {shown}"
             raise RobotFileError(f"{self.source}: no link '{str(name)[:60]}'{hint}", argument=what)
         return name
 
