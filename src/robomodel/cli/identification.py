@@ -123,9 +123,11 @@ def excite_command(args: argparse.Namespace) -> int:
         return 1
     print(
         f"robomodel: condition number {result.initial_condition:.4g} -> {result.condition:.4g} "
-        f"({result.status}); wrote {out}",
+        f"({result.status}: {result.message}); wrote {out}",
         file=sys.stderr,
     )
+    flags = {k: f"--{k}" for k in ("harmonics", "duration", "velocity", "acceleration")}
+    print(f"robomodel: {result.verdict(flags)}", file=sys.stderr)
     return 1 if result.status == "interrupted" else 0
 
 

@@ -18,8 +18,12 @@ The coefficients minimize the condition number ``σ_max/σ_min`` of the stacked 
 regressor ``W_b = [Y_b(q(t_k), q̇(t_k), q̈(t_k))]_k`` over ``samples`` equally spaced times of
 one period: as is (the usual criterion) or, with ``scaled``, with unit-norm columns
 (independent of the parameters' units). SLSQP minimizes ``log cond`` with its exact
-gradient (Y's derivatives in ``q`` by central differences) under the limits at the
-samples, which are linear in the coefficients. Then the limits are made to hold at every
+gradient (the singular values' derivatives ``dσ = uᵀ dW v`` through the compiled
+regressor's exact derivatives and the chain rule,
+:class:`~robomodel.studies.identification.excitation_problem.RegressorDerivatives`) under
+the limits at the samples, which are linear in the coefficients, and stops where the
+condition number fell by less than ``tolerance`` (1 %) over the last ``window`` (10)
+iterations, or at ``max_iterations``. Then the limits are made to hold at every
 instant: on a grid 8 times finer, each peak plus the most it can grow between grid points
 (``M h²/8``, ``M`` bounding its second derivative from the coefficients) is brought within
 its limit by scaling the motion about ``q_start`` (in practice by a small fraction of 1 %).
@@ -28,6 +32,11 @@ Position and velocity limits come from the robot file (``Link.limits``), the acc
 limits (which files do not hold) from an argument; where neither gives one,
 :data:`DEFAULT_HALF_RANGE`, :data:`DEFAULT_VELOCITY`, :data:`DEFAULT_ACCELERATION`. The
 forces are not constrained: :attr:`Excitation.tau` holds those the file's parameters need.
+
+The result says whether it is good enough (:attr:`Excitation.verdict`): a condition number
+of at most :data:`GOOD_CONDITION` (100, the bound commonly asked of an excitation
+trajectory) leaves the worst-determined combination of base parameters at most 100 times
+less sensitive to the torques than the best one; above it, what to change.
 
 SI units: s, rad | m, rad/s | m/s, rad/s² | m/s², N·m | N per joint kind.
 
@@ -55,9 +64,10 @@ from typing import Any
 import numpy as np
 import scipy.optimize
 
+from robomodel.compiled.regressor_module import compile_regressor
 from robomodel.description.robot import Robot
 from robomodel.numeric.base_parameters import base_parameters
-from robomodel.numeric.regressor_numeric import Regressor
+from robomodel.studies.identification.blas_threads import single_blas_thread
 from robomodel.studies.identification.excitation_problem import (
     ExcitationProblem,
     standstill_velocity,
@@ -69,6 +79,7 @@ __all__ = [
     "DEFAULT_ACCELERATION",
     "DEFAULT_HALF_RANGE",
     "DEFAULT_VELOCITY",
+    "GOOD_CONDITION",
     "Excitation",
     "ExcitationLimits",
     "excitation",
@@ -82,6 +93,9 @@ DEFAULT_VELOCITY = {"revolute": 2.0, "prismatic": 0.5}
 """Velocity limit of a joint the file gives none, rad/s | m/s."""
 DEFAULT_ACCELERATION = {"revolute": 10.0, "prismatic": 2.0}
 """Acceleration limit when none is given, rad/s² | m/s²."""
+
+GOOD_CONDITION = 100.0
+"""The condition number below which an excitation is called good for identification."""
 
 _LIMIT_FIELDS = ("lower", "upper", "velocity", "acceleration")
 
@@ -240,11 +254,13 @@ class Excitation:
     base_names, base_expressions : tuple of str
         The base parameters (:func:`robomodel.numeric.base_parameters.base_parameters`).
     status, message : str
-        ``"converged"``, ``"iteration limit"``, ``"stopped"`` (SLSQP gave up; its message
-        says why) or ``"interrupted"`` (Ctrl-C: the best point so far), and the detail.
+        ``"converged"`` (SLSQP's own test, or the condition number fell by less than
+        ``tolerance`` over ``window`` iterations: the message says which),
+        ``"iteration limit"``, ``"stopped"`` (SLSQP gave up; its message says why) or
+        ``"interrupted"`` (Ctrl-C: the best point so far), and the detail.
     iterations, evaluations : int
         SLSQP iterations and criterion evaluations, over every start.
-    q_start, rest, scaled, seed, starts
+    q_start, rest, scaled, seed, starts, tolerance, window
         The settings (:func:`excitation`).
     """
 
@@ -276,6 +292,51 @@ class Excitation:
     evaluations: int
     seed: int
     starts: int
+    tolerance: float = 0.01
+    window: int = 10
+
+    @property
+    def good(self) -> bool:
+        """Whether :attr:`condition` is at most :data:`GOOD_CONDITION`."""
+        return bool(self.condition <= GOOD_CONDITION)
+
+    def verdict(self, names: dict[str, str] | None = None) -> str:
+        """One line: ``"cond 38: good for identification (≤ 100)"``, or what to change.
+
+        ``names`` replaces the words for ``"harmonics"``, ``"duration"``, ``"velocity"``,
+        ``"acceleration"`` (a command line's options, say) in the advice.
+        """
+        word = {k: k for k in ("harmonics", "duration", "velocity", "acceleration")}
+        word |= names or {}
+        head = f"cond {self.condition:.3g}"
+        if self.good:
+            return f"{head}: good for identification (≤ {GOOD_CONDITION:g})"
+        used = self.limits_used()
+        tight = [k for k in ("velocity", "acceleration") if used[k] >= 0.99]
+        limits = (
+            f"wider {' and '.join(word[k] for k in tight)} limits (they bind)"
+            if tight
+            else "wider position limits in the robot file"
+            if used["position"] >= 0.99
+            else f"wider {word['velocity']} and {word['acceleration']} limits"
+        )
+        return (
+            f"{head}: above {GOOD_CONDITION:g}, some base parameters are poorly determined; "
+            f"try more {word['harmonics']} (now {self.harmonics}), a longer {word['duration']} "
+            f"(now {self.duration:g} s) or {limits}"
+        )
+
+    def limits_used(self) -> dict[str, float]:
+        """Per kind (``"position"``, ``"velocity"``, ``"acceleration"``) the largest
+        fraction of a joint's limit the samples reach (1: it binds)."""
+        lim = self.limits
+        up = (np.max(self.q, axis=0) - self.q_start) / (lim.upper - self.q_start)
+        down = (self.q_start - np.min(self.q, axis=0)) / (self.q_start - lim.lower)
+        return {
+            "position": float(np.max(np.maximum(up, down))),
+            "velocity": float(np.max(np.max(np.abs(self.qd), axis=0) / lim.velocity)),
+            "acceleration": float(np.max(np.max(np.abs(self.qdd), axis=0) / lim.acceleration)),
+        }
 
     @property
     def n(self) -> int:
@@ -356,6 +417,8 @@ def excitation(
     seed: int = 0,
     starts: int = 1,
     max_iterations: int = 100,
+    tolerance: float = 0.01,
+    window: int = 10,
     log: Callable[[str], None] = lambda message: None,
 ) -> Excitation:
     """An excitation trajectory for ``robot``, optimized for the condition number.
@@ -388,7 +451,12 @@ def excitation(
         Random starts, each optimized; the best is kept.
     max_iterations
         SLSQP iterations per start (0: the random start only), the bound on the work; one
-        iteration costs about ``5 n + 2`` regressor evaluations of ``samples`` states.
+        iteration costs about ``7 n + 2`` compiled regressor evaluations of ``samples``
+        states.
+    tolerance, window
+        The stopping rule: a start ends where its condition number fell by less than the
+        fraction ``tolerance`` over the last ``window`` iterations (0: run to SLSQP's own
+        test or ``max_iterations``).
     log
         Called with a line of progress now and then.
 
@@ -402,16 +470,27 @@ def excitation(
         A bad argument, in one line.
     """
     _check(duration, harmonics, periods, samples, max_iterations, starts, rest)
-    duration, harmonics, periods, samples = (
-        float(duration),
-        int(harmonics),
-        int(periods),
-        int(samples),
-    )
+    if not (0 <= float(tolerance) < 1) or isinstance(window, bool) or int(window) != window:
+        raise ExcitationError(f"a fraction in [0, 1), got {tolerance}", argument="tolerance")
+    if window < 1:
+        raise ExcitationError(f"an integer ≥ 1, got {window}", argument="window")
+    with single_blas_thread():  # small dense problems: threads only wait on a busy machine
+        return _excitation(
+            robot, float(duration), int(harmonics), int(periods), int(samples), q_start,
+            rest, velocity, acceleration, scaled, seed, starts, max_iterations,
+            (float(tolerance), int(window)), log,
+        )  # fmt: skip
+
+
+def _excitation(
+    robot, duration, harmonics, periods, samples, q_start, rest, velocity, acceleration,
+    scaled, seed, starts, max_iterations, stopping, log,
+) -> Excitation:  # fmt: skip
+    """:func:`excitation` once its arguments are checked."""
     limits = excitation_limits(robot, velocity=velocity, acceleration=acceleration)
     n = robot.dof
     start = _start_position(limits, q_start, n)
-    regressor = Regressor(robot)
+    regressor = compile_regressor(robot)
     base = base_parameters(regressor)
     if samples * n < base.count:
         raise ExcitationError(
@@ -427,11 +506,14 @@ def excitation(
         "a period"
     )
     status, message, iterations, initial = _optimize(
-        problem, harmonics, starts, max_iterations, seed, log
+        problem, harmonics, starts, max_iterations, seed, stopping, log
     )
     motion = _best_motion(problem, start, duration, periods, samples)
     condition = motion["conditions"]["scaled" if scaled else "unscaled"]
-    log(f"done: cond {initial:.6g} -> {condition:.6g} ({status}, {iterations} iterations)")
+    log(
+        f"done: cond {initial:.6g} -> {condition:.6g} ({status}, {iterations} iterations: "
+        f"{message})"
+    )
     return Excitation(
         robot=robot,
         **motion,
@@ -454,6 +536,8 @@ def excitation(
         evaluations=problem.evaluations,
         seed=seed,
         starts=starts,
+        tolerance=stopping[0],
+        window=stopping[1],
     )
 
 
@@ -507,10 +591,12 @@ def _optimize(
     starts: int,
     max_iterations: int,
     seed: int,
+    stopping: tuple[float, int],
     log: Callable[[str], None],
 ) -> tuple[str, str, int, float]:
-    """SLSQP from ``starts`` random starts under the sampled limits; the best point is kept
-    by ``problem``. Returns ``(status, message, iterations, best starting cond)``."""
+    """SLSQP from ``starts`` random starts under the sampled limits, each stopped by the
+    rule ``stopping = (tolerance, window)``; the best point is kept by ``problem``.
+    Returns ``(status, message, iterations, best starting cond)``."""
     n, m = problem.n, problem.m
     harmonic = np.argmax(problem.e == 1.0, axis=0) % harmonics + 1  # of each free coefficient
     rng = np.random.default_rng(seed)
@@ -530,22 +616,22 @@ def _optimize(
             log(f"start {k + 1}/{starts}: cond {c0:.6g}")
             if max_iterations == 0:
                 continue
-            done = [0]
-
-            def progress(zk, done=done):
-                done[0] += 1
-                if done[0] % every == 0:
-                    log(f"  iteration {done[0]}: cond {np.exp(problem.best):.6g}")
-
-            result = scipy.optimize.minimize(
-                problem.value,
-                z0,
-                jac=problem.gradient,
-                method="SLSQP",
-                constraints=[constraint],
-                callback=progress,
-                options={"maxiter": max_iterations, "ftol": 1e-10},
-            )
+            history: list[float] = []
+            progress = _progress(problem, history, stopping, every, log)
+            try:
+                result = scipy.optimize.minimize(
+                    problem.value,
+                    z0,
+                    jac=problem.gradient,
+                    method="SLSQP",
+                    constraints=[constraint],
+                    callback=progress,
+                    options={"maxiter": max_iterations, "ftol": 1e-10},
+                )
+            except _Settled as settled:
+                iterations += len(history)
+                status, message = "converged", str(settled)
+                continue
             problem.value(result.x)  # kept as the best where within the limits
             iterations += int(result.nit)
             status = {0: "converged", 9: "iteration limit"}.get(int(result.status), "stopped")
@@ -553,3 +639,27 @@ def _optimize(
     except KeyboardInterrupt:
         status, message = "interrupted", "stopped by the user: the best trajectory so far"
     return status, message, iterations, initial
+
+
+class _Settled(Exception):
+    """The condition number stopped improving: the stopping rule, carrying its message."""
+
+
+def _progress(problem: ExcitationProblem, history: list[float], stopping, every: int, log):
+    """SLSQP's callback: logs every ``every`` iterations and raises :class:`_Settled` where
+    the best condition number fell by less than ``tolerance`` over ``window`` iterations."""
+    tolerance, window = stopping
+
+    def progress(zk: np.ndarray) -> None:
+        history.append(problem.best)  # log cond of the best point within the limits so far
+        if len(history) % every == 0:
+            log(f"  iteration {len(history)}: cond {np.exp(problem.best):.6g}")
+        if len(history) > window and np.isfinite(history[-1 - window]):
+            gained = 1.0 - np.exp(history[-1] - history[-1 - window])  # fraction of cond
+            if gained < tolerance:
+                raise _Settled(
+                    f"the condition number fell by {100 * gained:.2g} % over the last {window} "
+                    f"iterations (< {100 * tolerance:g} %)"
+                )
+
+    return progress

@@ -11,7 +11,6 @@ import numpy as np
 __all__ = ["ExcitationProblem", "standstill_velocity"]
 
 _REFINE = 8  # the check of the limits between samples: this many times the samples
-_STEP = 1e-5  # central differences of Y in q and q̇ (rad | m, rad/s | m/s)
 _FEASIBLE = 1e-6  # a point counts as within the sampled limits to this fraction of them
 
 
@@ -52,6 +51,8 @@ class ExcitationProblem:
         # difference across zero would be a spike: they are left out of dY/dq̇
         self.smooth = np.array([not regressor.names[k].startswith("fc") for k in self.columns])
         self.start, self.scaled = start, scaled
+        revolute = [joint.kind == "revolute" for joint in regressor.robot.joints]
+        self.derivatives = RegressorDerivatives(regressor, self.columns, np.array(revolute))
         self.w = 2 * np.pi / period * np.arange(1, harmonics + 1)
         self.e = _eliminate(harmonics, rest)
         self.n, self.m = start.size, self.e.shape[1]
@@ -146,26 +147,115 @@ class ExcitationProblem:
         return self.evaluate(z)[0]
 
     def gradient(self, z: np.ndarray) -> np.ndarray:
+        """``d log cond / dz`` (n·m,), exactly: the singular values' derivatives
+        ``dσ = uᵀ dW v`` (:meth:`evaluate`), ``dY_b`` from :class:`RegressorDerivatives`
+        and the chain rule through the Fourier bases."""
         _, x, (q, qd, qdd) = self.evaluate(z)
         if x is None:
             return np.zeros_like(z)
-        n, count = self.n, q.shape[0]
-        step = _STEP * np.eye(n)[:, None, :]  # (n, 1, n)
-        same = lambda a, k: [a[None]] * k  # noqa: E731
-        # one batch: q ± h e_j and q̇ ± h e_j (central; Y is quadratic in q̇ but for the
-        # sign of Coulomb friction), q̈ + e_j (Y is affine in q̈: exact)
-        qs = np.concatenate([q + step, q - step, *same(q, 3 * n + 1)])
-        qds = np.concatenate([*same(qd, 2 * n), qd + step, qd - step, *same(qd, n + 1)])
-        qdds = np.concatenate([*same(qdd, 4 * n), qdd + step / _STEP, qdd[None]])
-        y = self.stack(*(a.reshape(-1, n) for a in (qs, qds, qdds))).reshape(5 * n + 1, count, -1)
-        xf, xs = x.reshape(count, -1), (x * self.smooth).reshape(count, -1)
-        d = [
-            np.einsum("jtk,tk->tj", y[k * n : (k + 1) * n] - y[(k + 1) * n : (k + 2) * n], xk)
-            / (2 * _STEP)
-            for k, xk in ((0, xf), (2, xs))
-        ]
-        d.append(np.einsum("jtk,tk->tj", y[4 * n : 5 * n] - y[-1][None], xf))
+        d = self.derivatives.contracted(q, qd, qdd, x, x * self.smooth)
         return sum(dk.T @ gk for dk, gk in zip(d, self.g, strict=True)).ravel()
+
+
+# The generalized parameter-shift rule (Wierichs, Izaac, Wang and Lin 2022) for a
+# trigonometric polynomial of degree 2: f'(θ) = Σ_μ c_μ f(θ + x_μ), x_μ = (2μ − 1) π/4.
+_SHIFTS = (2 * np.arange(1, 5) - 1) * np.pi / 4
+_WEIGHTS = np.array([(-1.0) ** k / (8 * np.sin(x / 2) ** 2) for k, x in enumerate(_SHIFTS)])
+_PRISMATIC_STEP = 0.1  # m: a central difference is exact on a quadratic at any step
+
+
+class RegressorDerivatives:
+    """Exact directional derivatives of ``φ = Σ X ⊙ Y_b(q, q̇, q̈)`` per state.
+
+    ``Y`` is affine in ``q̈`` and, but for the sign of Coulomb friction, quadratic in ``q̇``;
+    in each revolute ``q_j`` it is a trigonometric polynomial of degree 2 (the mass matrix is
+    ``Σ Jᵀ I J`` with each body Jacobian column of degree 1 in every angle, its derivatives
+    and gravity no more), in each prismatic ``q_j`` a polynomial of degree 2. So, exactly
+    (to rounding): ``∂φ/∂q̈_j = φ(q̈ + e_j) − φ(q̈)``, ``∂φ/∂q̇_j = (φ(q̇ + e_j) − φ(q̇ −
+    e_j))/2`` (the Coulomb columns left out: their derivative is zero but at ``q̇ = 0``),
+    ``∂φ/∂q_j`` by the four-point parameter-shift rule (revolute) or a central difference
+    of 0.1 m (prismatic): ``7 n + 1`` regressor batches per gradient. :attr:`exact` says per
+    joint whether the degree was confirmed at a random state (a robot whose ``q`` enters
+    otherwise gets central differences of 1e-5 there, accurate to about 1e-9).
+    """
+
+    def __init__(self, regressor, columns, revolute: np.ndarray) -> None:
+        self.regressor, self.columns = regressor, list(columns)
+        self.n = regressor.n
+        self.revolute = np.asarray(revolute, dtype=bool)
+        self.exact = self._degree_two()
+
+    def _q_rule(self, j: int) -> tuple[np.ndarray, np.ndarray]:
+        """``(shifts, weights)`` of ``∂/∂q_j``."""
+        if not self.exact[j]:
+            return np.array([1e-5, -1e-5]), np.array([0.5e5, -0.5e5])
+        if self.revolute[j]:
+            return _SHIFTS, _WEIGHTS
+        h = _PRISMATIC_STEP
+        return np.array([h, -h]), np.array([0.5 / h, -0.5 / h])
+
+    def _degree_two(self) -> np.ndarray:
+        """Per joint: does ``Y`` have degree ≤ 2 in ``q_j`` (trigonometric or not) at a
+        random state? Five points determine it; a sixth is predicted to 1e-9."""
+        rng = np.random.default_rng(12345)
+        q, qd, qdd = rng.uniform(-1.0, 1.0, (3, self.n))
+        exact = np.ones(self.n, dtype=bool)
+        for j in range(self.n):
+            if self.revolute[j]:
+                angles = q[j] + 2 * np.pi * np.arange(5) / 5
+                basis = lambda t: np.stack(  # noqa: E731
+                    [np.ones_like(t), np.cos(t), np.sin(t), np.cos(2 * t), np.sin(2 * t)], -1
+                )
+            else:
+                angles = q[j] + np.array([-0.2, 0.0, 0.2])
+                basis = lambda t: np.stack([np.ones_like(t), t, t * t], -1)  # noqa: E731
+            probe = np.append(angles, q[j] + 0.731)
+            states = np.repeat(q[None], probe.size, axis=0)
+            states[:, j] = probe
+            y = self.regressor(
+                states, np.repeat(qd[None], probe.size, 0), np.repeat(qdd[None], probe.size, 0)
+            )
+            y = y.reshape(probe.size, -1)
+            coef = np.linalg.lstsq(basis(angles), y[:-1], rcond=None)[0]
+            scale = max(float(np.max(np.abs(y))), 1e-300)
+            exact[j] = float(np.max(np.abs(basis(probe[-1:]) @ coef - y[-1]))) <= 1e-9 * scale
+        return exact
+
+    def contracted(self, q, qd, qdd, x, x_smooth) -> list[np.ndarray]:
+        """``[∂φ/∂q, ∂φ/∂q̇, ∂φ/∂q̈]``, each (N, n), with ``φ_t = Σ_ik X_tik Y_b,tik``
+        (``x`` (N, n, b); ``x_smooth`` the same without the Coulomb columns, for ``q̇``)."""
+        n, count = self.n, q.shape[0]
+        eye = np.eye(n)
+        out = []
+        # ∂/∂q: every shift of every joint
+        shifts, weights, joints = [], [], []
+        for j in range(n):
+            s, w = self._q_rule(j)
+            shifts.append(s[:, None] * eye[j])
+            weights.append(w)
+            joints += [j] * s.size
+        shift = np.concatenate(shifts)  # (K, n)
+        phi = self._phi(q[None] + shift[:, None], qd[None], qdd[None], x)  # (K, N)
+        dq = np.zeros((count, n))
+        np.add.at(dq.T, np.array(joints), np.concatenate(weights)[:, None] * phi)
+        out.append(dq)
+        # ∂/∂q̇: central, unit steps (exact for a quadratic)
+        phi = self._phi(
+            q[None], qd[None] + np.concatenate([eye, -eye])[:, None], qdd[None], x_smooth
+        )
+        out.append(((phi[:n] - phi[n:]) / 2).T)
+        # ∂/∂q̈: affine
+        steps = np.concatenate([eye, np.zeros((1, n))])[:, None]
+        phi = self._phi(q[None], qd[None], qdd[None] + steps, x)
+        out.append((phi[:n] - phi[n:]).T)
+        return out
+
+    def _phi(self, q, qd, qdd, x) -> np.ndarray:
+        """``Σ_ik x_tik Y_b(q_kt, …)_ik`` (K, N) for states broadcast to (K, N, n)."""
+        q, qd, qdd = np.broadcast_arrays(q, qd, qdd)
+        k, count, n = q.shape
+        y = self.regressor(*(a.reshape(-1, n) for a in (q, qd, qdd)))[..., self.columns]
+        return np.einsum("ktib,tib->kt", y.reshape(k, count, n, -1), x, optimize=True)
 
 
 def _extreme_singular_pairs(w: np.ndarray):
