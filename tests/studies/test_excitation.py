@@ -242,3 +242,105 @@ def test_the_writer_writes_the_trajectory_the_summary_the_figures_and_the_report
     assert summary == json.loads(json.dumps(excitation_summary(ex), default=lambda o: o.tolist()))
     report = (tmp_path / "excite" / "report.md").read_text(encoding="utf-8")
     assert "figures/qd.png" in report and f"{ex.condition:.4g}" in report
+
+
+def _gradient_case(robot, scaled: bool, seed: int):
+    """An excitation problem and a random point within its limits."""
+    from robomodel.compiled.regressor_module import compile_regressor
+    from robomodel.studies.identification.excitation_problem import ExcitationProblem
+
+    y = compile_regressor(robot)
+    base = base_parameters(y)
+    lim = excitation_limits(robot)
+    start = (lim.lower + lim.upper) / 2
+    problem = ExcitationProblem(y, base.independent, lim, start, 6.0, 3, 40, True, scaled)
+    z = np.random.default_rng(seed).standard_normal(problem.n * problem.m) * 0.3
+    return problem, z * 0.9 * problem.fit(z)
+
+
+def _panda():
+    from urdf_arms import ARMS, urdf_path
+
+    with warnings.catch_warnings():  # the fingers are locked: said, and beside the point
+        warnings.simplefilter("ignore")
+        return load_robot(urdf_path("panda-hand"), tip=ARMS["panda-hand"][1])
+
+
+@pytest.mark.parametrize("name", ["mp5", "puma560", "panda"])
+@pytest.mark.parametrize("scaled", [False, True])
+def test_the_analytic_gradient_equals_finite_differences(name, scaled):
+    """d log cond / dz from dσ = uᵀ dW v and the regressor's exact derivatives (mp5 has a
+    prismatic joint, PUMA 560 rotors, the Panda seven axes) against a five-point central
+    difference of log cond by SVD (step 1e-4: truncation ~h⁴, rounding ~1e-12/h): equal to
+    1e-7 of the gradient's largest entry (they agreed to 1e-9 when this was written)."""
+    robot = _panda() if name == "panda" else _load(name)
+    problem, z = _gradient_case(robot, scaled, seed=3)
+    assert problem.derivatives.exact.all()  # the degree-2 rules apply to every joint
+    gradient = problem.gradient(z)
+
+    def f(x):
+        return np.log(problem.condition(x, scaled))
+
+    h = 1e-4
+    numeric = np.array([
+        (-f(z + 2 * h * e) + 8 * f(z + h * e) - 8 * f(z - h * e) + f(z - 2 * h * e)) / (12 * h)
+        for e in np.eye(z.size)
+    ])  # fmt: skip
+    assert np.max(np.abs(numeric)) > 1e-2  # it is not flat there
+    assert np.max(np.abs(gradient - numeric)) < 1e-7 * np.max(np.abs(numeric))
+
+
+def test_the_regressor_derivatives_are_exact_for_each_joint_kind():
+    """∂φ/∂q, ∂φ/∂q̇, ∂φ/∂q̈ of φ = Σ X ⊙ Y_b at random states against central differences
+    of Y (step 1e-5 in q, 1e-3 in q̇ and q̈): mp5's prismatic q3 and its revolute joints,
+    equal to 1e-8 of the largest."""
+    from robomodel.compiled.regressor_module import compile_regressor
+    from robomodel.studies.identification.excitation_problem import RegressorDerivatives
+
+    robot = _load("mp5")
+    y = compile_regressor(robot)
+    columns = base_parameters(y).independent
+    kinds = np.array([j.kind == "revolute" for j in robot.joints])
+    derivatives = RegressorDerivatives(y, columns, kinds)
+    assert derivatives.exact.all() and not kinds[2]
+    rng = np.random.default_rng(8)
+    q, qd, qdd = rng.uniform(-1, 1, (3, 6, 5))
+    x = rng.standard_normal((6, 5, len(columns)))
+    got = derivatives.contracted(q, qd, qdd, x, x)
+
+    def phi(a, b, c):
+        return np.einsum("tik,tik->t", y(a, b, c)[..., list(columns)], x)
+
+    for k, (step, got_k) in enumerate(zip((1e-5, 1e-3, 1e-3), got, strict=True)):
+        numeric = np.empty_like(q)
+        for j in range(5):
+            e = np.zeros(5)
+            e[j] = step
+            plus = [s + e if i == k else s for i, s in enumerate((q, qd, qdd))]
+            minus = [s - e if i == k else s for i, s in enumerate((q, qd, qdd))]
+            numeric[:, j] = (phi(*plus) - phi(*minus)) / (2 * step)
+        assert np.max(np.abs(got_k - numeric)) < 1e-8 * np.max(np.abs(numeric))
+
+
+def test_the_stopping_rule_and_the_verdict():
+    """A start stops where the condition number fell by less than ``tolerance`` over
+    ``window`` iterations, and says so; the verdict is one line against cond ≤ 100, with
+    what to change above it."""
+    robot = _load("planar3")
+    options = dict(harmonics=3, samples=40, max_iterations=100)
+    loose = excitation(robot, 6.0, tolerance=0.2, window=2, **options)
+    assert loose.status == "converged" and "over the last 2 iterations (< 20 %)" in loose.message
+    assert loose.iterations < 100
+    full = excitation(robot, 6.0, tolerance=0.0, **options)  # no rule: SLSQP's own stop
+    assert full.iterations > loose.iterations and full.condition <= loose.condition
+    assert full.good == (full.condition <= 100) and "\n" not in full.verdict()
+    if full.good:
+        assert full.verdict() == f"cond {full.condition:.3g}: good for identification (≤ 100)"
+    poor = excitation(_load("puma560"), 4.0, harmonics=2, samples=20, max_iterations=0)
+    assert not poor.good  # the random start of a short, slow motion
+    text = poor.verdict({"harmonics": "--harmonics"})
+    assert text.startswith(f"cond {poor.condition:.3g}: above 100")
+    assert "more --harmonics (now 2)" in text and "a longer duration (now 4 s)" in text
+    for bad, words in (({"tolerance": 1.0}, "tolerance: a fraction"), ({"window": 0}, "window")):
+        with pytest.raises(ValueError, match=words):
+            excitation(robot, 4.0, max_iterations=0, **bad)

@@ -156,5 +156,7 @@ def identify_command(args: argparse.Namespace) -> None:
         for key in ("method", "consistent", "friction", "cutoff", "decimate")
     }
     result = identify(robot, data, **options)
+    if result.fit is not None:
+        print(f"robomodel: {result.fit.summary()}", file=sys.stderr)
     files = write_identification(result, out, figures=not args.no_plots)
     print(f"wrote {len(files)} files to {out}", file=sys.stderr)

@@ -63,6 +63,12 @@ import sympy as sp
 from robomodel.description.robot import Robot
 from robomodel.numeric.base_parameters import BaseParameters, base_parameters
 from robomodel.numeric.regressor_numeric import Regressor
+from robomodel.studies.identification.blas_threads import single_blas_thread
+from robomodel.studies.identification.consistent import (
+    ConsistentFit,
+    consistent_fit,
+    pseudo_inertia,
+)
 from robomodel.studies.identification.measurements import (
     MeasurementError,
     Measurements,
@@ -123,6 +129,8 @@ class Identification:
     predicted : numpy.ndarray
     fit_samples : int
         The samples stacked for the fit (after decimation).
+    fit : ConsistentFit or None
+        With ``consistent``: whether the consistent fit converged, its residual.
     notes : tuple of str
         What a reader should know: decimation, a poor condition number, a solver's status.
     """
@@ -144,6 +152,7 @@ class Identification:
     predicted: np.ndarray
     fit_samples: int
     notes: tuple[str, ...] = field(default=())
+    fit: ConsistentFit | None = None
 
     @property
     def relative_deviations(self) -> np.ndarray:
@@ -258,114 +267,6 @@ def minimum_correction(
     a = base.combination @ t * s[None, :]
     step = np.linalg.lstsq(a, estimates - base.combination @ pi0, rcond=None)[0]
     return pi0 + t @ (s * step)
-
-
-def pseudo_inertia(link: np.ndarray) -> np.ndarray:
-    """The pseudo-inertia ``J`` (4, 4) of a link's ten parameters (m, h, Ī about O_i)."""
-    m, hx, hy, hz, ixx, ixy, iyy, ixz, iyz, izz = link
-    inertia = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
-    out = np.empty((4, 4))
-    out[:3, :3] = 0.5 * np.trace(inertia) * np.eye(3) - inertia
-    out[:3, 3] = out[3, :3] = (hx, hy, hz)
-    out[3, 3] = m
-    return out
-
-
-def _link_parameters(j: np.ndarray) -> np.ndarray:
-    """The inverse of :func:`pseudo_inertia`, also for a batch (…, 4, 4) → (…, 10)."""
-    sigma = j[..., :3, :3]
-    inertia = np.trace(sigma, axis1=-2, axis2=-1)[..., None, None] * np.eye(3) - sigma
-    entries = [(3, 3), (0, 3), (1, 3), (2, 3)]
-    moments = [(0, 0), (0, 1), (1, 1), (0, 2), (1, 2), (2, 2)]
-    return np.stack(
-        [j[..., r, c] for r, c in entries] + [inertia[..., r, c] for r, c in moments], axis=-1
-    )
-
-
-_UPPER = [(a, b) for a in range(4) for b in range(a, 4)]  # the 10 entries of U
-
-
-def _factor(theta: np.ndarray) -> np.ndarray:
-    u = np.zeros((4, 4))
-    for k, (a, b) in enumerate(_UPPER):
-        u[a, b] = np.exp(theta[k]) if a == b else theta[k]
-    return u
-
-
-def _log_cholesky(j: np.ndarray) -> np.ndarray:
-    """``θ`` (10,) of a pseudo-inertia, made positive definite first where it is not."""
-    values, vectors = np.linalg.eigh(j)
-    floor = 1e-9 * max(float(values.max()), 1e-12)
-    j = (vectors * np.maximum(values, floor)) @ vectors.T
-    flip = np.linalg.cholesky(j[::-1, ::-1])  # P J P = L Lᵀ, so J = (P L P)(P L P)ᵀ
-    u = flip[::-1, ::-1]
-    return np.array([np.log(u[a, a]) if a == b else u[a, b] for a, b in _UPPER])
-
-
-def _consistent(
-    regressor: Regressor,
-    r: np.ndarray,
-    z: np.ndarray,
-    start: np.ndarray,
-    initial: np.ndarray,
-    combination: np.ndarray,
-    regularization: float,
-) -> tuple[np.ndarray, str]:
-    """The consistent ``π`` minimizing ``‖R C π − z‖² + λ ‖(σ(π) − σ(start))/s‖²`` (see the
-    module notes), from ``initial`` made consistent (its pseudo-inertias' eigenvalues
-    raised to a small floor, negative drive terms set to zero)."""
-    from scipy.optimize import least_squares
-
-    n, p = regressor.n, regressor.p
-    links = 10 * n
-    to_sigma = np.linalg.inv(moment_map(regressor))
-    scales = parameter_scales(regressor, start)
-    anchor = to_sigma @ start
-    theta0 = np.concatenate(
-        [_log_cholesky(pseudo_inertia(initial[10 * i : 10 * i + 10])) for i in range(n)]
-    )
-    x0 = np.concatenate([theta0, np.maximum(initial[links:], 0.0)])
-    lower = np.concatenate([np.full(links, -np.inf), np.zeros(p - links)])
-    a = r @ combination
-    norm = max(float(np.linalg.norm(z)), 1e-300)
-    weight = np.sqrt(regularization)
-
-    def parameters(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        pi, d = np.empty(p), np.zeros((p, p))
-        for i in range(n):
-            u = _factor(x[10 * i : 10 * i + 10])
-            pi[10 * i : 10 * i + 10] = _link_parameters(u @ u.T)
-            for k, (ra, cb) in enumerate(_UPPER):
-                du = np.zeros((4, 4))
-                du[ra, cb] = u[ra, cb] if ra == cb else 1.0
-                d[10 * i : 10 * i + 10, 10 * i + k] = _link_parameters(du @ u.T + u @ du.T)
-        pi[links:] = x[links:]
-        d[links:, links:] = np.eye(p - links)
-        return pi, d
-
-    def residual(x: np.ndarray) -> np.ndarray:
-        pi, _ = parameters(x)
-        return np.concatenate([(a @ pi - z) / norm, weight * (to_sigma @ pi - anchor) / scales])
-
-    def jacobian(x: np.ndarray) -> np.ndarray:
-        _, d = parameters(x)
-        return np.vstack([(a @ d) / norm, weight * (to_sigma @ d) / scales[:, None]])
-
-    with np.errstate(over="ignore", invalid="ignore"):  # a trial step may overflow exp
-        fit = least_squares(
-            residual,
-            x0,
-            jac=jacobian,
-            bounds=(lower, np.inf),
-            method="trf",
-            x_scale="jac",
-            ftol=1e-15,
-            xtol=1e-15,
-            gtol=1e-15,
-            max_nfev=2000,
-        )
-    pi, _ = parameters(fit.x)
-    return pi, f"least_squares (trust-region reflective): {fit.message} ({fit.nfev} evaluations)"
 
 
 def corrected_robot(
@@ -537,11 +438,18 @@ def identify(
     beta, sigma_j, gw, gt, deviations = _least_squares(w_all, tau_all, method)
     least = beta.copy()
     pi = minimum_correction(base, y, beta, start)
+    fit = None
     if consistent:
-        q_, r_ = np.linalg.qr(gw)
-        pi, message = _consistent(y, r_, q_.T @ gt, start, pi, base.combination, regularization)
-        beta = base.values(pi)
-        notes.append(f"physically consistent fit by {message}")
+        with single_blas_thread():  # small dense problems: threads only wait on a busy machine
+            q_, r_ = np.linalg.qr(gw)
+            z = q_.T @ gt
+            rest = float(np.sqrt(max(float(gt @ gt) - float(z @ z), 0.0)))
+            fit = consistent_fit(
+                r_, z, base.combination, np.linalg.inv(moment_map(y)),
+                parameter_scales(y, start), start, pi, y.n, regularization, rest,
+            )  # fmt: skip
+        pi, beta = fit.parameters, base.values(fit.parameters)
+        notes.append(f"physically consistent: {fit.summary()}")
     pi = _drives_not_negative(y, pi, notes)
     predicted = full @ beta
     rms = np.sqrt(np.mean((prepared.tau - predicted) ** 2, axis=0))
@@ -567,6 +475,7 @@ def identify(
         predicted=predicted,
         fit_samples=count,
         notes=tuple(notes),
+        fit=fit,
     )
 
 
