@@ -44,6 +44,9 @@ def test_excite_then_identify_recovers_the_robot(tmp_path):
                            "--harmonics", "3", "--max-iterations", "30", "--no-plots")  # fmt: skip
     assert code == 0, err
     assert "condition number" in err
+    verdict = [line for line in err.splitlines() if line.startswith("robomodel: cond ")]
+    assert len(verdict) == 1, err  # the one-line verdict, against cond ≤ 100
+    assert "good for identification (≤ 100)" in verdict[0] or "more --harmonics" in verdict[0]
     summary = json.loads((excite / "excitation.json").read_text())
     assert summary
     # The "real" robot is the file; the forces it needs along the trajectory are the log.
@@ -114,8 +117,10 @@ def test_a_log_of_positions_and_forces_alone_at_the_control_rate(tmp_path):
     wrong = tmp_path / "wrong.toml"
     write_robot_file(perturbed_robot(load_robot(PLANAR), [1.2, 0.8, 1.2]), wrong)
     out = tmp_path / "identified"
-    code, _, err = run_cli("identify", wrong, "--data", log, "--out", out, "--no-plots")
+    code, _, err = run_cli("identify", wrong, "--data", log, "--out", out, "--no-plots",
+                           "--consistent")  # fmt: skip
     assert code == 0, err
+    assert "consistent fit (barrier) converged" in err and "× the least-squares one" in err
     result = json.loads((out / "identified.json").read_text())
     assert result["preparation"]["derived_rates"] is True
     true, identified = (

@@ -219,6 +219,31 @@ def test_consistent_where_least_squares_is_not(planar3, noisy_log):
     assert np.max(np.abs((result.estimates - truth) / result.deviations)) < 3.0
 
 
+def test_the_consistent_fit_converges_and_the_two_solvers_agree(planar3, noisy_log):
+    """The barrier solve says it converged (duality gap below 1e-9 of the objective), its
+    residual at least the least-squares one and within 5 % of it; the log-Cholesky
+    trust region, from the same start, reaches no lower residual (to 1e-9: the gap is
+    relative to the whole least-squares objective) and the same estimates to 1 % of their
+    deviations."""
+    data, _, _ = noisy_log
+    start, _ = off_by_20_percent(planar3)
+    result = identify(start, data, method="ols", cutoff=4.0, consistent=True)
+    fit = result.fit
+    assert fit is not None and fit.converged and fit.solver == "barrier"
+    assert fit.evaluations < 200  # Newton steps: tens where it works as designed
+    assert 1 - 1e-12 <= fit.ratio < 1.05
+    assert "consistent fit (barrier) converged" in fit.summary() and "\n" not in fit.summary()
+    assert any("converged" in note for note in result.notes)
+    other = identify(start, data, method="ols", cutoff=4.0, consistent=True, solver="log-cholesky")
+    assert other.fit.solver == "log-cholesky"
+    assert other.fit.residual >= fit.residual * (1 - 1e-9)
+    gap = np.abs(other.estimates - result.estimates) / result.deviations
+    assert np.max(gap) < 0.01
+    assert identify(start, data, method="ols", cutoff=4.0).fit is None  # least squares only
+    with pytest.raises(ValueError, match="solver must be one of barrier, log-cholesky"):
+        identify(start, data, cutoff=4.0, consistent=True, solver="sdp")
+
+
 def test_filtering_recovers_rates():
     """No qd/qdd columns: a 1 kHz log of a motion up to 2 Hz gives q̇ to 1e-5 of its size
     and q̈ to 1e-4 away from the edges, at the default cut-off (20 Hz); tau is filtered the

@@ -20,14 +20,13 @@ filtering and decimation does; the prediction uses every sample.
 
 With ``consistent=True`` the estimate is physically consistent: full parameters ``π`` in
 which each link's pseudo-inertia ``J = [[Σ, h], [hᵀ, m]]`` (``Σ = ½ tr(Ī) E − Ī``, the
-second moment of the mass) is positive definite — a positive mass, an inertia about the
+second moment of the mass) is positive semidefinite — a positive mass, an inertia about the
 centre of mass that is positive definite and satisfies the triangle inequalities — and the
-friction coefficients and armatures are not negative. ``J`` is parametrized by its
-log-Cholesky factor (``J = U Uᵀ``, ``U`` upper triangular with diagonal ``exp θ``; Rucker &
-Wensing 2022), friction and armature by bounds, and ``‖W_b C π − τ‖² + λ ‖(π − π_file)/s‖²``
-(the tiny ``λ`` keeps what the data cannot see at the file's values) is minimized by
-``scipy.optimize.least_squares`` (trust-region reflective, analytic Jacobian). The
-reported estimates are then ``β = C π``.
+friction coefficients and armatures are not negative, closest in the least-squares sense
+(ties broken towards the file's values): a convex problem, solved by a log-barrier
+interior-point method with a duality-gap certificate
+(:mod:`~robomodel.studies.identification.consistent`). The reported estimates are then
+``β = C π``.
 
 The identified robot: the given robot file with its parameters corrected as little as
 possible, ``π* = argmin ‖(π − π_file)/s‖`` subject to ``C π = β̂`` (the weighted minimum-norm
@@ -380,6 +379,7 @@ def identify(
     decimate: int | None = None,
     regularization: float = 1e-10,
     samples: int = 200,
+    solver: str = "barrier",
 ) -> Identification:
     """Estimate ``robot``'s base parameters from a log; see the module notes.
 
@@ -409,6 +409,9 @@ def identify(
         ``λ`` of the consistent fit (relative to the squared torques).
     samples
         Random states for finding the base parameters.
+    solver : {"barrier", "log-cholesky"}
+        The consistent fit's solver
+        (:mod:`~robomodel.studies.identification.consistent`).
 
     Returns
     -------
@@ -446,7 +449,7 @@ def identify(
             rest = float(np.sqrt(max(float(gt @ gt) - float(z @ z), 0.0)))
             fit = consistent_fit(
                 r_, z, base.combination, np.linalg.inv(moment_map(y)),
-                parameter_scales(y, start), start, pi, y.n, regularization, rest,
+                parameter_scales(y, start), start, pi, y.n, regularization, rest, solver,
             )  # fmt: skip
         pi, beta = fit.parameters, base.values(fit.parameters)
         notes.append(f"physically consistent: {fit.summary()}")
