@@ -202,7 +202,7 @@ def test_consistent_where_least_squares_is_not(planar3, noisy_log):
     positive semi-definite, and fits about as well."""
     data, _, _ = noisy_log
     start, _ = off_by_20_percent(planar3)
-    plain = identify(start, data, method="ols", cutoff=4.0)
+    plain = identify(start, data, method="ols", cutoff=4.0, consistent=False)
     fc = [plain.base.names.index(f"fc{j}") for j in (1, 2, 3)]
     assert np.min(plain.estimates[fc]) < 0  # non-physical: negative dry friction
     result = identify(start, data, method="ols", cutoff=4.0, consistent=True)
@@ -239,7 +239,9 @@ def test_the_consistent_fit_converges_and_the_two_solvers_agree(planar3, noisy_l
     assert other.fit.residual >= fit.residual * (1 - 1e-9)
     gap = np.abs(other.estimates - result.estimates) / result.deviations
     assert np.max(gap) < 0.01
-    assert identify(start, data, method="ols", cutoff=4.0).fit is None  # least squares only
+    plain = identify(start, data, method="ols", cutoff=4.0, consistent=False)
+    assert plain.fit is None and not plain.consistent  # least squares only
+    assert identify(start, data, method="ols", cutoff=4.0).consistent  # the default
     with pytest.raises(ValueError, match="solver must be one of barrier, log-cholesky"):
         identify(start, data, cutoff=4.0, consistent=True, solver="sdp")
 
@@ -348,7 +350,11 @@ def test_a_link_the_file_gives_no_mass_keeps_none():
     t = np.arange(0.0, 4.0, 2e-3)
     q, qd, qdd = fourier(t, 6, seed=3, base=0.25, harmonics=3, amplitude=0.3)
     tau = y(q, qd, qdd) @ y.values
-    result = identify(robot, measurements_from_arrays(t, q, tau, qd, qdd), method="ols")
+    data = measurements_from_arrays(t, q, tau, qd, qdd)
+    # the file breaks the triangle inequality (links 1, 3): the consistent fit cannot be it,
+    # but it keeps the massless link massless too
+    assert identify(robot, data, method="ols").identified.links[0].mass == 0
+    result = identify(robot, data, method="ols", consistent=False)  # reproduces the file
     assert result.identified.links[0].mass == 0
     true, identified = compile_model(robot), compile_model(result.identified)
     q2, qd2, qdd2 = fourier(t[:50], 6, seed=8)

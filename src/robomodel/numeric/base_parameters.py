@@ -25,6 +25,7 @@ Examples
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import scipy.linalg
@@ -64,9 +65,10 @@ class BaseParameters:
         """The number of base parameters (the rank of the stacked regressor)."""
         return len(self.independent)
 
-    @property
+    @cached_property
     def expressions(self) -> tuple[str, ...]:
-        """:attr:`symbolic` as text, e.g. ``'Izz1 + 0.25*m2'``."""
+        """:attr:`symbolic` as text, e.g. ``'Izz1 + 0.25*m2'`` (printed once: sympy's
+        printer took 3.3 s in all for PUMA 560, asked 53 times by one identify)."""
         return tuple(str(e) for e in self.symbolic)
 
     def regressor(self, y: np.ndarray) -> np.ndarray:

@@ -49,7 +49,8 @@ _COLS = np.array([b for _, b in _UPPER])
 _DIAGONAL = _ROWS == _COLS
 _MAX_EVALUATIONS = 1000  # log-cholesky: residual evaluations
 _MAX_NEWTON = 400  # barrier: Newton steps in all (tens in practice)
-_GAP = 1e-9  # barrier: the duality gap asked, relative to the least-squares objective
+_GAP = 1e-9  # barrier: the duality gap asked, relative to the least-squares objective,
+_FLOOR = 1e-16  # and at least this (the torques' ½‖z‖² is ½): what doubles resolve
 _SQRT2 = np.where(_DIAGONAL, 1.0, np.sqrt(2.0))  # vec(J) with ‖vec J‖ = ‖J‖_F
 
 
@@ -206,6 +207,18 @@ def consistent_fit(
         weight=float(np.sqrt(regularization)),
         links=links,
     )
+    if _consistent_already(initial, links):
+        residual = float(np.hypot(np.linalg.norm(a @ initial - z), rest))
+        return ConsistentFit(
+            parameters=initial,
+            converged=True,
+            message="the least-squares estimate is consistent already",
+            evaluations=0,
+            residual=residual,
+            least_squares_residual=residual,
+            solver=solver,
+            objective=problem.objective(initial),
+        )
     ls_total = 0.5 * (
         float(np.linalg.norm(r @ np.linalg.lstsq(r, z, rcond=None)[0] - z)) ** 2 + rest**2
     )
@@ -247,6 +260,17 @@ class _Problem:
     def matrix(self) -> np.ndarray:
         """The residual's matrix in ``π``."""
         return np.vstack([self.a, self.weight * self.to_sigma / self.scales[:, None]])
+
+
+def _consistent_already(pi: np.ndarray, links: int) -> bool:
+    """Whether ``π`` is consistent as it is: every link's ``J`` positive definite (its
+    smallest eigenvalue above 1e-9 of its largest), friction and armature not negative.
+    Then it is the answer: the least squares are the best fit, and ``π`` the closest to the
+    file among the parameters with those base parameters."""
+    j = np.stack([pseudo_inertia(pi[10 * i : 10 * i + 10]) for i in range(links)])
+    values = np.linalg.eigvalsh(j)
+    inside = np.all(values[:, 0] > 1e-9 * np.abs(values).max(axis=1))
+    return bool(inside and np.all(pi[10 * links :] >= 0))
 
 
 def _log_cholesky_fit(problem: _Problem, initial: np.ndarray, _size: float):
@@ -384,7 +408,7 @@ def _barrier(problem: _Problem, initial: np.ndarray, size: float):
     x = _interior(to_x @ initial, links)
     count = 4 * links + (x.size - 10 * links)  # the barrier's degree: the gap is count · μ
     mu = max(f(x), 1e-300) / count
-    target = _GAP * max(size, 1e-300)
+    target = _GAP * size + _FLOOR
     steps = 0
     while steps < _MAX_NEWTON:
         for _ in range(50):  # centring at this μ
@@ -401,7 +425,7 @@ def _barrier(problem: _Problem, initial: np.ndarray, size: float):
             return (
                 to_pi @ x,
                 True,
-                f"duality gap {gap:.2g}, {gap / size:.1g} of the objective",
+                f"duality gap {gap:.2g}, {gap / max(size, 1e-300):.1g} of the objective",
                 steps,
             )
         mu = max(mu / 10, target / count / 2)

@@ -168,9 +168,14 @@ class Identification:
             f"{how}).\n"
             f"Started from {self.robot.source}: its {self.base.count} base parameters were set to "
             "the estimates,\n"
-            "the other parameters corrected as little as possible (a weighted minimum-norm "
-            "change).\n"
-            f"Condition number of the base regressor {self.condition:.4g}; residual RMS per "
+            + (
+                "every link a physically consistent body, the closest to the data and then "
+                "to the file.\n"
+                if self.consistent
+                else "the other parameters corrected as little as possible (a weighted "
+                "minimum-norm change).\n"
+            )
+            + f"Condition number of the base regressor {self.condition:.4g}; residual RMS per "
             f"joint {', '.join(f'{x:.3g}' for x in self.residual_rms)}."
         )
 
@@ -373,7 +378,7 @@ def identify(
     data: Measurements | Prepared,
     *,
     method: str = "wls",
-    consistent: bool = False,
+    consistent: bool = True,
     friction: bool = False,
     cutoff: float | None = None,
     decimate: int | None = None,
@@ -395,8 +400,9 @@ def identify(
     method : {"ols", "wls"}
         Ordinary or weighted (per joint) least squares.
     consistent
-        Physically consistent estimates (positive definite pseudo-inertias, friction and
-        armature not negative).
+        Physically consistent estimates (positive semidefinite pseudo-inertias, friction and
+        armature not negative), the default: the identified robot is then always one a robot
+        file holds. ``False``: the least-squares estimates themselves.
     friction
         Estimate viscous and Coulomb friction on every joint also when the file has none.
         A file with friction on any joint always has both columns for every joint.
@@ -451,7 +457,8 @@ def identify(
                 r_, z, base.combination, np.linalg.inv(moment_map(y)),
                 parameter_scales(y, start), start, pi, y.n, regularization, rest, solver,
             )  # fmt: skip
-        pi, beta = fit.parameters, base.values(fit.parameters)
+        pi = _massless_kept(fit.parameters, y, base, start)
+        beta = base.values(pi)
         notes.append(f"physically consistent: {fit.summary()}")
     pi = _drives_not_negative(y, pi, notes)
     predicted = full @ beta
@@ -480,6 +487,20 @@ def identify(
         notes=tuple(notes),
         fit=fit,
     )
+
+
+def _massless_kept(pi: np.ndarray, y: Regressor, base, start: np.ndarray) -> np.ndarray:
+    """``π`` with the mass and first moment of each link the file gives none (PUMA 560's
+    first) set back to 0 where no base parameter holds them: the same base parameters, and
+    still consistent (``Σ`` is a principal block of the positive semidefinite ``J``). The
+    barrier leaves them a small positive mass, which the data cannot see."""
+    out = pi.copy()
+    for i in range(y.n):
+        block = slice(10 * i, 10 * i + 4)
+        unseen = not np.any(base.combination[:, block])
+        if start[10 * i] == 0 and not np.any(start[block]) and unseen:
+            out[block] = 0.0
+    return out
 
 
 def _stacked_regressor(y: Regressor, base, prepared: Prepared, decimate, notes: list[str]):
