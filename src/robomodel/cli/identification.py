@@ -113,6 +113,7 @@ def excite_command(args: argparse.Namespace) -> int:
     result = run_excitation(
         robot, args.duration, out, formats=formats, rate=args.rate, log=log, **options
     )
+    flags = {k: f"--{k}" for k in ("harmonics", "duration", "velocity", "acceleration")}
     if not result.condition < result.initial_condition:
         print(
             f"robomodel: the optimiser did not lower the condition number "
@@ -120,13 +121,13 @@ def excite_command(args: argparse.Namespace) -> int:
             f"or more --harmonics may help; wrote {out} all the same",
             file=sys.stderr,
         )
+        print(f"robomodel: {result.verdict(flags)}", file=sys.stderr)
         return 1
     print(
         f"robomodel: condition number {result.initial_condition:.4g} -> {result.condition:.4g} "
         f"({result.status}: {result.message}); wrote {out}",
         file=sys.stderr,
     )
-    flags = {k: f"--{k}" for k in ("harmonics", "duration", "velocity", "acceleration")}
     print(f"robomodel: {result.verdict(flags)}", file=sys.stderr)
     return 1 if result.status == "interrupted" else 0
 
