@@ -104,6 +104,10 @@ def excite_command(args: argparse.Namespace) -> int:
         "starts": args.starts,
         "max_iterations": args.max_iterations,
     }
+    # the stopping rule's options, where the parser has them (--tolerance, --window)
+    for name in ("tolerance", "window"):
+        if getattr(args, name, None) is not None:
+            options[name] = getattr(args, name)
     out = out_folder(args.out)
     formats = () if args.no_plots else ("png", "svg")
 
