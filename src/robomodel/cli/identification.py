@@ -104,6 +104,10 @@ def excite_command(args: argparse.Namespace) -> int:
         "starts": args.starts,
         "max_iterations": args.max_iterations,
     }
+    # the stopping rule's options, where the parser has them (--tolerance, --window)
+    for name in ("tolerance", "window"):
+        if getattr(args, name, None) is not None:
+            options[name] = getattr(args, name)
     out = out_folder(args.out)
     formats = () if args.no_plots else ("png", "svg")
 
@@ -113,6 +117,7 @@ def excite_command(args: argparse.Namespace) -> int:
     result = run_excitation(
         robot, args.duration, out, formats=formats, rate=args.rate, log=log, **options
     )
+    flags = {k: f"--{k}" for k in ("harmonics", "duration", "velocity", "acceleration")}
     if not result.condition < result.initial_condition:
         print(
             f"robomodel: the optimiser did not lower the condition number "
@@ -120,12 +125,14 @@ def excite_command(args: argparse.Namespace) -> int:
             f"or more --harmonics may help; wrote {out} all the same",
             file=sys.stderr,
         )
+        print(f"robomodel: {result.verdict(flags)}", file=sys.stderr)
         return 1
     print(
         f"robomodel: condition number {result.initial_condition:.4g} -> {result.condition:.4g} "
-        f"({result.status}); wrote {out}",
+        f"({result.status}: {result.message}); wrote {out}",
         file=sys.stderr,
     )
+    print(f"robomodel: {result.verdict(flags)}", file=sys.stderr)
     return 1 if result.status == "interrupted" else 0
 
 
@@ -154,5 +161,7 @@ def identify_command(args: argparse.Namespace) -> None:
         for key in ("method", "consistent", "friction", "cutoff", "decimate")
     }
     result = identify(robot, data, **options)
+    if result.fit is not None:
+        print(f"robomodel: {result.fit.summary()}", file=sys.stderr)
     files = write_identification(result, out, figures=not args.no_plots)
     print(f"wrote {len(files)} files to {out}", file=sys.stderr)
