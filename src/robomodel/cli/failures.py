@@ -69,10 +69,12 @@ FLAGS = {
     "starts": "--starts",
     "t_end": "--t-end",
     "targets": "--reach/--targets",
+    "tolerance": "--tolerance",
     "tip": "--tip",
     "values": "--set",
     "velocity": "--velocity",
     "workers": "--workers",
+    "window": "--window",
     "workspace_targets": "--target-count",
 }
 """The library's argument names (``Error.argument``) → the command line's options."""

@@ -208,16 +208,14 @@ def simulate(
         it runs out the run stops with status ``"step budget"``, keeping its history, and
         the message says what the steps were following. Default for DOP853:
         ``DEFAULT_MAX_STEPS`` (10⁶) with forces in C, ``DEFAULT_MAX_STEPS_PYTHON`` (10⁵)
-        with a Python force function or controller or the Python engine, for a span of up
-        to 100 s, and as many times more as the span is longer
-        (:func:`~robomodel.studies.run_setup.default_max_steps`). A robot's smooth
-        motion takes 10²–10⁴ steps per simulated second at the default tolerances (a
-        controller of 10⁴ rad/s bandwidth about 3·10³), so this leaves room for long runs,
-        while a run that cannot finish (a motion too fast to follow, a stiff one) stops
-        within seconds in C (1–10 µs a step) and within half a minute with Python in the
-        loop (50–300 µs a step). A count, not a wall-clock time, so that a run ends the
-        same way on every machine. With ``dt`` the default is the steps the span needs
-        (known in advance, refused beyond ``MAX_FIXED_STEPS``).
+        with a Python force function or controller or the Python engine, per 100 s of span
+        (``default_max_steps``). A robot's smooth motion takes 10²–10⁴ steps per simulated
+        second at the default tolerances, so this leaves room for long runs, while a run
+        that cannot finish (a motion too fast to follow, a stiff one) stops within seconds
+        per 100 s in C (1–10 µs a step) and within half a minute with Python in the loop
+        (50–300 µs a step). A count, not a wall-clock time, so that a run ends the same
+        way on every machine. With ``dt`` the default is the steps the span needs (known in
+        advance, refused beyond ``MAX_FIXED_STEPS``).
     max_samples
         The most samples kept. A fixed step that would keep more keeps one sample every
         ``ceil(steps / (max_samples - 1))`` steps instead (``settings["every"]``, and the
@@ -239,15 +237,13 @@ def simulate(
     check_options(rtol, atol, max_step, dt, every, max_steps, max_samples)
     use_c = _uses_compiled_integrator(model, engine)
     q0v, qd0v = _vector(q0, r.dof, "q0"), _vector(qd0, r.dof, "qd0")
-    spec = with_model_terms(forces_from(forces, r), model)  # g1.., h1..: the model's
-    stops = integrator_limits(r, limits)
-    if saturate:  # the drives give at most their limit: clipped, not a stop
-        spec = saturated(spec, stops[3])  # without limits, none: nothing is clipped
-        stops = (*stops[:3], np.full(r.dof, np.inf))
+    spec, stops = _forces_and_stops(model, forces, limits, saturate)
     kind, fobj = integrator_forces(model, spec) if use_c else (ForceKind.PYTHON, None)
-    if max_steps is None and not dt:
-        base = DEFAULT_MAX_STEPS_PYTHON if kind == ForceKind.PYTHON else DEFAULT_MAX_STEPS
-        max_steps = default_max_steps(base, t0, t1)
+    if max_steps is None and not dt:  # the default budget: per 100 s, more for Python's
+        python = kind == ForceKind.PYTHON
+        max_steps = default_max_steps(
+            DEFAULT_MAX_STEPS_PYTHON if python else DEFAULT_MAX_STEPS, t0, t1
+        )
     budget, keep_every, decimated = step_budget(t0, t1, dt, every, max_steps, max_samples)
     # The works W and, with friction, W_f start at zero (the compiled integrator carries W_f
     # exactly where the robot has friction, as its kernels were generated).
@@ -267,17 +263,35 @@ def simulate(
     )
     settings = _settings(run, t0, spec, limits, "c" if use_c else "python", decimated)
     settings["saturate"] = saturate
-    bar = _Progress(t0, t1, progress)
+    raw, wall = _integrate(run, (kind, fobj) if use_c else None, spec, t0, progress)
+    return trajectory_from_raw(model, raw, settings, wall)
+
+
+def _integrate(run: _IntegratorInputs, compiled, spec, t0: float, progress) -> tuple[dict, float]:
+    """Run the integrator, the compiled one with ``compiled = (kind, force)`` or the Python
+    one, under a progress bar: the raw result and the wall-clock seconds it took."""
+    bar = _Progress(t0, run.t_end, progress)
     start = time.perf_counter()
     try:
-        if use_c:
-            raw = _integrate_compiled(run, kind, fobj, bar)
+        if compiled is not None:
+            raw = _integrate_compiled(run, *compiled, bar)
         else:
             raw = _integrate_in_python(run, spec, bar)
     finally:
         bar.close()
-    wall = time.perf_counter() - start
-    return trajectory_from_raw(model, raw, settings, wall)
+    return raw, time.perf_counter() - start
+
+
+def _forces_and_stops(model: CompiledModel, forces: Any, limits: bool, saturate: bool):
+    """The run's forces (the model's terms g1.., h1.. bound to it; clipped at the drives'
+    limits where ``saturate``) and the integrator's stops (no force stop where clipped)."""
+    r = model.robot
+    spec = with_model_terms(forces_from(forces, r), model)
+    stops = integrator_limits(r, limits)
+    if saturate:  # the drives give at most their limit: clipped, not a stop
+        spec = saturated(spec, stops[3])  # without limits, none: nothing is clipped
+        stops = (*stops[:3], np.full(r.dof, np.inf))
+    return spec, stops
 
 
 def _settings(
