@@ -1,19 +1,33 @@
 # Two commands for a fresh machine:
-#   make run   - set up .venv and run the main job: the paper's study (results/mp5-paper/)
-#   make test  - set up .venv and run the lint and the whole test suite
+#   make run   - set up .venv with what the main job needs and run it: the paper's study
+#                (results/mp5-paper/); no test tools, no sweep extras (about 400 MB)
+#   make test  - add the test extras (every optional extra, the oracles, ruff) to .venv and run
+#                the lint and the whole test suite
 #   make quick - during development: the tests without the end-to-end ones (-m "not slow")
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
-STAMP := $(VENV)/.installed
+# One stamp per set of extras: `make run` after `make test` installs nothing (the test set
+# holds the run set, so its recipe stamps both); `make test` after `make run` adds the extras.
+RUN_STAMP := $(VENV)/.installed-run
+TEST_STAMP := $(VENV)/.installed-test
 
 .PHONY: run test quick setup browser latex octave clang lint bench clean
 
-$(STAMP): pyproject.toml
+define new-venv
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
+endef
+
+$(RUN_STAMP): pyproject.toml
+	$(new-venv)
+	$(BIN)/python -m pip install --quiet -e .
+	touch $@
+
+$(TEST_STAMP): pyproject.toml
+	$(new-venv)
 	$(BIN)/python -m pip install --quiet -e '.[test]'
-	touch $(STAMP)
+	touch $@ $(RUN_STAMP)
 
 # The browser test (tests/reports/test_html_browser.py) drives Debian's chromium headless.
 # As root with apt-get, install it when it is missing; otherwise (or if that fails) do
@@ -66,12 +80,12 @@ clang:
 		|| echo "clang could not be installed: its test will skip (fail under CI)"; \
 	fi
 
-setup: $(STAMP) browser latex octave clang
+setup: $(TEST_STAMP) browser latex octave clang
 
-run: $(STAMP)
+run: $(RUN_STAMP)
 	$(BIN)/robomodel run
 
-lint: $(STAMP)
+lint: $(TEST_STAMP)
 	$(BIN)/ruff check src tests benchmarks conftest.py
 	$(BIN)/ruff format --check src tests benchmarks conftest.py
 
@@ -84,7 +98,7 @@ test: setup lint
 quick: setup
 	$(BIN)/python -m pytest -q -x -n auto -m "not slow"
 
-bench: $(STAMP)
+bench: $(TEST_STAMP)
 	$(BIN)/python -m pip install --quiet -e '.[test,bench]'
 	$(BIN)/python benchmarks/bench_numeric.py
 	$(BIN)/python benchmarks/bench_derive.py

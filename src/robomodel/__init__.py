@@ -29,7 +29,10 @@ from __future__ import annotations
 from importlib import import_module
 from typing import Any
 
+from robomodel.core.extras import install as _report_missing_extras
 from robomodel.core.version import __version__
+
+_report_missing_extras()  # a missing optional extra names its `pip install` (core/extras.py)
 
 # name -> the module that defines it (the one home of each public name)
 _API = {
