@@ -9,6 +9,7 @@ import subprocess
 import sys
 from importlib import import_module
 
+import pytest
 from cli_runner import run_cli
 
 from robomodel.cli.commands import COMMANDS
@@ -52,12 +53,17 @@ def test_the_metrics_help_names_every_metric():
         assert metric in action.help
 
 
-def test_help_answers_before_numpy_and_sympy_load():
-    # `robomodel --help` is the first command people type: it lists the verbs in ~0.1 s.
+@pytest.mark.parametrize(
+    ("argument", "shows"), [("--help", "simulate"), ("-h", "simulate"), ("--version", "0")]
+)
+def test_help_and_version_answer_before_numpy_and_sympy_load(argument, shows):
+    # `robomodel --help` and `--version` are the first commands people type: ~0.1 s each
     probe = (
-        "import sys\nfrom robomodel.cli import main\ncode = main(['--help'])\n"
-        "print(code, sorted(m for m in ('numpy', 'sympy', 'scipy') if m in sys.modules))"
+        "import sys\nfrom robomodel.cli import main\n"
+        f"code = main([{argument!r}])\n"
+        "print(code, sorted(m for m in ('numpy', 'sympy', 'scipy', 'matplotlib') "
+        "if m in sys.modules))"
     )
     done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True)
-    assert "robomodel" in done.stdout and "simulate" in done.stdout
+    assert "robomodel" in done.stdout and shows in done.stdout
     assert done.stdout.splitlines()[-1] == "0 []"

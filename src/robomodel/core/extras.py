@@ -54,10 +54,12 @@ class MissingExtra(Error, ModuleNotFoundError):
 
 def _asked_by_robomodel() -> bool:
     """Whether the import under way is a statement in robomodel's own code."""
-    frame = sys._getframe(2)  # past this function and find_spec
-    while frame is not None:
+    import inspect  # only when a package is missing
+
+    frame = inspect.currentframe()
+    while frame is not None:  # past this module and the import machinery (importlib.*)
         name = frame.f_globals.get("__name__", "")
-        if not (name.startswith("importlib") or frame.f_code.co_filename.startswith("<frozen")):
+        if name != __name__ and name != "importlib" and not name.startswith("importlib."):
             return name == "robomodel" or name.startswith("robomodel.")
         frame = frame.f_back
     return False

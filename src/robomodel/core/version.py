@@ -1,12 +1,13 @@
-"""The installed package's version (part of every kernel cache key)."""
+"""The package's version (part of every kernel cache key).
+
+Written here once: ``pyproject.toml`` reads it (``[tool.setuptools.dynamic]``), so a source
+tree never installed has the same version as its installed copy, and ``robomodel
+--version`` answers without ``importlib.metadata`` (which loads ``email``, ``zipfile`` and
+``csv``: a quarter of that command's time).
+"""
 
 from __future__ import annotations
 
-from importlib.metadata import PackageNotFoundError, version
-
 __all__ = ["__version__"]
 
-try:
-    __version__ = version("robomodel")
-except PackageNotFoundError:  # running from a source tree that was never installed
-    __version__ = "0.0.0+unknown"
+__version__ = "0.1.0"

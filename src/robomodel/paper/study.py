@@ -33,6 +33,7 @@ import sympy as sp
 from robomodel.compiled.model import CompiledModel, compile_model
 from robomodel.description.robot import Robot
 from robomodel.paper import printed as paper
+from robomodel.paper.derivations import derived_model
 from robomodel.paper.study_report import equations_markdown, study_report
 from robomodel.reports.results_folder import ResultsFolder
 from robomodel.studies.forces import forces_from
@@ -248,7 +249,7 @@ def _study(
     write = results.text
 
     log(f"[1/5] deriving the symbolic model of {robot.name} ({robot.dof} joints)")
-    symbolic = SymbolicModel(robot)  # the automatic, bounded choice of form
+    symbolic, keep = derived_model(robot)  # the automatic, bounded choice; kept (derivations.py)
     mode = symbolic.simplify
     constant = spec.kind == "constant"
     exact = constant and mode == "fourier"
@@ -302,6 +303,7 @@ def _study(
         time.perf_counter() - start,
     )
     results.report(report, title=f"{robot.name}: the study")
+    keep()  # the model, with all that printing and comparing derived, for the next study
     return traj, public
 
 
