@@ -71,8 +71,10 @@ def _check_closed_forms(
     out = []
     args = (TIME, model.q, model.qd)
     for eq in forms:
-        lhs = sp.lambdify(args, eq.lhs, modules="numpy")
-        rhs = sp.lambdify(args, eq.rhs, modules="numpy")
+        # numpy the module, not "numpy": lambdify then reads its namespace instead of running
+        # `from numpy import *`, which loads numpy.testing and numpy.f2py (0.15 s)
+        lhs = sp.lambdify(args, eq.lhs, modules=[np])
+        rhs = sp.lambdify(args, eq.rhs, modules=[np])
         a = np.broadcast_to(lhs(traj.t, traj.q.T, traj.qd.T), traj.t.shape)
         b = np.broadcast_to(rhs(traj.t, traj.q.T, traj.qd.T), traj.t.shape)
         err = float(np.max(np.abs(a - b)))
