@@ -1,6 +1,6 @@
 # Two commands for a fresh machine:
 #   make run   - set up .venv with what the main job needs and run it: the paper's study
-#                (results/mp5-paper/); no test tools, no sweep extras (about 400 MB)
+#                (results/mp5-paper/); no test tools, no sweep extras (a .venv of about 430 MB)
 #   make test  - add the test extras (every optional extra, the oracles, ruff) to .venv and run
 #                the lint and the whole test suite
 #   make quick - during development: the tests without the end-to-end ones (-m "not slow")

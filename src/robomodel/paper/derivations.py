@@ -2,7 +2,7 @@
 
 With its kernels in the cache, a study of mp5 spent most of its time deriving the symbolic
 model again and printing it (the canonical M and C, each link's energy, the Christoffel
-symbols: 5 of 9 s without figures at load 3.5). :func:`derived_model` keeps the model, with
+symbols: about 4 of 9 s without figures, at load 3.5). :func:`derived_model` keeps the model, with
 all that the study derived on it, in ``derivations/`` of the kernel cache's folder
 (:func:`robomodel.compiled.kernel_cache.cache_dir`), keyed like a compiled model: the robot's
 dynamics (:func:`robomodel.compiled.model.robot_fingerprint`), the source of every module a
