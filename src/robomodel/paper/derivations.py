@@ -1,6 +1,6 @@
 """A study's symbolic model, kept on disk beside the compiled kernels for the next study.
 
-With its kernels in the cache, a study of mp5 spent most of its time deriving the symbolic
+With its kernels in the cache, a study of mp5 spent nearly half its time deriving the symbolic
 model again and printing it (the canonical M and C, each link's energy, the Christoffel
 symbols: about 4 of 9 s without figures, at load 3.5). :func:`derived_model` keeps the model, with
 all that the study derived on it, in ``derivations/`` of the kernel cache's folder
