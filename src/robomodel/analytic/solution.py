@@ -75,7 +75,7 @@ class Formula:
         t = np.asarray(t, dtype=float).reshape(-1)
         name = self.variable.name
         parsed = sp.sympify(self.text, locals={name: self.variable})
-        value = sp.lambdify(self.variable, parsed, modules="numpy")(t)
+        value = sp.lambdify(self.variable, parsed, modules=[np])(t)
         return np.broadcast_to(np.asarray(value, dtype=float), t.shape).copy()
 
     def summary(self) -> dict[str, Any]:

@@ -53,7 +53,7 @@ class NumericModel:
     def _lambdify(self, expr, exprs=None):
         definitions = (exprs or self._exprs).definitions
         if not definitions:
-            return sp.lambdify(self._args, expr, modules="numpy", cse=True)
+            return sp.lambdify(self._args, expr, modules=[np], cse=True)
 
         def with_definitions(exprs):
             # Evaluate the model's own named intermediates (only those the outputs need)
@@ -66,7 +66,7 @@ class NumericModel:
                     needed |= value.free_symbols
             return chosen[::-1], exprs
 
-        return sp.lambdify(self._args, expr, modules="numpy", cse=with_definitions)
+        return sp.lambdify(self._args, expr, modules=[np], cse=with_definitions)
 
     @cached_property
     def _mass(self):

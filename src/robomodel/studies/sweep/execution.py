@@ -137,12 +137,9 @@ def _local(spec, table, chunks, done: Done, workers: int) -> None:
 
 
 def _distributed(spec, table, chunks, done: Done, address: str) -> None:
-    try:
-        from distributed import Client, as_completed
-    except ImportError:  # pragma: no cover - a dependency of robomodel
-        raise SweepError(
-            "the 'distributed' package is not installed", argument="scheduler"
-        ) from None
+    # a missing 'sweep' extra is core.extras.MissingExtra: one line with its pip install
+    from distributed import Client, as_completed
+
     try:
         client = Client(address, timeout="5s", set_as_default=False)
     except (OSError, TimeoutError) as exc:

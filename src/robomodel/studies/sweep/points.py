@@ -144,7 +144,7 @@ def _physical_checks(spec: SweepSpec, model: CompiledModel) -> list:
                     else expr.free_symbols
                 )
                 if free & wanted:
-                    checks.append((what, kind, sp.lambdify(symbols, expr, "numpy")))
+                    checks.append((what, kind, sp.lambdify(symbols, expr, [np])))
         _checks[key] = checks
     return _checks[key]
 
