@@ -35,13 +35,14 @@ import sympy as sp
 from robomodel.core.errors import Error
 from robomodel.description.robot import Link, Robot
 from robomodel.symbolic.expression_set import ExpressionSet
+from robomodel.symbolic.form_choice import EXPANSION_BUDGET, FRAME_TERMS, choose_form
 from robomodel.symbolic.kinematics import (
     accumulate,
     jacobian,
     revolute_angles,
     transition_matrices,
 )
-from robomodel.symbolic.trigonometric import compact, compact_matrix, expansion_size, readable
+from robomodel.symbolic.trigonometric import compact, expansion_size, readable
 
 __all__ = [
     "CANONICAL_BUDGET",
@@ -78,19 +79,8 @@ def pseudo_inertia(link: Link) -> sp.Matrix:
     return h
 
 
-# The most terms one entry of a frame A_0i may have in the canonical form for the model to
-# take that form. The dynamics' entries grow with the products of the frames' derivatives:
-# mp5's frames have at most 3 terms per entry and its model derives in about a second, while
-# a chain Rz(q1) Tx Ry(q2) Tx ... (no constant rotation) reaches 25 terms at 4 links (8 s in
-# the canonical form) and 69 at 5 (55 s; 1.6 s in the general form).
-CANONICAL_BUDGET = 16
-
-# The most monomials one expression may expand to (before cancelling) while a model chosen
-# "auto"matically derives in the canonical form; past it the model falls back to the general
-# form and says why. mp5 peaks at 30, mp5 with every parameter symbolic at 480, a 3-link
-# Rz/Ry chain at 382 (0.6 s); a 6-axis arm with a π/2 wrist passes the frames' probe but
-# reaches 5 000 within seconds and took 101 s to derive in the canonical form.
-EXPANSION_BUDGET = 2000
+# The frames' and the expansion's limits live beside the decision (form_choice).
+CANONICAL_BUDGET = FRAME_TERMS
 
 
 class CanonicalFormTooLarge(Error, RuntimeError):
@@ -98,13 +88,12 @@ class CanonicalFormTooLarge(Error, RuntimeError):
 
 
 def choose_simplify(robot: Robot) -> str:
-    """``"fourier"`` where the canonical form stays small, else ``"none"``.
-
-    The canonical form is taken when every constant rotation is an exact multiple of π/2 —
-    decided exactly: a decimal such as ``1.57079632679`` is the rational it denotes, not
-    π/2 — and no entry of the frames ``A_0i`` in that form has more than
-    :data:`CANONICAL_BUDGET` terms (the frames are multiplied up link by link and the probe
-    stops at the first entry over the budget, so it costs little either way).
+    """``"fourier"`` where the canonical form stays small, else ``"none"``, decided in
+    milliseconds from the frames (see :func:`robomodel.symbolic.form_choice.choose_form`):
+    every constant rotation an exact multiple of π/2 — a decimal such as ``1.57079632679``
+    is the rational it denotes, not π/2 —, no entry of the frames ``A_0i`` over
+    :data:`CANONICAL_BUDGET` terms in that form, and no entry of M over
+    :data:`EXPANSION_BUDGET` monomials before cancelling.
 
     Examples
     --------
@@ -112,21 +101,7 @@ def choose_simplify(robot: Robot) -> str:
     >>> choose_simplify(load_robot("mp5"))
     'fourier'
     """
-    r = robot.resolved()
-    for link in r.links:
-        for f in link.transform:
-            if f.kind != "R":
-                continue
-            const = sp.sympify(f.value).subs({s: 0 for s in r.q})
-            if const.free_symbols or not (const / (sp.pi / 2)).is_Integer:
-                return "none"
-    angles = revolute_angles(r)
-    frame = sp.eye(4)
-    for a in transition_matrices(r):
-        frame = compact_matrix(frame * a, angles)
-        if max(len(e.args) if e.is_Add else 1 for e in frame) > CANONICAL_BUDGET:
-            return "none"
-    return "fourier"
+    return choose_form(robot).simplify
 
 
 class SymbolicModel:
@@ -175,20 +150,17 @@ class SymbolicModel:
             self._start(simplify, pretty)
             self.form_reason = f"asked for (simplify={simplify!r})"
             return
-        chosen = choose_simplify(self.robot)
-        self._start(chosen, pretty)
-        if chosen == "none":
-            self.form_reason = (
-                "a constant rotation that is not an exact multiple of π/2, or frames too "
-                "large in the canonical form"
-            )
+        chosen = choose_form(self.robot)
+        self._start(chosen.simplify, pretty)
+        self.form_reason = chosen.reason
+        if chosen.simplify == "none":
             return
-        # Derive the dynamics now, within the budget: a canonical form that runs away falls
+        # Derive the dynamics now, within the budget: a canonical form that runs away all
+        # the same (symbolic parameters make coefficients the bound counts as one) falls
         # back to the general form instead of taking minutes.
         self._budget = EXPANSION_BUDGET
         try:
             _ = self._C_canonical, self._g_canonical  # M, its derivatives, C, and g
-            self.form_reason = "every constant rotation is an exact multiple of π/2"
         except CanonicalFormTooLarge as exc:
             self._start("none", pretty)
             self.form_reason = f"the canonical form ran past its budget ({exc})"
