@@ -54,7 +54,11 @@ CASES = [
     ("irb140 (DH)", f"load_robot({str(EXAMPLES / 'irb140.toml')!r})"),
     ("random 7-link, arbitrary angles", "random_robot(22, 7, digits=None)"),
     ("7-link Rz/Ry chain, no fixed rot.", "chain_robot(7)"),
-    ("6-axis, exact π/2 wrist (budget)", "wrist_arm()"),
+    ("6-axis, exact π/2 wrist", "wrist_arm()"),
+    # UR arms as their DH tables are written (alpha = pi/2, exactly; examples/ur*_dh.toml)
+    ("UR3 (DH, exact π/2)", f"load_robot({str(EXAMPLES / 'ur3_dh.toml')!r})"),
+    ("UR5 (DH, exact π/2)", f"load_robot({str(EXAMPLES / 'ur5_dh.toml')!r})"),
+    ("UR10 (DH, exact π/2)", f"load_robot({str(EXAMPLES / 'ur10_dh.toml')!r})"),
     ("mp5 (catalog)", "load_robot('mp5')"),
 ]
 TARGET_FIRST, TARGET_CACHED, TARGET_KIB = 15.0, 2.0, 200.0

@@ -47,7 +47,6 @@ __all__ = [
     "FRAME_TERMS",
     "FormChoice",
     "choose_form",
-    "inertia_expansion_bound",
 ]
 
 # The most terms one entry of a frame A_0i may have in the canonical form for the model to
@@ -57,9 +56,11 @@ __all__ = [
 FRAME_TERMS = 16
 
 # The most monomials one expression may expand to (before cancelling) while a model chosen
-# "auto"matically derives in the canonical form. mp5 peaks at 30, mp5 with every parameter
-# symbolic at 480, a 3-link Rz/Ry chain at 382 (0.6 s); a 6-axis arm with a π/2 wrist
-# reaches 5 000 within seconds and took 101 s to derive in the canonical form.
+# "auto"matically derives in the canonical form: the bounds of choose_form, and the net of the
+# derivation itself. mp5 peaks at 30 (bound 48), mp5 with every parameter symbolic at 40, a
+# 3-link Rz/Ry chain at 382 (bound 396); a UR arm's DH table would reach 2 200 in M alone
+# (bound; 2 218 seen before the derivation stopped, 20 s in), a 6-axis arm with three
+# parallel axes and a π/2 wrist 5 340 (101 s to derive in the canonical form).
 EXPANSION_BUDGET = 2000
 
 # A term whose coefficient is this small beside the entry's largest has cancelled (the
@@ -82,14 +83,18 @@ class FormChoice:
         One line saying why, for ``SymbolicModel.form_reason``.
     frame_terms : int
         The most terms of one frame entry in the canonical form (0 where not multiplied up).
-    inertia_bound : int
-        :func:`inertia_expansion_bound` (0 where not computed).
+    inertia_bound, coriolis_bound : int
+        The most monomials one entry of M (of C, or of a Christoffel symbol) takes in the
+        canonical derivation before anything cancels (0 where not computed): an upper
+        bound, exact but for the like terms sympy merges on its own, where every parameter
+        has a value (a symbolic coefficient counts as one).
     """
 
     simplify: str
     reason: str
     frame_terms: int = 0
     inertia_bound: int = 0
+    coriolis_bound: int = 0
 
 
 def choose_form(robot: Robot) -> FormChoice:
@@ -108,7 +113,8 @@ def choose_form(robot: Robot) -> FormChoice:
         :data:`EXPANSION_BUDGET` monomials before cancelling; ``"none"`` otherwise.
     """
     r = robot.resolved()
-    frames = _series_frames(r)
+    chain = _Chain(r)
+    frames = _series_frames(r, chain)
     if frames is None:
         return FormChoice("none", "a constant rotation that is not an exact multiple of π/2")
     terms = max(_count(e) for f in frames for row in f for e in row)
@@ -118,7 +124,7 @@ def choose_form(robot: Robot) -> FormChoice:
             f"frames of {terms} terms per entry in the canonical form (more than {FRAME_TERMS})",
             terms,
         )
-    bound = _inertia_bound(r, frames)
+    parts, bound = _inertia_bound(r, frames, chain)
     if bound > EXPANSION_BUDGET:
         return FormChoice(
             "none",
@@ -127,25 +133,18 @@ def choose_form(robot: Robot) -> FormChoice:
             terms,
             bound,
         )
-    return FormChoice(
-        "fourier", "every constant rotation is an exact multiple of π/2", terms, bound
-    )
-
-
-def inertia_expansion_bound(robot: Robot) -> int:
-    """The most monomials one entry of M takes in the canonical derivation before anything
-    cancels (an upper bound for a robot whose parameters all have values), or ``-1`` where
-    a constant rotation is not an exact multiple of π/2 (no canonical form to bound).
-
-    Examples
-    --------
-    >>> from robomodel.description.robot_file import load_robot
-    >>> inertia_expansion_bound(load_robot("mp5"))
-    78
-    """
-    r = robot.resolved()
-    frames = _series_frames(r)
-    return -1 if frames is None else _inertia_bound(r, frames)
+    cor = _coriolis_bound(r, parts)
+    if cor > EXPANSION_BUDGET:
+        return FormChoice(
+            "none",
+            f"an entry of C would expand to {cor} monomials in the canonical form (more "
+            f"than {EXPANSION_BUDGET})",
+            terms,
+            bound,
+            cor,
+        )
+    why = "every constant rotation is an exact multiple of π/2"
+    return FormChoice("fourier", why, terms, bound, cor)
 
 
 # -- Fourier series with float coefficients ---------------------------------------------
@@ -244,10 +243,9 @@ class _Chain:
         return cos, sin
 
 
-def _series_frames(r: Robot) -> list[list[list[Series]]] | None:
+def _series_frames(r: Robot, chain: _Chain) -> list[list[list[Series]]] | None:
     """``A_01 … A_0n`` as nested lists of series, rows 0-2 (row 3 is constant); ``None``
     where a constant rotation is not an exact multiple of π/2."""
-    chain = _Chain(r)
     one, nothing = chain.constant(1), {}
     acc: list[list[Series]] = [[one if i == j else nothing for j in range(4)] for i in range(3)]
     out = []
@@ -273,39 +271,104 @@ def _series_frames(r: Robot) -> list[list[list[Series]]] | None:
     return out
 
 
-def _inertia_bound(r: Robot, frames: list[list[list[Series]]]) -> int:
-    """The most monomials of an entry of M's raw trace sum, from the frames' term counts."""
+def _derivative(a: Series, slot: int, revolute: bool) -> Series:
+    """``∂a/∂q`` for the joint variable in ``slot`` of the angles (``revolute``) or of the
+    prismatic variables: the same terms, less those without ``q``."""
+    out: Series = {}
+    for (k, p), c in a.items():
+        if revolute and k[slot]:
+            out[k, p] = c * 1j * k[slot]
+        elif not revolute and p[slot]:
+            out[k, p[:slot] + (p[slot] - 1,) + p[slot + 1 :]] = c * p[slot]
+    return out
+
+
+def _slots(r: Robot) -> list[tuple[int, bool]]:
+    """Each joint's slot among the angles or the prismatic variables, and whether revolute."""
+    out = []
+    for j, joint in enumerate(r.joints):
+        kind = joint.kind == "revolute"
+        out.append((sum(1 for o in r.joints[:j] if (o.kind == "revolute") == kind), kind))
+    return out
+
+
+Parts = list[tuple[list, list]]  # per link i: U_ij and U_ij H_i (j ≤ i), rows 0-2
+
+
+def _inertia_bound(r: Robot, frames: list[list[list[Series]]], chain: _Chain) -> tuple[Parts, int]:
+    """``U_ij`` and ``U_ij H_i`` as series, and the most monomials of an entry of M's raw
+    trace sum ``Σ_i tr(U_ij H_i U_ikᵀ)``: ``Σ_i Σ_rc |(U_ij H_i)_rc| |(U_ik)_rc|``, each
+    factor's terms counted in the canonical form (like terms of ``U_ij H_i`` merged, as
+    sympy's sums merge them)."""
     from robomodel.symbolic.lagrange import pseudo_inertia  # (lagrange imports this module)
 
-    n = r.dof
-    revolute = [j.kind == "revolute" for j in r.joints]
-    index = {}  # joint -> its slot among the revolute or the prismatic variables
-    for kind in (True, False):
-        for pos in [p for p in range(n) if revolute[p] == kind]:
-            index[pos] = sum(1 for p in range(pos) if revolute[p] == kind)
-
-    def holds(key: Key, j: int) -> bool:
-        k, p = key
-        return k[index[j]] != 0 if revolute[j] else p[index[j]] > 0
-
+    slots = _slots(r)
     totals: dict[tuple[int, int], int] = {}
-    for i in range(n):
-        h = pseudo_inertia(r.links[i])
-        nonzero = [[h[a, b] != 0 for b in range(4)] for a in range(4)]
-        sizes = []  # sizes[j][row][col]: terms of U_ij = ∂A_0i/∂q_j
-        for j in range(i + 1):
-            sizes.append(
+    parts: Parts = []
+    for i, link in enumerate(r.links):
+        h = pseudo_inertia(link).xreplace(chain.generic)
+        u = [[[_derivative(e, *slots[j]) for e in row] for row in frames[i]] for j in range(i + 1)]
+        uh = [
+            [
                 [
-                    [_count({k: c for k, c in e.items() if holds(k, j)}) for e in row]
-                    for row in frames[i]
+                    _clean(_sum(_scale(uj[a][c2], complex(h[c2, c])) for c2 in range(4)))
+                    for c in range(4)
                 ]
-            )
-        for j in range(i + 1):
-            uh = [
-                [sum(sizes[j][a][c2] for c2 in range(4) if nonzero[c2][c]) for c in range(4)]
                 for a in range(3)
             ]
+            for uj in u
+        ]
+        parts.append((u, uh))
+        sizes = [[[_count(e) for e in row] for row in uj] for uj in u]
+        for j in range(i + 1):
+            left = [[_count(e) for e in row] for row in uh[j]]
             for k in range(j, i + 1):
-                s = sum(uh[a][c] * sizes[k][a][c] for a in range(3) for c in range(4))
+                s = sum(left[a][c] * sizes[k][a][c] for a in range(3) for c in range(4))
                 totals[j, k] = totals.get((j, k), 0) + s
-    return max(totals.values(), default=0)
+    return parts, max(totals.values(), default=0)
+
+
+def _coriolis_bound(r: Robot, parts: Parts) -> int:
+    """The most monomials of a Christoffel symbol's or an entry of C's sum in the canonical
+    derivation: M as series (its canonical terms), then ``Γ_kji = ½(∂_i M_kj + ∂_j M_ki −
+    ∂_k M_ji)`` and ``C_kj = Σ_i Γ_kji q̇_i``."""
+    n, slots = r.dof, _slots(r)
+    m: dict[tuple[int, int], Series] = {}
+    for i, (u, uh) in enumerate(parts):
+        for j in range(i + 1):
+            for k in range(j, i + 1):
+                acc = m.get((j, k), {})
+                for a in range(3):
+                    for c in range(4):
+                        acc = _add(acc, _mul(uh[j][a][c], u[k][a][c]))
+                m[j, k] = acc
+    m = {key: _clean(v) for key, v in m.items()}
+    entry = lambda a, b: m[min(a, b), max(a, b)]  # noqa: E731
+    dm = {
+        (a, b, l): _derivative(entry(a, b), *slots[l])
+        for a in range(n)
+        for b in range(a, n)
+        for l in range(n)
+    }
+    d = lambda a, b, l: dm[min(a, b), max(a, b), l]  # noqa: E731
+    worst = 0
+    for k in range(n):
+        for j in range(n):
+            c_kj = 0
+            for i in range(n):
+                terms = (d(k, j, i), d(k, i, j), d(j, i, k))
+                worst = max(worst, sum(_count(t) for t in terms))
+                c_kj += _count(_clean(_add(_add(terms[0], terms[1]), _scale(terms[2], -1))))
+            worst = max(worst, c_kj)
+    return worst
+
+
+def _scale(a: Series, c: complex) -> Series:
+    return {k: v * c for k, v in a.items()} if c else {}
+
+
+def _sum(parts) -> Series:
+    out: Series = {}
+    for a in parts:
+        out = _add(out, a)
+    return out

@@ -42,7 +42,14 @@ from robomodel.symbolic.kinematics import (
     revolute_angles,
     transition_matrices,
 )
-from robomodel.symbolic.trigonometric import compact, expansion_size, readable
+from robomodel.symbolic.trigonometric import (
+    compact,
+    derivative_terms,
+    expansion_size,
+    fourier_terms,
+    from_terms,
+    readable,
+)
 
 __all__ = [
     "CANONICAL_BUDGET",
@@ -279,6 +286,8 @@ class SymbolicModel:
     @cached_property
     def U(self) -> list[list[sp.Matrix | None]]:
         """``U[i][j] = ∂A_0,i+1/∂q_j+1`` (zero-based; ``None`` where ``j > i``)."""
+        if self.simplify == "fourier":
+            return self._U_canonical()
         a = self._A
         n = self.n
         prefix = [sp.eye(4), *self._frames_canonical]
@@ -297,6 +306,27 @@ class SymbolicModel:
                 row.append(self._matrix(u))
             out.append(row)
         return out
+
+    def _U_canonical(self) -> list[list[sp.Matrix | None]]:
+        # The canonical form is unique and a derivative changes no frequency: U_ij is the
+        # derivative of A_0i's Fourier terms, term by term — the frames are multiplied up
+        # once, not once per (i, j), and nothing is expanded again.
+        out: list[list[sp.Matrix | None]] = []
+        for f in self._frames_canonical:
+            terms = [fourier_terms(e, self.angles) for e in f]
+            if any(t is None for t in terms):  # not a trigonometric polynomial: as it is
+                out.append([self._matrix(f.diff(q)) for q in self.q])
+                continue
+            out.append([self._derivative(f, terms, q) for q in self.q])
+        return [[u if j <= i else None for j, u in enumerate(row)] for i, row in enumerate(out)]
+
+    def _derivative(self, f: sp.Matrix, terms: list, q: sp.Symbol) -> sp.Matrix:
+        """``∂f/∂q`` of a canonical matrix from its entries' Fourier ``terms``, canonical."""
+        entries = []
+        for t in terms:
+            d = derivative_terms(t, self.angles, q)
+            entries.append(from_terms({k: sp.factor_terms(c) for k, c in d.items()}, self.angles))
+        return sp.Matrix(f.rows, f.cols, entries)
 
     @cached_property
     def link_mass_matrices(self) -> list[sp.Matrix]:

@@ -43,6 +43,7 @@ __all__ = [
     "from_terms",
     "compact",
     "compact_matrix",
+    "derivative_terms",
     "basis_coefficients",
     "readable",
 ]
@@ -180,6 +181,37 @@ def from_terms(terms: dict[Key, sp.Expr], angles: Sequence[sp.Symbol]) -> sp.Exp
         else:
             parts.append(coeff * (sp.cos(arg) if kind == "cos" else sp.sin(arg)))
     return sp.Add(*parts)
+
+
+def derivative_terms(
+    terms: dict[Key, sp.Expr], angles: Sequence[sp.Symbol], variable: sp.Symbol
+) -> dict[Key, sp.Expr]:
+    """The Fourier terms of ``∂f/∂variable`` from those of ``f``, exactly: a derivative
+    changes no frequency (``∂/∂q_j A cos(k·q) = -k_j A sin(k·q)``, ``∂/∂q_j B sin(k·q) =
+    k_j B cos(k·q)``) and differentiates the coefficients in any other variable (a
+    prismatic joint's), so the result is canonical without expanding anything.
+
+    Examples
+    --------
+    >>> q1, q2, d = sp.symbols("q1 q2 d", real=True)
+    >>> t = fourier_terms(d * sp.cos(q1 + q2), [q1, q2])
+    >>> from_terms(derivative_terms(t, [q1, q2], q2), [q1, q2])
+    -d*sin(q1 + q2)
+    """
+    angles = list(angles)
+    slot = angles.index(variable) if variable in angles else None
+    out: dict[Key, sp.Expr] = {}
+    for (k, kind), coeff in terms.items():
+        if slot is not None:
+            if not k[slot]:
+                continue
+            key = (k, "sin" if kind == "cos" else "cos")
+            value = (-k[slot] if kind == "cos" else k[slot]) * coeff
+        else:
+            key, value = (k, kind), sp.expand(coeff.diff(variable))
+        if value != 0:
+            out[key] = out.get(key, 0) + value
+    return {key: c for key, c in out.items() if c != 0}
 
 
 def expansion_size(expr: sp.Expr) -> int:
