@@ -95,7 +95,10 @@ class _Printer(C99CodePrinter):
     """C99 with named arrays for the joint variables and integer powers as products."""
 
     def __init__(self, names: dict[sp.Symbol, str]) -> None:
-        super().__init__({"strict": False})
+        # order="none": a sum's terms in sympy's own argument order (canonical, by
+        # Basic.compare: the same text in every process) rather than sorted for display,
+        # which was half of the printing time of a 6-axis arm's kernels (2.5x faster).
+        super().__init__({"strict": False, "order": "none"})
         self._names = names
 
     def _print_Symbol(self, expr: sp.Symbol) -> str:
