@@ -31,6 +31,7 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import sympy as sp
+from sympy.simplify.cse_main import tree_cse
 
 from robomodel.symbolic import articulated_body, newton_euler
 from robomodel.symbolic.lagrange import SymbolicModel
@@ -78,6 +79,12 @@ class Kernel:
         ``((array, index), expression)`` pairs: ``out[3] = expression``.
     definitions
         Named intermediate results the expressions may use (only those needed are kept).
+    regroup
+        Let ``sympy.cse`` also look for common parts of sums and products (its ``opt_cse``
+        pass). The recursive passes name every intermediate already, and there the pass
+        finds next to nothing (a 6-axis arm's Newton–Euler and articulated-body kernels:
+        the same operations, or 4 more of 1 273) while it is half of their code
+        generation: they are generated with ``regroup=False``, repeated subtrees alone.
 
     Attributes
     ----------
@@ -93,6 +100,8 @@ class Kernel:
         self,
         outputs: Sequence[tuple[Target, sp.Expr]],
         definitions: Sequence[tuple[sp.Symbol, sp.Expr]] = (),
+        *,
+        regroup: bool = True,
     ) -> None:
         exprs = [sp.sympify(e) for _, e in outputs]
         table = dict(definitions)
@@ -104,9 +113,12 @@ class Kernel:
                 needed.add(s)
                 stack.extend(x for x in table[s].free_symbols if x in table)
         used = [(s, v) for s, v in definitions if s in needed]
-        replacements, reduced = sp.cse(
-            [v for _, v in used] + exprs, symbols=sp.numbered_symbols("t_"), order="none"
-        )
+        todo = [v for _, v in used] + exprs
+        names = sp.numbered_symbols("t_")
+        if regroup:
+            replacements, reduced = sp.cse(todo, symbols=names, order="none")
+        else:  # sympy.cse less its opt_cse pass: repeated subtrees only
+            replacements, reduced = tree_cse(todo, names, {}, "none", ())
         assigned = dict(replacements)
         assigned.update({s: reduced[k] for k, (s, _) in enumerate(used)})
         graph = {s: {x for x in v.free_symbols if x in assigned} for s, v in assigned.items()}
@@ -332,7 +344,7 @@ def _newton_euler_kernel(model: SymbolicModel, prefix: str, **zeros) -> Kernel:
     """A Newton–Euler pass as a kernel of n outputs (``zeros``: q̇, q̈, gravity or friction
     off)."""
     code = newton_euler.inverse_dynamics(model.robot, prefix=prefix, **zeros)
-    return Kernel(_vector(code.tau), code.definitions)
+    return Kernel(_vector(code.tau), code.definitions, regroup=False)
 
 
 def _lagrange_kernels(model: SymbolicModel, exprs, defs, friction: Kernel | None) -> dict:
@@ -397,7 +409,7 @@ def _articulated_body_kernel(
         return None  # M is singular everywhere: Cholesky reports it at every state
     outputs = [(("qdd", k), e) for k, e in enumerate(aba.qdd)]
     outputs += [(("pivot", k), e) for k, e in enumerate(aba.pivots)]
-    candidate = Kernel(outputs, aba.definitions)
+    candidate = Kernel(outputs, aba.definitions, regroup=False)
     if recursive or candidate.operations < composite:
         return candidate
     return None
