@@ -119,11 +119,12 @@ class SymbolicModel:
     robot
         The description; parameters with values are substituted, symbolic ones kept.
     simplify : {"auto", "fourier", "none"}
-        ``"auto"`` (default) picks by :func:`choose_simplify`, exactly: the canonical form
-        where every constant rotation is a multiple of π/2 and the frames stay small, else
-        the general one; a canonical derivation that expands past
-        :data:`EXPANSION_BUDGET` then falls back to the general form. ``form_reason`` says
-        which and why.
+        ``"auto"`` (default) picks by :func:`choose_simplify`, exactly and before anything
+        is derived: the canonical form where every constant rotation is a multiple of π/2
+        and the frames, M and C stay small in it (bounded from the frames' Fourier
+        support), else the general one; a canonical derivation that still expands past
+        :data:`EXPANSION_BUDGET` (symbolic coefficients, which the bound counts as one)
+        falls back to the general form. ``form_reason`` says which and why.
         ``"fourier"`` keeps every entry in the exact, canonical angle-sum form of
         :mod:`robomodel.symbolic.trigonometric` — the readable model. ``"none"`` skips all
         simplification and evaluates sines and cosines of constant angles to 15-digit floats: the
