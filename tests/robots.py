@@ -98,9 +98,10 @@ def chain_robot(n: int):
 
 
 def wrist_arm():
-    """Three parallel z joints and a wrist turned by exact ±π/2: its frames stay small (the
-    cheap probe lets it through), but its canonical dynamics run away (101 s to derive), so
-    only the derivation's own expansion budget can send it to the general form."""
+    """Three parallel z joints and a wrist turned by exact ±π/2: its frames stay small, but
+    its canonical dynamics run away (101 s to derive); the bound on M's expansion
+    (robomodel.symbolic.form_choice) sends it to the general form before anything is
+    derived."""
     transforms = [
         "Rz(q1) Tx(0.3)",
         "Rz(q2) Tx(0.3)",

@@ -25,7 +25,7 @@ EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 PUBLIC = ["puma560", "stanford", "kr5", "irb140"]
 ARBITRARY = [(21, 4), (22, 7)]  # (seed, links), every number a full-precision float
 CHAIN = "chain7"  # Rz(q1) Tx(0.1) Ry(q2) Tx(0.1) ...: no constant rotation, alternating axes
-WRIST = "wrist_arm"  # exact π/2 wrist: only the derivation's budget sends it to the general form
+WRIST = "wrist_arm"  # exact π/2 wrist: the bound on M's expansion sends it to the general form
 RTOL = 1e-9
 
 
@@ -73,12 +73,13 @@ def test_the_canonical_form_is_taken_only_where_it_stays_small():
     assert choose_simplify(load_robot("mp5")) == "fourier"
 
 
-def test_a_runaway_canonical_derivation_falls_back_and_says_why():
+def test_an_exact_pi_half_wrist_goes_general_before_anything_is_derived():
     robot = wrist_arm()
-    assert choose_simplify(robot) == "fourier"  # the frames' probe lets it through
+    assert choose_simplify(robot) == "none"  # the bound on M's expansion: 5 340 monomials
     model = SymbolicModel(robot)
     assert model.simplify == "none"
-    assert "ran past its budget" in model.form_reason and "monomials" in model.form_reason
+    assert "an entry of M would expand to" in model.form_reason
+    assert "monomials" in model.form_reason
     assert SymbolicModel(load_robot("mp5")).form_reason.startswith("every constant rotation")
 
 
