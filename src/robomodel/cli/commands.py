@@ -264,6 +264,7 @@ def _simulation_options(args: argparse.Namespace, robot) -> dict:
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
+    from robomodel.reports.figures import figure_formats
     from robomodel.reports.simulate import write_simulation
     from robomodel.studies.simulation import simulate
 
@@ -294,7 +295,8 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     if out is None:
         print(to_json(traj.summary()), end="")
     else:
-        files = write_simulation(traj, out, figures=not args.no_plots)
+        formats = figure_formats(plots=not args.no_plots, svg=args.svg)
+        files = write_simulation(traj, out, formats=formats)
         if traj.completed:
             print(f"robomodel: {traj.message}", file=sys.stderr)
         print(f"wrote {len(files)} files to {out}", file=sys.stderr)
@@ -307,6 +309,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 def _cmd_run(args: argparse.Namespace) -> int:
     from robomodel.paper import printed as paper
     from robomodel.paper.study import DEFAULT_T_END, run_study
+    from robomodel.reports.figures import figure_formats
 
     args.robot = args.robot or "mp5"
     robot = _robot(args)
@@ -325,7 +328,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
         out = f"results/{robot.name}-paper" if is_paper else f"results/{robot.name}-study"
     _out_folder(out)
     result = run_study(
-        robot, forces, t_end, out, samples=args.samples or 2001, progress=args.progress, **options
+        robot,
+        forces,
+        t_end,
+        out,
+        samples=args.samples or 2001,
+        progress=args.progress,
+        formats=figure_formats(plots=not args.no_plots, svg=args.svg),
+        **options,
     )
     print(f"{result.folder / 'report.html'}")
     if not result.trajectory.completed:
@@ -335,6 +345,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_reach(args: argparse.Namespace) -> int:
+    from robomodel.reports.figures import figure_formats
     from robomodel.reports.reach_report import run_reach
     from robomodel.studies.planning_errors import PlanningError
 
@@ -365,6 +376,7 @@ def _cmd_reach(args: argparse.Namespace) -> int:
             controller=args.control,
             natural_frequency=args.omega,
             mismatch=args.mismatch,
+            formats=figure_formats(plots=not args.no_plots, svg=args.svg),
             log=lambda m: print(m, file=sys.stderr),
         )
     except PlanningError as exc:  # a singular line, limits never met: say it is the plan

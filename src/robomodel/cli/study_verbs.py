@@ -13,7 +13,17 @@ from robomodel.cli.options import (
     tolerance_args,
 )
 
-__all__ = ["STUDY_VERBS", "metrics_help"]
+__all__ = ["FIGURE_VERBS", "STUDY_VERBS", "figure_args", "metrics_help"]
+
+
+def figure_args(p: Parser) -> None:
+    """``--no-plots`` and ``--svg``: every verb that writes figures takes both."""
+    p.add_argument("--no-plots", action="store_true", help="write no figures (the data only)")
+    p.add_argument(
+        "--svg",
+        action="store_true",
+        help="write every figure as SVG as well as PNG (dense curves rasterized in it)",
+    )
 
 
 def _excite(p: Parser) -> None:
@@ -29,7 +39,7 @@ def _excite(p: Parser) -> None:
     p.add_argument("--out", required=True, metavar="DIR", help="the results folder")
     _excitation_args(p)
     _optimiser_args(p)
-    p.add_argument("--no-plots", action="store_true", help="write no figures")
+    figure_args(p)
 
 
 def _excitation_args(p: Parser) -> None:
@@ -127,7 +137,7 @@ def _identify(p: Parser) -> None:
         metavar="K",
         help="fit on every K-th sample (default: rate / (2 cutoff) for a filtered log, else 1)",
     )
-    p.add_argument("--no-plots", action="store_true", help="write no figures")
+    figure_args(p)
 
 
 def _simulate(p: Parser) -> None:
@@ -160,7 +170,7 @@ def _simulate(p: Parser) -> None:
         action="store_true",
         help="ignore the joint limits (default: stop at a limit)",
     )
-    p.add_argument("--no-plots", action="store_true", help="write the data only")
+    figure_args(p)
     p.add_argument(
         "--out", metavar="FOLDER", help="folder to write (default: print the summary as JSON)"
     )
@@ -188,6 +198,7 @@ def _run(p: Parser) -> None:
     p.add_argument(
         "--out", metavar="FOLDER", help="folder (default: results/<robot>-paper or -study)"
     )
+    figure_args(p)
     simulation_args(p)
 
 
@@ -228,6 +239,7 @@ def _reach(p: Parser) -> None:
         help="simulated link masses off the model's, %% (default: 0)",
     )
     p.add_argument("--out", required=True, metavar="FOLDER", help="folder to write")
+    figure_args(p)
 
 
 def _scale_args(p: Parser) -> None:
@@ -267,6 +279,7 @@ def _scale_args(p: Parser) -> None:
         metavar="N",
         help="samples per run; the metrics are taken over them (default: 501, as robomodel reach)",
     )
+    figure_args(p)
     progress_args(p)
 
 
@@ -393,6 +406,7 @@ def _analytic(p: Parser) -> None:
     p.add_argument(
         "--out", metavar="FOLDER", help="folder to write (default: results/ROBOT-analytic)"
     )
+    figure_args(p)
 
 
 def _controller_args(p: Parser) -> None:
@@ -507,3 +521,9 @@ STUDY_VERBS: dict[str, Verb] = {
     ),
 }
 """These verbs: their line in ``robomodel --help``, their description, their options."""
+
+FIGURE_VERBS = frozenset(
+    {"excite", "identify", "simulate", "run", "reach", "sweep", "sizing", "analytic"}
+)
+"""The verbs that write figures into a results folder: each takes ``--no-plots`` (none) and
+``--svg`` (SVG beside the PNG)."""

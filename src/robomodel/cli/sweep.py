@@ -18,6 +18,7 @@ def _tuple(values) -> tuple[float, ...] | None:
 def _run(args: argparse.Namespace, spec_of, *, extra=None) -> int:
     """Build the spec (``spec_of(robot)``), run it, say in one line what was written."""
     from robomodel.cli.arguments import settings
+    from robomodel.reports.figures import figure_formats
     from robomodel.reports.sweep_report import write_sweep
 
     swept = {text.partition("=")[0].strip() for text in getattr(args, "param", [])}
@@ -48,6 +49,7 @@ def _run(args: argparse.Namespace, spec_of, *, extra=None) -> int:
         progress=progress,
         log=log,
         report_extra=extra,
+        formats=figure_formats(plots=not args.no_plots, svg=args.svg),
     )
     from robomodel.reports.sweep_report import limit_warnings
     from robomodel.studies.sweep import OK

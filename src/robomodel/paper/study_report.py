@@ -171,7 +171,10 @@ def study_report(
     for f in sorted(folder.glob("*")):
         if f.is_file() and not f.name.startswith("."):
             lines.append(f"* `{f.name}`")
-    lines += ["* `figures/` — every figure as PNG and SVG", "", f"Study time: {seconds:.1f} s.", ""]
+    if figure_files:
+        kinds = " and ".join(sorted({f.suffix[1:].upper() for f in figure_files}))
+        lines.append(f"* `figures/` — every figure as {kinds}")
+    lines += ["", f"Study time: {seconds:.1f} s.", ""]
     return "\n".join(lines)
 
 
@@ -286,26 +289,30 @@ def _simulation_lines(robot, traj) -> list[str]:
     return lines
 
 
-# The paper's figure numbers of the study's figures (its own case reproduces them).
-_PAPER_FIGURES = {f"q{i}": i + 1 for i in range(1, 6)} | {"qd1": 7, "qdd1": 8, "qd2": 9, "qdd2": 10}
-_PAPER_FIGURES |= {"xy": 11, "xz": 12, "yz": 13, "3d": 14}
-_JOINT_FIGURES = (("q", "generalized coordinate"), ("qd", "velocity"), ("qdd", "acceleration"))
-_PATH_FIGURES = (("xy", "xy plane"), ("xz", "xz plane"), ("yz", "yz plane"), ("3d", "space"))
+# The paper's figure numbers of the study's figures (its own case reproduces them): the
+# paper draws one figure per joint and quantity, the study one per quantity (a panel per joint).
+_PAPER_FIGURES = {
+    "q": "2–6 (q1–q5)",
+    "qd": "7 and 9 (qd1, qd2)",
+    "qdd": "8 and 10 (qdd1, qdd2)",
+    "tool_path": "11–14 (xy, xz, yz, space)",
+}
+_FIGURES = (
+    ("q", "the generalized coordinates q(t), a panel per joint"),
+    ("qd", "their velocities qd(t)"),
+    ("qdd", "their accelerations qdd(t)"),
+    ("tool_path", "the gripper's trajectory in the xy, xz and yz planes and in space"),
+)
 
 
 def _figure_lines(n: int, fig, paper: bool) -> list[str]:
-    """The figures of every joint, the gripper's path, the forces and the energy (with the
+    """The figures of the joints, the gripper's path, the forces and the energy (with the
     paper's figure numbers for its own case)."""
     # only the paper's own case is a reproduction of its figures
     lines = ["## Figures (as the paper's figures 2–14)" if paper else "## Figures", ""]
-    for i in range(1, n + 1):
-        for kind, what in _JOINT_FIGURES:
-            key = f"{kind}{i}"
-            ref = f" (paper: Fig. {_PAPER_FIGURES[key]})" if key in _PAPER_FIGURES and paper else ""
-            lines += fig(key, f"{key}(t), the {what} of joint {i}{ref}")
-    for key, what in _PATH_FIGURES:
-        ref = f" (paper: Fig. {_PAPER_FIGURES[key]})" if paper else ""
-        lines += fig(key, f"the gripper's trajectory in the {what}{ref}")
+    for key, what in _FIGURES:
+        ref = f" (paper: Figs. {_PAPER_FIGURES[key]})" if paper else ""
+        lines += fig(key, f"{what}{ref}")
     lines += fig("forces", "the generalized forces Q(t)")
     lines += fig("energy", "energies, the drives' work and the energy balance")
     return lines

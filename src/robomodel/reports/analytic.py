@@ -9,8 +9,10 @@
 * ``normal_form.md``, ``normal_form.tex``, ``normal_form.m`` — the normal forms, their
   amplitude–phase equations and the q(t) formulas as text, LaTeX and Mathematica;
 * ``comparison.csv`` — ``t`` and, per state, the approximation and the integrated value;
-* ``figures/`` — approximation against integration and its error for every joint, and
-  the amplitude–frequency curves, PNG and SVG;
+* ``figures/`` — per group of joints: ``analytic_GROUP`` (approximation against
+  integration, a panel per joint), ``analytic_error_GROUP`` (its error) and
+  ``backbone_GROUP`` (the amplitude–frequency curves), GROUP the joints' names joined by
+  ``_`` (``q1_q2``); PNG, and SVG when asked;
 * ``report.md`` and ``report.html``.
 
 :func:`paper_section` is the part of the ``robomodel run`` report on the paper's method.
@@ -169,11 +171,12 @@ def group_markdown(
     if g.comparison:
         lines += _comparison_lines(g, printed, analysis)
     if fig is not None:
-        for name in g.names:
-            lines += fig(f"analytic_{name}", f"{name}(t): approximation against integration")
-            lines += fig(f"analytic_error_{name}", f"{name}: |approximation − integration|")
+        group = "_".join(g.names)
+        names = ", ".join(g.names)
+        lines += fig(f"analytic_{group}", f"{names}: approximation against integration")
+        lines += fig(f"analytic_error_{group}", f"{names}: |approximation − integration|")
         if g.backbone:
-            lines += fig(f"backbone_{'_'.join(g.names)}", "amplitude–frequency relation")
+            lines += fig(f"backbone_{group}", "amplitude–frequency relation")
     return lines
 
 
@@ -351,18 +354,20 @@ def _figures(analysis: RobotAnalysis) -> dict[str, Any]:
         what = (
             "normal form" if g.solution is not None else f"Taylor series (degree {g.taylor.degree})"
         )
+        group = "_".join(g.names)
+        values, errors = [], []
         for a, (j, name) in enumerate(zip(g.joints, g.names, strict=True)):
-            unit = "rad" if analysis.robot.joints[j].kind == "revolute" else "m"
+            unit = analysis.robot.joints[j].unit
             ref = traj.q[:, j]
-            figs[f"analytic_{name}"] = plots.comparison_figure(
-                t, [("integration", ref), (what, approx[:, a])], f"{name}(t)", f"{name} ({unit})"
-            )
-            figs[f"analytic_error_{name}"] = plots.error_figure(
-                t,
-                [(what, approx[:, a] - ref)],
-                f"{name}: deviation from integration",
-                f"|error| ({unit})",
-            )
+            values.append((f"{name} ({unit})", [("integration", ref), (what, approx[:, a])]))
+            errors.append((f"{name}: |error| ({unit})", [(what, approx[:, a] - ref)]))
+        names = ", ".join(g.names)
+        figs[f"analytic_{group}"] = plots.comparison_panels(
+            t, values, f"{names}(t): {what} against integration"
+        )
+        figs[f"analytic_error_{group}"] = plots.comparison_panels(
+            t, errors, f"{names}: deviation from integration", log=True
+        )
         if g.backbone:
             curves = []
             for mode in sorted({r["mode"] for r in g.backbone}):
@@ -376,7 +381,7 @@ def _figures(analysis: RobotAnalysis) -> dict[str, Any]:
                         np.array([r["frequency"] for r in rows]),
                     )
                 )
-            figs[f"backbone_{'_'.join(g.names)}"] = plots.backbone_figure(
+            figs[f"backbone_{group}"] = plots.backbone_figure(
                 curves, g.linear_frequencies, "amplitude of the dominant joint (rad | m)"
             )
     return figs
@@ -438,18 +443,21 @@ def write_analytic(
     analysis: RobotAnalysis,
     out: str | Path,
     *,
-    formats: Sequence[str] = ("png", "svg"),
+    formats: Sequence[str] = ("png",),
     log: Callable[[str], None] | None = None,
 ) -> list[Path]:
-    """Write the files of ``analysis`` to ``out`` (created); returns the paths written."""
+    """Write the files of ``analysis`` to ``out`` (created); returns the paths written.
+
+    ``formats``: of the figures, PNG by default, ``("png", "svg")`` adds SVG; empty: none are
+    drawn and the report shows none."""
     with ResultsFolder(out) as folder:
         folder.json("analytic.json", _summary(analysis))
         folder.text("normal_form.tex", _tex(analysis, "latex"))
         folder.text("normal_form.m", _tex(analysis, "mathematica"))
         folder.text("comparison.csv", _csv(analysis))
-        if log:
+        if log and formats:
             log("drawing the figures")
-        figs = _figures(analysis)
+        figs = _figures(analysis) if formats else {}
         folder.figures(figs, formats=formats)
         folder.text(
             "normal_form.md",

@@ -17,11 +17,11 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from robomodel.core.formatting import format_number
 from robomodel.description.robot import Robot
+from robomodel.reports.figures import FORMATS, stacked_figure
 from robomodel.reports.results_folder import ResultsFolder
 from robomodel.studies.identification.excitation import Excitation, excitation
 
@@ -99,9 +99,7 @@ def excitation_figures(result: Excitation) -> dict[str, Figure]:
     }
     figures = {}
     for order, (key, (data, symbol, bounds)) in enumerate(series.items()):
-        fig = Figure(figsize=(6.4, 1.2 + 1.5 * result.n), layout="constrained")
-        FigureCanvasAgg(fig)
-        axes = fig.subplots(result.n, 1, sharex=True, squeeze=False)[:, 0]
+        fig, axes = stacked_figure(result.n)
         for i, ax in enumerate(axes):
             ax.plot(result.t, data[:, i], lw=1.0)
             if bounds[i] is not None:
@@ -111,7 +109,7 @@ def excitation_figures(result: Excitation) -> dict[str, Figure]:
             ax.grid(True)
         axes[-1].set_xlabel("t (s)")
         name = "forces the file's parameters need" if key == "tau" else "excitation"
-        fig.suptitle(f"{result.robot.name}: {symbol}(t), {name}; limits dashed")
+        axes[0].set_title(f"{result.robot.name}: {symbol}(t), {name}; limits dashed")
         figures[key] = fig
     return figures
 
@@ -177,7 +175,7 @@ def write_excitation(
     result: Excitation,
     out: str | Path,
     *,
-    formats: Sequence[str] = ("png", "svg"),
+    formats: Sequence[str] = FORMATS,
     rate: float | None = None,
 ) -> list[Path]:
     """Write ``result`` into the folder ``out`` (created, or an earlier results folder
@@ -200,7 +198,7 @@ def run_excitation(
     duration: float,
     out: str | Path,
     *,
-    formats: Sequence[str] = ("png", "svg"),
+    formats: Sequence[str] = FORMATS,
     rate: float | None = None,
     log: Callable[[str], None] = lambda message: None,
     **options: Any,

@@ -1,5 +1,10 @@
 """Figures of a simulated motion: joint curves, the gripper's path, energies and drive forces.
 
+One figure per quantity, every joint in it: q(t), q̇(t), q̈(t), the forces Q(t) and the
+tracking error each stack one panel per joint over a shared t axis, labelled with the joint's
+name and SI unit; the gripper's path is one figure of four panels (the xy, xz, yz planes and
+space). PNG by default (:data:`FORMATS`), SVG only when asked (:func:`figure_formats`).
+
 Every function returns :class:`matplotlib.figure.Figure` objects drawn on the non-interactive
 Agg canvas. pyplot is never imported: nothing here needs a display, no figure is registered
 in a global list, and a figure is freed like any other Python object once it is no longer
@@ -14,10 +19,10 @@ Examples
 >>> from robomodel.description.robot_file import load_robot
 >>> from robomodel.studies.simulation import simulate
 >>> traj = simulate(load_robot("mp5"), [10, 5, 700, 2, 0.01], 1.0, samples=11)
->>> sorted(joint_figures(traj))[:3]
-['q1', 'q2', 'q3']
->>> sorted(tool_figures(traj))
-['3d', 'xy', 'xz', 'yz']
+>>> list(joint_figures(traj)), list(tool_figures(traj))
+(['q', 'qd', 'qdd'], ['tool_path'])
+>>> [ax.get_ylabel() for ax in joint_figures(traj)["q"].axes][:3]
+['q1 (rad)', 'q2 (rad)', 'q3 (m)']
 """
 
 from __future__ import annotations
@@ -40,13 +45,20 @@ __all__ = [
     "OFF_SCALE",
     "backbone_figure",
     "comparison_figure",
+    "comparison_panels",
+    "DENSE_POINTS",
+    "FORMATS",
     "error_figure",
     "energy_figure",
+    "figure_formats",
     "forces_figure",
     "joint_figures",
     "new_figure",
     "save_figures",
+    "stacked_figure",
     "tool_figures",
+    "tracking_figure",
+    "workspace_figures",
 ]
 
 #: A curve counts as off scale when it leaves the range of the reference curve (the
@@ -63,13 +75,37 @@ Overlay = tuple[str, np.ndarray, np.ndarray]
 
 
 def new_figure(width: float = 6.4, height: float = 4.0) -> Figure:
-    """A new figure on its own Agg canvas (not known to pyplot), inches."""
+    """A new figure on its own Agg canvas (not known to pyplot), inches, laid out by
+    matplotlib's constrained layout (for colour bars and panels of any kind; it costs a
+    second drawing pass when saved)."""
     fig = Figure(figsize=(width, height), layout="constrained")
     FigureCanvasAgg(fig)
     return fig
 
 
-_figure = new_figure
+MARGINS = {"left": 0.95, "right": 0.25, "bottom": 0.55, "top": 0.45}
+"""The fixed margins of the figures of a motion, inches: room for the tick labels and the y
+label on the left, the x label below, the title above. A fixed layout is drawn once when
+saved; a layout engine draws every figure twice (it measures, then draws)."""
+
+
+def _figure(
+    width: float = 6.4, height: float = 4.0, *, gap: float = 0.0, **margins: float
+) -> Figure:
+    """A figure on its own Agg canvas with fixed margins (inches, :data:`MARGINS` unless
+    given) and ``gap`` inches between panels; no layout engine."""
+    m = MARGINS | margins
+    fig = Figure(figsize=(width, height), layout="none")
+    FigureCanvasAgg(fig)
+    fig.subplots_adjust(
+        left=m["left"] / width,
+        right=1 - m["right"] / width,
+        bottom=m["bottom"] / height,
+        top=1 - m["top"] / height,
+        hspace=gap,
+        wspace=gap,
+    )
+    return fig
 
 
 def _units(kind: str) -> tuple[str, str, str, str]:
@@ -142,11 +178,39 @@ def _draw_curves(
         ax.set_ylim(lo - pad, hi + pad)
 
 
+_QUANTITIES = (("q", "positions"), ("qd", "velocities"), ("qdd", "accelerations"))
+
+
+def _joint_label(joint, name: str, unit: str) -> str:
+    """``"q3 (m)"``, or ``"shoulder_pan: q1 (rad)"`` for a joint with its own name (a URDF
+    joint's, ``joint.label``)."""
+    head = f"{joint.label}: {name}" if joint.label else name
+    return f"{head} ({unit})"
+
+
+PANEL_HEIGHT = 1.4
+"""The height of one joint's panel in a stacked figure, inches."""
+
+
+def stacked_figure(n: int, width: float = 6.4) -> tuple[Figure, np.ndarray]:
+    """A figure of ``n`` panels (one per joint) stacked over one shared t axis, on its own
+    Agg canvas with fixed margins; returns the figure and its axes, top to bottom, shape
+    (n,). The inner panels show no t tick labels; label the bottom one ``"t (s)"``."""
+    gap = 0.12  # in, between panels
+    fig = _figure(width, n * PANEL_HEIGHT + (n - 1) * gap + MARGINS["top"] + MARGINS["bottom"])
+    fig.subplots_adjust(hspace=gap / PANEL_HEIGHT)
+    return fig, np.atleast_1d(fig.subplots(n, 1, sharex=True, squeeze=False)[:, 0])
+
+
+_stacked = stacked_figure
+
+
 def joint_figures(
     traj: Trajectory,
     overlays: Mapping[str, Sequence[Overlay]] | None = None,
+    quantities: Sequence[str] = ("q", "qd", "qdd"),
 ) -> dict[str, Figure]:
-    """q_i(t), q̇_i(t) and q̈_i(t) of every joint, one figure each.
+    """q(t), q̇(t) and q̈(t): one figure per quantity, one panel per joint.
 
     Parameters
     ----------
@@ -155,45 +219,67 @@ def joint_figures(
         ``traj.qdd`` shape (m, n) in rad, rad/s, rad/s² (revolute) or m, m/s, m/s²
         (prismatic).
     overlays
-        Extra curves per figure key, ``{"q1": [(label, t, values), ...]}`` with ``t`` and
-        ``values`` 1-d of equal length (s and the joint's unit), e.g. the paper's printed
-        formulas. They are drawn dashed, with a legend. A curve that runs off by orders of
-        magnitude keeps the simulation's y-limits and is labelled "(off scale)".
+        Extra curves per joint panel, ``{"q1": [(label, t, values), ...]}`` (keys ``q1..qn``,
+        ``qd1..qdn``, ``qdd1..qddn``, 1-based) with ``t`` and ``values`` 1-d of equal length
+        (s and the joint's unit), e.g. the paper's printed formulas. They are drawn dashed in
+        that joint's panel; a legend names them in the first panel of each run of panels
+        with the same labels. A curve that runs off by orders of magnitude keeps
+        the simulation's y-limits and is labelled "(off scale)".
+    quantities
+        Which of ``"q"``, ``"qd"``, ``"qdd"`` to draw.
 
     Returns
     -------
     dict of str to Figure
-        Keys ``q1..qn``, ``qd1..qdn``, ``qdd1..qddn`` (1-based joint numbers), in that order.
+        Keys ``q``, ``qd``, ``qdd`` (those asked for), in that order; panel ``i``
+        (``fig.axes[i]``) is joint ``i + 1``, its y label the joint's name and unit (e.g.
+        ``"q3 (m)"``), the bottom panel's x label ``"t (s)"``.
 
     Raises
     ------
     ValueError
-        An overlay for a key that is not a figure, or a malformed overlay curve.
+        An overlay for a panel that does not exist, or a malformed overlay curve.
     """
     n = traj.robot.dof
-    keys = [f"{p}{i}" for p in ("q", "qd", "qdd") for i in range(1, n + 1)]
+    panels = [f"{p}{i}" for p, _ in _QUANTITIES for i in range(1, n + 1)]
     overlays = dict(overlays or {})
-    unknown = sorted(set(overlays) - set(keys))
+    unknown = sorted(set(overlays) - set(panels))
     if unknown:
-        raise ValueError(f"overlays for unknown figures {unknown}; the figures are {keys}")
+        raise ValueError(f"overlays for unknown figures {unknown}; the panels are {panels}")
     figures: dict[str, Figure] = {}
-    for order, (prefix, data) in enumerate((("q", traj.q), ("qd", traj.qd), ("qdd", traj.qdd))):
-        for i, joint in enumerate(traj.robot.joints, start=1):
-            key = f"{prefix}{i}"
+    data = (traj.q, traj.qd, traj.qdd)
+    for order, (prefix, what) in enumerate(_QUANTITIES):
+        if prefix not in quantities:
+            continue
+        fig, axes = _stacked(n)
+        shown: list[str] = []  # the labels of the last legend drawn
+        for i, (ax, joint) in enumerate(zip(axes, traj.robot.joints, strict=True)):
             name = (joint.symbol, joint.velocity, joint.acceleration)[order].name
-            unit = _units(joint.kind)[order]
-            fig = _figure()
-            ax = fig.add_subplot()
-            extra = overlays.get(key, ())
-            _draw_curves(ax, traj.t, data[:, i - 1], "simulation", extra)
-            ax.set_title(f"{name}(t)")
-            ax.set_xlabel("t (s)")
-            ax.set_ylabel(f"{name} ({unit})")
+            extra = overlays.get(f"{prefix}{i + 1}", ())
+            _draw_curves(ax, traj.t, data[order][:, i], "simulation", extra)
+            ax.set_ylabel(_joint_label(joint, name, _units(joint.kind)[order]))
             ax.grid(True)
-            if extra:
-                ax.legend()
-            figures[key] = fig
-    return {k: figures[k] for k in keys}
+            labels = [line.get_label() for line in ax.lines]
+            if extra and labels != shown:  # a legend where the curves change, not repeated
+                ax.legend(fontsize="small")
+                shown = labels
+        axes[0].set_title(f"joint {what} {prefix}(t)")
+        axes[-1].set_xlabel("t (s)")
+        figures[prefix] = fig
+    return figures
+
+
+def _plane_panels(fig: Figure) -> tuple[list[Axes], Axes]:
+    """The xy, xz and yz panels and the 3-d one of a 2 × 2 figure."""
+    planes = [fig.add_subplot(2, 2, k) for k in (1, 2, 3)]
+    return planes, fig.add_subplot(2, 2, 4, projection="3d")
+
+
+def _space_labels(ax: Axes, title: str) -> None:
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_zlabel("z (m)")
+    ax.set_title(title)
 
 
 def tool_figures(traj: Trajectory, target: Sequence[float] | None = None) -> dict[str, Figure]:
@@ -204,13 +290,14 @@ def tool_figures(traj: Trajectory, target: Sequence[float] | None = None) -> dic
     traj
         The simulated motion.
     target
-        A point ``(x, y, z)`` in m to mark with an x in every figure (a goal), or None.
+        A point ``(x, y, z)`` in m to mark with an x in every panel (a goal), or None.
 
     Returns
     -------
     dict of str to Figure
-        ``xy``, ``xz``, ``yz`` (projections) and ``3d``, all with equal aspect; the start is marked
-        with a circle, the end with a square.
+        ``{"tool_path": figure}``: four panels, the xy, xz and yz projections with equal
+        aspect and the path in space, drawn alike; the start is marked with a circle, the end
+        with a square, the target with an x; one legend for all four.
     """
     path = np.asarray(traj.tool, dtype=float)
     if path.ndim != 2 or path.shape[1] != 3:
@@ -220,10 +307,9 @@ def tool_figures(traj: Trajectory, target: Sequence[float] | None = None) -> dic
         goal = np.asarray(target, dtype=float).reshape(-1)
         if goal.size != 3:
             raise ValueError(f"target: expected 3 coordinates (m), got {goal.size}")
-    figures: dict[str, Figure] = {}
-    for key, (a, b) in _PLANES.items():
-        fig = _figure(5.0, 5.0)
-        ax = fig.add_subplot()
+    fig = _figure(9.0, 8.6, top=0.75, right=0.6, gap=0.35)
+    planes, space = _plane_panels(fig)
+    for ax, (key, (a, b)) in zip(planes, _PLANES.items(), strict=True):
         ax.plot(path[:, a], path[:, b], label="gripper path")
         ax.plot(path[:1, a], path[:1, b], "o", label=f"start, t = {traj.t[0]:.3g} s")
         ax.plot(path[-1:, a], path[-1:, b], "s", label=f"end, t = {traj.t[-1]:.3g} s")
@@ -232,25 +318,19 @@ def tool_figures(traj: Trajectory, target: Sequence[float] | None = None) -> dic
         ax.set_aspect("equal", adjustable="datalim")
         ax.set_xlabel(f"{'xyz'[a]} (m)")
         ax.set_ylabel(f"{'xyz'[b]} (m)")
-        ax.set_title(f"gripper path, {key} plane")
+        ax.set_title(f"{key} plane")
         ax.grid(True)
-        ax.legend()
-        figures[key] = fig
-    fig = _figure(6.0, 6.0)
-    ax = fig.add_subplot(projection="3d")
-    ax.plot(path[:, 0], path[:, 1], path[:, 2], label="gripper path")
-    ax.plot(path[:1, 0], path[:1, 1], path[:1, 2], "o", label="start")
-    ax.plot(path[-1:, 0], path[-1:, 1], path[-1:, 2], "s", label="end")
+    space.plot(path[:, 0], path[:, 1], path[:, 2])
+    space.plot(path[:1, 0], path[:1, 1], path[:1, 2], "o")
+    space.plot(path[-1:, 0], path[-1:, 1], path[-1:, 2], "s")
     if goal is not None:
-        ax.plot([goal[0]], [goal[1]], [goal[2]], "x", markersize=10, label="target")
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
-    ax.set_zlabel("z (m)")
-    ax.set_aspect("equal", adjustable="datalim")
-    ax.set_title("gripper path")
-    ax.legend()
-    figures["3d"] = fig
-    return figures
+        space.plot([goal[0]], [goal[1]], [goal[2]], "x", markersize=10)
+    _space_labels(space, "in space")
+    space.set_aspect("equal", adjustable="datalim")
+    # one legend for the four panels (the same curves and markers in each)
+    fig.legend(*planes[0].get_legend_handles_labels(), loc="upper right", fontsize="small")
+    fig.suptitle("gripper path")
+    return {"tool_path": fig}
 
 
 def workspace_figures(
@@ -261,37 +341,32 @@ def workspace_figures(
     Returns
     -------
     dict of str to Figure
-        ``workspace_xy``, ``workspace_xz``, ``workspace_yz`` and ``workspace_3d``, with the
-        target (if given) marked by an x.
+        ``{"workspace": figure}``: the xy, xz, yz projections and the points in space, with
+        the target (if given) marked by an x; the projections' points are rasterized in an
+        SVG.
     """
     pts = np.asarray(points, dtype=float).reshape(-1, 3)
     goal = None if target is None else np.asarray(target, dtype=float).reshape(3)
-    figures: dict[str, Figure] = {}
-    for key, (a, b) in _PLANES.items():
-        fig = _figure(5.0, 5.0)
-        ax = fig.add_subplot()
-        ax.scatter(pts[:, a], pts[:, b], s=2, alpha=0.3, label="reachable (sampled)")
+    fig = _figure(9.0, 8.6, top=0.75, right=0.6, gap=0.35)
+    planes, space = _plane_panels(fig)
+    for ax, (key, (a, b)) in zip(planes, _PLANES.items(), strict=True):
+        ax.scatter(
+            pts[:, a], pts[:, b], s=2, alpha=0.3, label="reachable (sampled)", rasterized=True
+        )
         if goal is not None:
             ax.plot([goal[a]], [goal[b]], "x", color="red", markersize=10, label="target")
         ax.set_aspect("equal", adjustable="datalim")
         ax.set_xlabel(f"{'xyz'[a]} (m)")
         ax.set_ylabel(f"{'xyz'[b]} (m)")
-        ax.set_title(f"workspace, {key} plane")
+        ax.set_title(f"{key} plane")
         ax.grid(True)
-        ax.legend()
-        figures[f"workspace_{key}"] = fig
-    fig = _figure(6.0, 6.0)
-    ax = fig.add_subplot(projection="3d")
-    ax.scatter(pts[:, 0], pts[:, 1], pts[:, 2], s=1, alpha=0.2, label="reachable (sampled)")
+    space.scatter(*pts.T, s=1, alpha=0.2)  # 3-d: mplot3d does not rasterize
     if goal is not None:
-        ax.plot([goal[0]], [goal[1]], [goal[2]], "x", color="red", markersize=10, label="target")
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
-    ax.set_zlabel("z (m)")
-    ax.set_title("workspace")
-    ax.legend()
-    figures["workspace_3d"] = fig
-    return figures
+        space.plot([goal[0]], [goal[1]], [goal[2]], "x", color="red", markersize=10)
+    _space_labels(space, "in space")
+    fig.legend(*planes[0].get_legend_handles_labels(), loc="upper right", fontsize="small")
+    fig.suptitle("workspace")
+    return {"workspace": fig}
 
 
 def energy_figure(traj: Trajectory) -> Figure:
@@ -307,6 +382,7 @@ def energy_figure(traj: Trajectory) -> Figure:
         The simulated motion; ``traj.T``, ``traj.P``, ``traj.work`` shape (m,), J.
     """
     fig = _figure(6.4, 6.0)
+    fig.subplots_adjust(hspace=0.25)
     top, bottom = fig.subplots(2, 1, sharex=True, height_ratios=(2, 1))
     for values, label in (
         (traj.T, "T (kinetic)"),
@@ -328,7 +404,7 @@ def energy_figure(traj: Trajectory) -> Figure:
 
 
 def forces_figure(traj: Trajectory) -> Figure:
-    """The generalized forces Q_i(t) (N·m revolute, N prismatic), one subplot per joint,
+    """The generalized forces Q_i(t) (N·m revolute, N prismatic), one panel per joint,
     stacked and sharing the t axis (s).
 
     Parameters
@@ -336,20 +412,18 @@ def forces_figure(traj: Trajectory) -> Figure:
     traj
         The simulated motion; ``traj.tau`` shape (m, n).
     """
-    n = traj.robot.dof
-    fig = _figure(6.4, max(2.0, 1.6 * n + 0.8))
-    axes = np.atleast_1d(fig.subplots(n, 1, sharex=True, squeeze=False)[:, 0])
+    fig, axes = _stacked(traj.robot.dof)
     for i, (ax, joint) in enumerate(zip(axes, traj.robot.joints, strict=True)):
         ax.plot(traj.t, traj.tau[:, i])
-        ax.set_ylabel(f"{joint.force.name} ({_units(joint.kind)[3]})")
+        ax.set_ylabel(_joint_label(joint, joint.force.name, _units(joint.kind)[3]))
         ax.grid(True)
-    axes[0].set_title("generalized forces of the drives")
+    axes[0].set_title("generalized forces of the drives Q(t)")
     axes[-1].set_xlabel("t (s)")
     return fig
 
 
 def tracking_figure(traj: Trajectory) -> Figure:
-    """The tracking error ``q_d - q`` of every joint (rad or m), one subplot each, stacked and
+    """The tracking error ``q_d - q`` of every joint (rad or m), one panel each, stacked and
     sharing the t axis (s); ``traj.reference`` must be set.
 
     Raises
@@ -360,12 +434,10 @@ def tracking_figure(traj: Trajectory) -> Figure:
     error = traj.tracking_error
     if error is None:
         raise ValueError("traj.reference is not set: no tracking error to plot")
-    n = traj.robot.dof
-    fig = _figure(6.4, max(2.0, 1.6 * n + 0.8))
-    axes = np.atleast_1d(fig.subplots(n, 1, sharex=True, squeeze=False)[:, 0])
+    fig, axes = _stacked(traj.robot.dof)
     for i, (ax, joint) in enumerate(zip(axes, traj.robot.joints, strict=True)):
         ax.plot(traj.t, error[:, i])
-        ax.set_ylabel(f"e{i + 1} ({_units(joint.kind)[0]})")
+        ax.set_ylabel(_joint_label(joint, f"e{i + 1}", _units(joint.kind)[0]))
         ax.grid(True)
     axes[0].set_title("tracking error q_d - q")
     axes[-1].set_xlabel("t (s)")
@@ -421,18 +493,41 @@ def comparison_figure(
     return fig
 
 
+FORMATS = ("png",)
+"""The picture formats written unless SVG is asked for (``figure_formats(svg=True)``)."""
+
+DPI = 100
+"""Resolution of the PNGs (and of what an SVG rasterizes), dots per inch: a 6.4 in figure is
+640 pixels wide, as wide as a report's column."""
+
+
+def figure_formats(*, plots: bool = True, svg: bool = False) -> tuple[str, ...]:
+    """The formats a command writes: none without ``plots``, PNG, and SVG beside it with ``svg``.
+
+    >>> figure_formats(), figure_formats(svg=True), figure_formats(plots=False)
+    (('png',), ('png', 'svg'), ())
+    """
+    if not plots:
+        return ()
+    return (*FORMATS, "svg") if svg else FORMATS
+
+
 def save_figures(
     figures: Mapping[str, Figure],
     folder: str | Path,
-    formats: Sequence[str] = ("png", "svg"),
+    formats: Sequence[str] = FORMATS,
     prefix: str = "",
 ) -> list[Path]:
     """Write every figure as ``folder/{prefix}{key}.{fmt}``, atomically.
 
     Each picture is rendered into memory first and then written with
     :func:`robomodel.core.files.atomic_write_bytes`, so an interrupted run never leaves a
-    half-written file. The folder is created if needed. Figures stay open (they are not
-    registered with pyplot; nothing global is closed).
+    half-written file. The folder is created if needed (not when there is nothing to
+    write). The figures are laid out by their own constrained layout and drawn once per
+    format (no second, "tight" pass); a curve of more than :data:`DENSE_POINTS` points and a
+    scatter of as many is rasterized in an SVG (text and axes stay vectors). Nothing global
+    is left open: the figures are not registered with pyplot, and are freed with their last
+    reference.
 
     Parameters
     ----------
@@ -441,7 +536,8 @@ def save_figures(
     folder
         Target folder.
     formats
-        File formats matplotlib can write (``"png"``, ``"svg"``, ``"pdf"``...), 120 dpi.
+        File formats matplotlib can write (``"png"``, ``"svg"``, ``"pdf"``...), :data:`DPI`;
+        empty: nothing is drawn or written.
     prefix
         Prepended to every file name (e.g. ``"mp5-"``).
 
@@ -452,28 +548,50 @@ def save_figures(
     """
     import matplotlib
 
+    if not formats or not figures:
+        return []
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     written = []
     for key, fig in figures.items():
         _thin_lines(fig)
+        _rasterize_dense(fig)
         for fmt in formats:
             buf = io.BytesIO()
             with matplotlib.rc_context({"agg.path.chunksize": 10_000}):
                 try:
-                    fig.savefig(buf, format=fmt, dpi=120, bbox_inches="tight")
+                    fig.savefig(buf, format=fmt, dpi=DPI)
                 except (ValueError, OverflowError, RuntimeError) as exc:
                     # values near the double range defeat matplotlib's ticks: the file stays,
                     # saying why, so that a report that shows it is still whole
                     warnings.warn(f"figure {key}: cannot be drawn ({exc})", stacklevel=2)
                     buf = io.BytesIO()
-                    _placeholder(key, exc).savefig(buf, format=fmt, dpi=120)
+                    _placeholder(key, exc).savefig(buf, format=fmt, dpi=DPI)
             written.append(atomic_write_bytes(folder / f"{prefix}{key}.{fmt}", buf.getvalue()))
     return written
 
 
+DENSE_POINTS = 1000
+"""A curve or scatter with more points than this is rasterized in an SVG: a 6.4 in figure is
+640 pixels wide at :data:`DPI`, so more points add bytes to the file and nothing to the
+picture."""
+
+
+def _rasterize_dense(fig: Figure) -> None:
+    """Mark the dense curves and scatters of ``fig`` to be drawn as pixels in vector formats."""
+    for ax in fig.axes:
+        if ax.name == "3d":  # mplot3d ignores rasterization, with a warning
+            continue
+        for line in ax.get_lines():
+            if np.size(line.get_xdata()) > DENSE_POINTS:
+                line.set_rasterized(True)
+        for collection in ax.collections:
+            if len(collection.get_offsets()) > DENSE_POINTS:
+                collection.set_rasterized(True)
+
+
 def _placeholder(key: str, exc: Exception) -> Figure:
-    fig = _figure(6.4, 1.2)
+    fig = _figure(6.4, 1.2, top=0.1, bottom=0.1)
     fig.text(
         0.5,
         0.5,
@@ -486,7 +604,7 @@ def _placeholder(key: str, exc: Exception) -> Figure:
 
 MAX_LINE_POINTS = 20_000
 """Points drawn per curve: a million samples of a fine --dt run would exceed Agg's limits and
-make 20 MB SVGs, with nothing more to see at 120 dpi than 20 000 points show."""
+make 20 MB SVGs, with nothing more to see at 100 dpi than 20 000 points show."""
 
 
 def _thin_lines(fig: Figure) -> None:
@@ -498,6 +616,62 @@ def _thin_lines(fig: Figure) -> None:
                 k = -(-x.size // MAX_LINE_POINTS)
                 keep = np.unique(np.append(np.arange(0, x.size, k), x.size - 1))
                 line.set_data(x[keep], y[keep])
+
+
+def comparison_panels(
+    t: np.ndarray,
+    panels: Sequence[tuple[str, Sequence[tuple[str, np.ndarray]]]],
+    title: str,
+    *,
+    log: bool = False,
+) -> Figure:
+    """:func:`comparison_figure` for several joints at once: one stacked panel each.
+
+    Parameters
+    ----------
+    t
+        Times, shape (m,), s, shared by every panel.
+    panels
+        ``(ylabel, curves)`` per panel, top to bottom: the y label with its unit (e.g.
+        ``"tau1 (N·m)"``) and ``(label, values)`` pairs of shape (m,), the first the
+        reference (solid), the others dashed, with the off-scale rule of
+        :func:`comparison_figure`.
+    title
+        Over the top panel.
+    log
+        Absolute values on a logarithmic axis instead (errors; zeros leave gaps).
+
+    Raises
+    ------
+    ValueError
+        No panels, a panel without curves, or a curve whose length differs from ``t``.
+    """
+    t = np.asarray(t, dtype=float).reshape(-1)
+    if not panels:
+        raise ValueError("comparison_panels: no panels")
+    fig, axes = stacked_figure(len(panels))
+    for ax, (ylabel, curves) in zip(axes, panels, strict=True):
+        if not curves:
+            raise ValueError(f"comparison_panels: no curves for {ylabel!r}")
+        checked = []
+        for label, values in curves:
+            v = np.asarray(values, dtype=float).reshape(-1)
+            if v.shape != t.shape:
+                raise ValueError(f"curve {label!r}: {v.size} values for {t.size} times")
+            checked.append((label, v))
+        if log:
+            for label, v in checked:
+                v = np.abs(v)
+                ax.semilogy(t, np.where(np.isfinite(v) & (v > 0), v, np.nan), label=label)
+        else:
+            (label0, y0), rest = checked[0], checked[1:]
+            _draw_curves(ax, t, y0, label0, [(label, t, v) for label, v in rest])
+        ax.set_ylabel(ylabel)
+        ax.grid(True, which="both" if log else "major", alpha=0.4 if log else 1.0)
+        ax.legend(fontsize="small")
+    axes[0].set_title(title)
+    axes[-1].set_xlabel("t (s)")
+    return fig
 
 
 def error_figure(

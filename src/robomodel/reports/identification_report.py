@@ -8,7 +8,7 @@
 - ``identified.toml``: the robot file with its parameters corrected to the estimates;
 - ``prediction.csv``: ``t, tau1..taun, tau1_predicted..taun_predicted`` (N·m | N) at the
   prepared samples (filtered like the regressor when the log was filtered);
-- ``figures/tau{j}.png|svg``: measured and predicted torque of each joint;
+- ``figures/tau.png`` (``.svg`` when asked): measured and predicted torque, a panel per joint;
 - ``report.md`` and ``report.html``.
 
 Examples
@@ -165,7 +165,7 @@ def write_identification(
     out: str | Path,
     *,
     figures: bool = True,
-    formats: Sequence[str] = ("png", "svg"),
+    formats: Sequence[str] = plots.FORMATS,
 ) -> list[Path]:
     """Write ``result`` into the folder ``out`` (created or replaced); returns the paths.
 
@@ -176,24 +176,29 @@ def write_identification(
     out
         The results folder (see :class:`~robomodel.reports.results_folder.ResultsFolder`).
     figures
-        Draw measured against predicted torque per joint.
+        Draw measured against predicted torque, a panel per joint (``figures/tau``).
     formats
-        Picture formats of the figures.
+        Picture formats of the figures: PNG by default, ``("png", "svg")`` adds SVG; empty:
+        none.
     """
     with ResultsFolder(out) as folder:
         folder.json("identified.json", identification_summary(result))
         folder.text("identified.toml", robot_file_text(result.identified, header=result.header()))
         folder.text("prediction.csv", prediction_csv(result))
         names: list[str] = []
-        if figures and result.samples.size >= 2:
-            figs = {}
-            for j, joint in enumerate(result.robot.joints):
-                figs[f"tau{j + 1}"] = plots.comparison_figure(
-                    result.samples.t,
-                    [("measured", result.samples.tau[:, j]), ("predicted", result.predicted[:, j])],
-                    f"joint {j + 1}: measured and predicted",
+        if figures and formats and result.samples.size >= 2:
+            panels = [
+                (
                     f"tau{j + 1} ({joint.force_unit})",
+                    [("measured", result.samples.tau[:, j]), ("predicted", result.predicted[:, j])],
                 )
+                for j, joint in enumerate(result.robot.joints)
+            ]
+            figs = {
+                "tau": plots.comparison_panels(
+                    result.samples.t, panels, "drive forces: measured and predicted"
+                )
+            }
             folder.figures(figs, formats=formats)
             ext = "png" if "png" in formats else formats[0]
             names = [f"figures/{key}.{ext}" for key in figs]

@@ -4,8 +4,10 @@
 The folder holds ``reach.json`` (the summary, SI units), ``trajectory.csv`` (the planned
 motion with the required forces, in the columns of ``robomodel simulate``), with a controller
 ``closed_loop.csv`` and ``tracking.csv`` (``t, e1..en``, the error ``q_d − q``), and
-``figures/``: the reachable workspace with the target, joint histories, forces, the tool path
-and the closed loop against the plan.
+``figures/``, one figure per quantity with a panel per joint: ``workspace`` (the reachable
+workspace with the target), ``q``, ``qd``, ``qdd``, ``forces``, ``tool_path`` and, with a
+controller, ``closed_loop_q`` (against the plan), ``closed_loop_forces`` and
+``tracking_error``; PNG, and SVG when asked. ``formats=()`` draws none.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ import numpy as np
 
 from robomodel.description.robot import Robot
 from robomodel.reports import figures as plots
+from robomodel.reports.figures import FORMATS
 from robomodel.reports.results_folder import ResultsFolder
 from robomodel.studies.reach import ReachResult, reach
 
@@ -25,15 +28,17 @@ __all__ = ["run_reach", "write_reach"]
 
 
 def write_reach(
-    result: ReachResult, out: str | Path, *, formats: Sequence[str] = ("png", "svg")
+    result: ReachResult, out: str | Path, *, formats: Sequence[str] = FORMATS
 ) -> list[Path]:
     """Write ``result`` into the folder ``out`` (created); returns the paths, also kept in
     ``result.files``."""
+    draw = bool(formats)
     with ResultsFolder(out) as folder:
-        figs = plots.workspace_figures(result.workspace, result.target)
+        figs = plots.workspace_figures(result.workspace, result.target) if draw else {}
         planned, closed, plan = result.planned, result.closed_loop, result.plan
         if planned is not None:
             folder.text("trajectory.csv", planned.csv())
+        if planned is not None and draw:
             figs |= plots.joint_figures(planned) | plots.tool_figures(planned, target=result.target)
             figs["forces"] = plots.forces_figure(planned)
         if closed is not None and plan is not None:
@@ -43,10 +48,11 @@ def write_reach(
             data = np.column_stack([closed.t, closed.tracking_error])
             rows = [",".join(repr(float(v)) for v in r) for r in data]
             folder.text("tracking.csv", "\n".join([head, *rows]) + "\n")
+        if closed is not None and plan is not None and draw:
             overlays = {f"q{i + 1}": [("plan", plan.t, plan.q[:, i])] for i in range(n)}
-            for key, fig in plots.joint_figures(closed, overlays=overlays).items():
-                if key.startswith("q") and not key.startswith("qd"):
-                    figs[f"closed_loop_{key}"] = fig
+            q = plots.joint_figures(closed, overlays=overlays, quantities=("q",))["q"]
+            q.axes[0].set_title("closed loop: joint positions q(t) against the plan")
+            figs["closed_loop_q"] = q
             figs["closed_loop_forces"] = plots.forces_figure(closed)
             figs["tracking_error"] = plots.tracking_figure(closed)
         folder.json("reach.json", result.summary)
@@ -60,7 +66,7 @@ def run_reach(
     target: Sequence[float],
     out: str | Path,
     *,
-    formats: Sequence[str] = ("png", "svg"),
+    formats: Sequence[str] = FORMATS,
     log: Callable[[str], None] = lambda m: None,
     **options: Any,
 ) -> ReachResult:

@@ -161,9 +161,14 @@ class ResultsFolder:
         self,
         figures: Mapping[str, Figure],
         subfolder: str = "figures",
-        formats: Sequence[str] = ("png", "svg"),
+        formats: Sequence[str] = ("png",),
     ) -> list[Path]:
-        """Write every figure as ``subfolder/{key}.{fmt}`` (120 dpi); returns the paths."""
+        """Write every figure as ``subfolder/{key}.{fmt}`` (100 dpi); returns the paths.
+
+        ``formats=()`` (a command's ``--no-plots``) writes nothing and makes no subfolder.
+        """
+        if not formats or not figures:
+            return []
         from robomodel.reports.figures import save_figures
 
         written = save_figures(figures, self.path / subfolder, formats=tuple(formats))

@@ -1,7 +1,7 @@
 """The files of ``robomodel simulate``: a :class:`~robomodel.studies.trajectory.Trajectory`
 as ``trajectory.csv`` (``t, q1..qn, qd1..qdn, qdd1..qddn, Q1..Qn, x, y, z``, SI units),
-``energy.csv``, ``summary.json`` and ``figures/`` (joint histories, the tool path, the
-energy balance and the forces)."""
+``energy.csv``, ``summary.json`` and ``figures/``: ``q``, ``qd``, ``qdd`` and ``forces`` (a
+panel per joint), ``tool_path`` and ``energy``, as PNG (and SVG when asked)."""
 
 from __future__ import annotations
 
@@ -9,6 +9,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from robomodel.reports import figures as plots
+from robomodel.reports.figures import FORMATS
 from robomodel.reports.results_folder import ResultsFolder
 from robomodel.studies.trajectory import Trajectory
 
@@ -20,18 +21,19 @@ def write_simulation(
     out: str | Path,
     *,
     figures: bool = True,
-    formats: Sequence[str] = ("png", "svg"),
+    formats: Sequence[str] = FORMATS,
 ) -> list[Path]:
     """Write ``traj`` into the folder ``out`` (created); returns the paths written.
 
-    Figures need at least two samples; ``figures=False`` leaves them out.
+    Figures need at least two samples; ``figures=False`` or ``formats=()`` leaves them out
+    (nothing is drawn); ``formats=("png", "svg")`` adds SVG.
     """
     with ResultsFolder(out) as folder:
         folder.text("trajectory.csv", traj.csv())
         folder.text("energy.csv", traj.energy_csv())
         folder.json("summary.json", traj.summary())
         stopped = traj.status == "interrupted"  # Ctrl-C: keep the data, draw nothing more
-        if figures and traj.t.size >= 2 and not stopped:
+        if figures and formats and traj.t.size >= 2 and not stopped:
             figs = plots.joint_figures(traj) | plots.tool_figures(traj)
             figs["energy"] = plots.energy_figure(traj)
             figs["forces"] = plots.forces_figure(traj)

@@ -28,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
+from robomodel.reports.figures import FORMATS
 from robomodel.reports.results_folder import ResultsFolder
 from robomodel.reports.sweep_figures import sweep_figures
 from robomodel.studies.sweep import OK, SweepSpec, model_and_inputs
@@ -230,7 +231,7 @@ def write_sweep(
     scheduler: str = "local",
     workers: int | None = None,
     progress: bool | None = None,
-    formats: Sequence[str] = ("png", "svg"),
+    formats: Sequence[str] = FORMATS,
     log: Callable[[str], None] = lambda m: None,
     report_extra: Callable[[SweepSpec, object, dict], str] | None = None,
 ) -> SweepOutcome:
@@ -247,6 +248,9 @@ def write_sweep(
         Where the points run (:func:`robomodel.studies.sweep.run_chunks`).
     progress
         A progress bar over the points on stderr; default when stderr is a terminal.
+    formats
+        Picture formats of the figures (PNG by default, ``("png", "svg")`` adds SVG); empty:
+        none drawn, and the report shows none.
     report_extra
         A section more for the report, made from ``(spec, robot, results)`` (``sizing``).
 
@@ -301,7 +305,7 @@ def write_sweep(
         outcome = SweepOutcome(
             folder.target, total, computed, total - computed, statuses, seconds, summary
         )
-        figs = sweep_figures(spec, robot, results) if total else {}
+        figs = sweep_figures(spec, robot, results) if total and formats else {}
         folder.figures(figs, formats=formats)
         extra = report_extra(spec, robot, results) if report_extra else ""
         folder.report(
