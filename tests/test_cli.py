@@ -171,9 +171,11 @@ def test_simulate_writes_the_trajectory_summary_and_plots(tmp_path):
     assert summary["status"] == "completed" and summary["final"]["t"] == 2.0
     assert summary["settings"]["forces"] == ["10", "5", "700", "2", "0.01"]
     assert summary["energy"]["residual_relative"] < 1e-8
-    for name in ("q1", "qd3", "qdd5", "xy", "xz", "yz", "3d", "energy", "forces"):
+    figures = sorted(p.name for p in (out / "figures").iterdir())
+    names = ["energy", "forces", "q", "qd", "qdd", "tool_path"]  # one per quantity
+    assert figures == [f"{name}.png" for name in names]  # PNG only, unless --svg
+    for name in names:
         assert (out / "figures" / f"{name}.png").stat().st_size > 1000
-        assert (out / "figures" / f"{name}.svg").exists()
     left = [p for p in out.rglob(".*") if p.name != ".robomodel"]  # the folder's own marker
     assert not left, "temporary files left behind"
     assert "wrote" in err
@@ -239,11 +241,13 @@ def test_run_writes_the_paper_study(tmp_path):
     assert all(c["max_abs_error"] < 1e-6 for c in comparison["closed_forms_vs_simulation"])
     report = (out / "report.md").read_text()
     assert "Comparison with the paper" in report and "Verdict" in report
-    assert "figures/q1.png" in report and "figures/paper_q1.png" in report
+    assert "figures/q.png" in report and "figures/paper_q1.png" in report
+    assert "(paper: Figs. 2–6 (q1–q5))" in report and "figures/tool_path.png" in report
     html = (out / "report.html").read_text()
     assert "data:image/png;base64," in html
-    for fig in ("q1", "qd1", "qdd2", "xy", "xz", "yz", "3d", "paper_q4", "paper_method_taylor"):
-        assert (out / "figures" / f"{fig}.svg").exists(), fig
+    for fig in ("q", "qd", "qdd", "tool_path", "paper_q4", "paper_method_taylor"):
+        assert (out / "figures" / f"{fig}.png").exists(), fig
+    assert not list((out / "figures").glob("*.svg"))  # PNG only, unless --svg
     method = paper["method_of_polynomial_transformations"]
     assert method["q1, q2, q4"]["method_applies"] is False
     assert "no equilibrium" in method["q1, q2, q4"]["reason"]
@@ -281,8 +285,10 @@ def test_analytic_writes_the_normal_form_and_the_comparison(tmp_path):
     header = (out / "comparison.csv").read_text().splitlines()[0].split(",")
     assert header[:3] == ["t", "q1_approx", "q1_integrated"]
     assert "D[z1, t] ==" in (out / "normal_form.m").read_text()
-    assert (out / "figures" / "analytic_q1.png").exists()
-    assert (out / "figures" / "backbone_q1_q2.svg").exists()
+    figures = sorted(p.name for p in (out / "figures").iterdir())
+    assert figures == ["analytic_error_q1_q2.png", "analytic_q1_q2.png", "backbone_q1_q2.png"]
+    report = (out / "report.md").read_text()
+    assert "![q1, q2: approximation against integration](figures/analytic_q1_q2.png)" in report
 
 
 def test_analytic_paper_case_is_not_applicable_and_exits_1(tmp_path):

@@ -109,7 +109,7 @@ def test_closed_loop_through_simulate_noise_free(planar3, planar3_model, tmp_pat
     files = write_identification(result, tmp_path / "out", formats=("png",))
     names = {p.relative_to(tmp_path / "out").as_posix() for p in files}
     assert {"identified.json", "identified.toml", "prediction.csv", "report.md",
-            "report.html", "figures/tau1.png", "figures/tau3.png"} <= names  # fmt: skip
+            "report.html", "figures/tau.png"} <= names  # fmt: skip
     summary = json.loads((tmp_path / "out" / "identified.json").read_text())
     assert summary["base"]["count"] == result.base.count == len(summary["base"]["estimates"])
     assert summary["samples"] == t.size and summary["method"] == "wls"

@@ -78,8 +78,9 @@ def test_reach_command_writes_the_files(tmp_path):
     assert len(data["peak_force"]) == len(data["rms_force"]) == 5
     header = (out / "trajectory.csv").read_text().splitlines()[0]
     assert header.startswith("t,q1,") and header.endswith(",Q5,x,y,z")
-    for name in ("xy", "xz", "yz", "3d", "workspace_xy", "forces", "q1", "tracking_error"):
-        assert (out / "figures" / f"{name}.png").exists(), name
+    figures = sorted(p.name for p in (out / "figures").iterdir())
+    names = ["closed_loop_forces", "closed_loop_q", "forces", "q", "qd", "qdd", "tool_path"]
+    assert figures == [f"{n}.png" for n in [*names, "tracking_error", "workspace"]]
     assert "closed loop (pd)" in err
 
 

@@ -470,7 +470,8 @@ STUDY_VERBS: dict[str, Verb] = {
         "filter and differentiate it where the rates are missing (zero-phase Butterworth), "
         "estimate the base parameters by least squares with their standard deviations, and "
         "write identified.json, identified.toml (the robot file corrected as little as "
-        "possible to those estimates), prediction.csv and a report.",
+        "possible to those estimates), prediction.csv, figures (measured and predicted forces) "
+        "and a report.",
         _identify,
     ),
     "simulate": Verb(
@@ -506,7 +507,7 @@ STUDY_VERBS: dict[str, Verb] = {
         "A sweep preset: move the gripper to targets drawn from the reachable workspace with "
         "every payload (a mass at the tool point) in the range, along planned motions of "
         "--duration, and report each drive's largest peak and RMS force per payload, where it "
-        "occurs and whether the robot file's force limit holds.",
+        "occurs and whether the robot file's force limit holds, in tables, figures and a report.",
         _sizing,
     ),
     "analytic": Verb(

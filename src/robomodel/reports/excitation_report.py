@@ -167,7 +167,8 @@ def _markdown(result: Excitation, summary: dict[str, Any], image: str | None) ->
             ("tau", "forces"),
         ):
             lines += [f"![{caption}](figures/{key}.{image})", ""]
-    lines += ["Files: `trajectory.csv` (t, q, q̇, q̈), `excitation.json`, `figures/`.", ""]
+    figures = ", `figures/`" if image is not None else ""
+    lines += [f"Files: `trajectory.csv` (t, q, q̇, q̈), `excitation.json`{figures}.", ""]
     return "\n".join(lines)
 
 
