@@ -46,4 +46,7 @@ def test_study_of_a_skew_robot_without_closed_forms(tmp_path):
     summary = json.loads((tmp_path / "r" / "summary.json").read_text())
     assert summary["robot"] == robot.name and summary["dof"] == 2
     html = (tmp_path / "r" / "report.html").read_text()
-    assert html.count("data:image/png;base64,") >= 10  # q, qd, qdd of 2 joints, path, energy
+    assert html.count("data:image/png;base64,") == 6  # q, qd, qdd, path, forces, energy
+    figures = sorted(p.name for p in (tmp_path / "r" / "figures").iterdir())
+    names = ["energy", "forces", "q", "qd", "qdd", "tool_path"]  # a panel per joint in each
+    assert figures == [f"{name}.png" for name in names]
