@@ -45,7 +45,7 @@ def test_joint_figure_keys(traj, joints):
     assert list(joint_figures(traj, quantities=("qd",))) == ["qd"]
 
 
-def test_joint_units_titles_and_grid(joints):
+def test_joint_units_titles_and_grid(traj, joints):
     labels = {key: [ax.get_ylabel() for ax in fig.axes] for key, fig in joints.items()}
     assert labels["q"] == ["q1 (rad)", "q2 (rad)", "q3 (m)", "q4 (rad)", "q5 (rad)"]
     assert labels["qd"][2] == "qd3 (m/s)" and labels["qd"][0] == "qd1 (rad/s)"
@@ -54,9 +54,22 @@ def test_joint_units_titles_and_grid(joints):
     assert [ax.get_xlabel() for ax in joints["q"].axes] == ["", "", "", "", "t (s)"]
     assert q1.get_title() == "joint positions q(t)"
     assert joints["qd"].axes[0].get_title() == "joint velocities qd(t)"
-    assert all(g.get_visible() for g in q1.get_xgridlines())
     assert q1.get_legend() is None  # no overlays: one curve, no legend
-    assert q1.get_shared_x_axes().joined(q1, joints["q"].axes[-1])
+    assert_one_t_axis(joints["q"], traj.t)
+
+
+def assert_one_t_axis(fig, t):
+    """Every panel spans t; the bottom one has the t ticks and grid, the others the same
+    vertical grid lines without ticks."""
+    *inner, bottom = fig.axes
+    assert all(ax.get_xlim() == (t[0], t[-1]) for ax in fig.axes)
+    bottom.figure.canvas.draw()
+    ticks = [x for x in bottom.get_xticks() if t[0] <= x <= t[-1]]
+    assert len(ticks) >= 3 and all(g.get_visible() for g in bottom.get_xgridlines())
+    for ax in inner:
+        assert len(ax.get_xticks()) == 0
+        (grid,) = ax.collections
+        np.testing.assert_allclose([seg[0, 0] for seg in grid.get_segments()], ticks, atol=TOL)
 
 
 def test_joint_lines_are_the_trajectory(traj, joints):
@@ -173,7 +186,7 @@ def test_forces_figure(traj):
     for i, ax in enumerate(fig.axes):
         np.testing.assert_allclose(ax.lines[0].get_ydata(), traj.tau[:, i], rtol=0, atol=TOL)
     assert fig.axes[-1].get_xlabel() == "t (s)"
-    assert fig.axes[0].get_shared_x_axes().joined(fig.axes[0], fig.axes[-1])
+    assert_one_t_axis(fig, traj.t)
 
 
 def test_save_figures(tmp_path, joints, traj):

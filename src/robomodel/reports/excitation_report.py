@@ -99,7 +99,7 @@ def excitation_figures(result: Excitation) -> dict[str, Figure]:
     }
     figures = {}
     for order, (key, (data, symbol, bounds)) in enumerate(series.items()):
-        fig, axes = stacked_figure(result.n)
+        fig, axes = stacked_figure(result.n, result.t)
         for i, ax in enumerate(axes):
             ax.plot(result.t, data[:, i], lw=1.0)
             if bounds[i] is not None:

@@ -33,9 +33,11 @@ from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
+from matplotlib import rcParams
 from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator, NullLocator
 from mpl_toolkits.mplot3d import Axes3D  # noqa: F401  (registers the "3d" projection)
 
 from robomodel.core.files import atomic_write_bytes
@@ -192,14 +194,35 @@ PANEL_HEIGHT = 1.4
 """The height of one joint's panel in a stacked figure, inches."""
 
 
-def stacked_figure(n: int, width: float = 6.4) -> tuple[Figure, np.ndarray]:
-    """A figure of ``n`` panels (one per joint) stacked over one shared t axis, on its own
-    Agg canvas with fixed margins; returns the figure and its axes, top to bottom, shape
-    (n,). The inner panels show no t tick labels; label the bottom one ``"t (s)"``."""
+def stacked_figure(
+    n: int, t: np.ndarray | None = None, width: float = 6.4
+) -> tuple[Figure, np.ndarray]:
+    """A figure of ``n`` panels (one per joint) stacked over one t axis, on its own Agg
+    canvas with fixed margins; returns the figure and its axes, top to bottom, shape (n,).
+
+    With the times ``t`` (s, shape (m,)) every panel spans ``t[0] .. t[-1]`` and only the
+    bottom one has t ticks (label it ``"t (s)"``); the others draw the same vertical grid
+    lines as one line collection, without ticks: a tick is the most costly thing matplotlib
+    draws, and an inner panel's would be hidden anyway.
+    """
     gap = 0.12  # in, between panels
     fig = _figure(width, n * PANEL_HEIGHT + (n - 1) * gap + MARGINS["top"] + MARGINS["bottom"])
     fig.subplots_adjust(hspace=gap / PANEL_HEIGHT)
-    return fig, np.atleast_1d(fig.subplots(n, 1, sharex=True, squeeze=False)[:, 0])
+    t = None if t is None else np.asarray(t, dtype=float).reshape(-1)
+    if t is None or t.size < 2 or not np.all(np.isfinite(t[[0, -1]])) or t[-1] <= t[0]:
+        return fig, np.atleast_1d(fig.subplots(n, 1, sharex=True, squeeze=False)[:, 0])
+    axes = np.atleast_1d(fig.subplots(n, 1, squeeze=False)[:, 0])
+    for ax in axes:
+        ax.set_xlim(t[0], t[-1])
+        ax.yaxis.set_major_locator(MaxNLocator(nbins=4, steps=[1, 2, 2.5, 5, 10]))
+    ticks = axes[-1].xaxis.get_majorticklocs()
+    ticks = ticks[(ticks >= t[0]) & (ticks <= t[-1])]
+    grid = {"color": rcParams["grid.color"], "linewidth": rcParams["grid.linewidth"]}
+    for ax in axes[:-1]:
+        ax.xaxis.set_major_locator(NullLocator())
+        ax.xaxis.set_minor_locator(NullLocator())
+        ax.vlines(ticks, 0, 1, transform=ax.get_xaxis_transform(), zorder=0.5, **grid)
+    return fig, axes
 
 
 _stacked = stacked_figure
@@ -251,7 +274,7 @@ def joint_figures(
     for order, (prefix, what) in enumerate(_QUANTITIES):
         if prefix not in quantities:
             continue
-        fig, axes = _stacked(n)
+        fig, axes = _stacked(n, traj.t)
         shown: list[str] = []  # the labels of the last legend drawn
         for i, (ax, joint) in enumerate(zip(axes, traj.robot.joints, strict=True)):
             name = (joint.symbol, joint.velocity, joint.acceleration)[order].name
@@ -270,8 +293,12 @@ def joint_figures(
 
 
 def _plane_panels(fig: Figure) -> tuple[list[Axes], Axes]:
-    """The xy, xz and yz panels and the 3-d one of a 2 × 2 figure."""
+    """The xy, xz and yz panels and the 3-d one of a 2 × 2 figure (at most 6 ticks an axis:
+    an equal aspect would stretch the shorter one to a dozen)."""
     planes = [fig.add_subplot(2, 2, k) for k in (1, 2, 3)]
+    for ax in planes:
+        for axis in (ax.xaxis, ax.yaxis):
+            axis.set_major_locator(MaxNLocator(nbins=5, steps=[1, 2, 2.5, 5, 10]))
     return planes, fig.add_subplot(2, 2, 4, projection="3d")
 
 
@@ -412,7 +439,7 @@ def forces_figure(traj: Trajectory) -> Figure:
     traj
         The simulated motion; ``traj.tau`` shape (m, n).
     """
-    fig, axes = _stacked(traj.robot.dof)
+    fig, axes = _stacked(traj.robot.dof, traj.t)
     for i, (ax, joint) in enumerate(zip(axes, traj.robot.joints, strict=True)):
         ax.plot(traj.t, traj.tau[:, i])
         ax.set_ylabel(_joint_label(joint, joint.force.name, _units(joint.kind)[3]))
@@ -434,7 +461,7 @@ def tracking_figure(traj: Trajectory) -> Figure:
     error = traj.tracking_error
     if error is None:
         raise ValueError("traj.reference is not set: no tracking error to plot")
-    fig, axes = _stacked(traj.robot.dof)
+    fig, axes = _stacked(traj.robot.dof, traj.t)
     for i, (ax, joint) in enumerate(zip(axes, traj.robot.joints, strict=True)):
         ax.plot(traj.t, error[:, i])
         ax.set_ylabel(_joint_label(joint, f"e{i + 1}", _units(joint.kind)[0]))
@@ -649,7 +676,7 @@ def comparison_panels(
     t = np.asarray(t, dtype=float).reshape(-1)
     if not panels:
         raise ValueError("comparison_panels: no panels")
-    fig, axes = stacked_figure(len(panels))
+    fig, axes = stacked_figure(len(panels), t)
     for ax, (ylabel, curves) in zip(axes, panels, strict=True):
         if not curves:
             raise ValueError(f"comparison_panels: no curves for {ylabel!r}")
