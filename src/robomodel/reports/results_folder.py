@@ -169,7 +169,7 @@ class ResultsFolder:
         """
         if not formats or not figures:
             return []
-        from robomodel.reports.figures import save_figures
+        from robomodel.reports.figure_files import save_figures
 
         written = save_figures(figures, self.path / subfolder, formats=tuple(formats))
         self.files += written
