@@ -250,6 +250,7 @@ def test_comparison_panels(traj):
     assert [ax.get_ylabel() for ax in fig.axes] == ["tau1 (N·m)", "tau2 (N·m)"]
     np.testing.assert_allclose(bottom.lines[1].get_ydata(), 2 * traj.tau[:, 1], rtol=0, atol=TOL)
     assert bottom.lines[1].get_linestyle() == "--"
+    assert top.get_legend() is not None and bottom.get_legend() is None  # the same curves
     errors = comparison_panels(traj.t, [("e (rad)", [("a", -traj.q[:, 0])])], "e", log=True)
     (ax,) = errors.axes
     assert ax.get_yscale() == "log"

@@ -543,7 +543,8 @@ def comparison_panels(
         ``(ylabel, curves)`` per panel, top to bottom: the y label with its unit (e.g.
         ``"tau1 (N·m)"``) and ``(label, values)`` pairs of shape (m,), the first the
         reference (solid), the others dashed, with the off-scale rule of
-        :func:`comparison_figure`.
+        :func:`comparison_figure`. A legend names them in the first panel of each run of
+        panels with the same labels.
     title
         Over the top panel.
     log
@@ -558,6 +559,7 @@ def comparison_panels(
     if not panels:
         raise ValueError("comparison_panels: no panels")
     fig, axes = stacked_figure(len(panels), t)
+    shown: list[str] = []  # the labels of the last legend drawn
     for ax, (ylabel, curves) in zip(axes, panels, strict=True):
         if not curves:
             raise ValueError(f"comparison_panels: no curves for {ylabel!r}")
@@ -576,7 +578,10 @@ def comparison_panels(
             _draw_curves(ax, t, y0, label0, [(label, t, v) for label, v in rest])
         ax.set_ylabel(ylabel)
         ax.grid(True, which="both" if log else "major", alpha=0.4 if log else 1.0)
-        ax.legend(fontsize="small")
+        labels = [line.get_label() for line in ax.lines]
+        if labels != shown:  # a legend where the curves change, not in every panel
+            ax.legend(fontsize="small")
+            shown = labels
     axes[0].set_title(title)
     axes[-1].set_xlabel("t (s)")
     return fig
