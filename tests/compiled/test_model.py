@@ -4,6 +4,7 @@ single, cached vs fresh), and its error paths."""
 from __future__ import annotations
 
 import dataclasses
+import re
 import warnings
 from collections.abc import Mapping
 from functools import cache
@@ -235,19 +236,50 @@ def test_symbolic_parameters_are_refused():
         compile_model(load_robot("mp5", symbolic=["a2"]))
 
 
-def test_a_build_says_what_it_does_only_when_asked(tmp_path, monkeypatch, capsys):
+def test_a_build_says_each_stage_when_asked(tmp_path, monkeypatch, capsys):
     monkeypatch.setenv(build.CACHE_ENV, str(tmp_path))
     robot = random_robot(8, 2)
     compile_model(robot, progress=True)
     err = capsys.readouterr().err
     stages = [line for line in err.splitlines() if line.startswith("robomodel: ")]
     assert len(stages) == 4, err
-    assert "deriving the model and generating C" in stages[0] and "2 joints" in stages[0]
+    assert "deriving the model" in stages[0] and "2 joints" in stages[0]
+    assert re.search(r"takes about \d+ s", stages[0])  # a rough estimate, said first
     assert "form: " in stages[1]  # which form, and why
     assert "KiB of C" in stages[2] and "kept in the cache" in stages[3]
     compile_model(robot, progress=True)  # from the cache: nothing to say
     compile_model(random_robot(9, 2), progress=False)
     assert capsys.readouterr().err == ""
+
+
+def test_a_build_is_never_silent_off_a_terminal(tmp_path, monkeypatch, capsys):
+    # stderr captured (not a terminal), nothing asked: one line when the build starts,
+    # with its rough duration, and one when it ends; nothing on stdout; a cached load is
+    # silent.
+    monkeypatch.setenv(build.CACHE_ENV, str(tmp_path))
+    robot = random_robot(10, 2)
+    compile_model(robot)
+    out, err = capsys.readouterr()
+    assert out == ""
+    lines = err.splitlines()
+    assert len(lines) == 2, err
+    assert "building the kernels of random10 (2 joints)" in lines[0]
+    assert re.search(r"takes about \d+ s", lines[0])
+    assert re.search(r"built the kernels of random10 in \d+\.\d s", lines[1])
+    compile_model(robot)
+    assert capsys.readouterr() == ("", "")
+
+
+def test_the_estimate_of_a_build_is_the_last_one_of_that_size(tmp_path, monkeypatch):
+    from robomodel.compiled.build_progress import TYPICAL_SECONDS, rough_seconds
+
+    monkeypatch.setenv(build.CACHE_ENV, str(tmp_path))
+    assert rough_seconds(2, build.cache_entries()) == TYPICAL_SECONDS[2]  # nothing built yet
+    compile_model(random_robot(11, 2), progress=False)
+    (entry,) = [e for e in build.cache_entries() if e.get("dof") == 2]
+    total = entry["derive_seconds"] + entry["seconds"]
+    assert rough_seconds(2, build.cache_entries()) == pytest.approx(total, rel=1e-12)
+    assert rough_seconds(3, build.cache_entries()) == TYPICAL_SECONDS[3]
 
 
 def test_a_cached_load_decides_nothing_and_keeps_the_form_the_build_chose(tmp_path, monkeypatch):
@@ -348,3 +380,39 @@ def test_the_fields_left_out_of_the_fingerprint_change_no_kernel():
         value = _changed(getattr(owners[owner], name), str(field.type))
         robot = _with(base, owner, name, value)
         assert kernel_source(SymbolicModel(robot)) == code, f"{owner}.{name} changes the C"
+
+
+def test_one_form_one_entry_whoever_names_it(tmp_path, monkeypatch):
+    # "auto" and the form it chose are the same entry, in either order; a second "auto"
+    # after an explicit build derives nothing (an alias keeps the decision).
+    from robomodel.symbolic import lagrange
+
+    monkeypatch.setenv(build.CACHE_ENV, str(tmp_path / "a"))
+    robot = random_robot(8, 3)
+    auto = compile_model(robot, progress=False)
+    named = compile_model(robot, simplify=auto.info.simplify, progress=False)
+    assert named.info.from_cache and named.info.module == auto.info.module
+    assert len(_kernel_entries()) == 1  # (and the runtime, where this process built it)
+
+    monkeypatch.setenv(build.CACHE_ENV, str(tmp_path / "b"))
+    named = compile_model(robot, simplify=auto.info.simplify, progress=False)
+    assert not named.info.from_cache
+    again = compile_model(robot, progress=False)  # derives (to decide), compiles nothing
+    assert again.info.from_cache and again.info.module == named.info.module
+    assert len(_kernel_entries()) == 1
+
+    def no_decision(*args, **kwargs):
+        raise AssertionError("a cached load derived or probed the model")
+
+    monkeypatch.setattr(compiled, "choose_simplify", no_decision)
+    monkeypatch.setattr(lagrange.SymbolicModel, "__init__", no_decision)
+    third = compile_model(robot, progress=False)
+    assert third.info.from_cache and third.info.module == named.info.module
+    other = "fourier" if named.info.simplify == "none" else "none"
+    with pytest.raises(AssertionError, match="derived"):  # another form: another build
+        compile_model(robot, simplify=other, progress=False)
+
+
+def _kernel_entries() -> list[dict]:
+    """The cache's entries of robots (not the runtime's)."""
+    return [e for e in build.cache_entries() if e.get("robot")]

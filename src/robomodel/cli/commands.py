@@ -173,9 +173,11 @@ def _cmd_derive(args: argparse.Namespace) -> None:
 def _cmd_fk(args: argparse.Namespace) -> None:
     robot = _robot(args)
     q = _vector(args.q, robot.dof, "q")
-    model = _compiled(robot, progress=False if args.json else None)  # cached: derives nothing
-    from robomodel.compiled.frames import frame_placements
+    from robomodel.compiled.frames import LinkFrames, frame_placements
 
+    # Kinematics alone, in numpy: nothing is derived or compiled (the dynamics kernels are
+    # built by the verbs that need them).
+    model = LinkFrames(robot)
     frames = model.frames(q).tolist()
     tool = model.tool(q).tolist()
     named = {k: v.tolist() for k, v in frame_placements(model, q).items()}
@@ -211,7 +213,7 @@ def _cmd_dynamics(args: argparse.Namespace) -> None:
     qdd = _vector(args.qdd, n, "qdd")
     if tau is not None:
         _movable(robot)
-    model = _compiled(robot, progress=False if args.json else None)  # cached: derives nothing
+    model = _compiled(robot)  # cached: derives nothing; a build speaks on stderr only
     m = model.mass_matrix(q)
     c = model.coriolis_matrix(q, qd)
     g = model.gravity(q)
@@ -467,8 +469,9 @@ def _gains_arg(text: str, n: int, name: str) -> np.ndarray:
 
 
 def _compiled(robot, progress: bool | None = None):
-    """The compiled, cached model; a build says what it does on a terminal (not with
-    ``progress=False``: ``--json`` output stays clean)."""
+    """The compiled, cached model, the same entry for every verb (the form the library
+    chooses); a build says what it does on stderr (every stage on a terminal, else a line
+    when it starts and one when it ends), so ``--json`` on stdout stays clean."""
     from robomodel.compiled.model import compile_model
 
     return compile_model(robot, progress=progress)

@@ -6,6 +6,10 @@ The cache lives where the platform keeps caches (``~/.cache/robomodel`` on Linux
 the builds go to a folder of the system's temporary directory, with one warning. An entry
 is ``<module>.so`` plus ``<module>.c`` (the source, for the curious) and ``<module>.json``
 (what was built, with which compiler, how long it took, and the SHA-256 of both files).
+An alias ``<name>.alias`` holds the name of another entry (one line): a request that is
+answered by an entry built under another key (``simplify="auto"`` by the entry of the form
+it chose) finds it without deciding anything again. Aliases are not entries: they are not
+listed by :func:`cache_entries`, and :func:`clear_cache` removes them with the entries.
 
 A damaged entry heals itself: before a cached module is loaded its hash is checked against
 the one recorded at build, and an entry that does not match (a flipped bit, a truncated
@@ -65,6 +69,8 @@ __all__ = [
     "cached_module",
     "cached_metadata",
     "build_module",
+    "alias_target",
+    "write_alias",
     "cache_entries",
     "clear_cache",
     "FLAGS",
@@ -460,6 +466,29 @@ def _compile(
         raise BuildError(f"the C compiler failed on {src.name}:\n{tail}")
 
 
+_ALIAS = ".alias"
+
+
+def alias_target(alias: str, directory: Path | None = None) -> str | None:
+    """The entry name that the alias ``alias`` points to, or ``None`` (no alias, or not
+    readable, or not a module name of the cache)."""
+    path = (directory or cache_dir()) / f"{alias}{_ALIAS}"
+    try:
+        target = path.read_text(encoding="utf-8").strip()
+    except (OSError, ValueError):
+        return None
+    ok = target.startswith(PREFIX) and target.replace("_", "").isalnum()
+    return target if ok else None
+
+
+def write_alias(alias: str, target: str, directory: Path | None = None) -> None:
+    """Make ``alias`` point to the entry ``target`` (written aside and renamed into place;
+    a folder that cannot be written keeps no alias, silently: it only saves a decision)."""
+    directory = directory or cache_dir()
+    with suppress(OSError), _locked(directory / _LOCK):
+        atomic_write_bytes(directory / f"{alias}{_ALIAS}", f"{target}\n".encode())
+
+
 def _entry_files(directory: Path, module: str) -> list[Path]:
     """The files of ``module``'s entry: ``<module>.json``, ``.c`` and its extension files."""
     return sorted(p for p in directory.glob(f"{module}.*") if p.is_file())
@@ -496,7 +525,7 @@ def cache_entries(directory: Path | None = None) -> list[dict]:
     groups: dict[str, list[Path]] = {}
     with suppress(OSError):
         for p in directory.iterdir():
-            if p.name.startswith(PREFIX) and p.is_file():
+            if p.name.startswith(PREFIX) and p.suffix != _ALIAS and p.is_file():
                 groups.setdefault(p.name.split(".", 1)[0], []).append(p)
     out = []
     for module in sorted(groups):
@@ -597,6 +626,8 @@ def clear_cache(directory: Path | None = None) -> int:
         entries = cache_entries(directory)
         for entry in entries:
             _remove([directory / name for name in entry["files"]])
+        with suppress(OSError):
+            _remove(sorted(directory.glob(f"{PREFIX}*{_ALIAS}")))
         for p in _strays(directory):
             if p.is_dir():
                 shutil.rmtree(p, ignore_errors=True)

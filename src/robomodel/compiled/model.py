@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-import sys
 import time
 import warnings
 from collections.abc import Callable, Mapping, Sequence
@@ -38,9 +37,10 @@ import sympy as sp
 
 from robomodel.compiled import kernel_cache as build
 from robomodel.compiled import runtime
+from robomodel.compiled.build_progress import BuildProgress, rough_seconds
 from robomodel.compiled.codegen import module_parts, module_source
+from robomodel.compiled.python_kernels import PythonKernels
 from robomodel.description.robot import DescriptionError, Robot
-from robomodel.numeric.lambdified_model import NumericModel
 from robomodel.symbolic.lagrange import SymbolicModel, choose_simplify
 
 __all__ = ["NOT_IN_KERNELS", "CompiledModel", "compile_model", "robot_fingerprint"]
@@ -180,7 +180,7 @@ class CompiledModel:
             values = self.parameter_values if self.parameter_names else None
             self._kernels = runtime.bind(module, values)
         else:
-            self._kernels = _PythonKernels(
+            self._kernels = PythonKernels(
                 symbolic or SymbolicModel(self.robot, simplify=info.simplify)
             )
 
@@ -440,73 +440,127 @@ def compile_model(
         info = BuildInfo("python", None, False, 0.0, mode, "asked for")
         symbolic = None if names else SymbolicModel(resolved, simplify=simplify)
         return CompiledModel(template, None, info, symbolic, **bound)
-    # The key holds the form asked for ("auto" included), so a cached load decides nothing;
-    # the form the build chose is kept in the entry's metadata.
+    # One robot, one build: an entry is keyed by the form it was built in, whoever asked.
+    # "auto" finds its entry through an alias written when it was decided, so a cached load
+    # decides nothing; a caller that names the form "auto" chose finds the same entry.
     fingerprint = robot_fingerprint(resolved) + f"\nrun-time parameters {list(names)}"
-    key = build.content_key("kernels", simplify, fingerprint)
-    module_name = f"_robomodel_{key}"
-    say = _progress(progress)
+    say = BuildProgress(progress)
     # Built once per version: where it is not in the cache yet, it compiles in the
     # background while the kernels are derived (the model is waited for before binding).
-    runtime.start_build(say)
+    runtime_building = runtime.start_build()  # said in the build's first line
+    request = _Request(template, fingerprint, simplify, symbols, backend, bound, say)
     if cache:
-        found = build.cached_module(module_name)
+        found = request.cached()
         if found is not None:
-            mode = build.cached_metadata(module_name).get("simplify", simplify)
-            if mode == "auto":  # an entry without its metadata: decide again (cheaply)
-                mode = choose_simplify(resolved)
-            info = BuildInfo("c", module_name, True, 0.0, mode)
-            return _bound(template, found, info, None, bound, backend)
-    return _build(template, module_name, simplify, symbols, backend, say, bound)
+            return request.loaded(*found, runtime_building)
+    return request.build(cache, runtime_building)
 
 
-def _build(
-    template: Robot,
-    module_name: str,
-    simplify: str,
-    symbols: tuple[sp.Symbol, ...],
-    backend: str,
-    say: Callable[[str], None],
-    bound: dict,
-) -> CompiledModel:
-    """Derive, generate and compile the kernels of ``template`` into ``module_name`` (the
-    Python kernels where that fails and ``backend`` allows), saying each stage."""
-    resolved, names = template.resolved(), bound["parameter_names"]
-    start = time.perf_counter()
-    runtime_text = f", run-time parameters {', '.join(names)}" if names else ""
-    say(
-        f"building the kernels of {resolved.name} ({resolved.dof} joints{runtime_text}): "
-        "deriving the model and generating C"
-    )
-    symbolic = SymbolicModel(resolved, simplify=simplify)
-    mode = symbolic.simplify
-    say(f"{'canonical' if mode == 'fourier' else 'general'} form: {symbolic.form_reason}")
-    try:
-        source = module_source(symbolic, module_name, parameters=symbols)
-        say(
+@dataclass
+class _Request:
+    """One call of :func:`compile_model` past its checks: where its entry is, and how it is
+    loaded or built."""
+
+    template: Robot
+    fingerprint: str
+    simplify: str
+    symbols: tuple[sp.Symbol, ...]
+    backend: str
+    bound: dict
+    say: BuildProgress
+
+    def module_name(self, form: str) -> str:
+        """The cache entry (``form`` "fourier" or "none") or alias (``"auto"``)."""
+        return f"_robomodel_{build.content_key('kernels', form, self.fingerprint)}"
+
+    def cached(self) -> tuple[str, ModuleType] | None:
+        """The entry's name and module where the cache has it, else ``None``."""
+        name = self.module_name(self.simplify)
+        if self.simplify == "auto":
+            target = build.alias_target(name)
+            if target is None:
+                return None
+            name = target
+        module = build.cached_module(name)
+        return None if module is None else (name, module)
+
+    def loaded(self, name: str, module: ModuleType, runtime_building: bool) -> CompiledModel:
+        """The model of a cached entry (waiting for the runtime, said where it is built)."""
+        mode = build.cached_metadata(name).get("simplify", self.simplify)
+        if mode not in ("fourier", "none"):  # an entry without its metadata: decide again
+            mode = choose_simplify(self.template.resolved())
+        info = BuildInfo("c", name, True, 0.0, mode)
+        if not runtime_building:
+            return _bound(self.template, module, info, None, self.bound, self.backend)
+        start = time.perf_counter()
+        self.say.start("building robomodel's runtime (integrator, bindings; once per version)")
+        model = _bound(self.template, module, info, None, self.bound, self.backend)
+        self.say.end(f"runtime built in {time.perf_counter() - start:.1f} s")
+        return model
+
+    def build(self, cache: bool, runtime_building: bool) -> CompiledModel:
+        """Derive the model, then load the entry of the form it took where the cache has it
+        (asked for "auto" after another caller named that form), else generate and compile;
+        ``simplify="auto"`` keeps an alias to the entry for the next call."""
+        resolved, names = self.template.resolved(), self.bound["parameter_names"]
+        start = time.perf_counter()
+        runtime_text = f", run-time parameters {', '.join(names)}" if names else ""
+        estimate = rough_seconds(resolved.dof, build.cache_entries())
+        also = " and robomodel's runtime (once per version)" if runtime_building else ""
+        self.say.start(
+            f"building the kernels of {resolved.name} ({resolved.dof} joints{runtime_text})"
+            f"{also}: a first build takes about {estimate:.0f} s; deriving the model"
+        )
+        symbolic = SymbolicModel(resolved, simplify=self.simplify)
+        mode = symbolic.simplify
+        form = "canonical" if mode == "fourier" else "general"
+        self.say.stage(f"{form} form: {symbolic.form_reason}")
+        name = self.module_name(mode)
+        keep = None if names else symbolic
+        module = build.cached_module(name) if cache else None
+        if module is not None:  # built before under the name of its form
+            info = BuildInfo("c", name, True, time.perf_counter() - start, mode)
+        else:
+            try:
+                module = self.compile(symbolic, name, start)
+            except build.BuildError as exc:
+                if self.backend == "c":
+                    raise
+                info = BuildInfo("python", None, False, time.perf_counter() - start, mode)
+                return _python_fallback(exc, self.template, info, keep, self.bound)
+            info = BuildInfo("c", name, False, time.perf_counter() - start, mode)
+        if self.simplify == "auto" and cache:
+            build.write_alias(self.module_name("auto"), name)
+        model = _bound(self.template, module, info, keep, self.bound, self.backend)
+        self.say.end(
+            f"built the kernels of {resolved.name} in {time.perf_counter() - start:.1f} s; "
+            "kept in the cache for the next run"
+        )
+        return model
+
+    def compile(self, symbolic: SymbolicModel, name: str, start: float) -> ModuleType:
+        """Generate and compile the kernels of ``symbolic`` into the entry ``name``."""
+        resolved, names = symbolic.robot, self.bound["parameter_names"]
+        source = module_source(symbolic, name, parameters=self.symbols)
+        self.say.stage(
             f"compiling {len(source) / 1024:.0f} KiB of C "
             f"({time.perf_counter() - start:.1f} s so far)"
         )
-        module = build.build_module(
-            module_name,
+        return build.build_module(
+            name,
             source,
             parts=module_parts(source),
             info={
                 "robot": resolved.name,
                 "dof": resolved.dof,
-                "simplify": mode,
+                "simplify": symbolic.simplify,
                 "parameters": list(names),
+                # with "seconds" (the compiler's): what the next first build of a robot
+                # this size is estimated from
+                "derive_seconds": time.perf_counter() - start,
+                "built_at": time.time(),
             },
         )
-    except build.BuildError as exc:
-        if backend == "c":
-            raise
-        info = BuildInfo("python", None, False, time.perf_counter() - start, mode)
-        return _python_fallback(exc, template, info, None if names else symbolic, bound)
-    info = BuildInfo("c", module_name, False, time.perf_counter() - start, mode)
-    model = _bound(template, module, info, None if names else symbolic, bound, backend)
-    say(f"built in {time.perf_counter() - start:.1f} s; kept in the cache for the next run")
-    return model
 
 
 def _bound(
@@ -569,78 +623,9 @@ def _runtime_template(robot: Robot, names: tuple[str, ...]) -> tuple[Robot, np.n
     return template, np.array(values)
 
 
-def _progress(enabled: bool | None) -> Callable[[str], None]:
-    """A one-line-per-stage reporter on stderr (``None``: only on a terminal)."""
-    if enabled is None:
-        enabled = sys.stderr.isatty()
-    if not enabled:
-        return lambda message: None
-    return lambda message: print(f"robomodel: {message}", file=sys.stderr, flush=True)
-
-
 def _at_values(robot: Robot, names: tuple[str, ...], values: np.ndarray) -> Robot:
     """``robot`` (resolved) with the parameters ``names`` set to ``values``."""
     if not names:
         return robot.resolved()
     exact = {k: sp.Float(float(v)) for k, v in zip(names, values, strict=True)}
     return robot.with_parameters(values=exact).resolved()
-
-
-class _PythonKernels:
-    """The fallback: :class:`NumericModel` with the compiled kernels' batch conventions."""
-
-    def __init__(self, model: SymbolicModel) -> None:
-        self._num = NumericModel(model)
-        self.n = model.n
-
-    def _map(self, fn, *args, what: str):
-        arrays = [np.asarray(a, dtype=float) for a in args]
-        for name, a in zip(("q", "qd", "third"), arrays, strict=False):
-            if a.ndim not in (1, 2) or a.shape[-1] != self.n:
-                raise ValueError(
-                    f"{what}: {name} must have {self.n} entries per state, got shape {a.shape}"
-                )
-        if arrays[0].ndim == 1:
-            return np.asarray(fn(*arrays), dtype=float)
-        return np.array([fn(*row) for row in zip(*arrays, strict=True)], dtype=float)
-
-    def mass_matrix(self, q):
-        return self._map(self._num.mass_matrix, q, what="mass_matrix")
-
-    def coriolis_matrix(self, q, qd):
-        return self._map(self._num.coriolis_matrix, q, qd, what="coriolis_matrix")
-
-    def gravity(self, q):
-        return self._map(self._num.gravity, q, what="gravity")
-
-    def bias(self, q, qd):
-        return self._map(self._num.bias, q, qd, what="bias")
-
-    def forward_dynamics(self, q, qd, tau):
-        def one(q, qd, tau):
-            m = self._num.mass_matrix(q)
-            try:
-                c = np.linalg.cholesky(m)
-            except np.linalg.LinAlgError:
-                raise DescriptionError(
-                    "forward_dynamics: the mass matrix is not positive definite"
-                ) from None
-            rhs = tau - self._num.bias(q, qd)
-            return np.linalg.solve(c.T, np.linalg.solve(c, rhs))
-
-        return self._map(one, q, qd, tau, what="forward_dynamics")
-
-    def inverse_dynamics(self, q, qd, qdd):
-        return self._map(self._num.inverse_dynamics, q, qd, qdd, what="inverse_dynamics")
-
-    def tool(self, q):
-        return self._map(self._num.tool, q, what="tool")
-
-    def jacobian(self, q):
-        return self._map(self._num.jacobian, q, what="jacobian")
-
-    def frames(self, q):
-        return self._map(lambda q: np.array(self._num.frames(q)), q, what="frames")
-
-    def energy(self, q, qd):
-        return self._map(lambda q, qd: np.array(self._num.energy(q, qd)), q, qd, what="energy")

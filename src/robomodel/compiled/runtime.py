@@ -70,7 +70,7 @@ def _name() -> str:
     return f"{RUNTIME_PREFIX}{key}"
 
 
-def start_build(progress: Callable[[str], None] | None = None) -> None:
+def start_build(progress: Callable[[str], None] | None = None) -> bool:
     """Load the runtime from the cache, or start building it in a background thread, and
     return at once: a robot's first build derives its model (Python, one core) while the
     runtime compiles (the compiler, another), and :func:`runtime_module` waits for it.
@@ -79,15 +79,20 @@ def start_build(progress: Callable[[str], None] | None = None) -> None:
     ----------
     progress
         Told, in one line, when the build starts.
+
+    Returns
+    -------
+    bool
+        Whether this call started a build (``False``: loaded, or already building).
     """
     global _loaded, _building, _failure
     with _lock:
         if _loaded is not None or _building is not None:
-            return
+            return False
         name = _name()
         _loaded = build.cached_module(name)
         if _loaded is not None:
-            return
+            return False
         if progress is not None:
             progress("building robomodel's runtime (integrator, bindings; once per version)")
         _failure = None
@@ -105,6 +110,7 @@ def start_build(progress: Callable[[str], None] | None = None) -> None:
         # file is written aside and renamed into place).
         _building = threading.Thread(target=run, name="robomodel-runtime-build", daemon=True)
         _building.start()
+        return True
 
 
 def runtime_module(progress: Callable[[str], None] | None = None) -> ModuleType:
