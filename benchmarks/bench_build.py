@@ -33,20 +33,16 @@ from __future__ import annotations
 import argparse
 import json
 import shutil
-import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
-from machine_info import machine  # beside this script
+from processes import ROOT, TESTS, header, run_code  # beside this script
 
 from robomodel.core.files import atomic_write_text
 from robomodel.core.formatting import to_json
 
-ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"
-TESTS = ROOT / "tests"  # the random robots and the Pinocchio builder of the tests
 CASES = [
     ("puma560 (DH)", f"load_robot({str(EXAMPLES / 'puma560.toml')!r})"),
     ("stanford (DH, RRPRRR)", f"load_robot({str(EXAMPLES / 'stanford.toml')!r})"),
@@ -137,29 +133,16 @@ print(time.perf_counter() - t0)
 """
 
 
-def _run(code: str, cache: str) -> tuple[str, float]:
-    # This checkout's source, whichever robomodel the environment has installed.
-    env = {"ROBOMODEL_CACHE_DIR": cache, "PATH": "/usr/bin:/bin", "PYTHONPATH": str(ROOT / "src")}
-    start = time.perf_counter()
-    done = subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, env=env, check=False
-    )
-    wall = time.perf_counter() - start
-    if done.returncode != 0:
-        raise RuntimeError(done.stderr.strip().splitlines()[-1] if done.stderr else "failed")
-    return done.stdout.strip().splitlines()[-1], wall
-
-
 def bench(label: str, make: str, runtime: str) -> dict:
     """One robot's case, in a cache holding only the runtime (copied from ``runtime``)."""
     with tempfile.TemporaryDirectory(prefix="robomodel-bench-") as cache:
         shutil.copytree(runtime, cache, dirs_exist_ok=True)
-        out, first_fd = _run(OURS.format(tests=str(TESTS), make=make), cache)
+        out, first_fd = run_code(OURS.format(tests=str(TESTS), make=make), cache)
         built = json.loads(out)
-        _, cached = _run(CACHED.format(tests=str(TESTS), make=make), cache)
-        out, _ = _run(GENERATE.format(tests=str(TESTS), make=make), cache)
+        _, cached = run_code(CACHED.format(tests=str(TESTS), make=make), cache)
+        out, _ = run_code(GENERATE.format(tests=str(TESTS), make=make), cache)
         generated = json.loads(out)
-    _, peer = _run(PEER.format(tests=str(TESTS), make=make), tempfile.gettempdir())
+    _, peer = run_code(PEER.format(tests=str(TESTS), make=make), tempfile.gettempdir())
     return {
         "robot": label,
         "form": built["mode"],
@@ -225,12 +208,11 @@ def main(argv: list[str] | None = None) -> int:
         "print each robot's C size and compile time as a fraction of its",
     )
     args = parser.parse_args(argv)
-    info = machine()
-    load = f", load {info['load_average']}" if "load_average" in info else ""
-    print(f"machine: {info['processor']}, {info['cpu_count']} CPUs{load}; Python {info['python']}")
+    info, line = header()
+    print(line)
     print("every case in fresh processes, a kernel cache with nothing of the robot; times in s")
     with tempfile.TemporaryDirectory(prefix="robomodel-bench-runtime-") as runtime:
-        out, wall = _run(RUNTIME, runtime)
+        out, wall = run_code(RUNTIME, runtime)
         built = json.loads(out)
         print(
             f"runtime (integrator and bindings, once per version): {built['bytes'] / 1024:.0f} "
