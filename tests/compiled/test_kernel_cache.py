@@ -483,3 +483,16 @@ def test_cache_files_get_the_users_normal_permissions(tmp_path, mask, data, modu
     modes = {p.name: stat.S_IMODE(p.stat().st_mode) for p in so.parent.iterdir()}
     name = so.name.split(".")[0]
     assert modes == {so.name: module, f"{name}.c": data, f"{name}.json": data, "cache.lock": data}
+
+
+def test_an_alias_names_an_entry_is_no_entry_and_is_cleared(tmp_path):
+    name = "_robomodel_aliastarget"
+    build.build_module(name, MODULE.replace("NAME", name), tmp_path, info={"robot": "x"})
+    assert build.alias_target("_robomodel_alias", tmp_path) is None
+    build.write_alias("_robomodel_alias", name, tmp_path)
+    assert build.alias_target("_robomodel_alias", tmp_path) == name
+    assert [e["module"] for e in build.cache_entries(tmp_path)] == [name]  # not an entry
+    (tmp_path / "_robomodel_bad.alias").write_text("../../elsewhere\n")
+    assert build.alias_target("_robomodel_bad", tmp_path) is None  # only names of the cache
+    assert build.clear_cache(tmp_path) == 1
+    assert not list(tmp_path.glob("_robomodel_*"))
