@@ -130,10 +130,19 @@ def bench(case: dict, scratch: Path) -> dict:
     }
 
 
-def table(rows: list[dict], load_before: list, load_after: list) -> str:
-    """The figures as a markdown table, with the targets and the load."""
+def floors(scratch: Path) -> dict:
+    """What a process costs before it does anything (best of 3, s): the interpreter with
+    numpy and sympy (which the robot reader needs), with numpy and Pinocchio."""
+    cases = {"numpy+sympy": "import numpy, sympy", "numpy+pinocchio": "import numpy, pinocchio"}
+    return {k: _best(["-c", code], str(scratch)) for k, code in cases.items()}
+
+
+def table(rows: list[dict], load_before: list, load_after: list, floor: dict) -> str:
+    """The figures as a markdown table, with the targets, the import floors and the load."""
     lines = [
-        f"load average before {load_before}, after {load_after} (1, 5, 15 min)",
+        f"load average before {load_before}, after {load_after} (1, 5, 15 min); a process "
+        f"that imports numpy and sympy takes {floor['numpy+sympy']:.2f} s, numpy and "
+        f"Pinocchio {floor['numpy+pinocchio']:.2f} s",
         "",
         "| arm | joints | form | FD cold (s) | ×pin | FD cached (s) | ×pin | fk cold (s) | ×pin "
         "| Pinocchio (s) |",
@@ -168,6 +177,7 @@ def main(argv: list[str] | None = None) -> int:
     print("whole processes, each with an empty kernel cache (runtime included); times in s")
     rows = []
     with tempfile.TemporaryDirectory(prefix="robomodel-first-use-") as scratch:
+        floor = floors(Path(scratch))
         for case in _cases(args.quick):
             try:
                 rows.append(bench(case, Path(scratch)))
@@ -184,9 +194,10 @@ def main(argv: list[str] | None = None) -> int:
             )
     after, _ = header()
     print()
-    print(table(rows, info.get("load_average"), after.get("load_average")))
+    print(table(rows, info.get("load_average"), after.get("load_average"), floor))
     if args.json:
-        atomic_write_text(args.json, to_json({"machine": info, "rows": rows}))
+        record = {"machine": info, "load_after": after.get("load_average"), "floors": floor}
+        atomic_write_text(args.json, to_json({**record, "rows": rows}))
         print(f"figures written to {args.json}")
     return 0
 
