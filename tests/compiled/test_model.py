@@ -416,3 +416,28 @@ def test_one_form_one_entry_whoever_names_it(tmp_path, monkeypatch):
 def _kernel_entries() -> list[dict]:
     """The cache's entries of robots (not the runtime's)."""
     return [e for e in build.cache_entries() if e.get("robot")]
+
+
+def test_a_model_derived_already_is_not_derived_again(tmp_path, monkeypatch):
+    from robomodel.symbolic import lagrange
+
+    monkeypatch.setenv(build.CACHE_ENV, str(tmp_path))
+    robot = random_robot(12, 2)
+    symbolic = SymbolicModel(robot)
+
+    def no_derivation(*args, **kwargs):
+        raise AssertionError("derived the model again")
+
+    with monkeypatch.context() as m:
+        m.setattr(lagrange.SymbolicModel, "__init__", no_derivation)
+        model = compile_model(robot, symbolic=symbolic, progress=False)
+    assert not model.info.from_cache and model.info.simplify == symbolic.simplify
+    assert model.symbolic is symbolic
+    again = compile_model(robot, simplify=symbolic.simplify, progress=False)
+    assert again.info.from_cache and again.info.module == model.info.module
+    with pytest.raises(ValueError, match="another robot"):
+        compile_model(random_robot(13, 2), symbolic=symbolic)
+    with pytest.raises(ValueError, match="run-time parameters"):
+        compile_model(
+            load_robot("mp5"), symbolic=SymbolicModel(load_robot("mp5")), parameters=["m5"]
+        )

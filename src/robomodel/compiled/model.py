@@ -391,6 +391,7 @@ def compile_model(
     backend: str = "auto",
     progress: bool | None = None,
     parameters: Sequence[str] = (),
+    symbolic: SymbolicModel | None = None,
 ) -> CompiledModel:
     """Compile ``robot``'s model (or load it from the cache).
 
@@ -416,6 +417,11 @@ def compile_model(
         numbers still folded in. The model computes at the file's values until told
         others. Forward dynamics then goes by M, h and a Cholesky solve (the
         articulated-body algorithm folds its constants as numbers).
+    symbolic
+        The symbolic model of ``robot`` that the caller has derived already (a study that
+        prints it, then simulates): a build starts from it instead of deriving again, and
+        the entry is the one of its form (``simplify`` is not used). Not with
+        ``parameters``.
 
     Raises
     ------
@@ -435,20 +441,27 @@ def compile_model(
     symbols = tuple(sp.Symbol(k, real=True) for k in names)
     resolved.require_numeric(names)
     bound = {"parameter_names": names, "parameter_values": values}
+    fingerprint = robot_fingerprint(resolved) + f"\nrun-time parameters {list(names)}"
+    if symbolic is not None:
+        if names:
+            raise ValueError("symbolic: a model derived with run-time parameters is not taken")
+        if robot_fingerprint(symbolic.robot) != robot_fingerprint(resolved):
+            raise ValueError(f"symbolic: that is the model of another robot than {robot.name}")
+        simplify = symbolic.simplify
     if backend == "python":
         mode = choose_simplify(resolved) if simplify == "auto" else simplify
         info = BuildInfo("python", None, False, 0.0, mode, "asked for")
-        symbolic = None if names else SymbolicModel(resolved, simplify=simplify)
+        if symbolic is None and not names:
+            symbolic = SymbolicModel(resolved, simplify=simplify)
         return CompiledModel(template, None, info, symbolic, **bound)
     # One robot, one build: an entry is keyed by the form it was built in, whoever asked.
     # "auto" finds its entry through an alias written when it was decided, so a cached load
     # decides nothing; a caller that names the form "auto" chose finds the same entry.
-    fingerprint = robot_fingerprint(resolved) + f"\nrun-time parameters {list(names)}"
     say = BuildProgress(progress)
     # Built once per version: where it is not in the cache yet, it compiles in the
     # background while the kernels are derived (the model is waited for before binding).
     runtime_building = runtime.start_build()  # said in the build's first line
-    request = _Request(template, fingerprint, simplify, symbols, backend, bound, say)
+    request = _Request(template, fingerprint, simplify, symbols, backend, bound, say, symbolic)
     if cache:
         found = request.cached()
         if found is not None:
@@ -468,6 +481,7 @@ class _Request:
     backend: str
     bound: dict
     say: BuildProgress
+    derived: SymbolicModel | None = None  # the caller's, where it derived the model already
 
     def module_name(self, form: str) -> str:
         """The cache entry (``form`` "fourier" or "none") or alias (``"auto"``)."""
@@ -511,7 +525,7 @@ class _Request:
             f"building the kernels of {resolved.name} ({resolved.dof} joints{runtime_text})"
             f"{also}: a first build takes about {estimate:.0f} s; deriving the model"
         )
-        symbolic = SymbolicModel(resolved, simplify=self.simplify)
+        symbolic = self.derived or SymbolicModel(resolved, simplify=self.simplify)
         mode = symbolic.simplify
         form = "canonical" if mode == "fourier" else "general"
         self.say.stage(f"{form} form: {symbolic.form_reason}")
