@@ -44,6 +44,12 @@ def test_every_verb_uses_the_one_entry_of_the_robot(first, tmp_path, monkeypatch
         if verb == "fk":  # kinematics alone: nothing derived, nothing compiled
             assert "building" not in err
             assert json.loads(out)["robot"] == "planar3"
+        if verb == "dynamics":  # --json: stdout is the JSON alone, the build said on stderr
+            assert json.loads(out)["robot"] == "planar3"
+            # first: it builds and says so; after run (whose own compile of the robot
+            # left the decision in the cache): it loads, silently
+            said = "robomodel: building the kernels of planar3" in err
+            assert said == (first == "dynamics") == ("built the kernels of" in err), err
     entries = _entries(cache)
     assert len(entries) == 1, built
     assert entries[0]["robot"] == "planar3" and entries[0]["complete"]

@@ -546,9 +546,12 @@ class _Request:
         if self.simplify == "auto" and cache:
             build.write_alias(self.module_name("auto"), name)
         model = _bound(self.template, module, info, keep, self.bound, self.backend)
+        took = time.perf_counter() - start
         self.say.end(
-            f"built the kernels of {resolved.name} in {time.perf_counter() - start:.1f} s; "
-            "kept in the cache for the next run"
+            f"the kernels of {resolved.name} were built before in this form (decided in "
+            f"{took:.1f} s; the next run decides nothing)"
+            if info.from_cache
+            else f"built the kernels of {resolved.name} in {took:.1f} s; kept in the cache"
         )
         return model
 
