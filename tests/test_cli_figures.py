@@ -39,14 +39,7 @@ COMMANDS: dict[str, list[str]] = {
 }
 """A short run of each verb that writes figures (``--out`` is added); ``LOG`` is a log."""
 
-PENDING = {
-    "analytic": "cli/commands.py _cmd_analytic must pass formats=figure_formats(plots=not "
-    "args.no_plots, svg=args.svg) to write_analytic",
-    "excite": "cli/identification.py excite_command must take its formats from "
-    "figure_formats(plots=not args.no_plots, svg=args.svg)",
-    "identify": "cli/identification.py identify_command must pass "
-    "formats=figure_formats(svg=args.svg) to write_identification",
-}
+PENDING: dict[str, str] = {}
 """Options the parser takes whose command does not pass them on yet (another module's)."""
 
 

@@ -155,3 +155,31 @@ def test_reach_plans_to_a_pose_and_refuses_a_line_to_one(panda):
     assert np.linalg.norm(pin.log3(end.rotation.T @ pose.rotation)) <= 1e-9
     with pytest.raises(Error, match="straight line moves the tool point only"):
         reach_forces(model, pose.translation, orientation=rotation, profile="line")
+
+
+def test_reach_command_takes_a_pose_and_a_rule(tmp_path):
+    import json
+
+    from cli_runner import run_cli
+
+    out = tmp_path / "pose"
+    args = ["reach", urdf_path("panda-hand"), "--tip", TIP, "--to", "0.4,0.2,0.5"]
+    code, _, err = run_cli(
+        *args, "--orientation", "rpy=3.14159,0,0.3", "--redundancy", "centre", "--out", out,
+        "--no-plots",
+    )  # fmt: skip
+    assert code == 0, err
+    assert "orientation error" in err
+    summary = json.loads((out / "reach.json").read_text())
+    assert summary["orientation_error"] <= 1e-9 and summary["redundancy"] == "centre"
+    want = rotation_matrix("rpy", [3.14159, 0, 0.3])
+    np.testing.assert_allclose(summary["target_orientation"], want, atol=1e-15)
+    for bad, message in [
+        ("euler=1,2,3", "--orientation: unknown kind 'euler'"),
+        ("quat=1,2", "--orientation quat=: expected 4"),
+        ("quat=1,1,0,0", "--orientation: quat=: a unit quaternion"),
+        ("rpy", "--orientation: expected KIND=VALUES"),
+    ]:
+        code, _, err = run_cli(*args, "--orientation", bad, "--out", tmp_path / "bad")
+        errors = [line for line in err.splitlines() if line.startswith("robomodel: error:")]
+        assert code == 2 and len(errors) == 1 and message in errors[0], err

@@ -344,3 +344,19 @@ def test_force_laws_may_use_the_model_gravity_and_bias(ur5):
     coast = simulate(ur5, [f"h{i + 1}" for i in range(6)], 0.5, q0, qd0, samples=11, rtol=1e-12)
     assert coast.completed, coast.message
     np.testing.assert_allclose(coast.q, q0 + np.outer(coast.t, qd0), rtol=0, atol=1e-8)
+
+
+def test_simulate_command_saturates_on_request(tmp_path):
+    import json
+
+    from cli_runner import run_cli
+    from repo_paths import EXAMPLES
+
+    args = ["simulate", EXAMPLES / "ur5.toml", "--forces", ",".join(_PD)]
+    args += ["--t-end", "0.3", "--q0", ",".join(str(v) for v in _UP), "--samples", "31"]
+    code, out, err = run_cli(*args)
+    assert code == 1 and "force limit" in err  # stopped at t = 0
+    code, out, err = run_cli(*args, "--saturate")
+    assert code == 0, err
+    summary = json.loads(out)
+    assert summary["status"] == "completed"

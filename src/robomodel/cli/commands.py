@@ -283,6 +283,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         dt=args.dt,
         every=args.every,
         limits=not args.no_limits,
+        saturate=args.saturate,
         progress=None if args.progress is None else args.progress,
         **options,
     )
@@ -364,6 +365,7 @@ def _cmd_reach(args: argparse.Namespace) -> int:
     _positive(args.omega, "omega")
     if not (math.isfinite(args.mismatch) and args.mismatch > -100):
         raise UsageError(f"--mismatch: must be a percentage above -100, got {args.mismatch}")
+    orientation = _orientation(args.orientation)
     _out_folder(args.out)
     _compiled(robot)
     try:
@@ -378,12 +380,32 @@ def _cmd_reach(args: argparse.Namespace) -> int:
             controller=args.control,
             natural_frequency=args.omega,
             mismatch=args.mismatch,
+            orientation=orientation,
+            redundancy=args.redundancy,
             formats=figure_formats(plots=not args.no_plots, svg=args.svg),
             log=lambda m: print(m, file=sys.stderr),
         )
     except PlanningError as exc:  # a singular line, limits never met: say it is the plan
         raise UsageError(f"cannot plan this motion: {describe(exc, 'reach')}") from None
     return _say_reached(robot, result, args.out)
+
+
+def _orientation(text: str | None):
+    """``--orientation KIND=VALUES`` as a rotation matrix (None where not given)."""
+    if text is None:
+        return None
+    from robomodel.studies.orientation import KINDS, rotation_matrix
+
+    kind, sep, values = text.partition("=")
+    if not sep:
+        raise UsageError(
+            f"--orientation: expected KIND=VALUES with KIND one of {', '.join(KINDS)}, "
+            f"got {text[:40]!r}"
+        )
+    kind = kind.strip()
+    if kind not in KINDS:
+        return rotation_matrix(kind, [])  # refused, naming the kinds
+    return rotation_matrix(kind, _vector(values, KINDS[kind], f"orientation {kind}="))
 
 
 def _say_reached(robot, result, out: str) -> int:
@@ -401,8 +423,10 @@ def _say_reached(robot, result, out: str) -> int:
         limits = "the robot file gives no drive limits to check them against"
     else:
         limits = "within their limits" if s["within_limits"] else "NOT within their limits"
+    pose = s.get("orientation_error")
+    turned = "" if pose is None else f", orientation error {pose:.1e} rad"
     print(
-        f"reached {s['reached']} m (error {s['error']:.1e} m) in {s['duration']:.6g} s; "
+        f"reached {s['reached']} m (error {s['error']:.1e} m{turned}) in {s['duration']:.6g} s; "
         f"drives: {limits}; wrote {len(result.files)} files to {out}",
         file=sys.stderr,
     )
@@ -421,6 +445,7 @@ def _say_reached(robot, result, out: str) -> int:
 def _cmd_analytic(args: argparse.Namespace) -> int:
     from robomodel.analytic.robot_analysis import analyse
     from robomodel.reports.analytic import write_analytic
+    from robomodel.reports.figures import figure_formats
 
     robot = _robot(args)
     _movable(robot)
@@ -457,7 +482,8 @@ def _cmd_analytic(args: argparse.Namespace) -> int:
         compiled=compiled,
         log=log,
     )
-    files = write_analytic(analysis, out, log=log)
+    formats = figure_formats(plots=not args.no_plots, svg=args.svg)
+    files = write_analytic(analysis, out, log=log, formats=formats)
     for g in analysis.groups:
         verdict = "the method applies" if g.applicable else f"not applicable: {g.reason}"
         freqs = ""

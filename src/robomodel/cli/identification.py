@@ -109,7 +109,9 @@ def excite_command(args: argparse.Namespace) -> int:
         if getattr(args, name, None) is not None:
             options[name] = getattr(args, name)
     out = out_folder(args.out)
-    formats = () if args.no_plots else ("png", "svg")
+    from robomodel.reports.figures import figure_formats
+
+    formats = figure_formats(plots=not args.no_plots, svg=args.svg)
 
     def log(message: str) -> None:
         print(f"robomodel: {message}", file=sys.stderr)
@@ -163,5 +165,9 @@ def identify_command(args: argparse.Namespace) -> None:
     result = identify(robot, data, **options)
     if result.fit is not None:
         print(f"robomodel: {result.fit.summary()}", file=sys.stderr)
-    files = write_identification(result, out, figures=not args.no_plots)
+    from robomodel.reports.figures import figure_formats
+
+    files = write_identification(
+        result, out, figures=not args.no_plots, formats=figure_formats(svg=args.svg)
+    )
     print(f"wrote {len(files)} files to {out}", file=sys.stderr)

@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+import argparse
+
 from robomodel.cli.options import (
     Parser,
     Verb,
@@ -100,6 +102,16 @@ def _optimiser_args(p: Parser) -> None:
         default=100,
         help="of the optimiser per start (default: 100)",
     )
+    p.add_argument(
+        "--tolerance",
+        type=float,
+        default=0.01,
+        help="stop a start when the condition number falls by less than this fraction over "
+        "--window iterations (default: 0.01)",
+    )
+    p.add_argument(
+        "--window", type=int, default=10, help="iterations of the stopping rule (default: 10)"
+    )
 
 
 def _identify(p: Parser) -> None:
@@ -115,9 +127,11 @@ def _identify(p: Parser) -> None:
     )
     p.add_argument(
         "--consistent",
-        action="store_true",
-        help="physically consistent estimates: positive definite inertias, friction and "
-        "armature not negative",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="physically consistent estimates: positive semi-definite pseudo-inertias, "
+        "friction and armature not negative, so the written robot file loads (the default; "
+        "--no-consistent: least squares alone)",
     )
     p.add_argument(
         "--friction",
@@ -170,6 +184,11 @@ def _simulate(p: Parser) -> None:
         action="store_true",
         help="ignore the joint limits (default: stop at a limit)",
     )
+    p.add_argument(
+        "--saturate",
+        action="store_true",
+        help="clip each drive at its force limit instead of stopping the run there",
+    )
     figure_args(p)
     p.add_argument(
         "--out", metavar="FOLDER", help="folder to write (default: print the summary as JSON)"
@@ -206,6 +225,19 @@ def _reach(p: Parser) -> None:
     """The options of ``robomodel reach``."""
     robot_args(p)
     p.add_argument("--to", required=True, metavar="X,Y,Z", help="target gripper point in O0, m")
+    p.add_argument(
+        "--orientation",
+        metavar="KIND=VALUES",
+        help="the tool frame's orientation at the target too: rpy=R,P,Y (rad, URDF's fixed "
+        "x, y, z axes), quat=W,X,Y,Z, axis=X,Y,Z,ANGLE (rad) or matrix=9 numbers row by row",
+    )
+    p.add_argument(
+        "--redundancy",
+        choices=choices("reach", "--redundancy"),
+        default="start",
+        help="which solution an arm with joints to spare takes: nearest the start or nearest "
+        "the joint-range centres (default: start)",
+    )
     p.add_argument(
         "--from",
         dest="from_",

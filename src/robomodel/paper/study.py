@@ -9,7 +9,7 @@ generalized forces it writes, into one folder:
   and ``summary.json`` — the simulation;
 * ``figures/`` — q_i(t), q̇_i(t), q̈_i(t) for every joint, the gripper's path in the xy, xz and
   yz planes and in 3D (the paper's figures 2–14), the forces and the energy balance, as PNG
-  and SVG;
+  (SVG beside them on request);
 * ``comparison.json`` — the closed forms against the simulation, and for the paper's own case
   (mp5, Q = (6000, 1000, 700, 900, 0.01), from rest) its printed q1(t), q2(t), q4(t) against
   the simulation, against the correct equations and against its own equations (4);
@@ -206,7 +206,7 @@ def run_study(
     rtol: float = 1e-10,
     atol: float = 1e-12,
     progress: bool | None = None,
-    formats: Sequence[str] = ("png", "svg"),
+    formats: Sequence[str] = ("png",),
     log: Callable[[str], None] = _stderr,
 ) -> StudyResult:
     """Run the whole study of ``robot`` under ``forces`` and write it to ``out``.
@@ -262,7 +262,7 @@ def _study(
     results.json("model.json", (model_to_dict(symbolic, list(spec.value) if constant else None)))
 
     log("[2/5] compiling the numeric model")
-    model = compile_model(robot, simplify=mode)
+    model = compile_model(robot, symbolic=symbolic)  # derived above: not again
     log(f"      {model!r}")
 
     log(f"[3/5] simulating 0 ≤ t ≤ {t_end:g} s (DOP853, rtol {rtol:g})")
@@ -291,7 +291,8 @@ def _study(
     results.json("comparison.json", public)
 
     log("[5/5] plotting and writing the report")
-    figure_files = results.figures(_figures(traj, comparison), formats=formats)
+    # no formats (--no-plots): no figure is drawn at all
+    figure_files = results.figures(_figures(traj, comparison), formats=formats) if formats else []
     report = study_report(
         robot,
         symbolic,

@@ -54,6 +54,9 @@ def excitation_summary(result: Excitation) -> dict[str, Any]:
         "conditions": result.conditions,
         "status": result.status,
         "message": result.message,
+        "verdict": result.verdict(),
+        "good": result.good,
+        "stopping": {"tolerance": result.tolerance, "window": result.window},
         "iterations": result.iterations,
         "evaluations": result.evaluations,
         "seed": result.seed,
@@ -133,7 +136,7 @@ def _markdown(result: Excitation, summary: dict[str, Any], image: str | None) ->
         f"({result.status}, {result.iterations} SLSQP iterations, {result.starts} start(s), "
         f"seed {result.seed}). Both criteria at the result: cond(W_b) = "
         f"{g(result.conditions['unscaled'])}, with unit-norm columns "
-        f"{g(result.conditions['scaled'])}.",
+        f"{g(result.conditions['scaled'])}. **{result.verdict()}**",
         "",
         "The limits hold at every instant (checked between samples from the coefficients); "
         "the forces are not constrained and are shown against the file's limits.",
