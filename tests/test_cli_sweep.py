@@ -420,3 +420,87 @@ def test_a_chunk_that_fails_locally_is_recorded_and_the_sweep_goes_on(tmp_path,
     failed = [m for m in results["message"] if m]
     assert failed and all(m == "MemoryError: Unable to allocate 488. MiB" for m in failed)
     assert "completed" in set(results["status"])
+
+
+KILLED = """
+import os, signal, sys
+sys.path.insert(0, {tests!r})
+from cli_runner import run_cli
+from robomodel.studies import sweep as sweep_module
+
+real = sweep_module.execution.evaluate_chunk
+calls = []
+
+def killed_at_the_third(spec, rows):
+    calls.append(1)
+    if len(calls) == 3:
+        os.kill(os.getpid(), signal.SIGKILL)  # no handler runs, nothing is cleaned up
+    return real(spec, rows)
+
+sweep_module.execution.evaluate_chunk = killed_at_the_third
+run_cli(*{args!r})
+"""
+
+
+def test_a_killed_sweep_resumes_from_what_it_left(tmp_path):
+    # SIGKILL left .NAME.partial-PID for good and the rerun started from zero (issue 25)
+    import subprocess
+    import sys
+
+    out = tmp_path / "killed"
+    args = [*SWEEP, "--out", str(out), "--workers", "1"]
+    script = KILLED.format(tests=str(Path(__file__).parent), args=[str(a) for a in args])
+    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, timeout=300)
+    assert proc.returncode == -9, proc.stderr.decode()[-2000:]
+    partials = list(tmp_path.glob(".killed.partial-*"))
+    assert len(partials) == 1 and not out.exists()
+    status, printed, err = run_cli(*args)
+    assert status == 0, err
+    assert "kept from before" in printed and "(0 kept" not in printed
+    assert not list(tmp_path.glob(".killed.partial-*"))  # read, then removed
+    assert len(read_results(out / "results.parquet")["point"]) == 12
+
+
+def test_a_second_sweep_into_a_busy_folder_is_refused_naming_the_first(tmp_path):
+    import subprocess
+    import sys
+
+    out = tmp_path / "busy"
+    hold = (
+        "import sys, time\nfrom robomodel.core.locks import folder_lock\n"
+        "with folder_lock(sys.argv[1]):\n    print('held', flush=True)\n    time.sleep(60)\n"
+    )
+    holder = subprocess.Popen(
+        [sys.executable, "-c", hold, str(out.resolve())], stdout=subprocess.PIPE, text=True
+    )
+    try:
+        assert holder.stdout.readline().strip() == "held"
+        status, _, err = run_cli(*SWEEP, "--out", str(out), "--workers", "1")
+    finally:
+        holder.kill()
+        holder.wait()
+    errors = [line for line in err.splitlines() if line.startswith("robomodel: error:")]
+    assert status == 2 and len(errors) == 1, err
+    assert f"process {holder.pid}) is writing into it" in errors[0]
+    assert not out.exists()
+
+
+def test_a_rerun_after_a_stop_in_the_figures_writes_the_report(tmp_path, monkeypatch):
+    # every point was done and results.parquet written when Ctrl-C came: the rerun found the
+    # sweep "complete" and left INCOMPLETE.txt and no report (issue 25)
+    from robomodel.reports import sweep_report
+
+    def stopped(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(sweep_report, "sweep_figures", stopped)
+    out = tmp_path / "stopped"
+    status, _, _ = run_cli(*SWEEP, "--out", str(out), "--workers", "1")
+    assert status == 130 and (out / "INCOMPLETE.txt").exists()
+    assert (out / "results.parquet").exists() and not (out / "report.md").exists()
+    monkeypatch.undo()
+    status, printed, err = run_cli(*SWEEP, "--out", str(out), "--workers", "1")
+    assert status == 0, err
+    assert "0 computed" in printed and "(12 kept from before)" in printed
+    assert (out / "report.md").exists() and (out / "figures" / "final_state.png").exists()
+    assert not (out / "INCOMPLETE.txt").exists()

@@ -23,16 +23,18 @@ from __future__ import annotations
 import os
 import shutil
 from collections.abc import Mapping, Sequence
+from contextlib import ExitStack
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from robomodel.core.files import atomic_write_bytes, atomic_write_text
 from robomodel.core.formatting import to_json
+from robomodel.core.locks import folder_lock
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
-__all__ = ["ResultsFolder"]
+__all__ = ["ResultsFolder", "leftovers"]
 
 
 MARKER = ".robomodel"
@@ -40,6 +42,18 @@ MARKER = ".robomodel"
 
 INCOMPLETE = "INCOMPLETE.txt"
 """Written into a folder whose run was stopped before its last file."""
+
+
+def leftovers(target: Path) -> list[Path]:
+    """What runs that were killed left beside the folder ``target``: ``.NAME.partial-PID``
+    (a folder being written) and ``.NAME.old-PID`` (one being replaced). Stale only while
+    the caller holds the folder's lock (:func:`robomodel.core.locks.folder_lock`)."""
+    prefix = f".{target.name}."
+    return sorted(
+        p
+        for p in target.parent.glob(f"{prefix}*-*")
+        if p.is_dir() and p.name[len(prefix) :].startswith(("partial-", "old-"))
+    )
 
 
 class ResultsFolder:
@@ -59,6 +73,8 @@ class ResultsFolder:
     ------
     ValueError
         ``path`` exists and is not a folder, or holds files robomodel did not write.
+    robomodel.core.locks.FolderBusyError
+        Another process is writing the same folder.
     """
 
     def __init__(self, path: str | Path) -> None:
@@ -72,6 +88,13 @@ class ResultsFolder:
                 "empty folder (a results folder is replaced as a whole)"
             )
         self.target.parent.mkdir(parents=True, exist_ok=True)
+        # One writer at a time (two sweeps into one --out replaced each other's results):
+        # a second process is refused here, naming the first (FolderBusyError).
+        self._hold = ExitStack()
+        self._hold.enter_context(folder_lock(self.target))
+        # With the lock ours, what a killed run left beside the folder is stale: kept for a
+        # sweep to resume from (stale_partials), removed once this folder is in place.
+        self.stale_partials = leftovers(self.target)
         self.path = self.target.parent / f".{self.target.name}.partial-{os.getpid()}"
         if self.path.exists():
             shutil.rmtree(self.path)
@@ -115,14 +138,18 @@ class ResultsFolder:
             raise
         if old.exists():
             shutil.rmtree(old, ignore_errors=True)
+        for stale in self.stale_partials:  # read (a sweep's chunks) or not, they are done
+            shutil.rmtree(stale, ignore_errors=True)
         self.files = [self.target / f.relative_to(self.path) for f in self.files]
         self.path, self.finished = self.target, True
+        self._hold.close()
         return self.target
 
     def abandon(self) -> None:
         """Throw away what was written; the place keeps what it held before."""
         shutil.rmtree(self.path, ignore_errors=True)
         self.finished = True
+        self._hold.close()
 
     def __repr__(self) -> str:
         return f"<ResultsFolder {self.target}: {len(self.files)} files>"

@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from robomodel.reports.figures import FORMATS
-from robomodel.reports.results_folder import ResultsFolder
+from robomodel.reports.results_folder import INCOMPLETE, ResultsFolder
 from robomodel.reports.sweep_figures import sweep_figures
 from robomodel.studies.sweep import OK, SweepSpec, model_and_inputs
 from robomodel.studies.sweep.run import (
@@ -261,16 +261,20 @@ def write_sweep(
     out = Path(out)
     model, table = model_and_inputs(spec, progress=progress)
     robot = model.robot
-    plan = plan_run(spec, table, out, scheduler=scheduler, workers=workers)
-    total, computed = plan.total, plan.computed
-    if plan.complete:
-        log(f"{out} holds this sweep, complete: nothing to compute")
-        return _unchanged(out, total)
-    if plan.kept:
-        log(f"{total - computed:,} of {total:,} points already in {out}; computing the rest")
-    parts = list(plan.kept)
-    start = time.perf_counter()
-    with ResultsFolder(out) as folder:
+    with ResultsFolder(out) as folder:  # held: a second sweep into out is refused
+        plan = plan_run(
+            spec, table, out, scheduler=scheduler, workers=workers,
+            partials=folder.stale_partials,
+        )  # fmt: skip
+        total, computed = plan.total, plan.computed
+        if plan.complete and not (out / INCOMPLETE).exists():
+            log(f"{out} holds this sweep, complete: nothing to compute")
+            folder.abandon()
+            return _unchanged(out, total)
+        if plan.kept:  # an interrupted run's chunks, a killed one's, or all (no report yet)
+            log(f"{total - computed:,} of {total:,} points already in {out}; computing the rest")
+        parts = list(plan.kept)
+        start = time.perf_counter()
         folder.json(SWEEP, {"key": plan.key, "complete": False, "sweep": spec.describe()})
         chunk_names = [
             folder.bytes(f"{CHUNKS}/kept-{i:06d}.parquet", _table_bytes(part)).name

@@ -111,6 +111,7 @@ def plan_run(
     *,
     scheduler: str = "local",
     workers: int | None = None,
+    partials: Sequence[Path] = (),
 ) -> RunPlan:
     """What the folder ``out`` holds of this sweep, and the chunks of the points missing.
 
@@ -127,6 +128,9 @@ def plan_run(
         the chunks are cut for the local workers (default one per core), or for 16 on a
         cluster, whose workers are not known before it answers (a chunk of a large sweep is
         a full batch either way).
+    partials
+        Folders a killed run of the same sweep was writing (``.NAME.partial-PID``): their
+        chunks are kept too, so a sweep killed by SIGKILL resumes instead of starting over.
 
     Returns
     -------
@@ -135,7 +139,8 @@ def plan_run(
     key = sweep_key(spec, table)
     total = len(table["point"])
     files = _previous(out, key)
-    kept = [_kept(p) for p in files]
+    resumed = [f for folder in partials for f in _previous(Path(folder), key, complete=False)]
+    kept = [_kept(p) for p in files + resumed]
     done = np.zeros(total, dtype=bool)
     for part in kept:
         done[np.asarray(part["point"], dtype=int)] = True
@@ -157,15 +162,16 @@ def _kept(path: Path) -> dict[str, np.ndarray]:
     return {c: v[keep] for c, v in part.items()}
 
 
-def _previous(out: Path, key: str) -> list[Path]:
-    """The result files of the same sweep already in ``out`` (none if it holds another)."""
+def _previous(out: Path, key: str, *, complete: bool = True) -> list[Path]:
+    """The result files of the same sweep already in ``out`` (none if it holds another):
+    its results where it is ``complete`` (and that is asked), else its chunks."""
     try:
         earlier = json.loads((out / SWEEP).read_text(encoding="utf-8"))
     except (OSError, ValueError):
         return []
     if earlier.get("key") != key:
         return []
-    if earlier.get("complete") and (out / RESULTS).is_file():
+    if complete and earlier.get("complete") and (out / RESULTS).is_file():
         return [out / RESULTS]
     return sorted((out / CHUNKS).glob("*.parquet"))
 
