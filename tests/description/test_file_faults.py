@@ -177,3 +177,16 @@ def test_an_unknown_tip_lists_the_links():
     message = str(caught.value)
     assert "no link 'gripper'; its links: tool, base, l1, l2" in message, message
     assert caught.value.argument == "tip"
+
+
+def test_a_urdf_beyond_the_stated_size_is_refused_in_one_line():
+    from robomodel.description.urdf import MAX_ELEMENTS
+
+    fixed = "".join(
+        f'<link name="f{k}"/><joint name="fj{k}" type="fixed"><parent link="l2"/>'
+        f'<child link="f{k}"/></joint>'
+        for k in range(MAX_ELEMENTS // 2)
+    )
+    text = _arm().replace("</robot>", fixed + "</robot>")
+    with pytest.raises(RobotFileError, match=r"links and joints; robomodel reads at most 10,000"):
+        parse_urdf(text, source="arm.urdf")

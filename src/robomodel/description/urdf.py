@@ -86,7 +86,11 @@ from robomodel.description.validation import (
     validate_values,
 )
 
-__all__ = ["read_urdf", "parse_urdf", "MOVING", "GRAVITY"]
+__all__ = ["read_urdf", "parse_urdf", "MOVING", "GRAVITY", "MAX_ELEMENTS"]
+
+MAX_ELEMENTS = 10_000
+"""The most ``<link>`` and ``<joint>`` elements a URDF may hold (a 2 000-link chain reads in
+seconds; 200 000 fixed links took minutes to merge)."""
 
 _DECIMAL = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
 """A number as URDF writes one: ASCII digits, an optional point and exponent."""
@@ -195,6 +199,13 @@ def parse_urdf(
         raise RobotFileError(f"{source}: uses xacro macros; expand it first: xacro FILE > arm.urdf")
     if root.tag != "robot":
         raise RobotFileError(f"{source}: the root element is <{root.tag[:40]}>, not <robot>")
+    count = sum(1 for el in root if el.tag in ("link", "joint"))
+    if count > MAX_ELEMENTS:
+        raise RobotFileError(
+            f"{source}: {count:,} links and joints; robomodel reads at most {MAX_ELEMENTS:,} "
+            "(a serial arm and its fixed frames have tens; each fixed link becomes a named "
+            "frame and is merged)"
+        )
     mistakes = Mistakes()
     links: dict[str, _Link] = {}
     for el in root.findall("link"):
