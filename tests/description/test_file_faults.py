@@ -190,3 +190,16 @@ def test_a_urdf_beyond_the_stated_size_is_refused_in_one_line():
     text = _arm().replace("</robot>", fixed + "</robot>")
     with pytest.raises(RobotFileError, match=r"links and joints; robomodel reads at most 10,000"):
         parse_urdf(text, source="arm.urdf")
+
+
+def test_decimals_of_a_real_arm_print_as_written():
+    # URDF decimals printed as 157079632679/100000000000 and 267/1000 (issue 24)
+    from cli_runner import run_cli
+
+    code, out, err = run_cli("derive", EXAMPLES / "ur5.toml")
+    assert code == 0, err
+    assert "Ry(1.57079632679)" in out and "Tz(0.089159)" in out
+    assert "157079632679/100000000000" not in out and "89159/1000000" not in out
+    robot = load_robot(EXAMPLES / "ur5.toml")
+    text = " ".join(str(f) for f in robot.links[1].transform)
+    assert text == "Ty(0.13585) Ry(1.57079632679) Ry(q2)"

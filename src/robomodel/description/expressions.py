@@ -26,11 +26,13 @@ from collections.abc import Callable, Mapping
 from fractions import Fraction
 
 import sympy as sp
+from sympy.printing.str import StrPrinter
 
 from robomodel.core.errors import Error
 
 __all__ = [
     "ExpressionError",
+    "decimal_text",
     "exact",
     "nearest_exact",
     "parse_expression",
@@ -82,6 +84,44 @@ def did_you_mean(name: str, known: list[str] | tuple[str, ...] | set[str]) -> st
     """Return ``" (did you mean 'x'?)"`` for the closest known name, or ``""``."""
     close = difflib.get_close_matches(name, sorted(known), n=1, cutoff=0.6)
     return f" (did you mean '{close[0]}'?)" if close else ""
+
+
+class _DecimalPrinter(StrPrinter):
+    """sympy's text, with a rational that is a finite decimal written as that decimal."""
+
+    def _print_Rational(self, expr: sp.Rational) -> str:
+        return _decimal(expr) or super()._print_Rational(expr)
+
+
+def _decimal(value: sp.Rational) -> str | None:
+    """``p/q`` as the finite decimal it equals, where ``q`` is ``2^a 5^b``; else None."""
+    q, twos, fives = int(value.q), 0, 0
+    while q % 2 == 0:
+        q, twos = q // 2, twos + 1
+    while q % 5 == 0:
+        q, fives = q // 5, fives + 1
+    if q != 1:
+        return None
+    digits = max(twos, fives)
+    scaled = abs(int(value.p)) * 10**digits // int(value.q)  # exact: q divides 10^digits
+    whole, frac = divmod(scaled, 10**digits)
+    sign = "-" if value.p < 0 else ""
+    return f"{sign}{whole}.{frac:0{digits}d}".rstrip("0").rstrip(".") if digits else None
+
+
+def decimal_text(expr: sp.Expr) -> str:
+    """``expr`` as text, its decimals as decimals: what a file wrote as ``1.57079632679``
+    reads back as that, not as ``157079632679/100000000000`` (the value is the same exact
+    rational, :func:`exact`); other rationals stay fractions.
+
+    Examples
+    --------
+    >>> decimal_text(exact(1.57079632679)), decimal_text(exact(-0.425) + sp.Symbol("q1"))
+    ('1.57079632679', 'q1 - 0.425')
+    >>> decimal_text(sp.Rational(1, 3) * sp.pi)
+    'pi/3'
+    """
+    return _DecimalPrinter().doprint(expr)
 
 
 def exact(value: float | int | sp.Expr) -> sp.Expr:

@@ -22,7 +22,7 @@ from typing import Literal
 import sympy as sp
 
 from robomodel.core.errors import Error
-from robomodel.description.expressions import ExpressionError, exact, parse_expression
+from robomodel.description.expressions import ExpressionError, decimal_text, exact, parse_expression
 
 __all__ = [
     "Axis",
@@ -63,7 +63,7 @@ class Elementary:
     value: sp.Expr
 
     def __str__(self) -> str:
-        return f"{self.kind}{self.axis}({sp.sstr(self.value)})"
+        return f"{self.kind}{self.axis}({decimal_text(self.value)})"  # decimals as written
 
     def subs(self, values: Mapping[sp.Symbol, sp.Expr]) -> Elementary:
         """Return the factor with ``values`` substituted into its value."""
@@ -147,7 +147,7 @@ def axis_factors(
     >>> [str(f) for f in axis_factors("R", (0, 0, -1), q)]
     ['Rz(-q1)']
     >>> [str(f) for f in axis_factors("R", (0, 0.6, 0.8), q)]
-    ['Rz(pi/2)', 'Ry(acos(4/5))', 'Rz(q1)', 'Ry(-acos(4/5))', 'Rz(-pi/2)']
+    ['Rz(pi/2)', 'Ry(acos(0.8))', 'Rz(q1)', 'Ry(-acos(0.8))', 'Rz(-pi/2)']
     >>> [str(f) for f in axis_factors("T", (1, 0, 1), q)]
     ['Rz(0)', 'Ry(pi/4)', 'Tz(q1)', 'Ry(-pi/4)', 'Rz(0)']
 
