@@ -98,7 +98,7 @@ def test_the_verbs_that_write_figures_are_known_and_take_both_options():
         assert plain.no_plots is False and plain.svg is False, verb
 
 
-@pytest.mark.parametrize("verb", verbs({"analytic"}))  # excite, identify: --no-plots works
+@pytest.mark.parametrize("verb", verbs(set(PENDING)))
 def test_no_plots_writes_no_image_and_the_report_still_works(verb, tmp_path, log):
     out = tmp_path / "out"
     code, _, err = run_cli(*command(verb, out, log), "--no-plots")

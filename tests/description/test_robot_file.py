@@ -415,7 +415,7 @@ def test_offset_and_sign_in_dh():
 def test_factor_separators():
     data = {"links": [{"joint": "q1", "transform": "Rz(q1)*Tz(0.3)  Rx(-pi/2)·Tx(0.1)"}]}
     factors = parse_robot(data, source="t.toml").links[0].transform
-    assert [str(f) for f in factors] == ["Rz(q1)", "Tz(3/10)", "Rx(-pi/2)", "Tx(1/10)"]
+    assert [str(f) for f in factors] == ["Rz(q1)", "Tz(0.3)", "Rx(-pi/2)", "Tx(0.1)"]
 
 
 # --- parameters --------------------------------------------------------------------------

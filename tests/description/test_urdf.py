@@ -117,7 +117,7 @@ def test_what_each_element_becomes():
     assert [link.name for link in robot.links] == ["l1", "l2", "l3", "l4"]
     assert [j.kind for j in robot.joints] == ["revolute", "revolute", "prismatic", "revolute"]
     # the base link's fixed joint starts the first transform; axis 0 0 -1 is Rz(-q1)
-    assert [str(f) for f in one.transform] == ["Tx(1/10)", "Tz(1/20)", "Rz(3/10)", "Tz(1/5)",
+    assert [str(f) for f in one.transform] == ["Tx(0.1)", "Tz(0.05)", "Rz(0.3)", "Tz(0.2)",
                                               "Rz(-q1)"]  # fmt: skip
     assert one.joint.sign == -1 and one.joint.direction == ()
     # a general axis is spelled by five factors and remembered as written
@@ -135,14 +135,14 @@ def test_what_each_element_becomes():
     assert {f.name: f.parent for f in robot.frames} == {
         "base_link": 0, "bracket": 1, "finger": 4, "tool0": 4,
     }  # fmt: skip
-    assert [str(f) for f in robot.tool_transform] == ["Tz(3/25)", "Rx(314159/100000)"]
+    assert [str(f) for f in robot.tool_transform] == ["Tz(0.12)", "Rx(3.14159)"]
     assert robot.tool == (0, 0, sp.Rational(3, 25))
 
 
 def test_an_unmerged_rotated_inertial_keeps_its_axes():
     robot = _read(tip="tool0")  # l2 carries nothing: j3 is on the chain
     l2 = robot.links[1]
-    assert [str(f) for f in l2.inertia_frame] == ["Ry(2/5)"]
+    assert [str(f) for f in l2.inertia_frame] == ["Ry(0.4)"]
     assert l2.inertia == tuple(sp.Rational(v) for v in ("0.004", "0.03", "0.03", "0", "0", "0"))
 
 

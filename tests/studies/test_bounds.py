@@ -22,6 +22,7 @@ from hypothesis import strategies as st
 from robomodel.compiled.integrator import Status
 from robomodel.compiled.model import compile_model
 from robomodel.description.robot_file import catalog_path, load_robot, parse_robot
+from robomodel.description.validation import RobotFileError
 from robomodel.studies.forces import SimulationError
 from robomodel.studies.simulation import (
     DEFAULT_MAX_STEPS,
@@ -270,16 +271,14 @@ def test_an_initial_velocity_of_1e308_is_an_overflow(mp5_compiled, engine):
     assert traj.t.size == 1 and np.all(np.isfinite(traj.qd))
 
 
-def test_masses_of_1e300_kg_simulate_as_in_exact_arithmetic(tmp_path):
-    """Masses of 1e300 overflow nothing (M's entries are 1e300, their products are not
-    formed): the lift falls at g as in the lambdify fallback."""
-    robot = _mp5_with_masses(tmp_path, "1e300")
-    reference = simulate(compile_model(robot, backend="python"), PAPER_FORCES, 1.0, samples=11,
-                         progress=False)  # fmt: skip
-    assert reference.completed and reference.q[-1, 2] == pytest.approx(-9.81 / 2, rel=1e-12)
-    traj = simulate(compile_model(robot), PAPER_FORCES, 1.0, samples=11, progress=False)
-    assert traj.completed, traj.message
-    assert np.max(np.abs(traj.q - reference.q)) <= 1e-12 * np.max(np.abs(reference.q))
+def test_masses_of_1e300_kg_are_refused_naming_the_field(tmp_path):
+    """Masses of 1e300: M's entries are representable, but products of the model (M's
+    factorization, a mass times a squared length and rate) are not; the file is refused in
+    one line per field instead of answering inf where it could (issue 25)."""
+    with pytest.raises(RobotFileError) as caught:
+        _mp5_with_masses(tmp_path, "1e300")
+    first = caught.value.messages[0]
+    assert "link 1 'column', field 'mass': too large (1e+300)" in first
 
 
 def test_a_mass_matrix_that_is_not_positive_definite_says_where():

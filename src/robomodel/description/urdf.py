@@ -89,8 +89,7 @@ from robomodel.description.validation import (
 __all__ = ["read_urdf", "parse_urdf", "MOVING", "GRAVITY", "MAX_ELEMENTS"]
 
 MAX_ELEMENTS = 10_000
-"""The most ``<link>`` and ``<joint>`` elements a URDF may hold (a 2 000-link chain reads in
-seconds; 200 000 fixed links took minutes to merge)."""
+"""The most ``<link>`` and ``<joint>`` elements a URDF may hold (200 000 took minutes)."""
 
 _DECIMAL = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
 """A number as URDF writes one: ASCII digits, an optional point and exponent."""
@@ -372,13 +371,9 @@ class _Tree:
         if name not in self.links:
             hint = did_you_mean(str(name), list(self.links))
             if not hint:  # no near miss: say what there is (the chain's ends first)
-                ends = [k for k in self.links if not self.children[k]]
-                rest = [k for k in self.links if self.children[k]]
-                names = ends + rest
-                shown = ", ".join(names[:12]) + (
-                    f" … ({len(names)} in all)" if len(names) > 12 else ""
-                )
-                hint = f"; its links: {shown}"
+                names = sorted(self.links, key=lambda k: bool(self.children[k]))
+                more = f" … ({len(names)} in all)" if len(names) > 12 else ""
+                hint = f"; its links: {', '.join(names[:12])}{more}"
             raise RobotFileError(f"{self.source}: no link '{str(name)[:60]}'{hint}", argument=what)
         return name
 

@@ -12,6 +12,10 @@ from robomodel.compiled.model import CompiledModel
 
 __all__ = ["budget_reason", "stop_message"]
 
+# s: a step at least this long is one a robot's smooth motion takes (10²–10⁴ steps per
+# simulated second at the default tolerances): a budget spent on such steps was short for
+# the span, not spent on a motion the steps cannot follow.
+_ORDINARY_STEP = 1e-4
 # Beyond this the product of two such numbers overflows double precision (1.8e308), as
 # M's factorization, the velocity terms (q̇²) and the articulated inertias compute them.
 _BIG = 1e150
@@ -242,10 +246,8 @@ def budget_reason(
     head = f"the step budget of {settings['max_steps']:,} steps ran out ({tried:,} tried)"
     if settings.get("dt"):
         return f"{head}, {t_end - t:.6g} s before the end (raise max_steps or a coarser dt)"
-    t0 = settings["t_span"][0]
-    if h > 0 and tried > 0 and h >= 0.1 * (t - t0) / tried:
-        # the last step is no shorter than a tenth of the average: nothing collapsed, the
-        # span is long for its budget
+    if h >= _ORDINARY_STEP:
+        # a step a smooth motion takes: the span is long for its budget, nothing is wrong
         more = (t_end - t) / h
         return (
             f"{head} at t = {t:.6g} s with ordinary steps of {_num(h)} s: the span needs "
