@@ -215,28 +215,66 @@ def _cmd_dynamics(args: argparse.Namespace) -> None:
         _movable(robot)
     model = _compiled(robot)  # cached: derives nothing; a build speaks on stderr only
     m = model.mass_matrix(q)
-    c = model.coriolis_matrix(q, qd)
-    g = model.gravity(q)
+    # F on its own line: comparing h or tau with Pinocchio's rnea (rigid bodies only) shows
+    # the friction as the difference; --friction off leaves it out of h, tau and qdd
+    friction = args.friction == "on" and robot.has_friction
+    f = model.friction(qd) if friction else np.zeros(n)
     result: dict[str, object] = {
         "robot": robot.name,
         "q": q.tolist(),
         "qd": qd.tolist(),
         "M": m.tolist(),
-        "C": c.tolist(),
-        "g": g.tolist(),
-        "h": model.bias(q, qd).tolist(),
+        "C": model.coriolis_matrix(q, qd).tolist(),
+        "g": model.gravity(q).tolist(),
     }
+    if friction:
+        result["F"] = f.tolist()
+    rigid = args.friction == "off" and robot.has_friction
+    result["h"] = (model.bias(q, qd) - (model.friction(qd) if rigid else 0.0)).tolist()
     if tau is not None:
         if not _positive_definite(m):  # no accelerations at q: say so, not as a bug
             raise UsageError("--tau: no accelerations at this q: M(q) is not positive definite")
-        result["qdd"] = model.forward_dynamics(q, qd, tau).tolist()
+        # without friction: M q̈ + h − F = τ, i.e. the model's q̈ under τ + F
+        shifted = tau + (model.friction(qd) if rigid else 0.0)
+        result["qdd"] = model.forward_dynamics(q, qd, shifted).tolist()
     if qdd is not None:
-        result["tau"] = model.inverse_dynamics(q, qd, qdd).tolist()
+        full = model.inverse_dynamics(q, qd, qdd)
+        result["tau"] = (full - (model.friction(qd) if rigid else 0.0)).tolist()
     if args.json:
         print(to_json(result, indent=None), end="")
         return
-    for key, value in result.items():
-        print(f"{key} = {value}")
+    _print_dynamics(robot, result)
+
+
+def _print_dynamics(robot, result: dict) -> None:
+    """The text of ``dynamics``: matrices as aligned rows, vectors on a line, SI units."""
+    units = f"{' | '.join(sorted({j.force_unit for j in robot.joints}))}"
+    titles = {
+        "M": "M(q), mass matrix (kg·m² | kg)",
+        "C": "C(q, qd), Coriolis and centrifugal (N·m·s | N·s)",
+        "g": f"g(q), gravity ({units})",
+        "F": f"F(qd), friction ({units})",
+        "h": f"h = C qd + g{' + F' if 'F' in result else ''} ({units})",
+        "qdd": "qdd (rad/s² | m/s²)",
+        "tau": f"tau ({units})",
+    }
+    print(f"{result['robot']}: q = {_row(result['q'])}, qd = {_row(result['qd'])}")
+    for key in ("M", "C", "g", "F", "h", "qdd", "tau"):
+        if key not in result:
+            continue
+        value = np.asarray(result[key], dtype=float)
+        if value.ndim == 1:
+            print(f"{key} = {_row(value)}    # {titles[key]}")
+            continue
+        print(f"{key} =    # {titles[key]}")
+        texts = [[f"{v: .6g}" for v in row] for row in value]
+        width = max(len(t) for row in texts for t in row)
+        for row in texts:
+            print("    [" + ", ".join(t.rjust(width) for t in row) + "]")
+
+
+def _row(values) -> str:
+    return "[" + ", ".join(f"{float(v):.6g}" for v in values) + "]"
 
 
 def _positive_definite(m: np.ndarray) -> bool:

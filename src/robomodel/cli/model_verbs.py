@@ -96,6 +96,13 @@ def _dynamics(p: Parser) -> None:
         metavar="Q1,...,Qn",
         help="generalized forces, N·m | N: gives qdd (default: none)",
     )
+    p.add_argument(
+        "--friction",
+        choices=["on", "off"],
+        default="on",
+        help="the joints' friction F(qd) in h, tau and qdd, and on its own line (on, the "
+        "default); off: the rigid bodies alone, as Pinocchio's rnea gives them",
+    )
     json_arg(p, "text")
 
 

@@ -277,10 +277,11 @@ def _study(
         results.finish(incomplete=traj.message)
         return traj, {}
 
-    log("[4/5] checking the closed forms and comparing with the paper")
+    is_paper = paper.is_paper_case(model, spec.value if constant else None, q0, qd0)
+    # the paper's formulas are compared only for its own robot and case
+    log("[4/5] checking the closed forms" + (" and comparing with the paper" if is_paper else ""))
     checks = _check_closed_forms(symbolic, forms, traj) if traj.completed else []
     comparison: dict[str, Any] = {"closed_forms_vs_simulation": checks}
-    is_paper = paper.is_paper_case(model, spec.value if constant else None, q0, qd0)
     if is_paper:
         comparison["paper"] = _paper_comparison(model, symbolic, traj)
         log("      applying the paper's method (polynomial transformations) to its case")
