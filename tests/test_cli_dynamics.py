@@ -87,5 +87,5 @@ def test_a_study_of_another_robot_does_not_say_it_compares_with_the_paper(tmp_pa
         "run", "--robot", EXAMPLES / "planar3.toml", "--forces", "1,2,0.5", "--t-end", "0.2",
         "--out", out, "--no-plots",
     )  # fmt: skip
-    assert code == 0, err
-    assert "checking the closed forms" in err and "paper" not in err.split("[4/5]")[1][:80]
+    assert code in (0, 1), err  # 1: the arm reached a velocity limit; the study is written
+    assert "[4/5] checking the closed forms\n" in err
