@@ -203,3 +203,20 @@ def test_decimals_of_a_real_arm_print_as_written():
     robot = load_robot(EXAMPLES / "ur5.toml")
     text = " ".join(str(f) for f in robot.links[1].transform)
     assert text == "Ty(0.13585) Ry(1.57079632679) Ry(q2)"
+
+
+def test_a_written_file_never_holds_a_number_the_reader_refuses(tmp_path):
+    # an identified centre of mass of -3.8e-222 m was written as it was, and then refused
+    from dataclasses import replace
+
+    import sympy as sp
+
+    from robomodel.description.robot_file_writer import write_robot_file
+
+    robot = load_robot(EXAMPLES / "ur5.toml")
+    tiny = sp.Rational("-3.79186064271e-222")
+    first = replace(robot.links[0], com=(tiny, sp.Integer(0), sp.Integer(0)))
+    robot = replace(robot, links=(first, *robot.links[1:]))
+    path = write_robot_file(robot, tmp_path / "ur5.toml")
+    again = load_robot(path)
+    assert again.links[0].com[0] == 0

@@ -20,11 +20,10 @@ from hypothesis import strategies as st
 from robots import random_robot
 from urdf_arms import ARMS, robots_folder
 
-from robomodel.description.expressions import parse_expression
+from robomodel.description.expressions import decimal_text, parse_expression
 from robomodel.description.robot import DescriptionError, Elementary, Frame, Robot
 from robomodel.description.robot_file import catalog_names, load_robot, parse_robot
 from robomodel.description.robot_file_writer import (
-    decimal_text,
     expression_text,
     robot_file_text,
     toml_string,

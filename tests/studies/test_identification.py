@@ -361,3 +361,36 @@ def test_a_link_the_file_gives_no_mass_keeps_none():
     expected = true.inverse_dynamics(q2, qd2, qdd2)
     got = identified.inverse_dynamics(q2, qd2, qdd2)
     assert np.max(np.abs(got - expected)) <= 1e-6 * np.max(np.abs(expected))
+
+
+@pytest.mark.parametrize("noise", [0.0, 0.05])
+def test_the_written_file_of_a_real_arm_always_loads_and_is_consistent(tmp_path, noise):
+    """examples/ur5.toml (UR5 from its URDF), a log with and without 5 % torque noise:
+    identify's default writes an identified.toml that robomodel loads (every inertia
+    physically consistent), and noise-free it predicts held-out torques to 1e-8 (issue 24:
+    at 2 % noise an xArm 6's file was refused by robomodel itself)."""
+    from repo_paths import EXAMPLES
+
+    from robomodel.description.validation import check_inertia
+
+    robot = load_robot(EXAMPLES / "ur5.toml")
+    model = compile_model(robot)
+    t = np.linspace(0.0, 10.0, 1500)
+    q, qd, qdd = fourier(t, 6, seed=5, base=0.6)
+    tau = model.inverse_dynamics(q, qd, qdd)
+    rng = np.random.default_rng(3)
+    tau = tau + noise * rng.normal(size=tau.shape) * np.std(tau, axis=0)
+    log = write_log(tmp_path / "log.csv", t, q, tau, qd, qdd)
+    start, _ = off_by_20_percent(robot)
+    result = identify(start, read_measurements(log, dof=6))
+    write_identification(result, tmp_path / "out", figures=False)
+    identified = load_robot(tmp_path / "out" / "identified.toml")  # refused before, noisy
+    for link in identified.links:
+        assert float(link.mass) >= 0
+        check_inertia(np.array([float(v) for v in link.inertia]), link.name)  # raises if not
+    if noise == 0.0:
+        tt = np.linspace(0.0, 5.0, 200)
+        q2, qd2, qdd2 = fourier(tt, 6, seed=99, base=0.5)
+        expected = model.inverse_dynamics(q2, qd2, qdd2)
+        got = compile_model(identified).inverse_dynamics(q2, qd2, qdd2)
+        assert np.max(np.abs(got - expected)) <= 1e-8 * np.max(np.abs(expected))

@@ -34,6 +34,7 @@ __all__ = [
     "ExpressionError",
     "decimal_text",
     "exact",
+    "readable_text",
     "nearest_exact",
     "parse_expression",
     "did_you_mean",
@@ -86,39 +87,66 @@ def did_you_mean(name: str, known: list[str] | tuple[str, ...] | set[str]) -> st
     return f" (did you mean '{close[0]}'?)" if close else ""
 
 
+def decimal_text(value: sp.Rational | int) -> str | None:
+    """The decimal that denotes ``value`` exactly, or ``None`` if there is none the reader keeps.
+
+    A number is read through Python's ``float`` and its shortest ``repr`` (see
+    :func:`~robomodel.description.expressions.exact`), so a decimal is only returned when it
+    reads back as exactly ``value``: every decimal of up to 15 significant digits does, and
+    every shortest ``repr`` of a float.
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> decimal_text(sp.Rational(-123, 1000000)), decimal_text(sp.Rational("6.12323e-17"))
+    ('-0.000123', '6.12323e-17')
+    >>> decimal_text(sp.Rational(1, 3)) is None, decimal_text(sp.Integer(-42))
+    (True, '-42')
+    """
+    r = sp.Rational(value)
+    if r.q == 1:
+        return str(r.p)
+    twos, fives, rest = 0, 0, r.q
+    while rest % 2 == 0:
+        rest, twos = rest // 2, twos + 1
+    while rest % 5 == 0:
+        rest, fives = rest // 5, fives + 1
+    if rest != 1:
+        return None  # 1/3: no terminating expansion
+    places = max(twos, fives)
+    digits = str(abs(r.p) * 10**places // r.q)  # value = ±digits·10^-places, no trailing 0
+    sign = "-" if r.p < 0 else ""
+    exponent = len(digits) - 1 - places
+    if -4 <= exponent < 16:  # where repr writes fixed notation
+        whole = digits[:-places] if len(digits) > places else "0"
+        text = f"{sign}{whole}.{digits[-places:].rjust(places, '0')}"
+    else:
+        tail = digits[1:]
+        text = f"{sign}{digits[0]}{'.' + tail if tail else ''}e{exponent}"
+    try:
+        back = sp.Rational(repr(float(text)))
+    except (OverflowError, ValueError):  # pragma: no cover - float() of a decimal is finite
+        return None
+    return text if back == r else None
+
+
 class _DecimalPrinter(StrPrinter):
     """sympy's text, with a rational that is a finite decimal written as that decimal."""
 
     def _print_Rational(self, expr: sp.Rational) -> str:
-        return _decimal(expr) or super()._print_Rational(expr)
+        return decimal_text(expr) or super()._print_Rational(expr)
 
 
-def _decimal(value: sp.Rational) -> str | None:
-    """``p/q`` as the finite decimal it equals, where ``q`` is ``2^a 5^b``; else None."""
-    q, twos, fives = int(value.q), 0, 0
-    while q % 2 == 0:
-        q, twos = q // 2, twos + 1
-    while q % 5 == 0:
-        q, fives = q // 5, fives + 1
-    if q != 1:
-        return None
-    digits = max(twos, fives)
-    scaled = abs(int(value.p)) * 10**digits // int(value.q)  # exact: q divides 10^digits
-    whole, frac = divmod(scaled, 10**digits)
-    sign = "-" if value.p < 0 else ""
-    return f"{sign}{whole}.{frac:0{digits}d}".rstrip("0").rstrip(".") if digits else None
-
-
-def decimal_text(expr: sp.Expr) -> str:
+def readable_text(expr: sp.Expr) -> str:
     """``expr`` as text, its decimals as decimals: what a file wrote as ``1.57079632679``
     reads back as that, not as ``157079632679/100000000000`` (the value is the same exact
     rational, :func:`exact`); other rationals stay fractions.
 
     Examples
     --------
-    >>> decimal_text(exact(1.57079632679)), decimal_text(exact(-0.425) + sp.Symbol("q1"))
+    >>> readable_text(exact(1.57079632679)), readable_text(exact(-0.425) + sp.Symbol("q1"))
     ('1.57079632679', 'q1 - 0.425')
-    >>> decimal_text(sp.Rational(1, 3) * sp.pi)
+    >>> readable_text(sp.Rational(1, 3) * sp.pi)
     'pi/3'
     """
     return _DecimalPrinter().doprint(expr)

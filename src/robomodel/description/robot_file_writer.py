@@ -43,7 +43,7 @@ from sympy.printing.precedence import PRECEDENCE
 from sympy.printing.str import StrPrinter
 
 from robomodel.core.files import atomic_write_text
-from robomodel.description.expressions import FUNCTIONS, ExpressionError, exact
+from robomodel.description.expressions import FUNCTIONS, ExpressionError, decimal_text, exact
 from robomodel.description.expressions import parse_expression as _parse
 from robomodel.description.robot import (
     DescriptionError,
@@ -54,10 +54,10 @@ from robomodel.description.robot import (
     Robot,
     axis_factors,
 )
+from robomodel.description.validation import SMALLEST
 
 __all__ = [
     "RobotFilePrinter",
-    "decimal_text",
     "expression_text",
     "toml_string",
     "toml_value",
@@ -82,49 +82,6 @@ LINE_LENGTH = 100
 """A value whose comment would run past this gets the comment on the line above."""
 
 _BARE_KEY = re.compile(r"[A-Za-z0-9_-]+")
-
-
-def decimal_text(value: sp.Rational | int) -> str | None:
-    """The decimal that denotes ``value`` exactly, or ``None`` if there is none the reader keeps.
-
-    A number is read through Python's ``float`` and its shortest ``repr`` (see
-    :func:`~robomodel.description.expressions.exact`), so a decimal is only returned when it
-    reads back as exactly ``value``: every decimal of up to 15 significant digits does, and
-    every shortest ``repr`` of a float.
-
-    Examples
-    --------
-    >>> import sympy as sp
-    >>> decimal_text(sp.Rational(-123, 1000000)), decimal_text(sp.Rational("6.12323e-17"))
-    ('-0.000123', '6.12323e-17')
-    >>> decimal_text(sp.Rational(1, 3)) is None, decimal_text(sp.Integer(-42))
-    (True, '-42')
-    """
-    r = sp.Rational(value)
-    if r.q == 1:
-        return str(r.p)
-    twos, fives, rest = 0, 0, r.q
-    while rest % 2 == 0:
-        rest, twos = rest // 2, twos + 1
-    while rest % 5 == 0:
-        rest, fives = rest // 5, fives + 1
-    if rest != 1:
-        return None  # 1/3: no terminating expansion
-    places = max(twos, fives)
-    digits = str(abs(r.p) * 10**places // r.q)  # value = ±digits·10^-places, no trailing 0
-    sign = "-" if r.p < 0 else ""
-    exponent = len(digits) - 1 - places
-    if -4 <= exponent < 16:  # where repr writes fixed notation
-        whole = digits[:-places] if len(digits) > places else "0"
-        text = f"{sign}{whole}.{digits[-places:].rjust(places, '0')}"
-    else:
-        tail = digits[1:]
-        text = f"{sign}{digits[0]}{'.' + tail if tail else ''}e{exponent}"
-    try:
-        back = sp.Rational(repr(float(text)))
-    except (OverflowError, ValueError):  # pragma: no cover - float() of a decimal is finite
-        return None
-    return text if back == r else None
 
 
 class RobotFilePrinter(StrPrinter):
@@ -214,6 +171,10 @@ def expression_text(value: sp.Expr | float | int) -> str:
         text would read back as a different value.
     """
     value = exact(value)
+    if value.is_Rational and 0 < abs(value) < SMALLEST:
+        # a residue of rounding (an identified centre of mass of -3.8e-222 m): the reader
+        # refuses such a number (validation.SMALLEST), and robomodel writes what it reads
+        return "0"
     text = _PRINTER.doprint(value)
     names = {s.name: s for s in value.free_symbols}
     try:
@@ -238,6 +199,8 @@ def toml_value(value: sp.Expr | float | int) -> str:
     value = exact(value)
     if value.is_Integer and abs(int(value)) < 2**63:  # TOML integers are 64-bit
         return str(int(value))
+    if value.is_Rational and 0 < abs(value) < SMALLEST:
+        return "0"  # a residue of rounding, which the reader refuses: see expression_text
     if value.is_Rational:
         text = decimal_text(value)
         if text is not None:

@@ -22,7 +22,12 @@ from typing import Literal
 import sympy as sp
 
 from robomodel.core.errors import Error
-from robomodel.description.expressions import ExpressionError, decimal_text, exact, parse_expression
+from robomodel.description.expressions import (
+    ExpressionError,
+    exact,
+    parse_expression,
+    readable_text,
+)
 
 __all__ = [
     "Axis",
@@ -63,7 +68,7 @@ class Elementary:
     value: sp.Expr
 
     def __str__(self) -> str:
-        return f"{self.kind}{self.axis}({decimal_text(self.value)})"  # decimals as written
+        return f"{self.kind}{self.axis}({readable_text(self.value)})"  # decimals as written
 
     def subs(self, values: Mapping[sp.Symbol, sp.Expr]) -> Elementary:
         """Return the factor with ``values`` substituted into its value."""

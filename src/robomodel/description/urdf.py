@@ -43,14 +43,14 @@ Examples
 >>> print(robot)
 arm: from <urdf>, chain base → hand
  i  link         joint  type       transform A_(i-1,i)
- 1  upper        q1     revolute   Tz(1/10) Rz(q1)
+ 1  upper        q1     revolute   Tz(0.1) Rz(q1)
  i  joint name   viscous   coulomb  armature   gear
  1  shoulder           0         0         0      1
     (friction N·m·s/rad and N·m, armature kg·m²; prismatic: N·s/m, N, kg)
 frames: hand (on upper)
-tool frame: Tx(1/2) Rz(15707963/10000000)
+tool frame: Tx(0.5) Rz(1.5707963)
 >>> [str(f) for f in robot.tool_transform], robot.joints[0].label
-(['Tx(1/2)', 'Rz(15707963/10000000)'], 'shoulder')
+(['Tx(0.5)', 'Rz(1.5707963)'], 'shoulder')
 """
 
 from __future__ import annotations
