@@ -123,6 +123,20 @@ def _cmd_import(args: argparse.Namespace) -> None:
         f"{robot.description}. Units SI: m, rad, kg, kg·m².\n"
         "Fixed URDF links are merged into the moving link that carries them (see [[frames]])."
     )
+    if args.snap_angles is not None:
+        from robomodel.description.snap import snapped_right_angles
+
+        tol = args.snap_angles
+        if not 0 < tol < math.pi / 4:
+            raise UsageError(f"--snap-angles: TOL must lie in (0, π/4) rad, got {tol!r}")
+        robot, changes = snapped_right_angles(robot, tol)
+        header += f"\n--snap-angles {tol:g}: " + (
+            f"{len(changes)} constant rotation{'s' * (len(changes) != 1)} within {tol:g} rad "
+            "of a multiple of π/2\nwritten as that exact multiple (the largest change "
+            f"{max(c.change for c in changes):.2g} rad):\n" + "\n".join(f"  {c}" for c in changes)
+            if changes
+            else f"no constant rotation within {tol:g} rad of a multiple of π/2 needed it."
+        )
     _write(robot_file_text(robot, header=header), args.out)
 
 

@@ -30,6 +30,17 @@ def _import(p: Parser) -> None:
     p.add_argument(
         "-o", "--out", metavar="FILE", help="the .toml file to write (default: the terminal)"
     )
+    p.add_argument(
+        "--snap-angles",
+        nargs="?",
+        type=float,
+        const=1e-9,  # robomodel.description.snap.DEFAULT_TOLERANCE
+        default=None,
+        metavar="TOL",
+        help="write every constant rotation angle within TOL rad (default 1e-9) of a multiple "
+        "of π/2 as that exact multiple (1.57079632679 as pi/2), so the model can take the "
+        "compact canonical form; the header says what changed",
+    )
 
 
 def _export_urdf(p: Parser) -> None:

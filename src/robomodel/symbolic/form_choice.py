@@ -40,6 +40,7 @@ from dataclasses import dataclass
 import sympy as sp
 
 from robomodel.description.robot import Robot
+from robomodel.description.snap import right_angle_hint
 from robomodel.description.transforms import Elementary
 
 __all__ = [
@@ -116,7 +117,12 @@ def choose_form(robot: Robot) -> FormChoice:
     chain = _Chain(r)
     frames = _series_frames(r, chain)
     if frames is None:
-        return FormChoice("none", "a constant rotation that is not an exact multiple of π/2")
+        hint = right_angle_hint(r)  # a URDF's decimal quarter turn: say how to make it exact
+        return FormChoice(
+            "none",
+            "a constant rotation that is not an exact multiple of π/2"
+            + (f" — {hint}" if hint else ""),
+        )
     terms = max(_count(e) for f in frames for row in f for e in row)
     if terms > FRAME_TERMS:
         return FormChoice(
