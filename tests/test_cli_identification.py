@@ -133,3 +133,33 @@ def test_a_log_of_positions_and_forces_alone_at_the_control_rate(tmp_path):
     got = identified.inverse_dynamics(q2, qd2, qdd2)
     # derived rates carry the filter's small error: 1e-3 of the forces, not 1e-6
     assert np.max(np.abs(got - expected)) <= 1e-3 * np.max(np.abs(expected))
+
+
+@pytest.mark.parametrize(
+    "options, words",
+    [
+        (["--duration", "1e308"], "--duration: seconds in [0.01, 10000], got 1e+308"),
+        (["--samples", "1000000000"], "--samples: an integer in [1, 10000], got 1000000000"),
+        (["--periods", "1000000000"], "--periods: an integer in [1, 100]"),
+        (["--harmonics", "100000000"], "--harmonics: an integer in [2, 50]"),
+        (["--starts", "1000000000000"], "--starts: an integer in [1, 1000]"),
+        (["--periods", "100", "--samples", "5000"], "--samples: 100 periods × 5000 samples"),
+        (["--acceleration", "nan"], "--acceleration: values must be finite"),
+        (["--q-start", "inf,0,0"], "--q-start: values must be finite"),
+    ],
+)
+def test_excite_refuses_options_out_of_range_before_allocating(tmp_path, options, words):
+    """Each was a bug report (OverflowError, MemoryError) or ran for ever (issue 24.2)."""
+    options = ["--duration", "5", *options] if options[0] != "--duration" else options
+    code, _, err = run_cli("excite", PLANAR, *options, "--out", tmp_path / "e")
+    lines = err.strip().splitlines()
+    assert code == 2 and len(lines) == 1 and lines[0].startswith(f"robomodel: error: {words}"), err
+    assert not (tmp_path / "e").exists()
+
+
+def test_excite_help_states_the_ranges():
+    code, out, _ = run_cli("excite", "--help")
+    text = " ".join(out.split())
+    assert code == 0
+    for words in ("0.01 to 10000", "1 to 50", "1 to 100", "4 L + 1 to 10000", "1 to 1000"):
+        assert words in text, words

@@ -83,13 +83,9 @@ def excite_command(args: argparse.Namespace) -> int:
     if robot.symbolic_parameters:
         names = ", ".join(map(str, robot.symbolic_parameters))
         raise UsageError(f"excite: give values to {names} (--set)")
-    positive(args.duration, "duration")
     positive(args.rate, "rate")
-    for name in ("seed", "starts", "harmonics", "samples", "periods"):
-        value = getattr(args, name)
-        if value < (0 if name == "seed" else 1):
-            least = "0" if name == "seed" else "1"
-            raise UsageError(f"--{name}: a whole number of at least {least}, got {value}")
+    if args.seed < 0:  # --duration, --harmonics, ... : the library states their ranges
+        raise UsageError(f"--seed: a whole number of at least 0, got {args.seed}")
     if args.max_iterations < 0:
         raise UsageError(f"--max-iterations: 0 or more, got {args.max_iterations}")
     options = {

@@ -36,7 +36,7 @@ def _excite(p: Parser) -> None:
         type=float,
         required=True,
         metavar="T",
-        help="the length of the motion, s (--periods periods of it)",
+        help="the length of the motion, s, 0.01 to 10000 (--periods periods of it)",
     )
     p.add_argument("--out", required=True, metavar="DIR", help="the results folder")
     _excitation_args(p)
@@ -47,20 +47,25 @@ def _excite(p: Parser) -> None:
 def _excitation_args(p: Parser) -> None:
     """The shape of ``excite``'s motion: harmonics, periods, bounds, where it starts."""
     p.add_argument(
-        "--harmonics", type=int, default=5, metavar="L", help="harmonics per joint (default: 5)"
+        "--harmonics",
+        type=int,
+        default=5,
+        metavar="L",
+        help="harmonics per joint, 1 to 50 (2 or more with rest; default: 5)",
     )
     p.add_argument(
         "--periods",
         type=int,
         default=1,
         metavar="K",
-        help="periods within --duration: base frequency K/T Hz (default: 1)",
+        help="periods within --duration, 1 to 100: base frequency K/T Hz (default: 1)",
     )
     p.add_argument(
         "--samples",
         type=int,
         default=200,
-        help="samples per period for the criterion and the limits (default: 200)",
+        help="samples per period for the criterion and the limits, 4 L + 1 to 10000, and "
+        "--periods × --samples ≤ 100000 (default: 200)",
     )
     p.add_argument(
         "--rate",
@@ -94,7 +99,10 @@ def _optimiser_args(p: Parser) -> None:
     """How ``excite`` searches: the seed, the starts, the iterations."""
     p.add_argument("--seed", type=int, default=0, help="of the random start (default: 0)")
     p.add_argument(
-        "--starts", type=int, default=1, help="random starts; the best is kept (default: 1)"
+        "--starts",
+        type=int,
+        default=1,
+        help="random starts, 1 to 1000; the best is kept (default: 1)",
     )
     p.add_argument(
         "--max-iterations",

@@ -80,6 +80,9 @@ __all__ = [
     "DEFAULT_HALF_RANGE",
     "DEFAULT_VELOCITY",
     "GOOD_CONDITION",
+    "MAXIMA",
+    "MAX_ROWS",
+    "MIN_DURATION",
     "Excitation",
     "ExcitationLimits",
     "excitation",
@@ -96,6 +99,18 @@ DEFAULT_ACCELERATION = {"revolute": 10.0, "prismatic": 2.0}
 
 GOOD_CONDITION = 100.0
 """The condition number below which an excitation is called good for identification."""
+
+MIN_DURATION = 0.01
+"""The shortest ``duration``, s: shorter, the motion that holds the limits is too small to
+excite anything (and its numbers underflow)."""
+
+MAXIMA = {"duration": 1e4, "harmonics": 50, "periods": 100, "samples": 10_000, "starts": 1000}
+"""The largest ``duration`` (s) and counts :func:`excitation` takes: the sampled motion's
+regressor is ``periods · samples × n × p`` doubles, the Fourier basis ``samples × 2 L``."""
+
+MAX_ROWS = 100_000
+"""The most samples of the whole motion, ``periods · samples`` (for a 7-axis arm with
+friction, 100 000 rows of the regressor are about 0.5 GB)."""
 
 _LIMIT_FIELDS = ("lower", "upper", "velocity", "acceleration")
 
@@ -381,10 +396,21 @@ class Excitation:
         return "\n".join([",".join(names), *rows]) + "\n"
 
 
+def _whole(value: Any) -> bool:
+    """Whether ``value`` is a whole number (NaN, ∞ and text are not)."""
+    try:
+        return int(value) == value
+    except (TypeError, ValueError, OverflowError):
+        return False
+
+
 def _check(duration, harmonics, periods, samples, max_iterations, starts, rest) -> None:
     duration = float(duration)
-    if not (np.isfinite(duration) and duration > 0):
-        raise ExcitationError(f"must be positive seconds, got {duration}", argument="duration")
+    if not MIN_DURATION <= duration <= MAXIMA["duration"]:  # NaN fails it too
+        raise ExcitationError(
+            f"seconds in [{MIN_DURATION:g}, {MAXIMA['duration']:g}], got {duration:g}",
+            argument="duration",
+        )
     for name, value, least in (
         ("harmonics", harmonics, 2 if rest else 1),
         ("periods", periods, 1),
@@ -392,9 +418,16 @@ def _check(duration, harmonics, periods, samples, max_iterations, starts, rest) 
         ("max_iterations", max_iterations, 0),
         ("starts", starts, 1),
     ):
-        if isinstance(value, bool) or int(value) != value or value < least:
+        most = MAXIMA.get(name, np.inf)
+        if isinstance(value, bool) or not _whole(value) or not least <= value <= most:
             why = " (with rest)" if name == "harmonics" and rest else ""
-            raise ExcitationError(f"an integer ≥ {least}{why}, got {value}", argument=name)
+            span = f"≥ {least}" if most == np.inf else f"in [{least}, {most}]"
+            raise ExcitationError(f"an integer {span}{why}, got {value}", argument=name)
+    if periods * samples > MAX_ROWS:
+        raise ExcitationError(
+            f"{periods} periods × {samples} samples > {MAX_ROWS} rows of the motion",
+            argument="samples",
+        )
     if samples < 4 * harmonics + 1:
         raise ExcitationError(
             f"must be at least 4 harmonics + 1 = {4 * harmonics + 1} per period, got {samples}",
@@ -428,14 +461,17 @@ def excitation(
     robot
         A description with every parameter numeric.
     duration
-        T, s: ``periods`` whole periods, so ``ω_f = 2π periods / T``.
+        T, s, in [:data:`MIN_DURATION`, ``MAXIMA["duration"]``] = [0.01, 10⁴]: ``periods``
+        whole periods, so ``ω_f = 2π periods / T``.
     harmonics
-        L ≥ 1 (≥ 2 with ``rest``), per joint; the highest frequency is ``L periods / T`` Hz.
+        L ≥ 1 (≥ 2 with ``rest``), ≤ 50, per joint; the highest frequency is
+        ``L periods / T`` Hz.
     periods
-        Periods in the duration (the motion repeated, to average the measurement).
+        Periods in the duration (the motion repeated, to average the measurement), ≤ 100.
     samples
-        Samples per period for the criterion and the sampled limits (≥ 4L + 1); the result
-        has ``periods · samples + 1`` rows.
+        Samples per period for the criterion and the sampled limits (4L + 1 to 10 000,
+        ``periods · samples`` ≤ :data:`MAX_ROWS`); the result has ``periods · samples + 1``
+        rows.
     q_start : array_like, shape (n,), optional
         ``q(0) = q(T)``, rad | m, strictly inside the limits. Default: each range's middle.
     rest
@@ -448,7 +484,7 @@ def excitation(
     seed
         Of the random starting coefficients: the same seed, the same result.
     starts
-        Random starts, each optimized; the best is kept.
+        Random starts, each optimized; the best is kept (≤ 1000).
     max_iterations
         SLSQP iterations per start (0: the random start only), the bound on the work; one
         iteration costs about ``7 n + 2`` compiled regressor evaluations of ``samples``
