@@ -361,3 +361,64 @@ def test_a_link_the_file_gives_no_mass_keeps_none():
     expected = true.inverse_dynamics(q2, qd2, qdd2)
     got = identified.inverse_dynamics(q2, qd2, qdd2)
     assert np.max(np.abs(got - expected)) <= 1e-6 * np.max(np.abs(expected))
+
+
+def test_a_log_too_short_for_the_base_parameters_is_refused_as_such():
+    """A 6-axis arm has 52 base parameters: a fit on 5 samples (30 equations) used to end in
+    an identified mass of -30 kg or so; now it says what is missing (issue 25.5)."""
+    robot = load_robot(Path(__file__).resolve().parents[2] / "examples" / "puma560.toml")
+    y = Regressor(robot)
+    t = np.arange(12) * 1e-2
+    q, qd, qdd = fourier(t, 6, seed=5, base=0.25, harmonics=3, amplitude=0.3)
+    data = measurements_from_arrays(t[:10], q[:10], (y(q, qd, qdd) @ y.values)[:10],
+                                    qd[:10], qdd[:10])  # fmt: skip
+    with pytest.raises(MeasurementError) as info:
+        identify(robot, data, method="ols", decimate=2)
+    message = str(info.value)
+    assert "\n" not in message
+    assert "5 samples (one in 2 kept) × 6 joints = 30 equations for 52 base parameters" in message
+    assert "(cond inf, at most 1e+12)" in message and "record a longer or richer motion" in message
+    # 12 samples hold 72 equations, but the first joint's rows hold 38 of the base parameters:
+    # weighted least squares cannot estimate its noise from 12 of them
+    data = measurements_from_arrays(t, q, y(q, qd, qdd) @ y.values, qd, qdd)
+    with pytest.raises(MeasurementError, match="72 equations for 52 base parameters") as info:
+        identify(robot, data, method="wls")
+    assert "more samples than the 38 base parameters of a joint's rows" in str(info.value)
+
+
+def test_a_log_too_long_to_hold_is_refused_while_it_is_read(tmp_path, monkeypatch):
+    """10 million rows ended in a MemoryError (issue 25.7): the reader parses blocks of rows
+    and stops at MAX_ROWS (made 1000 here, with blocks of 64 rows, to stay quick)."""
+    import robomodel.studies.identification.measurements as measurements
+
+    monkeypatch.setattr(measurements, "MAX_ROWS", 1000)
+    monkeypatch.setattr(measurements, "_CHUNK", 64)
+    rng = np.random.default_rng(2)
+    rows = np.column_stack([np.arange(1001) * 1e-3, rng.uniform(-1, 1, (1001, 4))])
+    path = tmp_path / "log.csv"
+    np.savetxt(path, rows[:1000], delimiter=",", header="t,q1,q2,tau1,tau2", comments="")
+    data = read_measurements(path, dof=2)  # at the bound: read, every block in place
+    assert data.size == 1000
+    np.testing.assert_allclose(data.q, rows[:1000, 1:3], rtol=1e-15)
+    np.testing.assert_allclose(data.tau, rows[:1000, 3:], rtol=1e-15)
+    np.savetxt(path, rows, delimiter=",", header="t,q1,q2,tau1,tau2", comments="")
+    with pytest.raises(MeasurementError) as info:
+        read_measurements(path, dof=2)
+    message = str(info.value)
+    assert "\n" not in message
+    assert message.startswith(f"{path}: row 1002: more than 1000 samples: too long a log")
+
+
+def test_finite_values_too_large_to_square_are_refused_not_a_failed_svd(planar3):
+    """qd = 1e308 rad/s is a finite number, but its regressor overflowed: 'SVD did not
+    converge' (issue 25.5); forces of 1e300 N·m a ZeroDivisionError."""
+    t = np.arange(0.0, 2.0, 2e-3)
+    q, qd, qdd = fourier(t, 3, seed=1)
+    y = Regressor(planar3)
+    tau = y(q, qd, qdd) @ y.values
+    for array, words in ((qd, "the regressor of its q, qd, qdd beyond"), (tau, "its forces")):
+        array[5, 1] = 1e300 if array is tau else 1e308
+        data = measurements_from_arrays(t, q, tau, qd, qdd)
+        with pytest.raises(MeasurementError, match=f"sample 6 \\(t = 0.01 s\\): {words}"):
+            identify(planar3, data)
+        array[5, 1] = 0.0

@@ -76,6 +76,7 @@ from robomodel.studies.identification.measurements import (
 )
 
 __all__ = [
+    "MAX_CONDITION",
     "METHODS",
     "Identification",
     "corrected_robot",
@@ -88,6 +89,10 @@ __all__ = [
 
 METHODS = ("ols", "wls")
 """The least-squares methods: ordinary, and weighted per joint (Gautier)."""
+
+MAX_CONDITION = 1e12
+"""The largest condition number of the stacked base regressor :func:`identify` fits: above
+it, rounding alone moves the estimates by more than they are worth."""
 
 _TINY_FRICTION = sp.Rational(1, 10**15)
 """A placeholder friction that makes the regressor carry friction columns for a file that
@@ -441,7 +446,7 @@ def identify(
     start = np.where(np.abs(y.values) <= float(_TINY_FRICTION), 0.0, y.values)
     base = base_parameters(y, samples=samples)
     notes = []
-    full, step, condition = _stacked_regressor(y, base, prepared, decimate, notes)
+    full, step, condition = _stacked_regressor(y, base, prepared, decimate, method, notes)
     w_all, tau_all = full[::step], prepared.tau[::step]
     count = w_all.shape[0]
     beta, sigma_j, gw, gt, deviations = _least_squares(w_all, tau_all, method)
@@ -503,7 +508,9 @@ def _massless_kept(pi: np.ndarray, y: Regressor, base, start: np.ndarray) -> np.
     return out
 
 
-def _stacked_regressor(y: Regressor, base, prepared: Prepared, decimate, notes: list[str]):
+def _stacked_regressor(
+    y: Regressor, base, prepared: Prepared, decimate, method: str, notes: list[str]
+):
     """``(full, step, condition)``: the base regressor of every sample (N, n, b), the
     decimation of the fit (noted in ``notes``) and the condition number of the stacked
     rows it fits; a ``ValueError`` where they are too few or do not excite the base
@@ -519,24 +526,46 @@ def _stacked_regressor(y: Regressor, base, prepared: Prepared, decimate, notes: 
     if prepared.coulomb is not None and y.friction:
         columns = _filtered_coulomb(columns, y, prepared)
     full = base.regressor(columns)  # (N, n, b)
+    _finite_squares(prepared, full)
     w_all = full[::step]
     count, n, b = w_all.shape
-    if count * n <= b:
-        raise MeasurementError(
-            f"{prepared.source}: {count * n} equations for {b} base parameters: too few samples"
+    # fewer equations than unknowns: rank-deficient, however its few singular values compare
+    condition = float(np.linalg.cond(w_all.reshape(-1, b))) if count * n > b else np.inf
+    per_joint = int(np.max(np.count_nonzero(np.any(w_all != 0, axis=0), axis=1)))
+    few = count * n <= b or (method == "wls" and count <= per_joint)
+    if few or not np.isfinite(condition) or condition > MAX_CONDITION:
+        kept = f" (one in {step} kept)" if step > 1 else ""
+        why = (
+            f"; weighted least squares needs more samples than the {per_joint} base parameters "
+            "of a joint's rows (method ols needs fewer)"
+            if method == "wls" and count <= per_joint < b < count * n
+            else ""
         )
-    condition = float(np.linalg.cond(w_all.reshape(-1, b)))
-    if not np.isfinite(condition) or condition > 1e12:
         raise MeasurementError(
-            f"{prepared.source}: the motion does not excite the base parameters (condition "
-            f"number {condition:.3g} of the stacked regressor): log a motion such as robomodel "
-            "excite plans"
+            f"{prepared.source}: {count} samples{kept} × {n} joints = {count * n} equations "
+            f"for {b} base parameters (cond {condition:.3g}, at most {MAX_CONDITION:.0e}){why}: "
+            "record a longer or richer motion, such as robomodel excite plans"
         )
     if condition > 1e8:
         notes.append(
             f"the motion excites the base parameters poorly (condition number {condition:.3g})"
         )
     return full, step, condition
+
+
+def _finite_squares(prepared: Prepared, full: np.ndarray) -> None:
+    """A ``MeasurementError`` naming the first sample whose regressor or forces overflow
+    their squares (finite numbers such as 1e308 rad/s in a log): no least squares holds them."""
+    big = np.sqrt(np.finfo(float).max / (full.shape[1] * max(full.shape[2], 1) * full.shape[0]))
+    w_bad = ~np.all(np.abs(full) <= big, axis=(1, 2))
+    tau_bad = ~np.all(np.abs(prepared.tau) <= big, axis=1)
+    if np.any(w_bad | tau_bad):
+        k = int(np.argmax(w_bad | tau_bad))
+        what = "its forces" if tau_bad[k] else "the regressor of its q, qd, qdd"
+        raise MeasurementError(
+            f"{prepared.source}: sample {k + 1} (t = {prepared.t[k]:g} s): {what} beyond "
+            f"{big:.3g}, too large to fit by least squares: not a measured motion"
+        )
 
 
 def _least_squares(w_all: np.ndarray, tau_all: np.ndarray, method: str):

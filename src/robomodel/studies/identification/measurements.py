@@ -57,6 +57,7 @@ from robomodel.core.errors import Error
 
 __all__ = [
     "DEFAULT_CUTOFF_RATIO",
+    "MAX_ROWS",
     "MIN_ROWS",
     "Measurements",
     "MeasurementError",
@@ -74,6 +75,13 @@ twice-differentiated encoder noise stays small."""
 
 MIN_ROWS = 10
 """The fewest samples a log may have."""
+
+MAX_ROWS = 2_000_000
+"""The most samples :func:`read_measurements` reads (33 min at 1 kHz; their regressor is
+``rows × n × p`` doubles, 5 GB for a 6-axis arm): a longer log is refused, not held."""
+
+_CHUNK = 65_536
+"""Rows parsed into one block of floats while a log is read (the text is never all held)."""
 
 
 class MeasurementError(Error, ValueError):
@@ -247,15 +255,44 @@ def read_measurements(path: str | Path, dof: int | None = None) -> Measurements:
     source = str(path)
     try:
         with open(path, newline="", encoding="utf-8-sig") as f:
-            rows = list(csv.reader(f))
+            rows = (r for r in csv.reader(f) if any(cell.strip() for cell in r))  # no blanks
+            data, n, optional = _read_rows(source, rows, dof)
     except OSError as exc:
         raise MeasurementError(f"{source}: cannot read: {exc.strerror or exc}") from None
     except UnicodeDecodeError as exc:
         raise MeasurementError(f"{source}: not a UTF-8 text file ({exc.reason})") from None
-    rows = [r for r in rows if any(cell.strip() for cell in r)]  # blank lines
-    if not rows:
+    except csv.Error as exc:
+        raise MeasurementError(f"{source}: not a CSV file ({exc})") from None
+    if len(data) < MIN_ROWS:
+        raise _fail(source, f"{len(data)} rows", f"too few samples (at least {MIN_ROWS})")
+    t = data[:, 0]
+    steps = np.diff(t)
+    if np.any(steps <= 0):
+        r = int(np.argmax(steps <= 0)) + 3
+        raise _fail(
+            source,
+            f"row {r}, column 't'",
+            f"time does not increase ({t[r - 3]:g} then {t[r - 2]:g})",
+        )
+    q, tau = data[:, 1 : 1 + n], data[:, 1 + n : 1 + 2 * n]
+    rest = data[:, 1 + 2 * n :]
+    qd = qdd = None
+    k = 0
+    if "qd" in optional:
+        qd, k = rest[:, :n], n
+    if "qdd" in optional:
+        qdd = rest[:, k : k + n]
+    return Measurements(t=t, q=q, tau=tau, qd=qd, qdd=qdd, source=source)
+
+
+def _read_rows(source: str, rows, dof: int | None) -> tuple[np.ndarray, int, dict]:
+    """``(data, n, optional)``: the log's rows (an iterator, the header first) checked and
+    parsed a block of floats at a time, columns ``t, q1..qn, tau1..taun`` then the
+    ``optional`` ones (``{"qd": names, "qdd": names}`` where present), in that order."""
+    header = next(rows, None)
+    if header is None:
         raise MeasurementError(f"{source}: empty (expected a header row t, q1..qn, tau1..taun)")
-    header, body = rows[0], rows[1:]
+    body = rows
     seen, n = _columns(source, header)
     if dof is not None and n != dof:
         where = f"column 'q{n + 1}'" if n < dof else f"column 'q{n}'"
@@ -279,12 +316,21 @@ def read_measurements(path: str | Path, dof: int | None = None) -> Measurements:
     extra = [_plain(h) for h in header if _plain(h) not in used]
     if extra:
         warnings.warn(f"{source}: ignoring columns {', '.join(extra)}", UserWarning, stacklevel=2)
-    if len(body) < MIN_ROWS:
-        raise _fail(source, f"{len(body)} rows", f"too few samples (at least {MIN_ROWS})")
     columns = [seen[c] for c in wanted] + [seen[c] for names in optional.values() for c in names]
     labels = wanted + [c for names in optional.values() for c in names]
-    data = np.empty((len(body), len(columns)))
+    blocks, block = [], np.empty((_CHUNK, len(columns)))
+    r = 1
     for r, row in enumerate(body, start=2):
+        if r - 1 > MAX_ROWS:
+            raise _fail(
+                source,
+                f"row {r}",
+                f"more than {MAX_ROWS} samples: too long a log to hold; keep one row in k "
+                "(the fit decimates anyway) or a shorter stretch of it",
+            )
+        if (r - 2) % _CHUNK == 0 and r > 2:
+            blocks.append(block)
+            block = np.empty_like(block)
         if len(row) != len(header):
             raise _fail(source, f"row {r}", f"{len(row)} values for {len(header)} columns")
         for k, (c, label) in enumerate(zip(columns, labels, strict=True)):
@@ -297,25 +343,10 @@ def read_measurements(path: str | Path, dof: int | None = None) -> Measurements:
                 ) from None
             if not math.isfinite(value):
                 raise _fail(source, f"row {r}, column '{label}'", f"not a finite number: {cell!r}")
-            data[r - 2, k] = value
-    t = data[:, 0]
-    steps = np.diff(t)
-    if np.any(steps <= 0):
-        r = int(np.argmax(steps <= 0)) + 3
-        raise _fail(
-            source,
-            f"row {r}, column 't'",
-            f"time does not increase ({t[r - 3]:g} then {t[r - 2]:g})",
-        )
-    q, tau = data[:, 1 : 1 + n], data[:, 1 + n : 1 + 2 * n]
-    rest = data[:, 1 + 2 * n :]
-    qd = qdd = None
-    k = 0
-    if "qd" in optional:
-        qd, k = rest[:, :n], n
-    if "qdd" in optional:
-        qdd = rest[:, k : k + n]
-    return Measurements(t=t, q=q, tau=tau, qd=qd, qdd=qdd, source=source)
+            block[(r - 2) % _CHUNK, k] = value
+    rows_read = r - 1
+    blocks.append(block[: rows_read - _CHUNK * len(blocks)])
+    return np.concatenate(blocks), n, optional
 
 
 def measurements_from_arrays(
