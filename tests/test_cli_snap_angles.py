@@ -38,7 +38,8 @@ def test_snap_angles_writes_pi_over_2_and_says_so(tmp_path):
 
     before, after = load_robot(plain), load_robot(snapped)
     assert choose_form(before).simplify == "none"
-    assert choose_form(after).simplify == "fourier"
+    assert choose_form(after).simplify == "none"  # by the expansion bound, not a decimal
+    assert "monomials" in choose_form(after).reason
     b, a = Chain.from_robot(before), Chain.from_robot(after)
     rng = np.random.default_rng(11)
     for _ in range(5):

@@ -94,7 +94,10 @@ def test_ur5_snapped_takes_the_canonical_form_and_keeps_its_dynamics():
     robot = read_urdf(urdf_path("ur5"))
     assert choose_form(robot).simplify == "none"
     snapped, changes = snapped_right_angles(robot, 1e-9)
-    assert choose_form(snapped).simplify == "fourier"
+    # exact right angles: no decimal keeps it general, but its canonical M would expand to
+    # 1 556 monomials (3.5 min to derive): the bound keeps it general, without tiny terms
+    after = choose_form(snapped)
+    assert after.simplify == "none" and "monomials" in after.reason, after.reason
     assert {c.where for c in changes} == {
         "link 2 (upper_arm_link)",
         "link 4 (wrist_1_link)",

@@ -29,7 +29,7 @@ from dataclasses import dataclass, replace
 
 import sympy as sp
 
-from robomodel.description.expressions import decimal_text
+from robomodel.description.expressions import readable_text
 from robomodel.description.robot import Link, Robot
 from robomodel.description.transforms import DescriptionError, Elementary
 
@@ -140,8 +140,8 @@ def right_angle_hint(robot: Robot, tolerance: float = 1e-6) -> str:
         return ""
     worst = max(on_links, key=lambda c: c.change)
     where = worst.where.split(" (")[0]
-    angle = decimal_text(_constant(worst.before.value, {j.symbol for j in r.joints}))
-    target = decimal_text(_constant(worst.after.value, {j.symbol for j in r.joints}))
+    angle = readable_text(_constant(worst.before.value, {j.symbol for j in r.joints}))
+    target = readable_text(_constant(worst.after.value, {j.symbol for j in r.joints}))
     quarter = target.replace("pi", "π")
     option = "--snap-angles"  # its default tolerance, 1e-9 rad, or the power of ten it needs
     if worst.change > DEFAULT_TOLERANCE:

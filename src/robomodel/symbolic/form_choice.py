@@ -61,8 +61,10 @@ FRAME_TERMS = 16
 # derivation itself. mp5 peaks at 30 (bound 48), mp5 with every parameter symbolic at 40, a
 # 3-link Rz/Ry chain at 382 (bound 396); a UR arm's DH table would reach 2 200 in M alone
 # (bound; 2 218 seen before the derivation stopped, 20 s in), a 6-axis arm with three
-# parallel axes and a π/2 wrist 5 340 (101 s to derive in the canonical form).
-EXPANSION_BUDGET = 2000
+# parallel axes and a π/2 wrist 5 340 (101 s to derive in the canonical form), and UR5's
+# URDF with its right angles snapped exact (import --snap-angles) 1 556 (3.5 min canonical,
+# 2.6 s general): above 1 000 the canonical form costs minutes.
+EXPANSION_BUDGET = 1000
 
 # A term whose coefficient is this small beside the entry's largest has cancelled (the
 # coefficients are sums of products of a chain's lengths: rounding leaves ~1e-16).
