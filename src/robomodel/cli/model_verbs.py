@@ -109,7 +109,7 @@ def _dynamics(p: Parser) -> None:
     )
     p.add_argument(
         "--friction",
-        choices=["on", "off"],
+        choices=choices("dynamics", "--friction"),
         default="on",
         help="the joints' friction F(qd) in h, tau and qdd, and on its own line (on, the "
         "default); off: the rigid bodies alone, as Pinocchio's rnea gives them",

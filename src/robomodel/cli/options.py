@@ -10,6 +10,7 @@ from dataclasses import dataclass
 __all__ = [
     "CHOICES",
     "CONTROLLERS",
+    "FRICTION_MODES",
     "SWEEP_TARGETS",
     "Parser",
     "Verb",
@@ -25,6 +26,9 @@ __all__ = [
 SWEEP_TARGETS = ("workspace",)
 """``sweep --targets``: where targets come from (drawn from the reachable workspace)."""
 
+FRICTION_MODES = ("on", "off")
+"""``dynamics --friction``: the joints' friction in h, tau and qdd, or the rigid bodies alone."""
+
 CONTROLLERS = ("none", "pd")
 """``analytic --controller``: the open loop, or a PD law (its gains ``--kp``, ``--kd``)."""
 
@@ -38,6 +42,7 @@ CHOICES = {
     ("sweep", "--sample"): ("robomodel.studies.sweep.sampling", "METHODS"),
     ("sweep", "--targets"): ("robomodel.cli.options", "SWEEP_TARGETS"),
     ("analytic", "--controller"): ("robomodel.cli.options", "CONTROLLERS"),
+    ("dynamics", "--friction"): ("robomodel.cli.options", "FRICTION_MODES"),
 }
 """(verb, option) → (module, constant): where each closed set of values is defined."""
 

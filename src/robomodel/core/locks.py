@@ -5,8 +5,9 @@ Two runs into one ``--out`` both exited 0, and the first one's results were sile
 folder ``NAME`` and records the holder's process id in it; a second run is refused at once,
 naming that process. The kernel drops the lock when its process ends, however it ends
 (SIGKILL included), so a lock is never stale: a lock file left by a dead process is taken
-over. The file itself is left in place: removing it would let a third process lock a new
-file while a second still waits on the old one.
+over. The holder removes the file when it is done; a process that locked a file just as it
+was removed sees that the name no longer leads to the file it holds, and opens it anew, so
+two holders can never hold two files of one name.
 
 Examples
 --------
@@ -73,20 +74,37 @@ def folder_lock(target: str | os.PathLike) -> Iterator[Path]:
     if fcntl is None:
         yield path
         return
-    # flock is per open file: a second lock in this same process is refused like another's
-    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
+    fd = _locked(path, target)
     try:
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"{os.getpid()}\n".encode("ascii"), 0)
+        yield path
+    finally:
+        path.unlink(missing_ok=True)  # still held: no one can have locked this name anew
+        os.close(fd)  # releases the lock
+
+
+def _locked(path: Path, target) -> int:
+    """A descriptor of ``path`` holding its exclusive lock (a file that the name still
+    leads to: one removed by its last holder meanwhile is opened anew)."""
+    for _ in range(100):
+        # flock is per open file: a second lock in this same process is refused like another's
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
             holder = os.pread(fd, 32, 0).decode("ascii", "replace").strip() or "?"
+            os.close(fd)
             raise FolderBusyError(
                 f"{Path(target)}: another robomodel run (process {holder}) is writing into "
                 "it; wait for it to end, or choose another folder",
                 argument="folder",
             ) from None
-        os.ftruncate(fd, 0)
-        os.pwrite(fd, f"{os.getpid()}\n".encode("ascii"), 0)
-        yield path
-    finally:
-        os.close(fd)  # releases the lock
+        try:
+            same = os.fstat(fd).st_ino == os.stat(path).st_ino
+        except FileNotFoundError:
+            same = False
+        if same:
+            return fd
+        os.close(fd)  # the holder before removed it as this process locked it: again
+    raise FolderBusyError(f"{Path(target)}: its lock keeps changing hands", argument="folder")
