@@ -94,3 +94,20 @@ def test_an_out_path_that_cannot_be_written_is_one_line_naming_it(tmp_path, verb
     errors = [line for line in err.splitlines() if line.startswith("robomodel: error:")]
     assert code == 2 and len(errors) == 1, err
     assert str(blocker) in errors[0] and ".tmp" not in errors[0] and "Traceback" not in err
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["fk", "mp5", "--q=1e308,0,0,0,0"],
+        ["dynamics", "mp5", "--q", "0,0,0,0,0", "--qd", "1e200,0,0,0,0"],
+        ["simulate", "mp5", "--forces", "0,0,700,0,0", "--q0", "0,0,-1e61,0,0"],
+    ],
+    ids=["fk-q", "dynamics-qd", "simulate-q0"],
+)
+def test_a_state_beyond_double_precision_products_is_refused(args):
+    # dynamics answered h = [..., nan, ...] with exit 0 for qd = 1e200 (issue 25)
+    code, out, err = run_cli(*args)
+    errors = [line for line in err.splitlines() if line.startswith("robomodel: error:")]
+    assert code == 2 and len(errors) == 1 and out == "", err
+    assert "too large: products of the model overflow double precision" in errors[0]

@@ -11,6 +11,7 @@ import numpy as np
 
 from robomodel.core.errors import Error
 from robomodel.description.robot_file import load_robot
+from robomodel.description.validation import LARGEST
 
 __all__ = [
     "UsageError",
@@ -42,6 +43,12 @@ def vector(text: str | None, n: int, name: str) -> np.ndarray | None:
         raise UsageError(f"--{name}: expected {n} comma-separated values, got {len(values)}")
     if not all(math.isfinite(v) for v in values):
         raise UsageError(f"--{name}: values must be finite")
+    big = max(values, key=abs, default=0.0)
+    if abs(big) > LARGEST:  # the robot file's own rule: products of the model stay finite
+        raise UsageError(
+            f"--{name}: {big:g} is too large: products of the model overflow double "
+            f"precision; at most {LARGEST:g}"
+        )
     return np.array(values)
 
 
