@@ -15,7 +15,14 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-__all__ = ["ARMS", "robots_folder", "urdf_path", "pinocchio_chain", "pinocchio_state"]
+__all__ = [
+    "ARMS",
+    "robots_folder",
+    "urdf_path",
+    "pinocchio_chain",
+    "pinocchio_state",
+    "relative_error",
+]
 
 ARMS: dict[str, tuple[str, str | None]] = {
     # id: (path below example-robot-data's robots/, tip link or None for the default)
@@ -89,3 +96,8 @@ def pinocchio_state(model: pin.Model, labels: list[str], q, qd=None, qdd=None):
         pv[joint.idx_v], pa[joint.idx_v] = qd[k], qdd[k]
         order.append(joint.idx_v)
     return pq, pv, pa, order
+
+
+def relative_error(a, b) -> float:
+    """The largest entry of ``a − b`` relative to the largest of ``b`` (at least 1)."""
+    return float(np.max(np.abs(np.asarray(a) - np.asarray(b))) / max(1.0, np.max(np.abs(b))))

@@ -11,6 +11,7 @@ import pytest
 import sympy as sp
 from repo_paths import EXAMPLES
 from urdf_arms import ARMS, pinocchio_chain, pinocchio_state, urdf_path
+from urdf_arms import relative_error as _rel
 
 from robomodel.compiled.frames import LinkFrames, frame_placements
 from robomodel.compiled.model import compile_model
@@ -18,10 +19,6 @@ from robomodel.description.robot import DescriptionError
 from robomodel.description.robot_file import load_robot
 
 TOL = 1e-12  # relative to the largest entry (at least 1)
-
-
-def _rel(a, b) -> float:
-    return float(np.max(np.abs(np.asarray(a) - np.asarray(b))) / max(1.0, np.max(np.abs(b))))
 
 
 @pytest.mark.parametrize("arm", sorted(ARMS))

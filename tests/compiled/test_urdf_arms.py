@@ -14,16 +14,13 @@ import numpy as np
 import pinocchio as pin
 import pytest
 from urdf_arms import ARMS, pinocchio_chain, pinocchio_state, urdf_path
+from urdf_arms import relative_error as _rel
 
 from robomodel.compiled.frames import frame_placements
 from robomodel.compiled.model import compile_model
 from robomodel.description.robot_file import load_robot
 
 TOL = 1e-12  # relative to the largest entry (at least 1)
-
-
-def _rel(a, b) -> float:
-    return float(np.max(np.abs(np.asarray(a) - np.asarray(b))) / max(1.0, np.max(np.abs(b))))
 
 
 @pytest.mark.parametrize("arm", sorted(ARMS))

@@ -231,8 +231,9 @@ def _cmd_dynamics(args: argparse.Namespace) -> None:
     m = model.mass_matrix(q)
     # F on its own line: comparing h or tau with Pinocchio's rnea (rigid bodies only) shows
     # the friction as the difference; --friction off leaves it out of h, tau and qdd
-    friction = args.friction == "on" and robot.has_friction
-    f = model.friction(qd) if friction else np.zeros(n)
+    f = model.friction(qd) if robot.has_friction else np.zeros(n)
+    on = args.friction == "on"
+    removed = 0.0 if on else f  # what --friction off takes out of h and tau (adds to tau)
     result: dict[str, object] = {
         "robot": robot.name,
         "q": q.tolist(),
@@ -241,19 +242,16 @@ def _cmd_dynamics(args: argparse.Namespace) -> None:
         "C": model.coriolis_matrix(q, qd).tolist(),
         "g": model.gravity(q).tolist(),
     }
-    if friction:
+    if on and robot.has_friction:
         result["F"] = f.tolist()
-    rigid = args.friction == "off" and robot.has_friction
-    result["h"] = (model.bias(q, qd) - (model.friction(qd) if rigid else 0.0)).tolist()
+    result["h"] = (model.bias(q, qd) - removed).tolist()
     if tau is not None:
         if not _positive_definite(m):  # no accelerations at q: say so, not as a bug
             raise UsageError("--tau: no accelerations at this q: M(q) is not positive definite")
         # without friction: M q̈ + h − F = τ, i.e. the model's q̈ under τ + F
-        shifted = tau + (model.friction(qd) if rigid else 0.0)
-        result["qdd"] = model.forward_dynamics(q, qd, shifted).tolist()
+        result["qdd"] = model.forward_dynamics(q, qd, tau + removed).tolist()
     if qdd is not None:
-        full = model.inverse_dynamics(q, qd, qdd)
-        result["tau"] = (full - (model.friction(qd) if rigid else 0.0)).tolist()
+        result["tau"] = (model.inverse_dynamics(q, qd, qdd) - removed).tolist()
     if args.json:
         print(to_json(result, indent=None), end="")
         return

@@ -35,7 +35,7 @@ import numpy as np
 import sympy as sp
 
 from robomodel.description.robot import DescriptionError, Robot
-from robomodel.description.spatial import fixed_placements
+from robomodel.description.spatial import elementary, fixed_placements
 
 __all__ = ["LinkFrames", "frame_placements"]
 
@@ -77,7 +77,7 @@ class LinkFrames:
             before = _product(link.transform[: j.position], f"link {link.name}")
             self._before.append(before @ offset)
             self._after.append(_product(link.transform[j.position + 1 :], f"link {link.name}"))
-            self._joints.append((kind, _AXES[j.axis], float(j.sign)))
+            self._joints.append((kind, j.axis, float(j.sign)))
         self._tool = fixed_placements(self.robot)["tool"]
 
     def frames(self, q: np.ndarray) -> np.ndarray:
@@ -91,7 +91,7 @@ class LinkFrames:
         acc = np.eye(4)
         for i, qi in enumerate(q):
             kind, axis, sign = self._joints[i]
-            acc = acc @ self._before[i] @ _motion(kind, axis, sign * qi) @ self._after[i]
+            acc = acc @ self._before[i] @ elementary(kind, axis, sign * qi) @ self._after[i]
             out[i] = acc
         return out
 
@@ -151,17 +151,4 @@ def _product(factors, what: str) -> np.ndarray:
     m = np.eye(4)
     for f in factors:
         m = m @ _elementary(f.kind, f.axis, f.value, what)
-    return m
-
-
-def _motion(kind: str, axis: int, value: float) -> np.ndarray:
-    """The joint's own motion by ``value`` (rad or m)."""
-    m = np.eye(4)
-    if kind == "T":
-        m[axis, 3] = value
-        return m
-    c, s = np.cos(value), np.sin(value)
-    i, j = [(1, 2), (2, 0), (0, 1)][axis]
-    m[i, i] = m[j, j] = c
-    m[i, j], m[j, i] = -s, s
     return m

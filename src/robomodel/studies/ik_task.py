@@ -22,19 +22,15 @@ from __future__ import annotations
 import numpy as np
 
 from robomodel.compiled.model import CompiledModel
+from robomodel.description.spatial import skew
 
-__all__ = ["PoseTask", "polish", "rotation_angle", "skew"]
+__all__ = ["PoseTask", "polish", "rotation_angle"]
 
 
 def rotation_angle(r: np.ndarray, r_target: np.ndarray) -> float:
     """The angle of ``r_targetᵀ r``, rad, accurate for small angles."""
     frob = np.linalg.norm(r - r_target)  # = 2√2 sin(angle/2)
     return float(2.0 * np.arcsin(min(frob / (2.0 * np.sqrt(2.0)), 1.0)))
-
-
-def skew(w: np.ndarray) -> np.ndarray:
-    """The cross-product matrix ``[w]×`` of a 3-vector: ``skew(w) @ v == np.cross(w, v)``."""
-    return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
 
 
 class PoseTask:
@@ -84,6 +80,11 @@ class PoseTask:
             return pos, None
         r = np.asarray(self.model.frames(q))[-1, :3, :3]
         return pos, rotation_angle(r, self._last)
+
+    def reached(self, q: np.ndarray, tol: float) -> bool:
+        """Whether ``q`` solves the task: both errors at most ``tol`` (m, rad)."""
+        pos, rot = self.errors(q)
+        return pos <= tol and (rot is None or rot <= tol)
 
 
 def polish(

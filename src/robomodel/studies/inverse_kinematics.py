@@ -319,21 +319,27 @@ def solve_ik(
     task = PoseTask(model, target, rotation)
     box = (lower, upper, revolute)
     found = _search(task, q0, box, starts, tol, max_iter, seed)
-    if not any(_reaches(task, f[2], tol) for f in found):
+    if not any(task.reached(f[2], tol) for f in found):
         _refine(task, found, q0, box, max_iter)
-    reaching = [f[2] for f in found if _reaches(task, f[2], tol)]
+    reaching = _distinct([f[2] for f in found if task.reached(f[2], tol)], q_ref)
     free = model.n > (3 if rotation is None else 6)
     if free and reaching:  # a manifold of solutions: the rule's point of it, for each found
         reaching = [nearest_solution(task, q, q_ref, lower, upper, tol) for q in reaching]
-    solutions: list[np.ndarray] = []
-    for q in sorted(reaching, key=lambda q: float(np.linalg.norm(q - q_ref))):
-        if all(np.linalg.norm(q - s) > _DISTINCT for s in solutions):
-            solutions.append(q)
+    solutions = _distinct(reaching, q_ref)
     reached = bool(solutions)
     best = solutions[0] if reached else min(found, key=lambda f: (f[0], f[1]))[2]
     result = _result(task, best, solutions, singular_threshold)
     result.redundancy = redundancy if free else None
     return result
+
+
+def _distinct(configurations: list, q_ref: np.ndarray) -> list[np.ndarray]:
+    """The configurations nearest ``q_ref`` first, each once (within ``_DISTINCT``)."""
+    out: list[np.ndarray] = []
+    for q in sorted(configurations, key=lambda q: float(np.linalg.norm(q - q_ref))):
+        if all(np.linalg.norm(q - s) > _DISTINCT for s in out):
+            out.append(q)
+    return out
 
 
 def _checked_inputs(model: CompiledModel, target, q0, orientation, starts: int):
@@ -376,7 +382,7 @@ def _search(task: PoseTask, q0, box, starts: int, tol: float, max_iter: int, see
             q = _nearest_turn(q, q0, lower, upper, revolute)
             r = task.residual(q)
             found.append((float(r @ r), float(np.linalg.norm(q - q0)), q))
-        if any(_reaches(task, f[2], tol) for f in found):
+        if any(task.reached(f[2], tol) for f in found):
             break
     return found
 
@@ -437,11 +443,6 @@ def _result(task: PoseTask, best, solutions: list, singular_threshold: float) ->
         orientation_error=rot_error,
         target=task.target,
     )
-
-
-def _reaches(task: PoseTask, q: np.ndarray, tol: float) -> bool:
-    pos, rot = task.errors(q)
-    return pos <= tol and (rot is None or rot <= tol)
 
 
 def _mp5_lengths(model: CompiledModel) -> tuple[float, float, float]:

@@ -111,16 +111,12 @@ def nearest_solution(
         step = d - np.linalg.lstsq(jac, jac @ d, rcond=1e-10)[0]
         if float(np.linalg.norm(step)) < _SMALL:
             break
-        trial = polish(task, np.clip(q + step, lower, upper), lower, upper)
-        pos, rot = task.errors(trial)
-        trial_distance = float(np.linalg.norm(trial - q_ref))
-        if pos > tol or (rot is not None and rot > tol) or not trial_distance < distance:
-            # a full step left the task or overshot: halve it once, else stop here
-            half = polish(task, np.clip(q + step / 2, lower, upper), lower, upper)
-            pos, rot = task.errors(half)
-            half_distance = float(np.linalg.norm(half - q_ref))
-            if pos > tol or (rot is not None and rot > tol) or not half_distance < distance:
+        for fraction in (1.0, 0.5):  # a full step, or half of it where it overshot
+            trial = polish(task, np.clip(q + fraction * step, lower, upper), lower, upper)
+            trial_distance = float(np.linalg.norm(trial - q_ref))
+            if task.reached(trial, tol) and trial_distance < distance:
                 break
-            trial, trial_distance = half, half_distance
+        else:  # neither stays on the task and comes nearer: q is the nearest found
+            break
         q, distance = trial, trial_distance
     return q
