@@ -64,7 +64,8 @@ from pathlib import Path
 import numpy as np
 import sympy as sp
 
-from robomodel.description.expressions import ExpressionError, did_you_mean, exact
+from robomodel.description.expressions import ExpressionError, exact
+from robomodel.description.link_tree import Edge, LinkTree
 from robomodel.description.robot import (
     DescriptionError,
     Elementary,
@@ -322,119 +323,20 @@ def _read_joint(el: ET.Element, source: str) -> _Joint:
 
 
 class _Tree:
-    """The links and joints of a URDF file, checked to be one tree."""
+    """The links and joints of a URDF file, checked to be one tree (a LinkTree's shape)."""
 
     def __init__(self, links: dict[str, _Link], joints: dict[str, _Joint], source: str):
         self.links, self.joints, self.source = links, joints, source
-        mistakes = Mistakes()
-        self.parent_joint: dict[str, _Joint] = {}
-        self.children: dict[str, list[_Joint]] = {name: [] for name in links}
-        for j in joints.values():
-            with mistakes.check():
-                for end in (j.parent, j.child):
-                    if end not in links:
-                        hint = did_you_mean(end, list(links))
-                        raise RobotFileError(
-                            f"{source}: joint '{j.name}': no link '{end[:60]}'{hint}"
-                        )
-                if j.child in self.parent_joint:
-                    first = self.parent_joint[j.child].name
-                    raise RobotFileError(
-                        f"{source}: joint '{j.name}': link '{j.child}' is already the child of "
-                        f"joint '{first}': a closed chain, which robomodel does not model"
-                    )
-                self.parent_joint[j.child] = j
-                self.children[j.parent].append(j)
-        mistakes.raise_any()
-        if not links:
-            raise RobotFileError(f"{source}: no <link> elements: not a robot")
-        roots = [name for name in links if name not in self.parent_joint]
-        if len(roots) != 1:
-            what = ", ".join(roots[:8]) if roots else "none: the joints form a cycle"
-            raise RobotFileError(f"{source}: a URDF tree has one root link; found {what}")
-        self.root = roots[0]
-        reached, stack = {self.root}, [self.root]
-        while stack:  # every link must hang below the root: a loop elsewhere never ends
-            for j in self.children[stack.pop()]:
-                if j.child not in reached:
-                    reached.add(j.child)
-                    stack.append(j.child)
-        stray = [name for name in links if name not in reached]
-        if stray:
-            cycle = sorted(j.name for j in joints.values() if j.child in stray)
-            raise RobotFileError(
-                f"{source}: links {', '.join(stray[:6])} do not hang below the root "
-                f"'{self.root}': joints {', '.join(cycle[:6])} form a closed loop"
-            )
-
-    def _link(self, name: str | None, what: str) -> str:
-        if name not in self.links:
-            hint = did_you_mean(str(name), list(self.links))
-            if not hint:  # no near miss: say what there is (the chain's ends first)
-                names = sorted(self.links, key=lambda k: bool(self.children[k]))
-                more = f" … ({len(names)} in all)" if len(names) > 12 else ""
-                hint = f"; its links: {', '.join(names[:12])}{more}"
-            raise RobotFileError(f"{self.source}: no link '{str(name)[:60]}'{hint}", argument=what)
-        return name
-
-    def path(self, base: str, tip: str) -> list[_Joint]:
-        """The joints from ``base`` down to ``tip``."""
-        out: list[_Joint] = []
-        link = tip
-        while link != base:
-            if link not in self.parent_joint:
-                raise RobotFileError(
-                    f"{self.source}: link '{tip}' does not hang below the base '{base}'",
-                    argument="tip",
-                )
-            joint = self.parent_joint[link]
-            out.append(joint)
-            link = joint.parent
-        return out[::-1]
-
-    def leaves(self, base: str) -> list[str]:
-        out, stack = [], [base]
-        while stack:
-            link = stack.pop()
-            kids = self.children[link]
-            if not kids:
-                out.append(link)
-            stack.extend(j.child for j in reversed(kids))
-        return out
-
-    def default_tip(self, base: str) -> str:
-        """The end of the only chain below ``base``: the child of the last moving joint.
-
-        Leaves hung on by fixed joints alone (UR's ``base``, ``tool0``) are not branches.
-        """
-        chains: dict[tuple[str, ...], list[str]] = {}
-        for leaf in self.leaves(base):
-            moving = tuple(j.name for j in self.path(base, leaf) if j.type != "fixed")
-            chains.setdefault(moving, []).append(leaf)
-        longest = [m for m in chains if not any(o[: len(m)] == m and o != m for o in chains)]
-        if len(longest) == 1:
-            (moving,) = longest
-            if not moving:
-                raise RobotFileError(f"{self.source}: no moving joint below link '{base}'")
-            return self.joints[moving[-1]].child
-        tips = sorted((chains[m][0], len(m)) for m in longest)
-        listed = ", ".join(f"{t} ({k} joints)" for t, k in tips[:12])
-        shared = 0
-        while all(len(m) > shared and m[shared] == longest[0][shared] for m in longest):
-            shared += 1
-        leaving = {self.joints[m[shared]].parent for m in longest if len(m) > shared}
-        last = self.joints[longest[0][shared - 1]].child if shared else base
-        parted = leaving.pop() if len(leaving) == 1 else last  # where the branches leave
-        raise RobotFileError(
-            f"{self.source}: the tree branches at link '{parted}'; choose the chain's end: "
-            f"{listed}, or '{parted}' itself",
-            argument="tip",
-        )
+        edges = [Edge(j.name, j.parent, j.child, j.type != "fixed") for j in joints.values()]
+        self.shape = LinkTree(links, edges, source, noun="link", form="URDF")
+        self.root = self.shape.root
+        self.parent_joint = {k: joints[e.name] for k, e in self.shape.parent_edge.items()}
+        self.children = {k: [joints[e.name] for e in es] for k, es in self.shape.children.items()}
 
     def chain(self, base: str | None, tip: str | None, name: str) -> Robot:
-        base = self._link(base if base is not None else self.root, "base")
-        tip = self._link(tip, "tip") if tip is not None else self.default_tip(base)
-        path = self.path(base, tip)
+        base = self.shape.checked(base if base is not None else self.root, "base")
+        tip = self.shape.checked(tip, "tip") if tip is not None else self.shape.default_tip(base)
+        path = [self.joints[e.name] for e in self.shape.path(base, tip)]
         mistakes = Mistakes()
         for j in path:
             with mistakes.check():
