@@ -36,6 +36,7 @@ from robomodel.description.robot import Elementary, Robot
 __all__ = [
     "Body",
     "bodies",
+    "combined_inertia",
     "elementary",
     "fixed_placements",
     "gravity",
@@ -79,6 +80,39 @@ def elementary(kind: str, axis: str, value: float) -> np.ndarray:
     m[i, i] = m[j, j] = c
     m[i, j], m[j, i] = -s, s
     return m
+
+
+def combined_inertia(
+    parts: list[tuple[float, np.ndarray, np.ndarray]],
+) -> tuple[float, np.ndarray, np.ndarray]:
+    """Rigid bodies joined into one: total mass, centre of mass, inertia about it.
+
+    Parameters
+    ----------
+    parts
+        Each body's mass (kg), centre of mass (3,) (m) and inertia tensor (3, 3) about its
+        centre of mass (kg·m²), all in the axes of one frame.
+
+    Returns
+    -------
+    mass, centre (3,), inertia (3, 3)
+        The inertia by the parallel-axis theorem; the centre is the origin when the mass is 0.
+
+    Examples
+    --------
+    >>> rod = [(1.0, np.array([x, 0.0, 0.0]), np.zeros((3, 3))) for x in (-1.0, 1.0)]
+    >>> m, c, i = combined_inertia(rod)
+    >>> m, c.tolist(), np.diag(i).tolist()
+    (2.0, [0.0, 0.0, 0.0], [0.0, 2.0, 2.0])
+    """
+    total = sum(m for m, _, _ in parts)
+    first = sum((m * np.asarray(c, dtype=float) for m, c, _ in parts), np.zeros(3))
+    com = first / total if total > 0 else np.zeros(3)
+    inertia = np.zeros((3, 3))
+    for m, c, tensor in parts:
+        d = np.asarray(c, dtype=float) - com
+        inertia += tensor + m * (d @ d * np.eye(3) - np.outer(d, d))
+    return float(total), com, inertia
 
 
 def skew(v: np.ndarray) -> np.ndarray:

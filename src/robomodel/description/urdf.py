@@ -77,7 +77,7 @@ from robomodel.description.robot import (
     axis_factors,
     transform_matrix,
 )
-from robomodel.description.spatial import elementary
+from robomodel.description.spatial import combined_inertia, elementary
 from robomodel.description.validation import (
     Mistakes,
     RobotFileError,
@@ -518,22 +518,15 @@ def _body(bodies: list[tuple[_Link, np.ndarray]]):
             tuple(exact(float(v)) for v in inertial.inertia),
             tuple(f for f in inertial.origin.factors() if f.kind == "R"),
         )
-    total, first, tensors = 0.0, np.zeros(3), []
+    tensors = []
     for link, at in massive:
         inertial = link.inertial
-        m = float(inertial.mass)
         frame = at @ inertial.origin.matrix()
         ixx, iyy, izz, ixy, ixz, iyz = (float(v) for v in inertial.inertia)
         local = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
         rot = frame[:3, :3]
-        tensors.append((m, frame[:3, 3], rot @ local @ rot.T))
-        total += m
-        first += m * frame[:3, 3]
-    com = first / total if total > 0 else np.zeros(3)
-    inertia = np.zeros((3, 3))
-    for m, c, tensor in tensors:
-        d = c - com
-        inertia += tensor + m * (d @ d * np.eye(3) - np.outer(d, d))
+        tensors.append((float(inertial.mass), frame[:3, 3], rot @ local @ rot.T))
+    total, com, inertia = combined_inertia(tensors)
     six = (inertia[0, 0], inertia[1, 1], inertia[2, 2], inertia[0, 1], inertia[0, 2], inertia[1, 2])
     return (
         _decimal(total),
