@@ -161,4 +161,4 @@ def test_a_warning_is_one_line(tmp_path):
 
 def test_tip_on_a_toml_file_is_refused():
     code, _, err = run_cli("fk", EXAMPLES / "planar3.toml", "--tip", "hand", "--q", "0,0,0")
-    assert code == 2 and "--tip: planar3.toml is not a URDF file" in err
+    assert code == 2 and "--tip: planar3.toml is a robot file: only a URDF or MJCF file" in err

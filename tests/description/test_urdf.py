@@ -230,7 +230,7 @@ def test_base_and_tip_are_checked(tmp_path):
     assert [j.label for j in robot.joints] == ["j3", "j4"]
     path = tmp_path / "arm.toml"
     path.write_text('[[links]]\njoint = "q1"\ntransform = "Rz(q1)"\n')
-    with pytest.raises(RobotFileError, match="tip: arm.toml is not a URDF file"):
+    with pytest.raises(RobotFileError, match="tip: arm.toml is a robot file: only a URDF or MJCF"):
         load_robot(path, tip="x")
 
 

@@ -31,6 +31,7 @@ EXTRAS: dict[str, tuple[str, str]] = {
     "dask": ("sweep", "a sweep on several workers"),
     "distributed": ("sweep", "a sweep on a Dask cluster"),
     "pyarrow": ("sweep", "writing a sweep's results (Parquet)"),
+    "mujoco": ("mjcf", "reading or writing MJCF (MuJoCo) files"),
 }
 """Top-level module → (the extra of ``pyproject.toml`` that installs it, what needs it)."""
 

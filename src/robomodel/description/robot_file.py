@@ -94,19 +94,21 @@ def load_robot(
     base: str | None = None,
     tip: str | None = None,
 ) -> Robot:
-    """Load a robot by catalog name or file path: a TOML robot file or a URDF file.
+    """Load a robot by catalog name or file path: a TOML robot file, a URDF or an MJCF file.
 
     Parameters
     ----------
     robot
-        A catalog name (``"mp5"``), a path to a TOML robot file, or a path to a ``.urdf``.
+        A catalog name (``"mp5"``), a path to a TOML robot file, a ``.urdf`` or an MJCF
+        (MuJoCo) ``.xml`` file.
     symbolic
         Parameters to leave symbolic (``["all"]`` for every one).
     values
         Parameter values that replace those in the file.
     base, tip
-        For a URDF file: the links where the chain starts (default its root) and ends
-        (default the tip of the only chain), see :mod:`robomodel.description.urdf`.
+        For a URDF or MJCF file: the links (bodies) where the chain starts (default its
+        root) and ends (default the tip of the only chain), see
+        :mod:`robomodel.description.urdf` and :mod:`robomodel.description.mjcf`.
 
     Raises
     ------
@@ -123,14 +125,20 @@ def load_robot(
         hint = did_you_mean(text_name, catalog_names())
         what = "is a folder, not a robot file" if path.is_dir() else "no such robot file"
         raise RobotFileError(f"{text_name[:200]}: {what} or catalog robot{hint} (catalog: {known})")
-    if path.suffix.lower() in (".urdf", ".xacro"):
+    from robomodel.description.mjcf import is_mjcf
+
+    if is_mjcf(path):
+        from robomodel.description.mjcf import read_mjcf
+
+        robot_obj = read_mjcf(path, base=base, tip=tip)
+    elif path.suffix.lower() in (".urdf", ".xacro", ".xml"):
         from robomodel.description.urdf import read_urdf
 
         robot_obj = read_urdf(path, base=base, tip=tip)
     else:
         if base is not None or tip is not None:
             raise RobotFileError(
-                f"{path.name} is not a URDF file: only a URDF file has a chain to choose",
+                f"{path.name} is a robot file: only a URDF or MJCF file has a chain to choose",
                 argument="base" if base is not None else "tip",
             )
         try:
