@@ -111,17 +111,25 @@ def _cmd_cache(args: argparse.Namespace) -> None:
 
 
 def _cmd_import(args: argparse.Namespace) -> None:
+    from robomodel.description.mjcf import is_mjcf
     from robomodel.description.robot_file_writer import robot_file_text
 
-    if Path(args.robot).suffix.lower() != ".urdf":
-        raise UsageError(f"import: expected a .urdf file, got {args.robot[:200]}")
+    mjcf = is_mjcf(args.robot)
+    if not mjcf and Path(args.robot).suffix.lower() != ".urdf":
+        raise UsageError(f"import: expected a .urdf or MJCF .xml file, got {args.robot[:200]}")
     robot = _robot(args)
     chain = f" --base {args.base}" if args.base else ""
     chain += f" --tip {args.tip}" if args.tip else ""
+    merged = (
+        "MJCF bodies without joints are merged into the moving body that carries them; "
+        "armature,\ndamping and frictionloss are the joints' armature, viscous and coulomb "
+        "friction (see [[frames]])."
+        if mjcf
+        else "Fixed URDF links are merged into the moving link that carries them (see [[frames]])."
+    )
     header = (
         f"{robot.name}: imported from {Path(args.robot).name} by robomodel import{chain}\n"
-        f"{robot.description}. Units SI: m, rad, kg, kg·m².\n"
-        "Fixed URDF links are merged into the moving link that carries them (see [[frames]])."
+        f"{robot.description}. Units SI: m, rad, kg, kg·m².\n{merged}"
     )
     if args.snap_angles is not None:
         from robomodel.description.snap import snapped_right_angles

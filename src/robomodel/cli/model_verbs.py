@@ -137,9 +137,10 @@ MODEL_VERBS: dict[str, Verb] = {
         _cache,
     ),
     "import": Verb(
-        "write a URDF arm as a robot file (TOML) a person can read and edit",
-        "Read the chain --base .. --tip of a URDF file and write it as a robomodel robot file: "
-        "joint transforms as factors, names kept, numbers as the URDF gives them.",
+        "write a URDF or MJCF arm as a robot file (TOML) a person can read and edit",
+        "Read the chain --base .. --tip of a URDF or MJCF (MuJoCo) file and write it as a "
+        "robomodel robot file: joint transforms as factors, names kept, numbers as the file "
+        "gives them (MJCF: as MuJoCo's compiler computes them).",
         _import,
     ),
     "export-urdf": Verb(

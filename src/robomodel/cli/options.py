@@ -78,7 +78,10 @@ class Verb:
 
 
 def robot_args(p: Parser, *, symbolic: bool = False) -> None:
-    p.add_argument("robot", help="catalog name (e.g. mp5), or a robot file: TOML, or URDF (.urdf)")
+    p.add_argument(
+        "robot",
+        help="catalog name (e.g. mp5), or a robot file: TOML, URDF (.urdf) or MJCF (MuJoCo .xml)",
+    )
     if symbolic:
         p.add_argument(
             "--symbolic",
@@ -92,12 +95,14 @@ def robot_args(p: Parser, *, symbolic: bool = False) -> None:
         help="set parameters, e.g. a2=0.25,m5=10, SI units; repeatable",
     )
     p.add_argument(
-        "--base", metavar="LINK", help="URDF: the link the chain starts at (default: the root)"
+        "--base",
+        metavar="LINK",
+        help="URDF/MJCF: the link (body) the chain starts at (default: the root, MJCF's world)",
     )
     p.add_argument(
         "--tip",
         metavar="LINK",
-        help="URDF: the link the chain ends at (default: the tip of the only chain)",
+        help="URDF/MJCF: the link (body) the chain ends at (default: the tip of the only chain)",
     )
 
 

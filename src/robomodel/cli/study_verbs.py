@@ -214,8 +214,8 @@ def _run(p: Parser) -> None:
         metavar="NAME=VALUE",
         help="set parameters, e.g. a2=0.25,m5=10 (SI units); repeatable",
     )
-    p.add_argument("--base", metavar="LINK", help="URDF: the link the chain starts at")
-    p.add_argument("--tip", metavar="LINK", help="URDF: the link the chain ends at")
+    p.add_argument("--base", metavar="LINK", help="URDF/MJCF: the link (body) the chain starts at")
+    p.add_argument("--tip", metavar="LINK", help="URDF/MJCF: the link (body) the chain ends at")
     p.add_argument(
         "--forces",
         metavar="Q1,...,Qn",

@@ -97,7 +97,9 @@ def _euler(r: np.ndarray, order: str) -> tuple[float, list[Elementary]]:
             roll, yaw = math.atan2(r[2, 1], r[2, 2]), math.atan2(r[1, 0], r[0, 0])
         else:  # gimbal lock: the roll folds into the yaw
             roll, yaw = 0.0, math.atan2(-r[0, 1], r[1, 1])
-        factors = [Elementary("R", a, _angle(v)) for a, v in zip("zyx", (yaw, pitch, roll), strict=True)]
+        factors = [
+            Elementary("R", a, _angle(v)) for a, v in zip("zyx", (yaw, pitch, roll), strict=True)
+        ]
     rebuilt = np.eye(3)
     for f in factors:
         rebuilt = rebuilt @ elementary("R", f.axis, float(f.value))[:3, :3]
@@ -270,7 +272,7 @@ class _Builder:
                 massive[i].append(b)
         mistakes.raise_any()
         self._warn(carried, path)
-        body_of = {i: b for b, i in owner.items()}
+        body_of = {i: b for b, i in owner.items() if self.model.body_jntnum[b] and i}
         links = [
             self._inertial(link, body_of[k], massive[k]) if k in body_of else link
             for k, link in enumerate(links, start=1)
