@@ -133,16 +133,17 @@ def _with_drives(robot: Robot, seed: int) -> Robot:
     return replace(robot, links=tuple(links))
 
 
-def _ur5_urdf() -> Robot:
+def _urdf_arm(arm: str) -> Robot:
+    """One of example-robot-data's arms, read by robomodel's URDF reader."""
     from robomodel.description.urdf import parse_urdf
 
     pytest.importorskip("pinocchio")  # urdf_arms imports it
-    from urdf_arms import urdf_path
+    from urdf_arms import ARMS, urdf_path
 
-    path = urdf_path("ur5-tool0")
+    path = urdf_path(arm)
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RobotFileWarning)
-        return parse_urdf(path.read_bytes(), tip="tool0", source=path.name)
+        warnings.simplefilter("ignore", RobotFileWarning)  # the locked fingers
+        return parse_urdf(path.read_bytes(), tip=ARMS[arm][1], source=path.name)
 
 
 ROBOTS = {
@@ -152,8 +153,9 @@ ROBOTS = {
     "stanford": lambda: load_robot(EXAMPLES / "stanford.toml"),
     "irb140": lambda: load_robot(EXAMPLES / "irb140.toml"),
     "skewed": _skewed,
-    "ur5-urdf": _ur5_urdf,
+    **{f"urdf-{a}": (lambda a=a: _urdf_arm(a)) for a in ("ur5-tool0", "panda-finger", "xarm7")},
     **{f"random{s}": (lambda s=s: _with_drives(random_robot(s), s)) for s in (3, 11, 19, 27)},
+    "random-floats": lambda: _with_drives(random_robot(5, n=7, digits=None), 5),
 }
 
 
@@ -289,6 +291,8 @@ def test_names_are_the_links_labels_and_made_unique():
     names = mjcf_names(twice)
     assert names.bodies == ("world_2", "world_3")  # "world" is MuJoCo's
     assert names.sites == {"tool": "tool", "world": "world"} and names.tool == "tool_2"
+    model = _mujoco().MjModel.from_xml_string(_export(twice))  # names MuJoCo takes
+    assert [model.site(k).name for k in range(model.nsite)] == ["world", "tool", "tool_2"]
     assert mjcf_names(_skewed()).joints == ("pan", "q2", "q3", "q4", "q5")
     assert mjcf_names(_skewed()).sites == {"camera": "camera", "mount": "mount"}
     root = ET.fromstring(_export(_skewed()))
@@ -308,6 +312,12 @@ def test_names_are_the_links_labels_and_made_unique():
 def test_the_text_is_deterministic_and_every_number_reads_back():
     text = _export(_skewed())
     assert _export(_skewed()) == text
+    # parsed (comments kept) and written again, it is the same text
+    parser = ET.XMLParser(target=ET.TreeBuilder(insert_comments=True))
+    again = ET.fromstring(text, parser)
+    ET.indent(again, space="  ")
+    declaration = '<?xml version="1.0" encoding="utf-8"?>\n'
+    assert declaration + ET.tostring(again, "unicode") + "\n" == text
     root = ET.fromstring(text)
     assert root.find("compiler").attrib == {
         "angle": "radian",
