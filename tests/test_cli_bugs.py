@@ -32,6 +32,7 @@ VERB_CASES = {
     "cache": ([], ("robomodel.compiled.kernel_cache", "cache_dir")),
     "import": (["arm.urdf"], ("robomodel.cli.arguments", "load_robot")),
     "export-urdf": (MP5, ("robomodel.description.urdf_export", "urdf_text")),
+    "export-mjcf": (MP5, ("robomodel.description.mjcf_export", "mjcf_text")),
     "export": ([*MP5, "--lang", "c", "--out", "{tmp}/code"], ("robomodel.export", "export_files")),
     "derive": (MP5, ("robomodel.symbolic.lagrange", "SymbolicModel")),
     "fk": ([*MP5, "--q", "0,0,0,0,0", "--json"], ("robomodel.cli.arguments", "load_robot")),

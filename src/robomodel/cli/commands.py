@@ -6,7 +6,8 @@
 ``robomodel catalog`` · ``robomodel derive ROBOT`` · ``robomodel fk ROBOT --q ...`` ·
 ``robomodel dynamics ROBOT --q ... --qd ... [--tau ... | --qdd ...]`` ·
 ``robomodel export ROBOT --lang c|python|octave --out DIR`` · ``robomodel import`` ·
-``robomodel export-urdf`` · and, in :mod:`robomodel.cli.identification`, ``regressor``,
+``robomodel export-urdf`` · ``robomodel export-mjcf`` · and, in
+:mod:`robomodel.cli.identification`, ``regressor``,
 ``excite`` and ``identify``. The checks every verb shares are in :mod:`robomodel.cli.arguments`.
 
 A user mistake (bad file, bad vector, unknown robot: a :class:`robomodel.Error`) prints one
@@ -156,6 +157,16 @@ def _cmd_export_urdf(args: argparse.Namespace) -> None:
         names = ", ".join(map(str, robot.symbolic_parameters))
         raise UsageError(f"export-urdf: URDF holds numbers; give values to {names} (--set)")
     _write(urdf_text(robot), args.out)
+
+
+def _cmd_export_mjcf(args: argparse.Namespace) -> None:
+    from robomodel.description.mjcf_export import mjcf_text
+
+    robot = _robot(args)
+    if robot.symbolic_parameters:
+        names = ", ".join(map(str, robot.symbolic_parameters))
+        raise UsageError(f"export-mjcf: MJCF holds numbers; give values to {names} (--set)")
+    _write(mjcf_text(robot), args.out)
 
 
 def _cmd_export(args: argparse.Namespace) -> None:
@@ -611,6 +622,7 @@ COMMANDS = {
     "cache": _cmd_cache,
     "import": _cmd_import,
     "export-urdf": _cmd_export_urdf,
+    "export-mjcf": _cmd_export_mjcf,
     "export": _cmd_export,
     "derive": _cmd_derive,
     "fk": _cmd_fk,

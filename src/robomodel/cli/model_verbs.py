@@ -1,5 +1,6 @@
 """The options of the verbs that describe and compute one model: ``catalog``, ``cache``,
-``import``, ``export-urdf``, ``export``, ``derive``, ``fk``, ``dynamics``, ``regressor``."""
+``import``, ``export-urdf``, ``export-mjcf``, ``export``, ``derive``, ``fk``, ``dynamics``,
+``regressor``."""
 
 from __future__ import annotations
 
@@ -48,6 +49,14 @@ def _export_urdf(p: Parser) -> None:
     robot_args(p)
     p.add_argument(
         "-o", "--out", metavar="FILE", help="the .urdf file to write (default: the terminal)"
+    )
+
+
+def _export_mjcf(p: Parser) -> None:
+    """The options of ``robomodel export-mjcf``."""
+    robot_args(p)
+    p.add_argument(
+        "-o", "--out", metavar="FILE", help="the .xml file to write (default: the terminal)"
     )
 
 
@@ -148,6 +157,13 @@ MODEL_VERBS: dict[str, Verb] = {
         "Write the robot as a URDF file that Pinocchio and MuJoCo load with the same dynamics. "
         "Named frames and the tool become fixed links.",
         _export_urdf,
+    ),
+    "export-mjcf": Verb(
+        "write a robot as MJCF for MuJoCo (inertias, armature, damping, friction loss)",
+        "Write the robot as an MJCF file that MuJoCo loads with the same M (rotor inertias as "
+        "armature), bias, damping, friction loss, ranges and force limits (a motor per joint, "
+        "ctrl = Q in N·m | N). Named frames and the tool become sites; no meshes.",
+        _export_mjcf,
     ),
     "export": Verb(
         "write the model as standalone code: C, Python (numpy) or Octave/MATLAB",

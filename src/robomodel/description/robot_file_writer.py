@@ -331,7 +331,9 @@ class _Writer:
         out.append(f"name = {toml_string(link.name)}")
         out.append(f"joint = {toml_string(joint.name)}")
         if joint.label:
-            note = "the joint's name in its source (URDF)" if "label" not in units_done else ""
+            note = (
+                "the joint's name in its source (URDF, MJCF)" if "label" not in units_done else ""
+            )
             units_done.add("label")
             out.append(_with_comment(f"joint_name = {toml_string(joint.label)}", note))
         transform, axis = self.transform(link, field("transform"))
