@@ -107,7 +107,7 @@ def test_import_writes_a_robot_file_with_the_same_model(arm, tmp_path):
 
 def test_import_refuses_a_file_that_is_not_urdf():
     code, _, err = run_cli("import", "mp5")
-    assert code == 2 and "expected a .urdf file" in err
+    assert code == 2 and "expected a .urdf or MJCF .xml file" in err
 
 
 def test_export_urdf_loads_in_pinocchio_with_the_same_dynamics(tmp_path):

@@ -67,6 +67,7 @@ class LinkTree:
     ):
         self.links = list(links)
         self.source, self.noun = source, noun
+        self.nouns = f"{noun[:-1]}ies" if noun.endswith("y") else f"{noun}s"
         mistakes = Mistakes()
         self.parent_edge: dict[str, Edge] = {}
         self.children: dict[str, list[Edge]] = {name: [] for name in self.links}
@@ -104,7 +105,7 @@ class LinkTree:
         if stray:
             cycle = sorted(e.name for e in self.parent_edge.values() if e.child in stray)
             raise RobotFileError(
-                f"{source}: {noun}s {', '.join(stray[:6])} do not hang below the root "
+                f"{source}: {self.nouns} {', '.join(stray[:6])} do not hang below the root "
                 f"'{self.root}': joints {', '.join(cycle[:6])} form a closed loop"
             )
 
@@ -115,7 +116,7 @@ class LinkTree:
             if not hint:  # no near miss: say what there is (the chain's ends first)
                 names = sorted(self.links, key=lambda k: bool(self.children[k]))
                 more = f" … ({len(names)} in all)" if len(names) > 12 else ""
-                hint = f"; its {self.noun}s: {', '.join(names[:12])}{more}"
+                hint = f"; its {self.nouns}: {', '.join(names[:12])}{more}"
             raise RobotFileError(
                 f"{self.source}: no {self.noun} '{str(name)[:60]}'{hint}", argument=argument
             )
