@@ -13,7 +13,9 @@ the robot is derived, :mod:`robomodel.compiled.runtime`):
   its first ``aba`` (best of 3, s); each ratio is ours / Pinocchio's.
 
 The arms: example-robot-data's URDFs that ``tests/urdf_arms.py`` names (UR3/5/10, Panda,
-xArm 7, Kinova, Z1), ``examples/`` (PUMA 560, the Stanford arm, KUKA KR5, ABB IRB 140, the
+xArm 7, Kinova, Z1), MuJoCo Menagerie's MJCF files that ``tests/mjcf_arms.py`` names (Panda,
+FR3, UR5e, xArm 7, Gen3, iiwa 14: Pinocchio reads the URDF robomodel writes of the chain),
+``examples/`` (PUMA 560, the Stanford arm, KUKA KR5, ABB IRB 140, the
 imported UR5), and UR3/UR5/UR10 as Universal Robots publish their standard DH tables, with
 exact ``pi/2`` (``examples/ur*_dh.toml``). Targets: FD cold <= 4x Pinocchio's process, FD
 cached <= 1.0x, fk cold <= 1.5x.
@@ -40,12 +42,14 @@ from robomodel.core.files import atomic_write_text
 from robomodel.core.formatting import to_json
 
 sys.path.insert(0, str(TESTS))
+from mjcf_arms import ARMS as MJCF, arm_path  # noqa: E402  (MuJoCo Menagerie's arms)
 from urdf_arms import ARMS, robots_folder  # noqa: E402  (the tests' list of arms)
 
 EXAMPLES = ROOT / "examples"
 URDF_ARMS = ["ur3", "ur5", "ur10", "panda-hand", "xarm7", "kinova", "z1"]
+MJCF_ARMS = ["panda", "fr3", "ur5e", "xarm7", "gen3", "iiwa14"]
 FILES = ["puma560", "stanford", "kr5", "irb140", "ur5", "ur3_dh", "ur5_dh", "ur10_dh"]
-QUICK = {"urdf ur5", "urdf panda-hand", "puma560", "ur5_dh"}
+QUICK = {"urdf ur5", "urdf panda-hand", "mjcf panda", "puma560", "ur5_dh"}
 TARGETS = {"cold": 4.0, "cached": 1.0, "fk": 1.5}
 REPEATS = 3
 
@@ -77,6 +81,9 @@ def _cases(quick: bool) -> list[dict]:
         path = folder / ARMS[arm][0]
         if path.is_file():
             cases.append({"robot": f"urdf {arm}", "file": path, "tip": ARMS[arm][1]})
+    for arm in MJCF_ARMS:
+        if arm in MJCF:
+            cases.append({"robot": f"mjcf {arm}", "file": arm_path(arm), "tip": MJCF[arm].tip})
     for name in FILES:
         cases.append({"robot": name, "file": EXAMPLES / f"{name}.toml", "tip": None})
     return [c for c in cases if not quick or c["robot"] in QUICK]
@@ -100,8 +107,7 @@ def bench(case: dict, scratch: Path) -> dict:
     urdf, labels = str(case["file"]), info["labels"]
     if case["file"].suffix != ".urdf":  # Pinocchio reads the robot as robomodel writes it
         urdf = str(scratch / f"{case['file'].stem}.urdf")
-        export = ["-m", "robomodel.cli", "export-urdf", str(case["file"]), "-o", urdf]
-        run_python(export, str(scratch))
+        run_python(_cli(case, "export-urdf", "-o", urdf), str(scratch))
         labels = None
     dynamics = _cli(case, "dynamics", "--q", zeros, "--tau", zeros, "--json")
     with tempfile.TemporaryDirectory(dir=scratch) as cache:

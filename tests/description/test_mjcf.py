@@ -289,3 +289,30 @@ def test_export_mjcf_then_read_gives_mujoco_the_same_model():
     one, two = Chain.from_robot(robot), Chain.from_robot(again)
     assert np.abs(one.mass_matrix(q) - two.mass_matrix(q)).max() < 1e-12
     assert compare(text, again) < TOLERANCE
+
+
+def test_force_limits_come_from_actuators_and_the_joint():
+    text = FEATURES.replace(
+        "</worldbody>",
+        '</worldbody><actuator><general joint="j1" gear="-20" forcerange="-3 5" '
+        'gainprm="100" biasprm="0 -100 -10" biastype="affine"/>'
+        '<motor joint="j2" gear="2" ctrlrange="-4 4"/><motor joint="j2" gear="1" ctrlrange="-1 1"/>'
+        '<position joint="j3" kp="10" ctrlrange="-1 1"/></actuator>',
+    ).replace(
+        '<joint name="j4a" axis="1 0 0"/>',
+        '<joint name="j4a" axis="1 0 0" actuatorfrcrange="-7 7"/>',
+    )
+    limits = [link.limits.force for link in parse_mjcf(text, tip="flange").links]
+    # |gear|·max|forcerange|; two motors add up (2·4 + 1·1); a servo's ctrlrange is a position
+    assert limits == [100.0, 9.0, None, 7.0, None]
+
+
+def test_what_robomodel_does_not_model_is_said():
+    text = FEATURES.replace('<body name="l2"', '<body name="l2" gravcomp="1"').replace(
+        '<joint name="j2" axis="1 1 0"', '<joint name="j2" axis="1 1 0" stiffness="5"'
+    )
+    with pytest.warns(RobotFileWarning) as record:
+        parse_mjcf(text, tip="flange")
+    messages = " | ".join(str(w.message) for w in record)
+    assert "gravcomp on l2" in messages and "Q includes what gravcomp supplies" in messages
+    assert "stiffness (springs) is not modelled: j2" in messages
