@@ -156,6 +156,23 @@ def test_mjcf_to_toml_to_our_reader_keeps_every_number(arm, tmp_path):
     )
 
 
+def test_export_mjcf_gives_mujoco_the_same_arm(arm, tmp_path):
+    """The chain written by export-mjcf, loaded by MuJoCo: the same M, bias, damping and
+    link frames as MuJoCo's model of the original file."""
+    from robomodel.description.mjcf_export import write_mjcf
+
+    robot, _, oracle = arm
+    path = write_mjcf(robot, tmp_path / "again.xml")
+    exported = MujocoOracle(path, robot.links[-1].name)
+    assert list(exported.joints) == list(oracle.joints)
+    for q, qd, _, _ in _states(oracle):
+        assert relative_to_scale(exported.mass_matrix(q), oracle.mass_matrix(q)) < TOL
+        assert relative_to_scale(exported.bias(q, qd), oracle.bias(q, qd)) < TOL
+        assert relative_to_scale(exported.passive(q, qd), oracle.passive(q, qd)) < TOL
+        for ours, theirs in zip(exported.frames(q), oracle.frames(q), strict=True):
+            assert relative_to_scale(ours, theirs) < TOL
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(ARMS))
 def test_the_compiled_model_of_each_arm(name):
