@@ -298,14 +298,14 @@ def _print_dynamics(robot, result: dict) -> None:
             print(f"{key} = {_row(value)}    # {titles[key]}")
             continue
         print(f"{key} =    # {titles[key]}")
-        texts = [[f"{v: .6g}" for v in row] for row in value]
+        texts = [[f"{float(v) + 0.0: .6g}" for v in row] for row in value]  # -0.0 prints 0
         width = max(len(t) for row in texts for t in row)
         for row in texts:
             print("    [" + ", ".join(t.rjust(width) for t in row) + "]")
 
 
 def _row(values) -> str:
-    return "[" + ", ".join(f"{float(v):.6g}" for v in values) + "]"
+    return "[" + ", ".join(f"{float(v) + 0.0:.6g}" for v in values) + "]"  # -0.0 prints 0
 
 
 def _positive_definite(m: np.ndarray) -> bool:
