@@ -316,3 +316,13 @@ def test_what_robomodel_does_not_model_is_said():
     messages = " | ".join(str(w.message) for w in record)
     assert "gravcomp on l2" in messages and "Q includes what gravcomp supplies" in messages
     assert "stiffness (springs) is not modelled: j2" in messages
+
+
+def test_a_base_below_moving_joints_is_said_and_its_gravity_turned():
+    with pytest.warns(RobotFileWarning, match="joints above the base 'l2' are held at 0 .*: j1, j2"):
+        robot = parse_mjcf(FEATURES, base="l2", tip="flange")
+    model, data = oracle(FEATURES)
+    data.qpos[:] = 0.0
+    mujoco.mj_kinematics(model, data)
+    expected = data.xmat[3].reshape(3, 3).T @ model.opt.gravity  # body 3 is l2
+    assert [float(g) for g in robot.gravity] == pytest.approx(expected.tolist(), abs=1e-14)

@@ -55,7 +55,10 @@ _NUMERIC = {
 """Attributes that enter the model's products: decimals within the magnitude rule."""
 _LIMITS = {"range", "ctrlrange", "forcerange", "actuatorfrcrange"}
 """Attributes that bound a value: decimals, any finite size (files write ±1e300 for none)."""
-_CHECKED = ("body", "joint", "inertial", "option", "motor", "general", "position", "velocity")
+_CHECKED = (
+    "body", "frame", "joint", "inertial", "geom", "site", "option",
+    "motor", "general", "position", "velocity", "intvelocity", "damper", "cylinder", "muscle",
+)  # fmt: skip
 
 MAX_BYTES = 50_000_000
 """The largest MJCF file read (a 2 000-body arm file is about 1 MB)."""

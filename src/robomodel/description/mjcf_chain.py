@@ -257,6 +257,14 @@ class _Builder:
         tip = tree.checked(self._chosen(tip, "tip"), "tip") if tip else tree.default_tip(base)
         path = tree.path(base, tip)
         self._refuse(path)
+        above = [e.name for e in tree.path(tree.root, base) if e.moving]
+        if above:
+            warnings.warn(
+                f"{self.source}: the joints above the base '{base}' are held at 0 (gravity is "
+                f"taken in the base's axes in that pose): {', '.join(above[:10])}",
+                RobotFileWarning,
+                stacklevel=4,
+            )
         links, owner, frames, tool = self._links(base, path)
         carried = self._carried(base, path, owner, frames)
         mistakes = Mistakes()
