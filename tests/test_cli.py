@@ -264,9 +264,12 @@ def test_cache_lists_and_clears(tmp_path, monkeypatch):
     compile_model(load_robot("mp5"))
     code, out, _ = run_cli("cache")
     assert code == 0 and "1 compiled models" in out and "mp5" in out
+    kept = tmp_path / "derivations" / "model.pickle"  # what `run` keeps of a derivation
+    kept.parent.mkdir()
+    kept.write_bytes(b"x")
     code, out, _ = run_cli("cache", "--clear")
-    assert code == 0 and "removed 1" in out
-    assert not list(tmp_path.glob("_robomodel_*"))
+    assert code == 0 and "removed 1 compiled models and 1 kept symbolic models" in out
+    assert not list(tmp_path.glob("_robomodel_*")) and not kept.exists()
 
 
 def test_analytic_writes_the_normal_form_and_the_comparison(tmp_path):

@@ -98,8 +98,11 @@ def _cmd_cache(args: argparse.Namespace) -> None:
 
     folder = build.cache_dir()
     if args.clear:
+        from robomodel.paper.derivations import clear_derivations
+
         count = build.clear_cache() if folder.exists() else 0
-        print(f"removed {count} compiled models from {folder}")
+        kept = clear_derivations()
+        print(f"removed {count} compiled models and {kept} kept symbolic models from {folder}")
         return
     entries = build.cache_entries() if folder.exists() else []
     print(f"{folder}: {len(entries)} compiled models")

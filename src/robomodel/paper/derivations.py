@@ -38,7 +38,7 @@ from robomodel.core.files import atomic_write_bytes
 from robomodel.description.robot import Robot
 from robomodel.symbolic.lagrange import SymbolicModel
 
-__all__ = ["DERIVATIONS", "derived_model", "derivation_file"]
+__all__ = ["DERIVATIONS", "clear_derivations", "derived_model", "derivation_file"]
 
 DERIVATIONS = "derivations"
 """The kernel cache's subfolder of kept symbolic models."""
@@ -73,6 +73,15 @@ def _same(a: Any, b: Any) -> bool:
     if isinstance(a, np.ndarray):
         return a.shape == b.shape and bool(np.array_equal(a, b))
     return bool(a == b)
+
+
+def clear_derivations() -> int:
+    """Delete every kept symbolic model; returns how many there were."""
+    folder = cache_dir() / DERIVATIONS
+    kept = sorted(folder.glob("*.pickle")) if folder.is_dir() else []
+    for path in kept:
+        path.unlink(missing_ok=True)
+    return len(kept)
 
 
 def derivation_file(robot: Robot) -> Path:
