@@ -319,7 +319,7 @@ def test_what_robomodel_does_not_model_is_said():
 
 
 def test_a_base_below_moving_joints_is_said_and_its_gravity_turned():
-    with pytest.warns(RobotFileWarning, match="joints above the base 'l2' are held at 0 .*: j1, j2"):
+    with pytest.warns(RobotFileWarning, match="above the base 'l2' are held at 0 .*: j1, j2"):
         robot = parse_mjcf(FEATURES, base="l2", tip="flange")
     model, data = oracle(FEATURES)
     data.qpos[:] = 0.0
