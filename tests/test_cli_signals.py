@@ -24,9 +24,16 @@ def test_a_signal_keeps_the_history_and_marks_the_folder(tmp_path, mp5_compiled,
         "simulate", "mp5", "--forces", "6000*sin(t),1000,700,900,0.01", "--t-end", "100",
         "--dt", "1e-5", "--no-limits", "--no-progress", "--every", "100", "--out", out,
     )  # fmt: skip
-    # the kernels are in the test cache already (mp5_compiled), so the run starts at once
+    # The kernels are in the test cache already (mp5_compiled); how long the process takes to
+    # start (imports, the robot, the kernels) is measured under this machine's load with a
+    # short run first, so that the signal lands while the long run steps, on a busy machine too.
+    short = [*command[: command.index("--t-end") + 1], "0.01", *command[command.index("--dt") :]]
+    short[-1] = str(tmp_path / "short")
+    start = time.perf_counter()
+    subprocess.run(short, capture_output=True, timeout=120, check=True)
+    startup = time.perf_counter() - start
     process = subprocess.Popen(command, stderr=subprocess.PIPE, text=True)
-    time.sleep(4.0)
+    time.sleep(startup + 1.0)
     process.send_signal(sig)
     _, err = process.communicate(timeout=60)
     assert process.returncode == code, err
