@@ -428,11 +428,15 @@ def _cmd_reach(args: argparse.Namespace) -> int:
     _movable(robot)
     target = _vector(args.to, 3, "to")
     q_start = _vector(args.from_, robot.dof, "from")
-    _positive(args.duration, "duration")
-    if args.duration < MIN_DURATION:
+    profile = args.profile or ("time-optimal" if args.fastest else "quintic")
+    if profile == "time-optimal" and args.duration is not None:
+        raise UsageError("--duration: the time-optimal profile is the shortest; leave it out")
+    duration = 2.0 if args.duration is None else args.duration
+    _positive(duration, "duration")
+    if duration < MIN_DURATION:
         raise UsageError(
             f"--duration: at least {MIN_DURATION:g} s (the forces of a faster motion overflow), "
-            f"got {args.duration:g} s"
+            f"got {duration:g} s"
         )
     _positive(args.omega, "omega")
     if not (math.isfinite(args.mismatch) and args.mismatch > -100):
@@ -446,9 +450,10 @@ def _cmd_reach(args: argparse.Namespace) -> int:
             target,
             args.out,
             q_start=q_start,
-            duration=args.duration,
+            duration=duration,
             fastest=args.fastest,
-            profile=args.profile,
+            profile=profile,
+            path=args.path,
             controller=args.control,
             natural_frequency=args.omega,
             mismatch=args.mismatch,

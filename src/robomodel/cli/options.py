@@ -38,6 +38,7 @@ CHOICES = {
     ("identify", "--method"): ("robomodel.studies.identification.estimation", "METHODS"),
     ("reach", "--profile"): ("robomodel.studies.reach", "PROFILES"),
     ("reach", "--control"): ("robomodel.studies.reach", "CONTROLS"),
+    ("reach", "--path"): ("robomodel.studies.reach", "PATHS"),
     ("reach", "--redundancy"): ("robomodel.studies.redundancy", "RULES"),
     ("sweep", "--sample"): ("robomodel.studies.sweep.sampling", "METHODS"),
     ("sweep", "--targets"): ("robomodel.cli.options", "SWEEP_TARGETS"),

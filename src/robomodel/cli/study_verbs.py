@@ -253,15 +253,25 @@ def _reach(p: Parser) -> None:
         help="start configuration, rad | m (default: zero)",
     )
     when = p.add_mutually_exclusive_group()
-    when.add_argument("--duration", type=float, default=2.0, help="motion time, s (default: 2)")
+    when.add_argument("--duration", type=float, help="motion time, s (default: 2)")
     when.add_argument(
-        "--fastest", action="store_true", help="the shortest time within the drives' limits"
+        "--fastest",
+        action="store_true",
+        help="the shortest time within the drives' force and velocity limits: the "
+        "time-optimal motion along --path (with --profile quintic|trapezoid|line: that "
+        "profile stretched until its limits hold)",
     )
     p.add_argument(
         "--profile",
         choices=choices("reach", "--profile"),
-        default="quintic",
-        help="the path in time (default: quintic)",
+        help="the motion in time (default: quintic; with --fastest: time-optimal)",
+    )
+    p.add_argument(
+        "--path",
+        choices=choices("reach", "--path"),
+        default="joint",
+        help="the time-optimal motion's path: the straight joint-space line or the tool's "
+        "straight line (default: joint)",
     )
     p.add_argument(
         "--control",

@@ -19,6 +19,7 @@ one folder:
 
 from __future__ import annotations
 
+import contextlib
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -30,17 +31,29 @@ import numpy as np
 from robomodel.compiled.model import CompiledModel, compile_model
 from robomodel.description.robot import Robot
 from robomodel.description.variants import perturbed_robot
-from robomodel.studies import control, drive_forces, planning
+from robomodel.studies import control, drive_forces, planning, time_optimal
 from robomodel.studies.inverse_kinematics import IKResult, solve_ik, workspace
 from robomodel.studies.planning_errors import PlanningError
 from robomodel.studies.run_setup import default_max_steps
 from robomodel.studies.simulation import DEFAULT_MAX_STEPS_PYTHON, simulate
 from robomodel.studies.trajectory import Trajectory
 
-__all__ = ["ReachResult", "planned_trajectory", "reach", "reach_forces", "PROFILES", "CONTROLS"]
+__all__ = [
+    "ReachResult",
+    "planned_trajectory",
+    "reach",
+    "reach_forces",
+    "PROFILES",
+    "CONTROLS",
+    "PATHS",
+]
 
-PROFILES = ("quintic", "trapezoid", "line")
+PROFILES = ("quintic", "trapezoid", "line", "time-optimal")
 CONTROLS = ("none", "computed-torque", "pd")
+PATHS = ("joint", "tool")
+"""The paths a time-optimal motion follows: the joint-space line, the tool's straight line."""
+TOOL_PATH_POINTS = 101
+"""Inverse-kinematics points of a tool line's path (a cubic spline through them)."""
 
 
 @dataclass
@@ -114,6 +127,52 @@ def _plan_fn(model, profile, q_start, q_goal, p_start, target, v_max, a_max, sam
     )
 
 
+def _time_optimal(model, q0, q_goal, p_start, target, path, v_max, a_max, log):
+    """The fastest motion along the joint line or the tool line, and what reach.json says
+    of it: the method, the grid, the worst force ratio and today's stretched quintic."""
+    if path == "joint":
+        line = time_optimal.JointPath.line(q0, q_goal)
+    else:
+        log(f"inverse kinematics at {TOOL_PATH_POINTS} points of the tool's straight line")
+        line = _tool_line(model, q0, p_start, target)
+    log(f"the fastest motion along the {path} path within the drives' limits (TOPP-RA)")
+    best = time_optimal.time_optimal(model, line, velocity=v_max, acceleration=a_max)
+    quintic = None
+    with contextlib.suppress(PlanningError):  # beside it: the quintic stretched, as before
+        quintic = drive_forces.fastest_duration(
+            model, lambda T: planning.quintic(q0, q_goal, T), lo=0.05, hi=60.0
+        )
+    extra = {
+        "method": "TOPP-RA (reachability analysis), the limits at every grid point",
+        "path": path,
+        "grid_intervals": len(best.s) - 1,
+        "worst_force_ratio": best.worst_force_ratio,
+        "quintic_fastest_duration": quintic,
+        "shorter_than_quintic_percent": None
+        if quintic is None
+        else 100.0 * (1.0 - best.duration / quintic),
+    }
+    return best.plan, extra
+
+
+def _tool_line(model, q0, p_start, target) -> time_optimal.JointPath:
+    """The tool's straight line as a joint path: IK at equally spaced points, warm-started."""
+    points = np.linspace(0.0, 1.0, TOOL_PATH_POINTS)
+    qs, q = [], np.asarray(q0, dtype=float)
+    for s in points:
+        goal = p_start + s * (np.asarray(target) - p_start)
+        found = solve_ik(model, goal, q0=q, starts=1)
+        if not found.reached:
+            raise PlanningError(
+                f"the tool's straight line leaves the reachable workspace at s = {s:.2f} "
+                f"({np.round(goal, 4).tolist()} m): use --path joint",
+                argument="path",
+            )
+        q = found.q
+        qs.append(q)
+    return time_optimal.JointPath.through(np.array(qs))
+
+
 def _default_limits(robot: Robot, value, name: str, fallback: float) -> np.ndarray:
     if value is not None:
         return np.broadcast_to(np.asarray(value, dtype=float), (robot.dof,)).copy()
@@ -135,6 +194,7 @@ def reach_forces(
     log: Callable[[str], None] = lambda m: None,
     orientation: np.ndarray | None = None,
     redundancy: str = "start",
+    path: str = "joint",
 ) -> tuple[IKResult, dict, planning.JointTrajectory | None, np.ndarray | None]:
     """The open-loop part of :func:`reach` on a compiled model: inverse kinematics, the
     planned motion and the forces the drives must create along it (what a sweep computes
@@ -154,7 +214,11 @@ def reach_forces(
     """
     if profile not in PROFILES:
         raise ValueError(f"profile must be one of {', '.join(PROFILES)}, not {profile!r}")
-    if orientation is not None and profile == "line":
+    if path not in PATHS:
+        raise ValueError(f"path must be one of {', '.join(PATHS)}, not {path!r}")
+    if orientation is not None and (
+        profile == "line" or (profile, path) == ("time-optimal", "tool")
+    ):
         raise PlanningError(
             "the straight line moves the tool point only: a pose target needs the "
             "quintic or trapezoid profile",
@@ -191,16 +255,21 @@ def reach_forces(
         return ik, summary, None, None
 
     p_start = model.tool(q0)
-    v = _default_limits(robot, v_max, "velocity", 1.0)
-    a = _default_limits(robot, a_max, "", 2.0)
-    plan_fn = _plan_fn(model, profile, q0, ik.q, p_start, target, v, a, samples)
-    if fastest:
-        log("searching the shortest duration within the drives' limits")
-        duration = drive_forces.fastest_duration(model, plan_fn, lo=0.05, hi=60.0)
-    elif profile == "trapezoid" and duration is None:
-        duration = planning.synchronized_min_duration(q0, ik.q, v, a)
-    log(f"planning a {profile} motion of {duration:.6g} s")
-    plan = plan_fn(float(duration))
+    if profile == "time-optimal":
+        plan, summary["time_optimal"] = _time_optimal(
+            model, q0, ik.q, p_start, target, path, v_max, a_max, log
+        )
+    else:
+        v = _default_limits(robot, v_max, "velocity", 1.0)
+        a = _default_limits(robot, a_max, "", 2.0)
+        plan_fn = _plan_fn(model, profile, q0, ik.q, p_start, target, v, a, samples)
+        if fastest:
+            log("searching the shortest duration within the drives' limits")
+            duration = drive_forces.fastest_duration(model, plan_fn, lo=0.05, hi=60.0)
+        elif profile == "trapezoid" and duration is None:
+            duration = planning.synchronized_min_duration(q0, ik.q, v, a)
+        log(f"planning a {profile} motion of {duration:.6g} s")
+        plan = plan_fn(float(duration))
     tau = drive_forces.required_forces(model, plan)
     report = drive_forces.drive_report(model, plan, tau)
     summary |= {
@@ -231,6 +300,7 @@ def reach(
     log: Callable[[str], None] = lambda m: None,
     orientation: np.ndarray | None = None,
     redundancy: str = "start",
+    path: str = "joint",
 ) -> ReachResult:
     """Plan and check the motion of the gripper from ``q_start`` to ``target``.
 
@@ -243,11 +313,15 @@ def reach(
     q_start
         The start configuration (rad | m); default zero.
     duration, fastest
-        The motion's duration (s), or the shortest one within the robot file's force and
-        velocity limits (bisection between 0.05 s and 60 s).
-    profile : {"quintic", "trapezoid", "line"}
+        The motion's duration (s), or the shortest one of the profile within the robot file's
+        force and velocity limits (bisection between 0.05 s and 60 s).
+    profile : {"quintic", "trapezoid", "line", "time-optimal"}
         Joint-space quintic, synchronised trapezoidal velocity (``v_max``, ``a_max``; default
-        the file's velocity limits or 1, and 2), or a straight line of the gripper.
+        the file's velocity limits or 1, and 2), a straight line of the gripper, or the
+        fastest motion along ``path`` within the force and velocity limits (and ``a_max``
+        where given): :mod:`robomodel.studies.time_optimal`.
+    path : {"joint", "tool"}
+        The time-optimal profile's path: the joint-space line or the tool's straight line.
     controller : {"none", "computed-torque", "pd"}
         Also simulate the closed loop following the plan; the simulated robot's link masses
         are ``1 + mismatch/100`` times the controller's model.
@@ -284,6 +358,7 @@ def reach(
         log=log,
         orientation=orientation,
         redundancy=redundancy,
+        path=path,
     )
     target = np.asarray(summary["target"])
     cloud = workspace(model, samples=4000)
