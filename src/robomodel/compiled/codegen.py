@@ -547,6 +547,7 @@ def runtime_source(module: str) -> str:
         .replace("@BINDINGS@", template("runtime_bindings.c"))
         .replace("@INTEGRATOR@", template("runtime_integrator.c"))
         .replace("@BATCH@", template("runtime_batch.c"))
+        .replace("@REACHABILITY@", template("runtime_reachability.c"))
         .replace("@KERNEL_TABLE@", template("kernel_table.h"))
         .replace("@CHOLESKY@", template("cholesky_solve.c"))
         .replace("@COEFFICIENTS@", template("dop853_coefficients.h"))

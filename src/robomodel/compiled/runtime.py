@@ -39,7 +39,14 @@ import numpy as np
 from robomodel.compiled import kernel_cache as build
 from robomodel.compiled.codegen import runtime_source
 
-__all__ = ["RUNTIME_FLAGS", "RUNTIME_PREFIX", "bind", "runtime_module", "start_build"]
+__all__ = [
+    "RUNTIME_FLAGS",
+    "RUNTIME_PREFIX",
+    "bind",
+    "reachability",
+    "runtime_module",
+    "start_build",
+]
 
 RUNTIME_PREFIX = "_robomodel_runtime_"
 # -O3, where the kernels take -O2: the runtime's loops run over sizes known only at run time
@@ -140,6 +147,42 @@ def runtime_module(progress: Callable[[str], None] | None = None) -> ModuleType:
             raise failure
         raise build.BuildError(f"the runtime was not built: {failure!r}")
     return _loaded
+
+
+def reachability(
+    alpha: np.ndarray,
+    beta: np.ndarray,
+    gamma: np.ndarray,
+    steps: np.ndarray,
+    cap: np.ndarray,
+    slack: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, int] | None:
+    """The two passes of a time-optimal path parameterisation in C (``csrc/
+    runtime_reachability.c``), or ``None`` where no compiler works (the caller's numpy passes
+    answer then).
+
+    Parameters
+    ----------
+    alpha, beta, gamma : numpy.ndarray, shape (N, rows)
+        Each interval's rows ``alpha u + beta x <= gamma`` in its ``(u_i, x_i)``.
+    steps : numpy.ndarray, shape (N,)
+        The grid's intervals ``Δs_i``.
+    cap : numpy.ndarray, shape (N + 1,)
+        Upper bounds of ``x`` at the points (``inf``: none).
+    slack
+        Relative tolerance of an empty controllable set.
+
+    Returns
+    -------
+    x (N+1,), u (N,), controllable sets (N+1, 2), and the first interval (from the end)
+    whose set is empty, or -1.
+    """
+    try:
+        module = runtime_module()
+    except build.BuildError:
+        return None
+    x, u, sets, failed = module.reachability(alpha, beta, gamma, steps, cap, float(slack))
+    return x, u, sets, int(failed)
 
 
 def bind(module: ModuleType, values: np.ndarray | None = None) -> Any:

@@ -36,12 +36,14 @@ Examples
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 from scipy.interpolate import CubicSpline, PPoly
 
+from robomodel.compiled.runtime import reachability
 from robomodel.studies.planning import JointTrajectory
 from robomodel.studies.planning_errors import PlanningError
 
@@ -179,7 +181,7 @@ class _Bounds:
         self.pair_lo = np.max(np.where(slope < 0, limit, -np.inf), axis=(1, 2))
         self.pair_lo[np.any((slope == 0) & (room < 0), axis=(1, 2))] = np.inf
 
-    def landing(self, steps: np.ndarray) -> None:
+    def prepare(self, steps: np.ndarray) -> None:
         """Precompute, per interval, the bounds on ``x`` that landing in
         ``[lo_next, hi_next]`` (``x_{i+1} = x + 2Δs u``) sets, as affine functions of
         ``hi_next`` and ``lo_next``: ``u ≤ (hi_next − x)/2Δs`` against each lower bound and
@@ -201,23 +203,50 @@ class _Bounds:
                     )
                 )
 
+        # The passes are sequential and each interval's arrays are small: as Python lists of
+        # the finite terms, a pass costs a few microseconds per interval (numpy calls, tens).
+        self.static = list(
+            zip(
+                np.maximum(0.0, np.maximum(self.x_lo, self.pair_lo)).tolist(),
+                np.minimum(self.x_hi, self.pair_hi).tolist(),
+                strict=True,
+            )
+        )
+        self.terms = [_finite(*group) for group in self.landings]
+        self.u_terms = (_finite(self.r_up, self.p_up), _finite(self.r_down, self.p_down))
+
     def interval(self, i: int, lo_next: float, hi_next: float, cap: float):
         """The ``x`` of interval ``i`` from which some ``u`` meets its rows and lands in
         ``[lo_next, hi_next]``."""
-        lo = max(0.0, self.x_lo[i], self.pair_lo[i])
-        hi = min(cap, self.x_hi[i], self.pair_hi[i])
-        for value, (up_per, up_base, down_per, down_base) in zip(
-            (hi_next, lo_next), self.landings, strict=True
-        ):
-            hi = min(hi, float(np.min(value * up_per[i] + up_base[i])))
-            lo = max(lo, float(np.max(value * down_per[i] + down_base[i])))
+        lo, hi = self.static[i]
+        hi = min(hi, cap)
+        for value, (rising, falling) in zip((hi_next, lo_next), self.terms, strict=True):
+            for per, base in rising[i]:
+                hi = min(hi, per * value + base)
+            for per, base in falling[i]:
+                lo = max(lo, per * value + base)
         return lo, hi
 
     def u_range(self, i: int, x: float) -> tuple[float, float]:
         """The ``u`` meeting interval ``i``'s rows at this ``x``."""
-        high = float(np.min(self.p_up[i] + self.r_up[i] * x))
-        low = float(np.max(self.p_down[i] + self.r_down[i] * x))
+        up, down = self.u_terms
+        high = min((r * x + p for r, p in up[i]), default=math.inf)
+        low = max((r * x + p for r, p in down[i]), default=-math.inf)
         return low, high
+
+
+def _finite(*arrays: np.ndarray) -> list | tuple[list, list]:
+    """Per row, the ``(a, b)`` pairs whose ``b`` is finite: of (a, b) for one pair of arrays,
+    of (rising, falling) for the four arrays of a landing."""
+    if len(arrays) == 4:
+        up_per, up_base, down_per, down_base = arrays
+        return _finite(up_per, up_base), _finite(down_per, down_base)
+    a, b = arrays
+    keep = np.isfinite(b)
+    return [
+        list(zip(ra[k].tolist(), rb[k].tolist(), strict=True))
+        for ra, rb, k in zip(a, b, keep, strict=True)
+    ]
 
 
 class _Problem:
@@ -288,17 +317,32 @@ def _stage_rows(alpha, beta, gamma, steps):
     )
 
 
-def _sweep(problem: _Problem, around: np.ndarray | None):
-    """One backward (controllable sets) and one forward (largest u) pass."""
+def _sweep(problem: _Problem, around: np.ndarray | None, *, compiled: bool = True):
+    """One backward (controllable sets) and one forward (largest u) pass: in C (the
+    runtime's), or in numpy (``compiled=False``, or where no compiler works)."""
     node = problem.rows(around)
     s, cap = problem.s, problem.cap
     steps = np.diff(s)
-    bounds = _Bounds(*_stage_rows(*node, steps))
-    bounds.landing(steps)
     m = len(s)
     alpha, beta, gamma = (r[-1] for r in node)  # at rest at the last point: x = 0
-    if np.any((alpha == 0) & (gamma < 0)) or np.any(_reachable_u(alpha, gamma)[0]):
+    if np.any((alpha == 0) & (gamma < 0)) or _reachable_u(alpha, gamma)[0]:
         _refuse(problem, m - 1)
+    stages = _stage_rows(*node, steps)
+    done = reachability(*stages, steps, cap, _SLACK) if compiled else None
+    if done is not None:
+        x, u, sets, failed = done
+        if failed >= 0:
+            _refuse(problem, failed)
+        return x, u, sets
+    return _numpy_passes(problem, stages, steps)
+
+
+def _numpy_passes(problem: _Problem, stages, steps):
+    """The passes in numpy: the reference of the C ones."""
+    s, cap = problem.s, problem.cap
+    bounds = _Bounds(*stages)
+    bounds.prepare(steps)
+    m = len(s)
     sets = np.zeros((m, 2))
     for i in range(m - 2, -1, -1):
         lo, hi = bounds.interval(i, sets[i + 1][0], min(sets[i + 1][1], 1e300), cap[i])

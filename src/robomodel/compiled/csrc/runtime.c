@@ -4,7 +4,8 @@
  * (csrc/kernel_table.h). This module binds such a table as a Python object, `Kernels`: its
  * methods call one kernel on one state or a batch (runtime_bindings.c), run the DOP853 / RK4
  * integrator of the equations of motion with its guardrails, friction modes and dense output
- * (runtime_integrator.c), and many runs in one call (runtime_batch.c). Nothing here depends on the
+ * (runtime_integrator.c), and many runs in one call (runtime_batch.c); and, for any path, the
+ * passes of a time-optimal parameterisation (runtime_reachability.c). Nothing here depends on the
  * robot: sizes are the table's, arrays are allocated per call or live on the stack as
  * variable-length arrays.
  *
@@ -58,6 +59,8 @@ static inline void use_values(const KernelsObject *self)
 @INTEGRATOR@
 
 @BATCH@
+
+@REACHABILITY@
 
 /* ---- the type and the module ----------------------------------------------------------- */
 
@@ -176,7 +179,15 @@ static PyTypeObject KernelsType = {
     .tp_members = KERNELS_MEMBERS,
 };
 
-static struct PyModuleDef MODULE = {PyModuleDef_HEAD_INIT, "@MODULE@", NULL, -1, NULL};
+static PyMethodDef MODULE_FUNCTIONS[] = {
+    {"reachability", (PyCFunction)py_reachability, METH_VARARGS,
+     "reachability(alpha, beta, gamma, ds, cap, slack) -> (x, u, sets, failed); see "
+     "robomodel.studies.time_optimal"},
+    {NULL, NULL, 0, NULL},
+};
+
+static struct PyModuleDef MODULE = {PyModuleDef_HEAD_INIT, "@MODULE@", NULL, -1,
+                                    MODULE_FUNCTIONS};
 
 PyMODINIT_FUNC PyInit_@MODULE@(void)
 {
