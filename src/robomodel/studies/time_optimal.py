@@ -477,7 +477,33 @@ def _trajectory(path: JointPath, s: np.ndarray, x: np.ndarray, u: np.ndarray) ->
                 q[:-1],
             ]
         )
-        pieces = PPoly(c, t)
-        return JointTrajectory(t, q, qd, qdd, pieces, kind="time-optimal")
-    plan = JointTrajectory.from_samples(t, q, qd, qdd, kind="time-optimal")
-    return plan
+        return JointTrajectory(t, q, qd, qdd, PPoly(c, t), kind="time-optimal")
+    return JointTrajectory(t, q, qd, qdd, _pieces(path, s, t, speed, u), kind="time-optimal")
+
+
+SUBSTEPS = 4
+"""Pieces per interval of a curved path's motion in time (quintic Hermite, exact ends)."""
+
+
+def _pieces(path: JointPath, s, t, speed, u) -> PPoly:
+    """``q(t)`` of a curved path: on each interval ``s(t)`` is exact (``s̈ = u_i``) and
+    ``q(s(t))`` is joined by quintic Hermite pieces through ``SUBSTEPS`` points of it, with
+    that interval's own ``q̈`` at both ends of each piece (q̈ jumps where ``u`` does)."""
+    k = SUBSTEPS
+    frac = np.linspace(0.0, 1.0, k + 1)
+    dt = np.diff(t)
+    tau = dt[:, None] * frac[None, :]  # (N, k+1)
+    sdot = speed[:-1, None] + u[:, None] * tau
+    sub_s = np.minimum(s[:-1, None] + speed[:-1, None] * tau + u[:, None] * tau**2 / 2, 1.0)
+    q, dq, ddq = (a.reshape(*tau.shape, -1) for a in path(sub_s.ravel()))
+    qd = dq * sdot[..., None]
+    qdd = dq * u[:, None, None] + ddq * (sdot**2)[..., None]
+    h = (dt / k)[:, None, None]  # each piece's length
+    q0, q1, v0, v1, a0, a1 = q[:, :-1], q[:, 1:], qd[:, :-1], qd[:, 1:], qdd[:, :-1], qdd[:, 1:]
+    c5 = (12 * (q1 - q0) - 6 * (v1 + v0) * h - (a0 - a1) * h**2) / (2 * h**5)
+    c4 = (30 * (q0 - q1) + (14 * v1 + 16 * v0) * h + (3 * a0 - 2 * a1) * h**2) / (2 * h**4)
+    c3 = (20 * (q1 - q0) - (8 * v1 + 12 * v0) * h - (3 * a0 - a1) * h**2) / (2 * h**3)
+    coefficients = np.stack([c5, c4, c3, a0 / 2, v0, q0])  # (6, N, k, n)
+    breaks = (t[:-1, None] + tau[:, :-1]).ravel()
+    n = q.shape[-1]
+    return PPoly(coefficients.reshape(6, -1, n), np.append(breaks, t[-1]))
