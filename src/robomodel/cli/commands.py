@@ -37,6 +37,7 @@ from robomodel.cli.sweep import sizing_command, sweep_command
 from robomodel.core.errors import Error
 from robomodel.core.files import atomic_write_text
 from robomodel.core.formatting import to_json
+from robomodel.core.precision import finite_or_refused, floating_point_refused
 from robomodel.description.robot_file import (
     RobotFileWarning,
     catalog_names,
@@ -195,6 +196,7 @@ def _cmd_fk(args: argparse.Namespace) -> None:
     frames = model.frames(q).tolist()
     tool = model.tool(q).tolist()
     named = {k: v.tolist() for k, v in frame_placements(model, q).items()}
+    finite_or_refused({"a link frame": frames, "the tool": tool} | named, "fk")
     if args.json:
         result = {"robot": robot.name, "q": q, "frames": frames, "tool": tool}
         result |= {"tool_frame": named.pop("tool"), "named_frames": named}
@@ -245,6 +247,7 @@ def _cmd_dynamics(args: argparse.Namespace) -> None:
     if on and robot.has_friction:
         result["F"] = f.tolist()
     result["h"] = (model.bias(q, qd) - removed).tolist()
+    finite_or_refused(result, "dynamics")  # M before its Cholesky factor, and each one after
     if tau is not None:
         if not _positive_definite(m):  # no accelerations at q: say so, not as a bug
             raise UsageError("--tau: no accelerations at this q: M(q) is not positive definite")
@@ -252,6 +255,7 @@ def _cmd_dynamics(args: argparse.Namespace) -> None:
         result["qdd"] = model.forward_dynamics(q, qd, tau + removed).tolist()
     if qdd is not None:
         result["tau"] = (model.inverse_dynamics(q, qd, qdd) - removed).tolist()
+    finite_or_refused(result, "dynamics")
     if args.json:
         print(to_json(result, indent=None), end="")
         return
@@ -582,7 +586,8 @@ def run_command(argv: Sequence[str] | None = None) -> int:
         warnings.simplefilter("always", RobotFileWarning)
         warnings.showwarning = _show_warning
         try:
-            status = command(args)
+            with floating_point_refused(args.command):  # numpy's inf or NaN: one line
+                status = command(args)
         except Error as exc:  # a mistake of the user's; anything else is a bug (main)
             for line in error_lines(exc, args.command):
                 print(line, file=sys.stderr)

@@ -10,6 +10,7 @@ import numpy as np
 
 from robomodel.cli.arguments import UsageError, out_folder, positive, robot_from_args, vector
 from robomodel.core.formatting import to_json
+from robomodel.core.precision import finite_or_refused
 
 __all__ = ["excite_command", "identify_command", "regressor_command"]
 
@@ -48,6 +49,7 @@ def regressor_command(args: argparse.Namespace) -> None:
             "values": base.values(regressor.values).tolist(),
         },
     }
+    finite_or_refused(result | {"base values": result["base"]["values"]}, "regressor")
     if args.json:
         print(to_json(result, indent=None), end="")
         return

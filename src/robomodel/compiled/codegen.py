@@ -62,7 +62,7 @@ from robomodel.compiled.kernel_plan import (
     plan_kernels,
     variables,
 )
-from robomodel.description.robot import DescriptionError
+from robomodel.core.precision import TOO_LARGE, PrecisionError, exact_to_double
 from robomodel.symbolic.lagrange import SymbolicModel
 
 __all__ = [
@@ -86,9 +86,17 @@ __all__ = [
 def _double(value: float) -> str:
     """A C double literal; a constant beyond the double range is refused."""
     if not math.isfinite(value):
-        raise DescriptionError(f"a constant of the model ({value}) is beyond double precision")
+        raise PrecisionError(
+            f"a constant of the model ({value}) is beyond double precision: the robot's "
+            f"numbers are too large; {TOO_LARGE}"
+        )
     text = repr(value)
     return text if ("." in text or "e" in text) else text + ".0"
+
+
+def _exact(p: int, q: int = 1) -> str:
+    """The exact ``p / q`` as the nearest double's literal (refused beyond the range)."""
+    return _double(exact_to_double(p, q))
 
 
 class _Printer(C99CodePrinter):
@@ -107,10 +115,17 @@ class _Printer(C99CodePrinter):
     def _print_Integer(self, expr: sp.Integer) -> str:
         # beyond 2^53 a C integer literal overflows or loses digits: write the double
         value = int(expr)
-        return super()._print_Integer(expr) if abs(value) < 2**53 else _double(float(value))
+        return super()._print_Integer(expr) if abs(value) < 2**53 else _exact(value)
 
     def _print_Float(self, expr: sp.Float) -> str:
         return _double(float(expr))  # shortest digits that read back as this double
+
+    def _print_Rational(self, expr: sp.Rational) -> str:
+        # p.0/q.0 with a numerator or denominator beyond 2^53 loses digits, and beyond
+        # 1.8e308 is inf in C (a robot of 1e60 numbers folds 10^361 / 10^180 = 1e181):
+        # write the quotient, correctly rounded (Python's int / int)
+        p, q = int(expr.p), int(expr.q)
+        return super()._print_Rational(expr) if max(abs(p), q) < 2**53 else _exact(p, q)
 
     def _print_Pow(self, expr: sp.Pow) -> str:
         base, exp = expr.args
@@ -130,7 +145,7 @@ class _PairPrinter(_Printer):
 
     def _print_Integer(self, expr: sp.Integer) -> str:
         value = int(expr)
-        return f"{value}.0" if abs(value) < 2**53 else _double(float(value))
+        return f"{value}.0" if abs(value) < 2**53 else _exact(value)
 
     def _print_lanewise(self, expr: sp.Expr) -> str:
         return f"pair_{type(expr).__name__}({self._print(expr.args[0])})"

@@ -33,6 +33,7 @@ import importlib.machinery
 import importlib.util
 import json
 import os
+import re
 import shlex
 import shutil
 import subprocess
@@ -456,14 +457,25 @@ def _compile(
     except OSError as exc:
         raise BuildError(f"cannot run the C compiler {cc[0]}: {exc}") from exc
     errors = [p.communicate()[1] for p in running]
-    failed = [e for p, e in zip(running, errors, strict=True) if p.returncode != 0]
+    failed = [(p.returncode, e) for p, e in zip(running, errors, strict=True) if p.returncode]
     if not failed and parts > 1:
         link = [*cc, "-shared", "-fPIC", *map(str, objects), "-o", str(out), "-lm"]
         done = subprocess.run(link, capture_output=True, text=True, check=False)
-        failed = [done.stderr] if done.returncode != 0 else []
+        failed = [(done.returncode, done.stderr)] if done.returncode != 0 else []
     if failed:
-        tail = "\n".join(failed[0].strip().splitlines()[-15:])
-        raise BuildError(f"the C compiler failed on {src.name}:\n{tail}")
+        raise BuildError(_compiler_failure(cc[0], src.name, *failed[0]))
+
+
+def _compiler_failure(cc: str, source: str, status: int, said: str) -> str:
+    """Why the compiler failed, never empty: its first error line and its last lines, or
+    what its exit status tells where it printed nothing (killed: out of memory?)."""
+    lines = [" ".join(line.split()) for line in said.strip().splitlines() if line.strip()]
+    if not lines:
+        why = f"killed by signal {-status}" if status < 0 else f"exit status {status}"
+        return f"the C compiler {cc} failed on {source} and printed nothing ({why}; out of memory?)"
+    first = next((m.group(0) for x in lines if (m := re.search(r"\berror:.*", x))), lines[-1])
+    tail = "\n".join(lines[-15:])
+    return f"the C compiler {cc} failed on {source}: {first[:300]}\n{tail}"
 
 
 _ALIAS = ".alias"

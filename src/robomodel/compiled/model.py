@@ -611,7 +611,7 @@ def _python_fallback(
     global _warned
     if not _warned:
         warnings.warn(
-            f"robomodel: {error}; using the slower Python kernels (sympy lambdify)",
+            f"{str(error).splitlines()[0]}; using the slower Python kernels (sympy lambdify)",
             RuntimeWarning,
             stacklevel=3,
         )

@@ -41,6 +41,7 @@ import sympy as sp
 from sympy.printing.octave import OctaveCodePrinter
 
 from robomodel.compiled.kernel_plan import Kernel, KernelPlan
+from robomodel.core.precision import exact_to_double
 from robomodel.export import ExportError
 from robomodel.export.interface import FUNCTIONS, ExportModel, Function
 
@@ -86,7 +87,15 @@ class _Printer(OctaveCodePrinter):
 
     def _print_Integer(self, expr: sp.Integer) -> str:
         value = int(expr)
-        return str(value) if abs(value) < 2**53 else _double(float(value))
+        return str(value) if abs(value) < 2**53 else _double(exact_to_double(value))
+
+    def _print_Rational(self, expr: sp.Rational) -> str:
+        # p/q beyond 2^53 is what the C code folds: the correctly rounded quotient (a
+        # numerator of 10^361 would be Inf in Octave, where 10^361 / 10^180 is not)
+        p, q = int(expr.p), int(expr.q)
+        if max(abs(p), q) < 2**53:
+            return super()._print_Rational(expr)
+        return _double(exact_to_double(p, q))
 
     def _print_Float(self, expr: sp.Float) -> str:
         return _double(float(expr))

@@ -39,6 +39,7 @@ from sympy.printing.numpy import NumPyPrinter
 from sympy.printing.precedence import PRECEDENCE
 
 from robomodel.compiled.kernel_plan import Kernel, Target
+from robomodel.core.precision import exact_to_double
 from robomodel.export import ExportError
 from robomodel.export.interface import FUNCTIONS, ExportModel, Function
 
@@ -67,11 +68,11 @@ class _Printer(NumPyPrinter):
         return self._names[expr]
 
     def _print_Integer(self, expr: sp.Integer) -> str:
-        return _float(float(int(expr)))
+        return _float(exact_to_double(int(expr)))  # float(10**400) would raise
 
     def _print_Rational(self, expr: sp.Rational) -> str:
-        # float() rounds p/q correctly, as the division 1.0/2.0 of the C code does.
-        return _float(float(expr))
+        # p / q rounds correctly, as the C code's division 1.0/2.0 (or its folded double)
+        return _float(exact_to_double(int(expr.p), int(expr.q)))
 
     def _print_Float(self, expr: sp.Float) -> str:
         return _float(float(expr))  # shortest digits that read back as this double

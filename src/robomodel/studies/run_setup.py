@@ -42,14 +42,19 @@ def default_max_steps(base: int, t0: float, t1: float) -> int:
     a span of up to :data:`BUDGET_SPAN`, growing in proportion beyond it, so that a long run
     of ordinary steps finishes (a 10 000 s run of 0.67 ms steps needs 1.5·10⁷) while a run
     the steps cannot follow still stops after the same number of steps per simulated second.
+    It grows up to :data:`MAX_FIXED_STEPS` (the most a fixed step may take too): a span of
+    1e60 s asks for no budget of 10⁶⁴ steps, which no integrator counts.
 
     Examples
     --------
     >>> default_max_steps(10**6, 0.0, 10.0), default_max_steps(10**6, 0.0, 10_000.0)
     (1000000, 100000000)
+    >>> default_max_steps(10**6, 0.0, 1e60) == MAX_FIXED_STEPS
+    True
     """
     span = max(float(t1) - float(t0), 0.0)
-    return int(base * max(1.0, span / BUDGET_SPAN))
+    scaled = base * max(1.0, span / BUDGET_SPAN)  # inf for a span of 1e308: capped
+    return int(min(scaled, max(base, MAX_FIXED_STEPS)))
 
 
 def integrator_limits(robot: Robot, use: bool) -> tuple[np.ndarray, ...]:
@@ -139,6 +144,10 @@ def run_times(
             raise SimulationError("t_span: expected t_end or (t0, t_end) in seconds") from None
     if not (math.isfinite(t0) and math.isfinite(t1)) or t1 <= t0:
         raise SimulationError(f"t_span: the end time must be after the start ({t0} s), got {t1}")
+    if not math.isfinite(t1 - t0):
+        raise SimulationError(
+            f"t_span: from {t0:g} to {t1:g} s is too long: the span overflows double precision"
+        )
     if not (isinstance(max_samples, int) and max_samples >= 2):
         raise SimulationError(f"max_samples: must be a whole number >= 2, got {max_samples}")
     if t_eval is None:

@@ -91,7 +91,10 @@ PLANE = [(1, 2), (2, 0), (0, 1)]  # the coordinates a rotation about x, y, z mix
 def constant(x: float) -> sp.Expr:
     """``x`` as a sympy number: an Integer within :data:`SNAP` of one, else a full Float."""
     if not math.isfinite(x):  # the robot's numbers overflow a double: no model to compute
-        raise DescriptionError(f"a constant of the model ({x}) is beyond double precision")
+        raise DescriptionError(
+            f"a constant of the model ({x}) is beyond double precision: the robot's numbers "
+            "are too large; products overflow double precision"
+        )
     r = round(x)
     return sp.Integer(r) if abs(x - r) < SNAP else sp.Float(x)  # Float(x): all 53 bits
 

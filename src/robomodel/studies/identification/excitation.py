@@ -56,7 +56,6 @@ True
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -104,9 +103,17 @@ MIN_DURATION = 0.01
 """The shortest ``duration``, s: shorter, the motion that holds the limits is too small to
 excite anything (and its numbers underflow)."""
 
-MAXIMA = {"duration": 1e4, "harmonics": 50, "periods": 100, "samples": 10_000, "starts": 1000}
+MAXIMA = {
+    "duration": 1e4,
+    "harmonics": 50,
+    "periods": 100,
+    "samples": 10_000,
+    "starts": 1000,
+    "max_iterations": 1_000_000,
+}
 """The largest ``duration`` (s) and counts :func:`excitation` takes: the sampled motion's
-regressor is ``periods · samples × n × p`` doubles, the Fourier basis ``samples × 2 L``."""
+regressor is ``periods · samples × n × p`` doubles, the Fourier basis ``samples × 2 L``;
+SLSQP counts its iterations in a C int (a million is hours of a 7-axis arm's search)."""
 
 MAX_ROWS = 100_000
 """The most samples of the whole motion, ``periods · samples`` (for a 7-axis arm with
@@ -387,7 +394,8 @@ class Excitation:
         if rate is None:
             data = np.column_stack([self.t, self.q, self.qd, self.qdd])
         else:
-            count = round(self.duration * rate) if math.isfinite(rate) and rate > 0 else -1
+            rows = self.duration * rate if rate > 0 else -1.0  # NaN and inf fail below
+            count = round(rows) if 0 <= rows <= 10**7 else -1
             if not 0 <= count <= 10**7:
                 raise ExcitationError(f"positive Hz for ≤ 10^7 rows, got {rate}", argument="rate")
             t = np.arange(count + 1) / rate
