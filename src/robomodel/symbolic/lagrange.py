@@ -54,7 +54,9 @@ from robomodel.symbolic.trigonometric import (
 __all__ = [
     "CANONICAL_BUDGET",
     "EXPANSION_BUDGET",
+    "MAX_JOINTS",
     "CanonicalFormTooLarge",
+    "TooManyJoints",
     "choose_simplify",
     "pseudo_inertia",
     "SymbolicModel",
@@ -88,6 +90,18 @@ def pseudo_inertia(link: Link) -> sp.Matrix:
 
 # The frames' and the expansion's limits live beside the decision (form_choice).
 CANONICAL_BUDGET = FRAME_TERMS
+
+
+MAX_JOINTS = 12
+"""The most moving joints a model is derived for (dynamics, simulate, derive, export ...).
+Measured, a first build of a random revolute chain (general form, one core): 8 joints 5 s,
+12 joints 20 s, 16 and 20 joints past 4 and 5 minutes without an end; a cached model loads
+in milliseconds. ``fk`` needs no model: it computes the frames of any chain (2 000 links in
+10 s)."""
+
+
+class TooManyJoints(Error, ValueError):
+    """A robot with more moving joints than :data:`MAX_JOINTS`: its model is not derived."""
 
 
 class CanonicalFormTooLarge(Error, RuntimeError):
@@ -147,6 +161,12 @@ class SymbolicModel:
     def __init__(self, robot: Robot, *, simplify: str = "auto", pretty: bool = True) -> None:
         if simplify not in ("auto", "fourier", "none"):
             raise ValueError(f"simplify must be 'auto', 'fourier' or 'none', not {simplify!r}")
+        if robot.dof > MAX_JOINTS:
+            raise TooManyJoints(
+                f"{robot.source}: {robot.dof} moving joints; robomodel derives the model of at "
+                f"most {MAX_JOINTS} (a first build of 12 takes about 20 s, of 20 more than 5 "
+                "minutes); fk computes the frames of any chain"
+            )
         self.robot = robot.resolved()
         self.q = self.robot.q
         self.qd = self.robot.qd
