@@ -211,7 +211,8 @@ def test_the_limits_come_from_the_file_the_arguments_or_the_defaults():
         ({"periods": 10**9}, r"periods: an integer in \[1, 100\]"),
         ({"starts": 10**12}, r"starts: an integer in \[1, 1000\]"),
         ({"starts": float("inf")}, "starts: an integer"),
-        ({"max_iterations": -1}, "max_iterations: an integer ≥ 0"),
+        ({"max_iterations": -1}, "max_iterations: an integer in \\[0, 1000000\\]"),
+        ({"max_iterations": 10**23}, "max_iterations: an integer in \\[0, 1000000\\]"),  # C int
         ({"q_start": [0.0, 3.0, 0.0]}, "q_start: joint 2"),
         ({"q_start": [0.0, 0.0]}, "q_start: must have 3"),
         ({"velocity": 0.0}, "velocity: positive"),
