@@ -1,0 +1,313 @@
+"""Exact derivatives of the dynamics compiled to C: one state or a batch per call.
+
+:func:`compile_derivatives` prints the symbolic derivatives of the recursive Newton–Euler
+pass (:mod:`robomodel.symbolic.derivatives`: forward mode through its named intermediates,
+common subexpressions eliminated) as four C kernels — ``∂τ/∂q`` with ``∂τ/∂q̇``, ``∂g/∂q``,
+M's lower triangle and the bias ``h`` — builds them into a small extension module of their
+own through the kernel cache (keyed like the models: the robot, the package's source, the
+compiler; never part of a model's ordinary build) and returns a
+:class:`CompiledDerivatives`. Forward dynamics' derivatives follow from the identity
+``∂q̈/∂x = −M⁻¹ ∂τ/∂x`` at ``q̈ = M⁻¹ (τ − h)``: one Cholesky factor of M gives ``q̈``,
+``M⁻¹`` and both products, in the same C call, with no second pass.
+
+Conventions: row i is output i, column j input j; units are those of the quotient (N·m/rad,
+N·m·s/rad, 1/s² ... by the joints' kinds). Viscous friction is on ``∂τ/∂q̇``'s diagonal;
+Coulomb friction ``c·sign(q̇)`` contributes 0 (its derivative away from ``q̇ = 0``; at 0 it
+has none, and 0 is taken). Where no C compiler works the same kernels are evaluated in
+Python (the same numbers, slower).
+
+Examples
+--------
+>>> import numpy as np
+>>> from robomodel.description.robot_file import load_robot
+>>> d = compile_derivatives(load_robot("pendulum2"))
+>>> dtau_dq, dtau_dqd = d.inverse_dynamics_derivatives(np.zeros(2), np.zeros(2), np.zeros(2))
+>>> dtau_dq.shape, bool(np.allclose(dtau_dqd, 0))
+((2, 2), True)
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+import sympy as sp
+from sympy.printing.pycode import PythonCodePrinter
+
+from robomodel.compiled import kernel_cache
+from robomodel.compiled.codegen import c_statements, template
+from robomodel.compiled.kernel_plan import Kernel
+from robomodel.compiled.model import robot_fingerprint
+from robomodel.core.errors import Error
+from robomodel.description.robot import Robot
+from robomodel.symbolic import derivatives, newton_euler
+
+__all__ = ["CompiledDerivatives", "SingularMassMatrix", "compile_derivatives"]
+
+_modules: dict[str, Any] = {}
+
+# The C kernels: name, arguments (inputs, then output arrays).
+_SIGNATURES = {
+    "k_id_derivatives": (("q", "qd", "qdd"), ("dq", "dqd")),
+    "k_gravity_derivative": (("q",), ("dq",)),
+    "k_mass": (("q",), ("out",)),
+    "k_bias": (("q", "qd"), ("out",)),
+}
+
+
+class SingularMassMatrix(Error, ValueError):
+    """The mass matrix is not positive definite at a state: no accelerations, no
+    derivatives of them (a massless link at the tip, or numbers beyond a physical robot)."""
+
+
+def kernels(robot: Robot) -> dict[str, Kernel]:
+    """The four kernels of :data:`_SIGNATURES` for ``robot`` (resolved, numeric), as
+    :class:`~robomodel.compiled.kernel_plan.Kernel` objects any code generator can print."""
+    n = robot.dof
+    ident = derivatives.inverse_dynamics_derivatives(robot)
+    gravity = derivatives.gravity_derivative(robot)
+    mass = derivatives.mass_matrix(robot)
+    lower = [
+        (("out", i * n + j), e)
+        for i, row in enumerate(mass.jacobians["qdd"])
+        for j, e in enumerate(row)
+        if j <= i and e != 0
+    ]
+    bias = newton_euler.inverse_dynamics(robot, qdd=[0] * n, prefix="_h")
+    return {
+        "k_id_derivatives": Kernel(
+            ident.outputs("q", "dq") + ident.outputs("qd", "dqd"), ident.definitions, regroup=False
+        ),
+        "k_gravity_derivative": Kernel(
+            gravity.outputs("q", "dq"), gravity.definitions, regroup=False
+        ),
+        "k_mass": Kernel(lower, mass.definitions, regroup=False),
+        "k_bias": Kernel(
+            [(("out", i), e) for i, e in enumerate(bias.tau) if e != 0],
+            bias.definitions,
+            regroup=False,
+        ),
+    }
+
+
+def _names(robot: Robot) -> dict[sp.Symbol, str]:
+    names = {s: f"q[{i}]" for i, s in enumerate(robot.q)}
+    names.update({s: f"qd[{i}]" for i, s in enumerate(robot.qd)})
+    names.update({s: f"qdd[{i}]" for i, s in enumerate(robot.qdd)})
+    return names
+
+
+def _c_function(name: str, kernel: Kernel, names: dict[sp.Symbol, str]) -> str:
+    ins, outs = _SIGNATURES[name]
+    params = [f"const double *{a}" for a in ins] + [f"double *{a}" for a in outs]
+    lines = [f"(void){a};" for a in (*ins, *outs)] + c_statements(kernel, names)
+    body = "\n".join(f"    {line}" for line in lines)
+    return f"static ROBOMODEL_NOINLINE void {name}({', '.join(params)})\n{{\n{body}\n}}"
+
+
+def _source(robot: Robot, name: str, plan: dict[str, Kernel]) -> str:
+    names = _names(robot)
+    functions = "\n\n".join(_c_function(k, plan[k], names) for k in _SIGNATURES)
+    return (
+        template("derivatives.c")
+        .replace("@NDOF@", str(robot.dof))
+        .replace("@KERNELS@", functions)
+        .replace("@CHOLESKY@", template("cholesky_solve.c"))
+        .replace("@MODULE@", name)
+    )
+
+
+class _PythonPrinter(PythonCodePrinter):
+    def __init__(self, names: dict[sp.Symbol, str]) -> None:
+        super().__init__({"fully_qualified_modules": False, "strict": False})
+        self._names = names
+
+    def _print_Symbol(self, expr: sp.Symbol) -> str:
+        return self._names.get(expr) or Kernel.local_name(expr)
+
+    def _print_sign(self, expr: sp.Expr) -> str:
+        x = self._print(expr.args[0])
+        return f"(0.0 if {x} == 0 else copysign(1.0, {x}))"
+
+
+def _python_function(name: str, kernel: Kernel, names: dict[sp.Symbol, str]) -> Callable:
+    """The kernel as a Python function of the same arguments (the fallback)."""
+    ins, outs = _SIGNATURES[name]
+    printer = _PythonPrinter(names)
+    lines = [f"def {name}({', '.join((*ins, *outs))}):"]
+    lines += [f"    {Kernel.local_name(s)} = {printer.doprint(v)}" for s, v in kernel.assignments]
+    lines += [
+        f"    {a}[{i}] = {printer.doprint(e)}"
+        for (a, i), e in zip(kernel.targets, kernel.outputs, strict=True)
+    ]
+    scope = {k: getattr(math, k) for k in ("cos", "sin", "sqrt", "copysign")}
+    exec(compile("\n".join(lines), f"<{name}>", "exec"), scope)  # noqa: S102 - our own text
+    return scope[name]
+
+
+class _PythonModule:
+    """The C module's three calls in Python, from the same kernels (no compiler)."""
+
+    def __init__(self, robot: Robot, plan: dict[str, Kernel]) -> None:
+        names = _names(robot)
+        self.n = robot.dof
+        self.k = {k: _python_function(k, plan[k], names) for k in _SIGNATURES}
+
+    def _batch(self, fn: Callable, what: str, labels: Sequence[str], *args) -> Any:
+        arrays = [np.asarray(a, dtype=float) for a in args]
+        for label, a in zip(labels, arrays, strict=True):
+            if a.ndim not in (1, 2) or a.shape[-1] != self.n or a.shape != arrays[0].shape:
+                raise ValueError(
+                    f"{what}: {label} must have shape ({self.n},) or (N, {self.n}) like {labels[0]}"
+                )
+        if arrays[0].ndim == 1:
+            return fn(*arrays)
+        results = []
+        for i, row in enumerate(zip(*arrays, strict=True)):
+            try:
+                results.append(fn(*row))
+            except ValueError:
+                raise ValueError(
+                    f"{what}: the mass matrix is not positive definite at state {i}"
+                ) from None
+        if isinstance(results[0], tuple):
+            return tuple(np.array(r) for r in zip(*results, strict=True))
+        return np.array(results)
+
+    def _id(self, q, qd, qdd):
+        dq, dqd = np.zeros(self.n * self.n), np.zeros(self.n * self.n)
+        self.k["k_id_derivatives"](q, qd, qdd, dq, dqd)
+        return dq.reshape(self.n, self.n), dqd.reshape(self.n, self.n)
+
+    def _fd(self, q, qd, tau):
+        n = self.n
+        m, h = np.zeros(n * n), np.zeros(n)
+        self.k["k_mass"](q, m)
+        self.k["k_bias"](q, qd, h)
+        m = np.tril(m.reshape(n, n))
+        m = m + np.tril(m, -1).T
+        try:
+            factor = np.linalg.cholesky(m)
+        except np.linalg.LinAlgError:
+            raise ValueError(
+                "forward_dynamics_derivatives: the mass matrix is not positive definite at "
+                "this state"
+            ) from None
+        inverse = np.linalg.inv(factor)
+        minv = inverse.T @ inverse
+        dq, dqd = self._id(q, qd, minv @ (tau - h))
+        return -minv @ dq, -minv @ dqd, minv
+
+    def _g(self, q):
+        dq = np.zeros(self.n * self.n)
+        self.k["k_gravity_derivative"](q, dq)
+        return dq.reshape(self.n, self.n)
+
+    def inverse_dynamics_derivatives(self, q, qd, qdd):
+        what = "inverse_dynamics_derivatives"
+        return self._batch(self._id, what, ("q", "qd", "qdd"), q, qd, qdd)
+
+    def forward_dynamics_derivatives(self, q, qd, tau):
+        what = "forward_dynamics_derivatives"
+        return self._batch(self._fd, what, ("q", "qd", "tau"), q, qd, tau)
+
+    def gravity_derivative(self, q):
+        return self._batch(self._g, "gravity_derivative", ("q",), q)
+
+
+class CompiledDerivatives:
+    """The exact derivatives of one robot's dynamics, compiled (see the module).
+
+    Every method takes one state, arrays of shape (n,), or a batch, (N, n), and returns
+    (n, n) matrices, or (N, n, n) for a batch; row i is output i, column j input j.
+
+    Attributes
+    ----------
+    robot : Robot
+        The resolved description.
+    n : int
+        Joints.
+    backend : {"c", "python"}
+        ``"python"`` where no compiler worked (the same kernels evaluated in Python).
+    viscous : numpy.ndarray, (n,)
+        Each joint's viscous friction coefficient, the diagonal that friction adds to
+        ``∂τ/∂q̇`` (N·m·s/rad | N·s/m): what a caller subtracts for the rigid bodies alone.
+    """
+
+    def __init__(self, robot: Robot, module: Any) -> None:
+        self.robot = robot
+        self.n = robot.dof
+        self._module = module
+        self.backend = "python" if isinstance(module, _PythonModule) else "c"
+        self.viscous = np.array([float(sp.sympify(j.viscous)) for j in robot.joints])
+
+    def inverse_dynamics_derivatives(self, q, qd, qdd) -> tuple[np.ndarray, np.ndarray]:
+        """``(∂τ/∂q, ∂τ/∂q̇)`` at ``(q, q̇, q̈)`` (rad | m, rad/s | m/s, rad/s² | m/s²);
+        ``∂τ/∂q̈`` is M."""
+        return self._module.inverse_dynamics_derivatives(q, qd, qdd)
+
+    def forward_dynamics_derivatives(self, q, qd, tau) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(∂q̈/∂q, ∂q̈/∂q̇, ∂q̈/∂τ = M⁻¹)`` at ``q̈ = FD(q, q̇, τ)`` (τ in N·m | N).
+
+        Raises
+        ------
+        SingularMassMatrix
+            M is not positive definite at the state (the message names a batch's state).
+        """
+        try:
+            return self._module.forward_dynamics_derivatives(q, qd, tau)
+        except ValueError as exc:
+            if "positive definite" not in str(exc):
+                raise
+            raise SingularMassMatrix(str(exc)) from None
+
+    def gravity_derivative(self, q) -> np.ndarray:
+        """``∂g/∂q`` at ``q`` (N·m/rad | N/m ...): symmetric, the Hessian of the potential."""
+        return self._module.gravity_derivative(q)
+
+
+def compile_derivatives(robot: Robot, *, progress: bool = False) -> CompiledDerivatives:
+    """The compiled derivatives of ``robot`` (built once, then from the kernel cache).
+
+    Parameters
+    ----------
+    robot
+        A description with every parameter numeric (run-time parameters are not supported
+        here yet: give them values first, ``robot.with_parameters``).
+    progress
+        Say on stderr when a build starts and how long it took.
+
+    Raises
+    ------
+    ValueError
+        A parameter of the robot is still symbolic.
+    """
+    import sys
+    import time
+
+    resolved = robot.resolved()
+    resolved.require_numeric()
+    key = kernel_cache.content_key("derivatives", robot_fingerprint(resolved))
+    name = f"_robomodel_derivatives_{key}"
+    if name not in _modules:
+        module = kernel_cache.cached_module(name)
+        if module is None:
+            start = time.perf_counter()
+            if progress:
+                print(f"robomodel: building the derivatives of {resolved.name}", file=sys.stderr)
+            plan = kernels(resolved)
+            try:
+                module = kernel_cache.build_module(
+                    name,
+                    _source(resolved, name, plan),
+                    info={"robot": resolved.name, "derivatives": True},
+                )
+            except kernel_cache.BuildError:
+                module = _PythonModule(resolved, plan)  # the same kernels, in Python
+            if progress:
+                seconds = time.perf_counter() - start
+                print(f"robomodel: built the derivatives in {seconds:.1f} s", file=sys.stderr)
+        _modules[name] = module
+    return CompiledDerivatives(resolved, _modules[name])
