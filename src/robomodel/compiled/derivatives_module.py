@@ -29,6 +29,7 @@ Examples
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -37,6 +38,7 @@ import sympy as sp
 from sympy.printing.pycode import PythonCodePrinter
 
 from robomodel.compiled import kernel_cache
+from robomodel.compiled.build_progress import BuildProgress
 from robomodel.compiled.codegen import c_statements, template
 from robomodel.compiled.kernel_plan import Kernel
 from robomodel.compiled.model import robot_fingerprint
@@ -268,8 +270,12 @@ class CompiledDerivatives:
         return self._module.gravity_derivative(q)
 
 
-def compile_derivatives(robot: Robot, *, progress: bool = False) -> CompiledDerivatives:
+def compile_derivatives(robot: Robot, *, progress: bool | None = None) -> CompiledDerivatives:
     """The compiled derivatives of ``robot`` (built once, then from the kernel cache).
+
+    They are a build of their own, never part of :func:`~robomodel.compiled.model.compile_model`'s:
+    a 7-axis arm's derivatives take seconds to derive and compile, which only a caller
+    that asks for them pays.
 
     Parameters
     ----------
@@ -277,16 +283,15 @@ def compile_derivatives(robot: Robot, *, progress: bool = False) -> CompiledDeri
         A description with every parameter numeric (run-time parameters are not supported
         here yet: give them values first, ``robot.with_parameters``).
     progress
-        Say on stderr when a build starts and how long it took.
+        What a build says on stderr (:class:`~robomodel.compiled.build_progress.BuildProgress`:
+        ``None`` one line at its start and one at its end off a terminal, every stage on
+        one; ``False`` nothing). A cached load says nothing.
 
     Raises
     ------
     ValueError
         A parameter of the robot is still symbolic.
     """
-    import sys
-    import time
-
     resolved = robot.resolved()
     resolved.require_numeric()
     key = kernel_cache.content_key("derivatives", robot_fingerprint(resolved))
@@ -294,20 +299,25 @@ def compile_derivatives(robot: Robot, *, progress: bool = False) -> CompiledDeri
     if name not in _modules:
         module = kernel_cache.cached_module(name)
         if module is None:
-            start = time.perf_counter()
-            if progress:
-                print(f"robomodel: building the derivatives of {resolved.name}", file=sys.stderr)
-            plan = kernels(resolved)
-            try:
-                module = kernel_cache.build_module(
-                    name,
-                    _source(resolved, name, plan),
-                    info={"robot": resolved.name, "derivatives": True},
-                )
-            except kernel_cache.BuildError:
-                module = _PythonModule(resolved, plan)  # the same kernels, in Python
-            if progress:
-                seconds = time.perf_counter() - start
-                print(f"robomodel: built the derivatives in {seconds:.1f} s", file=sys.stderr)
+            module = _build(resolved, name, BuildProgress(progress))
         _modules[name] = module
     return CompiledDerivatives(resolved, _modules[name])
+
+
+def _build(robot: Robot, name: str, say: BuildProgress) -> Any:
+    """Derive, print and compile the derivatives (the Python kernels where no compiler
+    works)."""
+    start = time.perf_counter()
+    say.start(f"building the derivatives of {robot.name} ({robot.dof} joints)")
+    say.stage("deriving ∂τ/∂q, ∂τ/∂q̇, ∂g/∂q and M by forward mode")
+    plan = kernels(robot)
+    derive = time.perf_counter() - start
+    say.stage(f"compiling the C ({derive:.1f} s so far)")
+    info = {"robot": robot.name, "derivatives": True, "derive_seconds": derive}
+    try:
+        module = kernel_cache.build_module(name, _source(robot, name, plan), info=info)
+    except kernel_cache.BuildError as exc:
+        say.stage(f"no C build ({exc}): the same kernels in Python")
+        module = _PythonModule(robot, plan)
+    say.end(f"built the derivatives of {robot.name} in {time.perf_counter() - start:.1f} s")
+    return module

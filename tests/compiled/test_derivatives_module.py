@@ -1,0 +1,143 @@
+"""The compiled derivatives (robomodel.compiled.derivatives_module) against Pinocchio's
+``computeRNEADerivatives`` / ``computeABADerivatives`` (friction added) and central
+differences of the numeric Newton–Euler, ≤ 1e-10 relative at random states; batches, the
+Python fallback, the cache, and a singular mass matrix."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from derivative_cases import QUICK, SLOW, numeric_derivatives, pinocchio_derivatives, robot, states
+from urdf_arms import relative_error
+
+from robomodel.compiled import derivatives_module, kernel_cache
+from robomodel.compiled.derivatives_module import SingularMassMatrix, compile_derivatives
+from robomodel.core.errors import Error
+
+pytest.importorskip("pinocchio")
+
+TOL = 1e-10
+KEYS = ["dtau_dq", "dtau_dqd", "dg_dq", "dqdd_dq", "dqdd_dqd", "dqdd_dtau"]
+
+
+def _ours(d, q, qd, qdd, tau) -> dict[str, np.ndarray]:
+    dtau_dq, dtau_dqd = d.inverse_dynamics_derivatives(q, qd, qdd)
+    dqdd_dq, dqdd_dqd, minv = d.forward_dynamics_derivatives(q, qd, tau)
+    return dict(
+        zip(
+            KEYS, (dtau_dq, dtau_dqd, d.gravity_derivative(q), dqdd_dq, dqdd_dqd, minv), strict=True
+        )
+    )
+
+
+def _check(key: str, count: int) -> None:
+    r = robot(key)
+    d = compile_derivatives(r, progress=False)
+    assert d.backend == "c"
+    for q, qd, qdd in states(r.dof, count=count):
+        numeric = numeric_derivatives(r, q, qd, qdd)
+        ours = _ours(d, q, qd, qdd, numeric["tau"])
+        pinocchio = pinocchio_derivatives(r, q, qd, qdd)
+        for k in KEYS:
+            assert relative_error(ours[k], numeric[k]) < TOL, (key, k, "differences")
+            assert relative_error(ours[k], pinocchio[k]) < TOL, (key, k, "Pinocchio")
+
+
+@pytest.mark.parametrize("key", QUICK)
+def test_small_robots(key):
+    _check(key, count=3)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("key", SLOW)
+def test_six_and_seven_axis_arms(key):
+    _check(key, count=3)
+
+
+def test_a_batch_is_the_states_one_by_one():
+    r = robot("mp5-drives")
+    d = compile_derivatives(r, progress=False)
+    rows = states(r.dof, count=4, seed=3)
+    q, qd, qdd = (np.array(x) for x in zip(*rows, strict=True))
+    tau = np.array([numeric_derivatives(r, *s)["tau"] for s in rows])
+    batch = [*d.inverse_dynamics_derivatives(q, qd, qdd), d.gravity_derivative(q)]
+    batch += list(d.forward_dynamics_derivatives(q, qd, tau))
+    assert [b.shape for b in batch] == [(4, 5, 5)] * 6
+    for i in range(4):
+        one = [*d.inverse_dynamics_derivatives(q[i], qd[i], qdd[i]), d.gravity_derivative(q[i])]
+        one += list(d.forward_dynamics_derivatives(q[i], qd[i], tau[i]))
+        for b, o in zip(batch, one, strict=True):
+            np.testing.assert_array_equal(b[i], o)
+
+
+def test_python_fallback_gives_the_same_numbers(monkeypatch, tmp_path):
+    monkeypatch.setenv(kernel_cache.CACHE_ENV, str(tmp_path))
+    monkeypatch.setattr(derivatives_module, "_modules", {})
+    monkeypatch.setattr(kernel_cache, "compiler", lambda: None)
+    r = robot("mp5-drives")
+    fallback = compile_derivatives(r, progress=False)
+    assert fallback.backend == "python"
+    monkeypatch.undo()
+    compiled = compile_derivatives(r, progress=False)
+    assert compiled.backend == "c"
+    rows = states(r.dof, count=2, seed=5)
+    q, qd, qdd = (np.array(x) for x in zip(*rows, strict=True))
+    for one in (0, slice(None)):
+        a = fallback.forward_dynamics_derivatives(q[one], qd[one], qdd[one])
+        b = compiled.forward_dynamics_derivatives(q[one], qd[one], qdd[one])
+        a += fallback.inverse_dynamics_derivatives(q[one], qd[one], qdd[one])
+        b += compiled.inverse_dynamics_derivatives(q[one], qd[one], qdd[one])
+        for x, y in zip(a, b, strict=True):
+            np.testing.assert_allclose(x, y, rtol=1e-13, atol=1e-13)
+        np.testing.assert_allclose(
+            fallback.gravity_derivative(q[one]), compiled.gravity_derivative(q[one]), atol=1e-12
+        )
+
+
+def test_built_once_then_from_the_cache(monkeypatch, tmp_path, capsys):
+    monkeypatch.setenv(kernel_cache.CACHE_ENV, str(tmp_path))
+    monkeypatch.setattr(derivatives_module, "_modules", {})
+    compile_derivatives(robot("pendulum2"), progress=None)
+    said = capsys.readouterr().err
+    assert "building the derivatives of pendulum2" in said and "built the derivatives" in said
+    entries = [e for e in kernel_cache.cache_entries(tmp_path) if e.get("derivatives")]
+    assert len(entries) == 1
+    monkeypatch.setattr(derivatives_module, "_modules", {})
+    monkeypatch.setattr(derivatives_module, "kernels", lambda r: pytest.fail("derived again"))
+    assert compile_derivatives(robot("pendulum2"), progress=None).backend == "c"
+    assert capsys.readouterr().err == ""
+
+
+def test_the_ordinary_build_builds_no_derivatives(monkeypatch, tmp_path):
+    from robomodel.compiled.model import compile_model
+
+    monkeypatch.setenv(kernel_cache.CACHE_ENV, str(tmp_path))
+    monkeypatch.setattr(derivatives_module, "kernels", lambda r: pytest.fail("derived"))
+    compile_model(robot("pendulum2"), progress=False)
+    assert not [e for e in kernel_cache.cache_entries(tmp_path) if e.get("derivatives")]
+
+
+def test_singular_mass_matrix_is_one_error():
+    from export.export_cases import massless_turntable
+
+    d = compile_derivatives(massless_turntable(), progress=False)
+    singular, fine = np.zeros(2), np.array([0.0, 0.7])
+    with pytest.raises(SingularMassMatrix, match="not positive definite at this state") as e:
+        d.forward_dynamics_derivatives(singular, np.zeros(2), np.zeros(2))
+    assert isinstance(e.value, Error) and isinstance(e.value, ValueError)
+    assert "\n" not in str(e.value)
+    with pytest.raises(SingularMassMatrix, match="at state 1"):
+        d.forward_dynamics_derivatives(
+            np.array([fine, singular]), np.zeros((2, 2)), np.zeros((2, 2))
+        )
+    assert np.isfinite(d.forward_dynamics_derivatives(fine, np.zeros(2), np.zeros(2))[0]).all()
+
+
+def test_shapes_are_checked():
+    d = compile_derivatives(robot("pendulum2"), progress=False)
+    with pytest.raises(ValueError, match="qd must have shape"):
+        d.inverse_dynamics_derivatives(np.zeros(2), np.zeros(3), np.zeros(2))
+    with pytest.raises(ValueError, match="tau must have shape"):
+        d.forward_dynamics_derivatives(np.zeros((4, 2)), np.zeros((4, 2)), np.zeros((3, 2)))
+    with pytest.raises(ValueError, match="q must be one state"):
+        d.gravity_derivative([["a", "b"]])
