@@ -61,7 +61,7 @@ def states(n: int, count: int = 3, seed: int = 7) -> list[tuple[np.ndarray, ...]
     return out
 
 
-def central(f, x: np.ndarray, h: float = 1e-2) -> np.ndarray:
+def central(f, x: np.ndarray, h: float = 3e-3) -> np.ndarray:
     """``∂f/∂x`` (columns: the inputs) by the sixth-order central difference
     ``(−f(x−3h) + 9 f(x−2h) − 45 f(x−h) + 45 f(x+h) − 9 f(x+2h) + f(x+3h)) / 60h``:
     truncation ~h⁶/140 · f⁽⁷⁾, round-off ~ε|f|/h, 1e-13 relative or better here; exact (to

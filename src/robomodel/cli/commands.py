@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
+from robomodel.cli import dynamics_derivatives as derivatives
 from robomodel.cli.arguments import UsageError, forces_list
 from robomodel.cli.arguments import out_folder as _out_folder
 from robomodel.cli.arguments import positive as _positive
@@ -271,6 +272,8 @@ def _cmd_dynamics(args: argparse.Namespace) -> None:
         result["qdd"] = model.forward_dynamics(q, qd, tau + removed).tolist()
     if qdd is not None:
         result["tau"] = (model.inverse_dynamics(q, qd, qdd) - removed).tolist()
+    if args.derivatives:  # their own build, only when asked
+        result.update(derivatives.at(robot, model, q, qd, qdd, tau, removed, friction=on))
     if args.json:
         print(to_json(result, indent=None), end="")
         return
@@ -288,9 +291,10 @@ def _print_dynamics(robot, result: dict) -> None:
         "h": f"h = C qd + g{' + F' if 'F' in result else ''} ({units})",
         "qdd": "qdd (rad/s² | m/s²)",
         "tau": f"tau ({units})",
+        **derivatives.titles(robot),
     }
     print(f"{result['robot']}: q = {_row(result['q'])}, qd = {_row(result['qd'])}")
-    for key in ("M", "C", "g", "F", "h", "qdd", "tau"):
+    for key in ("M", "C", "g", "F", "h", "qdd", "tau", *derivatives.KEYS):
         if key not in result:
             continue
         value = np.asarray(result[key], dtype=float)

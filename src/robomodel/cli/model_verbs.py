@@ -123,6 +123,12 @@ def _dynamics(p: Parser) -> None:
         help="the joints' friction F(qd) in h, tau and qdd, and on its own line (on, the "
         "default); off: the rigid bodies alone, as Pinocchio's rnea gives them",
     )
+    p.add_argument(
+        "--derivatives",
+        action="store_true",
+        help="also the exact derivatives dtau_dq, dtau_dqd, dqdd_dq, dqdd_dqd, dqdd_dtau "
+        "(row i: output i, column j: input j) at the state; a build of their own, once",
+    )
     json_arg(p, "text")
 
 
