@@ -235,7 +235,7 @@ def test_a_file_the_system_refuses_is_one_line_not_a_bug(tmp_path, cache, monkey
     def refuse(path, text):
         raise PermissionError(13, "Permission denied", str(path))
 
-    monkeypatch.setattr("robomodel.cli.commands.atomic_write_text", refuse)
+    monkeypatch.setattr("robomodel.cli.arguments.atomic_write_text", refuse)
     target = tmp_path / "model.txt"
     code, _, err = run_cli("derive", "mp5", "--out", target)
     assert code == 2

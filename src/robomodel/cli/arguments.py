@@ -5,11 +5,13 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 from pathlib import Path
 
 import numpy as np
 
 from robomodel.core.errors import Error
+from robomodel.core.files import atomic_write_text
 from robomodel.description.robot_file import load_robot
 from robomodel.description.validation import LARGEST
 
@@ -23,6 +25,7 @@ __all__ = [
     "robot_from_args",
     "settings",
     "vector",
+    "write_output",
 ]
 
 
@@ -134,3 +137,17 @@ def forces_list(text: str | None, robot) -> list[str] | None:
     if len(parts) != robot.dof:
         raise UsageError(f"--forces: expected {robot.dof} comma-separated values, got {len(parts)}")
     return parts
+
+
+def write_output(text: str, out: str | None) -> None:
+    """``text`` to the file ``out`` (``--out``, written atomically), or to the terminal."""
+    if out is None:
+        sys.stdout.write(text)
+        return
+    path = Path(out)
+    if path.is_dir():
+        raise UsageError(f"--out: {str(path)[:200]} is a folder; give a file name")
+    if path.parent and not path.parent.is_dir():
+        raise UsageError(f"--out: folder {str(path.parent)[:200]} does not exist")
+    atomic_write_text(path, text)
+    print(f"wrote {path}", file=sys.stderr)

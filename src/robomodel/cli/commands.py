@@ -22,21 +22,26 @@ import math
 import sys
 import warnings
 from collections.abc import Sequence
-from pathlib import Path
 
 import numpy as np
 
-from robomodel.cli.arguments import UsageError, forces_list
+from robomodel.cli import dynamics_derivatives as derivatives
+from robomodel.cli.arguments import UsageError, forces_list, write_output
 from robomodel.cli.arguments import out_folder as _out_folder
 from robomodel.cli.arguments import positive as _positive
 from robomodel.cli.arguments import robot_from_args as _robot
 from robomodel.cli.arguments import vector as _vector
 from robomodel.cli.failures import describe, error_lines
+from robomodel.cli.file_verbs import (
+    export_command,
+    export_mjcf_command,
+    export_urdf_command,
+    import_command,
+)
 from robomodel.cli.identification import excite_command, identify_command, regressor_command
 from robomodel.cli.parser import build_parser, normalise
 from robomodel.cli.sweep import sizing_command, sweep_command
 from robomodel.core.errors import Error
-from robomodel.core.files import atomic_write_text
 from robomodel.core.formatting import to_json
 from robomodel.core.precision import finite_or_refused, floating_point_refused
 from robomodel.description.robot_file import (
@@ -75,19 +80,6 @@ def _movable(robot) -> None:
         )
 
 
-def _write(text: str, out: str | None) -> None:
-    if out is None:
-        sys.stdout.write(text)
-        return
-    path = Path(out)
-    if path.is_dir():
-        raise UsageError(f"--out: {str(path)[:200]} is a folder; give a file name")
-    if path.parent and not path.parent.is_dir():
-        raise UsageError(f"--out: folder {str(path.parent)[:200]} does not exist")
-    atomic_write_text(path, text)
-    print(f"wrote {path}", file=sys.stderr)
-
-
 def _cmd_catalog(args: argparse.Namespace) -> None:
     for name in catalog_names():
         robot = load_robot(name)
@@ -115,88 +107,6 @@ def _cmd_cache(args: argparse.Namespace) -> None:
         )
 
 
-def _cmd_import(args: argparse.Namespace) -> None:
-    from robomodel.description.mjcf import is_mjcf
-    from robomodel.description.robot_file_writer import robot_file_text
-
-    mjcf = is_mjcf(args.robot)
-    if not mjcf and Path(args.robot).suffix.lower() != ".urdf":
-        raise UsageError(f"import: expected a .urdf or MJCF .xml file, got {args.robot[:200]}")
-    robot = _robot(args)
-    chain = f" --base {args.base}" if args.base else ""
-    chain += f" --tip {args.tip}" if args.tip else ""
-    merged = (
-        "MJCF bodies without joints are merged into the moving body that carries them; "
-        "armature,\ndamping and frictionloss are the joints' armature, viscous and coulomb "
-        "friction (see [[frames]])."
-        if mjcf
-        else "Fixed URDF links are merged into the moving link that carries them (see [[frames]])."
-    )
-    header = (
-        f"{robot.name}: imported from {Path(args.robot).name} by robomodel import{chain}\n"
-        f"{robot.description}. Units SI: m, rad, kg, kg·m².\n{merged}"
-    )
-    if args.snap_angles is not None:
-        from robomodel.description.snap import snapped_right_angles
-
-        tol = args.snap_angles
-        if not 0 < tol < math.pi / 4:
-            raise UsageError(f"--snap-angles: TOL must lie in (0, π/4) rad, got {tol!r}")
-        robot, changes = snapped_right_angles(robot, tol)
-        header += f"\n--snap-angles {tol:g}: " + (
-            f"{len(changes)} constant rotation{'s' * (len(changes) != 1)} within {tol:g} rad "
-            "of a multiple of π/2\nwritten as that exact multiple (the largest change "
-            f"{max(c.change for c in changes):.2g} rad):\n" + "\n".join(f"  {c}" for c in changes)
-            if changes
-            else f"no constant rotation within {tol:g} rad of a multiple of π/2 needed it."
-        )
-    _write(robot_file_text(robot, header=header), args.out)
-
-
-def _cmd_export_urdf(args: argparse.Namespace) -> None:
-    from robomodel.description.urdf_export import urdf_text
-
-    robot = _robot(args)
-    if robot.symbolic_parameters:
-        names = ", ".join(map(str, robot.symbolic_parameters))
-        raise UsageError(f"export-urdf: URDF holds numbers; give values to {names} (--set)")
-    _write(urdf_text(robot), args.out)
-
-
-def _cmd_export_mjcf(args: argparse.Namespace) -> None:
-    from robomodel.description.mjcf_export import mjcf_text
-
-    robot = _robot(args)
-    if robot.symbolic_parameters:
-        names = ", ".join(map(str, robot.symbolic_parameters))
-        raise UsageError(f"export-mjcf: MJCF holds numbers; give values to {names} (--set)")
-    _write(mjcf_text(robot), args.out)
-
-
-def _cmd_export(args: argparse.Namespace) -> None:
-    from robomodel.export import export_files, write_export
-    from robomodel.export.interface import name_problem
-
-    robot = _robot(args)
-    if robot.symbolic_parameters:
-        names = ", ".join(map(str, robot.symbolic_parameters))
-        raise UsageError(f"export: the code computes numbers; give values to {names} (--set)")
-    if args.name is not None and name_problem(args.name) is not None:
-        raise UsageError(f"--name: {args.name[:80]!r}: {name_problem(args.name)}")
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise UsageError(f"--out: {str(out)[:200]} exists and is not a folder")
-    print(
-        f"robomodel: deriving the model of {robot.name} ({robot.dof} joints) and choosing "
-        "the shortest formulation of each function",
-        file=sys.stderr,
-    )
-    files = export_files(robot, args.lang, name=args.name)
-    write_export(files, out)
-    count = "1 file" if len(files) == 1 else f"{len(files)} files"
-    print(f"wrote {count} to {out}: {', '.join(files)}", file=sys.stderr)
-
-
 def _cmd_derive(args: argparse.Namespace) -> None:
     from robomodel.symbolic.lagrange import SymbolicModel
     from robomodel.symbolic.printing import render
@@ -204,7 +114,9 @@ def _cmd_derive(args: argparse.Namespace) -> None:
     robot = _robot(args)
     forces = _vector(args.forces, robot.dof, "forces")
     model = SymbolicModel(robot)
-    _write(render(model, args.format, forces=None if forces is None else list(forces)), args.out)
+    write_output(
+        render(model, args.format, forces=None if forces is None else list(forces)), args.out
+    )
 
 
 def _cmd_fk(args: argparse.Namespace) -> None:
@@ -277,6 +189,8 @@ def _cmd_dynamics(args: argparse.Namespace) -> None:
         result["qdd"] = model.forward_dynamics(q, qd, tau + removed).tolist()
     if qdd is not None:
         result["tau"] = (model.inverse_dynamics(q, qd, qdd) - removed).tolist()
+    if args.derivatives:  # their own build, only when asked
+        result.update(derivatives.at(robot, model, q, qd, qdd, tau, removed, friction=on))
     finite_or_refused(result, "dynamics")
     if args.json:
         print(to_json(result, indent=None), end="")
@@ -295,9 +209,10 @@ def _print_dynamics(robot, result: dict) -> None:
         "h": f"h = C qd + g{' + F' if 'F' in result else ''} ({units})",
         "qdd": "qdd (rad/s² | m/s²)",
         "tau": f"tau ({units})",
+        **derivatives.titles(robot),
     }
     print(f"{result['robot']}: q = {_row(result['q'])}, qd = {_row(result['qd'])}")
-    for key in ("M", "C", "g", "F", "h", "qdd", "tau"):
+    for key in ("M", "C", "g", "F", "h", "qdd", "tau", *derivatives.KEYS):
         if key not in result:
             continue
         value = np.asarray(result[key], dtype=float)
@@ -633,10 +548,10 @@ def run_command(argv: Sequence[str] | None = None) -> int:
 COMMANDS = {
     "catalog": _cmd_catalog,
     "cache": _cmd_cache,
-    "import": _cmd_import,
-    "export-urdf": _cmd_export_urdf,
-    "export-mjcf": _cmd_export_mjcf,
-    "export": _cmd_export,
+    "import": import_command,
+    "export-urdf": export_urdf_command,
+    "export-mjcf": export_mjcf_command,
+    "export": export_command,
     "derive": _cmd_derive,
     "fk": _cmd_fk,
     "dynamics": _cmd_dynamics,
