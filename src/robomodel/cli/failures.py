@@ -54,6 +54,7 @@ FLAGS = {
     "natural_frequency": "--omega",
     "order": "--order",
     "orientation": "--orientation",
+    "path": "--path",
     "payload_at": "--payload-at",
     "periods": "--periods",
     "points": "--points",

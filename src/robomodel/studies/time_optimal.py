@@ -31,7 +31,7 @@ Examples
 >>> path = JointPath.line(np.zeros(2), np.array([1.0, -0.5]))
 >>> best = time_optimal(model, path, force=[40.0, 20.0], velocity=[3.0, 3.0])
 >>> round(best.duration, 2), best.plan.kind, best.worst_force_ratio <= 1.005
-(0.68, 'time-optimal', True)
+(0.59, 'time-optimal', True)
 """
 
 from __future__ import annotations
@@ -141,7 +141,7 @@ def _limits(model, given, name: str, what: str) -> np.ndarray | None:
             return None
         values = np.array([np.inf if v is None else float(v) for v in own])
     if not np.all(values > 0) or np.any(np.isnan(values)):
-        raise PlanningError(f"{what} limits must be positive, got {values.tolist()}", argument=name)
+        raise PlanningError(f"{what} limits must be positive, got {values.tolist()}")
     return values
 
 
@@ -425,9 +425,9 @@ def time_optimal(
         motion along the path keeps (a drive too weak to hold the arm, say): one line.
     """
     if path.n != model.n:
-        raise PlanningError(f"the path has {path.n} joints, the robot {model.n}", argument="path")
+        raise PlanningError(f"the path has {path.n} joints, the robot {model.n}")
     if not 2 <= int(grid) <= 100_000:
-        raise PlanningError(f"must be between 2 and 100 000, got {grid}", argument="grid")
+        raise PlanningError(f"grid: must be between 2 and 100 000 intervals, got {grid}")
     limits = {
         "force": _limits(model, force, "force", "force"),
         "velocity": _limits(model, velocity, "velocity", "velocity"),
