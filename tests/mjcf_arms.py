@@ -140,7 +140,10 @@ def chain_of(root: ET.Element, tip: str, base: str | None = None) -> list[tuple[
 
 def _strip_meshes(root: ET.Element) -> None:
     parents = _parents(root)
-    files = {t.get("name") for t in root.iter("texture") if t.get("file")}
+    # a texture's name is its file's stem where it has none (as MuJoCo names it)
+    files = {
+        t.get("name") or Path(t.get("file")).stem for t in root.iter("texture") if t.get("file")
+    }
     for element in list(root.iter()):
         drop = (
             (element.tag == "geom" and element.get("mesh"))

@@ -196,10 +196,10 @@ def test_loose_objects_of_a_scene_are_not_part_of_the_chain():
 @pytest.mark.parametrize(
     ("extra", "expected"),
     [
-        ('<equality><joint joint1="j1" joint2="j2"/></equality>', "couples the chain's joints"),
+        ('<equality><joint joint1="j1" joint2="j2"/></equality>', "couples the joints 'j1' and"),
         (
             '<equality><connect body1="twin" body2="world" anchor="0 0 0"/></equality>',
-            "closes a loop",
+            "closes a loop through 'twin' and 'world'",
         ),
         (
             '<tendon><fixed name="t"><joint joint="j1" coef="1"/><joint joint="j2" coef="1"/>'
@@ -228,7 +228,7 @@ def test_every_bad_number_in_one_run():
     lines = str(info.value).splitlines()
     assert len(lines) == 2, lines
     assert "arm.xml: <body 'l1'> pos:" in lines[0] and "1e+99" in lines[0]
-    assert "arm.xml: <inertial> mass: '\u0661' is not a decimal number" in lines[1]
+    assert "arm.xml: <inertial> of body 'l1' mass: '\u0661' is not a decimal" in lines[1]
 
 
 def test_mujoco_compiler_errors_are_one_line():
@@ -326,3 +326,50 @@ def test_a_base_below_moving_joints_is_said_and_its_gravity_turned():
     mujoco.mj_kinematics(model, data)
     expected = data.xmat[3].reshape(3, 3).T @ model.opt.gravity  # body 3 is l2
     assert [float(g) for g in robot.gravity] == pytest.approx(expected.tolist(), abs=1e-14)
+
+
+def test_geoms_fitted_to_a_missing_mesh_are_dropped_too(tmp_path):
+    """Menagerie's piper and arx_l5: a collision capsule sized from a mesh (type from its
+    class, size from the mesh) named a mesh that is not there."""
+    text = FEATURES.replace(
+        "<worldbody>", '<asset><mesh name="shell" file="shell.stl"/></asset><worldbody>'
+    ).replace('<joint name="j2"', '<geom type="capsule" mesh="shell"/><joint name="j2"')
+    path = tmp_path / "arm.xml"
+    path.write_text(text)
+    assert compare(FEATURES, read_mjcf(path, tip="flange")) < TOLERANCE
+
+
+def test_a_bad_number_names_the_body_it_is_in():
+    text = FEATURES.replace('mass="3"', 'mass="nan"')
+    with pytest.raises(RobotFileError, match="<inertial> of body 'l1' mass: 'nan' is not"):
+        parse_mjcf(text)
+
+
+def test_an_arm_on_a_free_joint_says_which_base_to_take():
+    text = FEATURES.replace(
+        '<body name="pedestal"',
+        '<body name="pedestal"><freejoint name="float"/>'
+        '<inertial pos="0 0 0" mass="5" diaginertia="0.1 0.1 0.1"/><body name="mount"',
+    ).replace("</worldbody>", "</body></worldbody>")
+    with pytest.raises(RobotFileError, match="hangs on the free joint 'float'.*--base pedestal"):
+        parse_mjcf(text)
+    assert len(parse_mjcf(text, base="pedestal", tip="flange").joints) == 5
+
+
+def test_an_equality_on_the_chain_names_its_joints():
+    extra = '<equality><joint joint1="j3" joint2="j1"/></equality>'
+    with pytest.raises(RobotFileError, match="couples the joints 'j3' and 'j1' on the chain"):
+        parse_mjcf(FEATURES.replace("</worldbody>", f"</worldbody>{extra}"), tip="flange")
+
+
+def test_another_arm_beside_the_chain_is_neither_locked_nor_carried():
+    other = (
+        '<body name="other"><joint name="o1"/>'
+        '<inertial pos="0 0 0" mass="1" diaginertia="1 1 1"/></body>'
+    )
+    text = FEATURES.replace("<worldbody>", f"<worldbody>{other}")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RobotFileWarning)  # no "locked" warning for o1
+        robot = parse_mjcf(text, tip="flange")
+    assert "other" not in [f.name for f in robot.frames]
+    assert compare(FEATURES, robot) < TOLERANCE

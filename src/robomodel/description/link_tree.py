@@ -166,6 +166,8 @@ class LinkTree:
             return edges[moving[-1]].child
         tips = sorted((chains[m][0], len(m)) for m in longest)
         listed = ", ".join(f"{t} ({k} joints)" for t, k in tips[:12])
+        if len(tips) > 12:
+            listed += f", … ({len(tips)} tips in all)"
         shared = 0
         while all(len(m) > shared and m[shared] == longest[0][shared] for m in longest):
             shared += 1

@@ -154,7 +154,7 @@ def check_numbers(data: bytes, source: str, *, folder: Path, seen: set | None = 
         )
     mistakes = Mistakes()
     seen = set() if seen is None else seen
-    for el in root.iter():
+    for el, body in _walk(root, None):
         if el.tag == "include" and el.get("file"):
             with mistakes.check():
                 _check_include(folder / el.get("file"), source, folder, seen)
@@ -164,7 +164,7 @@ def check_numbers(data: bytes, source: str, *, folder: Path, seen: set | None = 
         for key, value in el.attrib.items():
             if key in _NUMERIC or key in _LIMITS:
                 with mistakes.check():
-                    _check_attribute(el, key, value, source)
+                    _check_attribute(el, key, value, source, body)
     mistakes.raise_any()
 
 
@@ -181,9 +181,21 @@ def _check_include(path: Path, source: str, folder: Path, seen: set) -> None:
     check_numbers(data, path.name, folder=folder, seen=seen)
 
 
-def _check_attribute(el: ET.Element, key: str, value: str, source: str) -> None:
+def _walk(root: ET.Element, body: str | None):
+    """Every element with the name of the body it is in (``None`` outside bodies), without
+    recursion: a file may nest bodies thousands deep."""
+    stack = [(root, body)]
+    while stack:
+        el, body = stack.pop()
+        yield el, body
+        inner = el.get("name", body) if el.tag == "body" else body
+        stack.extend((child, inner) for child in reversed(el))
+
+
+def _check_attribute(el: ET.Element, key: str, value: str, source: str, body: str | None) -> None:
     name = el.get("name") or el.get("joint") or ""
-    where = f"{source}: <{el.tag}{f' {name!r}' if name else ''}> {key}"
+    inside = f" of body {body!r}" if body and el.tag != "body" else ""
+    where = f"{source}: <{el.tag}{f' {name!r}' if name else ''}>{inside} {key}"
     for part in value.split():
         if not _DECIMAL.fullmatch(part):
             raise RobotFileError(f"{where}: {part[:40]!r} is not a decimal number")
@@ -245,9 +257,8 @@ def _drop_missing_files(spec, folder: Path) -> dict[str, str]:
     from_geoms = spec.compiler.inertiafromgeom == mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_TRUE
     unknown: dict[str, str] = {}
     for body in spec.bodies:
-        dropped = [
-            g for g in body.geoms if g.type == mujoco.mjtGeom.mjGEOM_MESH and g.meshname in missing
-        ]
+        # any geom sized from a missing mesh: a mesh, or a capsule or box fitted to one
+        dropped = [g for g in body.geoms if g.meshname in missing]
         if not dropped:
             continue
         if from_geoms or not body.explicitinertial:

@@ -190,15 +190,22 @@ def chain_from_model(
     RobotFileError
         One line per mistake: a chain that cannot be chosen or modelled.
     """
-    return _Builder(model, source, unknown or {}).robot(base, tip, name)
+    return _Builder(model, source, unknown or {}, base).robot(base, tip, name)
 
 
 class _Builder:
-    def __init__(self, model, source: str, unknown: dict[str, str]):
+    def __init__(self, model, source: str, unknown: dict[str, str], base: str | None = None):
         import mujoco
 
         self.mujoco, self.model, self.source, self.unknown = mujoco, model, source, unknown
         self.names = _Names(model)
+        # A floating robot is modelled from its base: the free joint above it is no loose
+        # object then (the chain starts below it; gravity is taken in the pose qpos0 draws).
+        above_base = set()
+        b = self.names.body.index(base) if base in self.names.body else -1
+        while b > 0:
+            above_base.add(b)
+            b = int(model.body_parentid[b])
         self.loose: dict[str, str] = {}  # body on a free joint (and below it) → the joint
         self.edges: dict[str, tuple[int, int | None]] = {}  # edge → (body, joint or None)
         links, edges = [], []
@@ -208,7 +215,7 @@ class _Builder:
             if b and self.names.body[parent] in self.loose:
                 self.loose[body] = self.loose[self.names.body[parent]]
                 continue
-            if any(model.jnt_type[j] == _FREE for j in joints):
+            if any(model.jnt_type[j] == _FREE for j in joints) and b not in above_base:
                 self.loose[body] = self.names.joint[joints[0]]
                 continue
             links.append(body)
@@ -242,6 +249,20 @@ class _Builder:
         out[:, :3, 3] = data.xpos
         return out
 
+    def _default_tip(self, base: str) -> str:
+        """The tree's tip; where no joint moves below the base but an arm hangs on a free
+        joint, say so (the arm of a mobile robot, a floating base)."""
+        moving = any(e.moving for e in self.tree.parent_edge.values())
+        if not moving and self.loose and base == self.tree.root:
+            body, joint = next(iter(self.loose.items()))
+            raise RobotFileError(
+                f"{self.source}: the robot hangs on the free joint '{joint}' (body '{body}'): "
+                f"robomodel models a chain on a fixed base; give the body as the base "
+                f"(--base {body}) to model the chain from it",
+                argument="base",
+            )
+        return self.tree.default_tip(base)
+
     def _chosen(self, name: str | None, argument: str) -> str | None:
         if name in self.loose:
             raise RobotFileError(
@@ -254,7 +275,7 @@ class _Builder:
     def robot(self, base: str | None, tip: str | None, name: str) -> Robot:
         tree = self.tree
         base = tree.checked(self._chosen(base, "base") or tree.root, "base")
-        tip = tree.checked(self._chosen(tip, "tip"), "tip") if tip else tree.default_tip(base)
+        tip = tree.checked(self._chosen(tip, "tip"), "tip") if tip else self._default_tip(base)
         path = tree.path(base, tip)
         self._refuse(path)
         above = [e.name for e in tree.path(tree.root, base) if e.moving]
@@ -314,11 +335,17 @@ class _Builder:
             kind, one, two = int(m.eq_type[e]), int(m.eq_obj1id[e]), int(m.eq_obj2id[e])
             objects = chain_joints if kind == _EQ_JOINT else chain_bodies
             if kind in (_EQ_JOINT, _EQ_CONNECT, _EQ_WELD) and {one, two} & objects:
-                what = "couples the chain's joints" if kind == _EQ_JOINT else "closes a loop"
+                names = self.names.joint if kind == _EQ_JOINT else self.names.body
+                ends = " and ".join(f"'{names[k]}'" for k in (one, two) if 0 <= k < len(names))
+                what = (
+                    f"couples the joints {ends}"
+                    if kind == _EQ_JOINT
+                    else f"closes a loop through {ends}"
+                )
                 with mistakes.check():
                     raise RobotFileError(
-                        f"{self.source}: <equality> {e + 1} ({_EQ_NAMES[kind]}) {what}: "
-                        "robomodel models an open chain without constraints"
+                        f"{self.source}: <equality> {e + 1} ({_EQ_NAMES[kind]}) {what} on the "
+                        "chain: robomodel models an open chain without constraints"
                     )
         for t in range(m.ntendon):
             wraps = range(m.tendon_adr[t], m.tendon_adr[t] + m.tendon_num[t])
@@ -445,7 +472,9 @@ class _Builder:
             if self.names.body[b] in self.loose:
                 continue
             joints = range(m.body_jntadr[b], m.body_jntadr[b] + m.body_jntnum[b])
-            self.locked += [self.names.joint[j] for j in joints]
+            if i == 0 and len(joints):  # another arm beside the chain: nothing to do with it
+                continue
+            self.locked += [j for j in joints]
             carried[b] = i
             anchor = self.world[self._body_at(i, owner, base)]
             rel = np.linalg.solve(anchor, self.world[b])
@@ -506,9 +535,16 @@ class _Builder:
     def _warn(self, carried: dict[int, int], path: list[Edge]) -> None:
         m = self.model
         if self.locked:
+            names = [self.names.joint[j] for j in self.locked]
+            outside = [
+                f"{self.names.joint[j]} [{m.jnt_range[j][0]:.4g}, {m.jnt_range[j][1]:.4g}]"
+                for j in self.locked
+                if m.jnt_limited[j] and not m.jnt_range[j][0] <= 0.0 <= m.jnt_range[j][1]
+            ]
+            beyond = f"; 0 is outside the range of {', '.join(outside[:5])}" if outside else ""
             warnings.warn(
                 f"{self.source}: joints off the chain are locked at 0 and their bodies carried "
-                f"rigidly: {', '.join(self.locked[:10])}",
+                f"rigidly: {', '.join(names[:10])}{beyond}",
                 RobotFileWarning,
                 stacklevel=5,
             )
