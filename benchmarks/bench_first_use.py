@@ -42,7 +42,8 @@ from robomodel.core.files import atomic_write_text
 from robomodel.core.formatting import to_json
 
 sys.path.insert(0, str(TESTS))
-from mjcf_arms import ARMS as MJCF, arm_path  # noqa: E402  (MuJoCo Menagerie's arms)
+from mjcf_arms import ARMS as MJCF  # noqa: E402  (MuJoCo Menagerie's arms)
+from mjcf_arms import arm_path  # noqa: E402
 from urdf_arms import ARMS, robots_folder  # noqa: E402  (the tests' list of arms)
 
 EXAMPLES = ROOT / "examples"
