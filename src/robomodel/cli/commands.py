@@ -426,6 +426,14 @@ def _say_reached(robot, result, out: str) -> int:
         f"drives: {limits}; wrote {len(result.files)} files to {out}",
         file=sys.stderr,
     )
+    fastest = s.get("time_optimal")
+    if fastest is not None and fastest["quintic_fastest_duration"] is not None:
+        print(
+            f"time-optimal along the {fastest['path']} path: {s['duration']:.4g} s, "
+            f"{fastest['shorter_than_quintic_percent']:.0f} % shorter than the fastest quintic "
+            f"({fastest['quintic_fastest_duration']:.4g} s)",
+            file=sys.stderr,
+        )
     loop = s.get("closed_loop")
     if loop is not None:
         worst = loop["tracking"]["max_overall"]

@@ -438,7 +438,8 @@ def energy_figure(traj: Trajectory) -> Figure:
 
 def forces_figure(traj: Trajectory) -> Figure:
     """The generalized forces Q_i(t) (N·m revolute, N prismatic), one panel per joint,
-    stacked and sharing the t axis (s).
+    stacked and sharing the t axis (s), with the robot file's force limits dashed (a
+    time-optimal motion runs along them).
 
     Parameters
     ----------
@@ -448,6 +449,10 @@ def forces_figure(traj: Trajectory) -> Figure:
     fig, axes = _stacked(traj.robot.dof, traj.t)
     for i, (ax, joint) in enumerate(zip(axes, traj.robot.joints, strict=True)):
         ax.plot(traj.t, traj.tau[:, i])
+        limit = traj.robot.links[i].limits.force
+        if limit is not None:
+            for side in (-limit, limit):
+                ax.axhline(side, color="tab:red", linestyle="--", linewidth=0.8)
         ax.set_ylabel(_joint_label(joint, joint.force.name, _units(joint.kind)[3]))
         ax.grid(True)
     axes[0].set_title("generalized forces of the drives Q(t)")
