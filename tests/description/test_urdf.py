@@ -245,3 +245,11 @@ def test_a_loop_away_from_the_root_is_refused_not_followed():
     assert "links c, d do not hang below the root 'world'" in message
     assert "jc, jd form a closed loop" in message
     assert "no <link> elements" in _error("<robot name='empty'/>")
+
+
+def test_a_huge_file_is_refused_before_it_is_parsed():
+    """200 000 fixed links took 15 s and 0.9 GB to parse only to be refused: the count comes
+    first (here the file is not even XML past its links: parsing would fail otherwise)."""
+    text = b"<robot name='x'>" + b"<link name='a'/>" * 10_001 + b"<<<"
+    with pytest.raises(RobotFileError, match="10,001 links and joints; robomodel reads at most"):
+        parse_urdf(text)

@@ -32,7 +32,9 @@ class _Parser(argparse.ArgumentParser):
         text = " ".join(message.split())[:300]
         if "--symbolic" in text:
             text += "; only 'derive' can keep parameters symbolic"
-        self.exit(2, f"robomodel: error: {self.prog}: {text} (see '{self.prog} --help')\n")
+        verb = self.prog.removeprefix("robomodel").strip()  # "robomodel: error: robomodel ..."
+        where = f"{verb}: " if verb else ""
+        self.exit(2, f"robomodel: error: {where}{text} (see '{self.prog} --help')\n")
 
 
 VERBS: dict[str, Verb] = {**MODEL_VERBS, **STUDY_VERBS}

@@ -189,6 +189,10 @@ def parse_urdf(
         # a declared encoding means nothing to text already decoded (and expat refuses a
         # multi-byte one): drop the declaration
         text = _DECLARATION.sub("", text.lstrip("\ufeff"), count=1)
+    raw = text.encode("utf-8", "replace") if isinstance(text, str) else text
+    # Before parsing: 200 000 fixed links took 15 s and 0.9 GB to parse only to be refused.
+    # (A file in UTF-16 counts 0 here and is counted again once parsed.)
+    _check_size(raw.count(b"<link") + raw.count(b"<joint"), source)
     try:
         root = ET.fromstring(text)
     except ET.ParseError as exc:
@@ -199,13 +203,7 @@ def parse_urdf(
         raise RobotFileError(f"{source}: uses xacro macros; expand it first: xacro FILE > arm.urdf")
     if root.tag != "robot":
         raise RobotFileError(f"{source}: the root element is <{root.tag[:40]}>, not <robot>")
-    count = sum(1 for el in root if el.tag in ("link", "joint"))
-    if count > MAX_ELEMENTS:
-        raise RobotFileError(
-            f"{source}: {count:,} links and joints; robomodel reads at most {MAX_ELEMENTS:,} "
-            "(a serial arm and its fixed frames have tens; each fixed link becomes a named "
-            "frame and is merged)"
-        )
+    _check_size(sum(1 for el in root if el.tag in ("link", "joint")), source)
     mistakes = Mistakes()
     links: dict[str, _Link] = {}
     for el in root.findall("link"):
@@ -226,6 +224,15 @@ def parse_urdf(
     robot = tree.chain(base, tip, root.get("name") or Path(source).stem)
     validate_values(robot)
     return robot
+
+
+def _check_size(count: int, source: str) -> None:
+    if count > MAX_ELEMENTS:
+        raise RobotFileError(
+            f"{source}: {count:,} links and joints; robomodel reads at most {MAX_ELEMENTS:,} "
+            "(a serial arm and its fixed frames have tens; each fixed link becomes a named "
+            "frame and is merged)"
+        )
 
 
 def _attr(el: ET.Element, name: str, where: str, default: str | None = None) -> str:
