@@ -423,7 +423,7 @@ def test_a_chunk_that_fails_locally_is_recorded_and_the_sweep_goes_on(tmp_path,
 
 
 KILLED = """
-import os, signal, sys
+import glob, os, signal, sys, time
 sys.path.insert(0, {tests!r})
 from cli_runner import run_cli
 from robomodel.studies import sweep as sweep_module
@@ -434,6 +434,12 @@ calls = []
 def killed_at_the_third(spec, rows):
     calls.append(1)
     if len(calls) == 3:
+        # once the writer has stored the first two chunks (on a busy machine it may not yet
+        # have, and a rerun would rightly find nothing to keep)
+        stored = os.path.join({parent!r}, ".killed.partial-*", "chunks", "*.parquet")
+        deadline = time.monotonic() + 60
+        while len(glob.glob(stored)) < 2 and time.monotonic() < deadline:
+            time.sleep(0.05)
         os.kill(os.getpid(), signal.SIGKILL)  # no handler runs, nothing is cleaned up
     return real(spec, rows)
 
@@ -449,7 +455,9 @@ def test_a_killed_sweep_resumes_from_what_it_left(tmp_path):
 
     out = tmp_path / "killed"
     args = [*SWEEP, "--out", str(out), "--workers", "1"]
-    script = KILLED.format(tests=str(Path(__file__).parent), args=[str(a) for a in args])
+    script = KILLED.format(
+        tests=str(Path(__file__).parent), args=[str(a) for a in args], parent=str(tmp_path)
+    )
     proc = subprocess.run([sys.executable, "-c", script], capture_output=True, timeout=300)
     assert proc.returncode == -9, proc.stderr.decode()[-2000:]
     partials = list(tmp_path.glob(".killed.partial-*"))

@@ -136,7 +136,9 @@ def test_build_load_and_find_in_the_cache(tmp_path):
 
 @pytest.mark.skipif(build.compiler() is None, reason="no C compiler")
 def test_compiler_errors_are_reported(tmp_path):
-    with pytest.raises(build.BuildError, match="C compiler failed on _robomodel_broken.c"):
+    with pytest.raises(
+        build.BuildError, match=r"C compiler \S+ failed on _robomodel_broken.c: error"
+    ):
         build.build_module("_robomodel_broken", "this is not C;", tmp_path)
     assert not [p for p in tmp_path.iterdir() if p.suffix == ".so"]
 

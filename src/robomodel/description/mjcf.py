@@ -28,8 +28,8 @@ Examples
 >>> [str(f) for f in robot.links[0].transform], [str(f) for f in robot.tool_transform]
 (['Tz(0.1)', 'Rz(q1)'], ['Tx(0.5)', 'Rz(pi/2)'])
 >>> j = robot.joints[0]
->>> j.label, str(j.viscous), str(j.armature), robot.links[0].limits.upper
-('shoulder', '0.5', '0.01', 1.5707963267948966)
+>>> j.label, float(j.viscous), float(j.armature), robot.links[0].limits.upper
+('shoulder', 0.5, 0.01, 1.5707963267948966)
 """
 
 from __future__ import annotations
