@@ -41,6 +41,7 @@ from robomodel.cli.file_verbs import (
 from robomodel.cli.identification import excite_command, identify_command, regressor_command
 from robomodel.cli.parser import build_parser, normalise
 from robomodel.cli.sweep import sizing_command, sweep_command
+from robomodel.cli.view import view_command
 from robomodel.core.errors import Error
 from robomodel.core.formatting import to_json
 from robomodel.core.precision import finite_or_refused, floating_point_refused
@@ -562,6 +563,7 @@ COMMANDS = {
     "export": export_command,
     "derive": _cmd_derive,
     "fk": _cmd_fk,
+    "view": view_command,
     "dynamics": _cmd_dynamics,
     "regressor": regressor_command,
     "excite": excite_command,

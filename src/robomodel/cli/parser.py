@@ -21,6 +21,7 @@ from typing import NoReturn
 from robomodel.cli.model_verbs import MODEL_VERBS
 from robomodel.cli.options import Verb
 from robomodel.cli.study_verbs import STUDY_VERBS
+from robomodel.cli.view import VIEW_VERB
 
 __all__ = ["VECTOR_OPTIONS", "VERBS", "build_parser", "normalise"]
 
@@ -37,7 +38,7 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"robomodel: error: {where}{text} (see '{self.prog} --help')\n")
 
 
-VERBS: dict[str, Verb] = {**MODEL_VERBS, **STUDY_VERBS}
+VERBS: dict[str, Verb] = {**MODEL_VERBS, "view": VIEW_VERB, **STUDY_VERBS}
 """Every verb → its help and the builder of its options, in the order ``robomodel --help``
 lists them."""
 

@@ -95,6 +95,25 @@ class LinkFrames:
             out[i] = acc
         return out
 
+    def joint_frames(self, q: np.ndarray) -> np.ndarray:
+        """Each joint's own frame, just after its motion: ``q`` (n,) gives (n, 4, 4), m.
+
+        The frame ``A_0,i-1`` times link i's factors up to and with its joint's motion
+        (``Rz(q_i)``, ``Tz(q_i)``...): its origin lies on joint i's axis, which is the frame's
+        ``x``, ``y`` or ``z`` axis (:attr:`Joint.axis`); a URDF or MJCF axis in a general
+        direction is that frame's ``z``. For a DH row it is ``A_0,i-1`` turned by ``q_i``.
+        """
+        q = np.asarray(q, dtype=float)
+        if q.shape != (self.n,):
+            raise ValueError(f"joint_frames: q must have {self.n} entries, got {q.shape}")
+        out = np.empty((self.n, 4, 4))
+        acc = np.eye(4)
+        for i, qi in enumerate(q):
+            kind, axis, sign = self._joints[i]
+            out[i] = acc @ self._before[i] @ elementary(kind, axis, sign * qi)
+            acc = out[i] @ self._after[i]
+        return out
+
     def tool(self, q: np.ndarray) -> np.ndarray:
         """The gripper point in ``O_0`` (3,), m, for one state ``q`` (n,)."""
         parent, placement = self._tool
