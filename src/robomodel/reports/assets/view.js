@@ -89,7 +89,7 @@
   camera.up.set(0, 0, 1);
   const controls = new OrbitControls(camera, renderer.domElement);
   function home(draw = true) {
-    const d = L / Math.sin((camera.fov * Math.PI) / 360) * 1.05;
+    const d = (L / Math.sin((camera.fov * Math.PI) / 360)) * 1.25; // the whole motion, a margin
     const dir = new THREE.Vector3(1.0, -1.6, 0.8).normalize();
     camera.position.copy(center).addScaledVector(dir, d);
     controls.target.copy(center);
@@ -428,6 +428,12 @@
     toolPoint: (t) => point(at(t), P - 1),
     q: (t) => Array.from(Q.subarray(at(t) * n, at(t) * n + n)),
     setVisible: (name, on) => { layers[name].visible = on; render(); },
+    // where a point of O_0 (m) is drawn, in CSS pixels of the page
+    screenPoint: (p) => {
+      const s = new THREE.Vector3(...p).project(camera);
+      const rect = renderer.domElement.getBoundingClientRect();
+      return [rect.left + ((s.x + 1) / 2) * rect.width, rect.top + ((1 - s.y) / 2) * rect.height];
+    },
     render,
     ready: true,
     openedMs: performance.now(),
