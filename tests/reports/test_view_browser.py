@@ -36,7 +36,8 @@ TOL = 1e-9
 """m: the page's numbers against fk (they are float64 and equal to the last bit)."""
 
 MIN_ROBOT_PIXELS = 0.01
-"""Fraction of the canvas the robot must change (measured: 3–9 % at 900 x 650)."""
+"""Fraction of the canvas the robot must change (measured: 2.5–3 % at 900 x 650, the four
+robots); a later instant changes 3.5–4.7 % of it, the bound there is the same."""
 
 OPEN_BOUND = 6.0
 """s, navigation to the first drawing of a 10 s motion's page (1001 samples). The issue asks
@@ -192,7 +193,7 @@ def test_a_later_instant_in_the_address_draws_another_picture(browser, motion):
         later.close()
     assert at == t[20] and clock.startswith(f"t = {t[20]:.3f} s")
     assert later.errors == [] and later.refused == []
-    assert _differ(first, second) > 0.002
+    assert _differ(first, second) > MIN_ROBOT_PIXELS
     np.testing.assert_allclose(
         moved, LinkFrames(robot).joint_frames(q[20])[:, :3, 3], rtol=0, atol=TOL
     )

@@ -128,12 +128,16 @@
   }
   grid(2 * half, Math.round((2 * half) / cell), 0xd5d8de, floorZ - 1e-4);
   if (cell < 1) grid(2 * half, 2 * half, 0x9aa1ad, floorZ);
-  const bar = new THREE.Mesh(new THREE.BoxGeometry(1, 0.012 * half, 0.002 * half),
+  // a scale bar on the floor in front of the robot: 1 m, or the longest of 0.5, 0.2, 0.1 m
+  // that is no longer than the robot's half size
+  const barLength = [1, 0.5, 0.2, 0.1].find((b) => b <= L) || 0.1;
+  const barY = box.min.y - 0.3 * L;
+  const bar = new THREE.Mesh(new THREE.BoxGeometry(barLength, 0.02 * L, 0.004 * L),
     new THREE.MeshBasicMaterial({ color: 0x303642 }));
-  bar.position.set(-half + 0.5, -half + 0.05 * half, floorZ);
-  layers.grid.add(labelled(bar, "1 m"));
-  layers.grid.add(textSprite("1 m", new THREE.Vector3(-half + 0.5, -half + 0.12 * half, floorZ),
-    0.08 * half));
+  bar.position.set(center.x, barY, floorZ + 0.002 * L);
+  layers.grid.add(labelled(bar, `scale: ${barLength} m`));
+  layers.grid.add(textSprite(`${barLength} m`,
+    new THREE.Vector3(center.x, barY - 0.12 * L, floorZ + 0.05 * L), 0.1 * L));
   document.getElementById("gridnote").textContent =
     cell < 1 ? "grid: 0.1 m squares, darker lines every 1 m" : "grid: 1 m squares";
 
