@@ -258,3 +258,23 @@ def test_a_ten_second_motion_from_the_command_line_opens_in_time(browser, tmp_pa
         finally:
             opened.close()
     assert min(times) < OPEN_BOUND, f"opened in {times} s"
+
+
+def test_one_configuration_is_drawn_without_a_player(browser, tmp_path):
+    robot = load_robot("mp5")
+    q = np.array([0.3, 0.1, 0.05, -0.4, 1.0])
+    write_view(robot_scene(robot, q), tmp_path / "pose.html")
+    opened = Opened(browser, tmp_path / "pose.html", "#t=5")  # no motion: #t= is the pose
+    try:
+        hidden = opened.page.locator("#motion").is_hidden()
+        drawn = opened.pixels()
+        opened.view("setVisible(a[0], false)", "robot")
+        without = opened.pixels()
+        joints = opened.view("jointOrigins()")
+        values = opened.page.inner_text("#values")
+    finally:
+        opened.close()
+    assert hidden and opened.errors == [] and opened.refused == []
+    assert _differ(drawn, without) > MIN_ROBOT_PIXELS
+    np.testing.assert_allclose(joints, LinkFrames(robot).joint_frames(q)[:, :3, 3], atol=TOL)
+    assert "q5\t1.0000\trad" in values and "q3\t0.0500\tm" in values

@@ -204,6 +204,7 @@ td {{ padding: 1px 6px 1px 0; }} td:nth-child(2) {{ text-align: right; }}
 #clock {{ font-variant-numeric: tabular-nums; min-width: 190px; }}
 .key span {{ display: inline-block; width: 10px; height: 10px; margin: 0 3px 0 8px; }}
 label {{ display: block; }}
+[hidden] {{ display: none !important; }}
 </style>
 </head>
 <body>
