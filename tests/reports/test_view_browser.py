@@ -40,9 +40,11 @@ MIN_ROBOT_PIXELS = 0.01
 robots); a later instant changes 3.5–4.7 % of it, the bound there is the same."""
 
 OPEN_BOUND = 6.0
-"""s, navigation to the first drawing of a 10 s motion's page (1001 samples). The issue asks
-under 2 s: measured 0.3–0.7 s on an idle 2-core machine, 1–2.5 s with the load at 5; the
-bound is three times the issue's so that a busy test machine does not fail it."""
+"""s, from navigation to the first picture on the screen (``robomodelView.drawnMs``: the
+frame after the first drawing) of a 10 s motion's page (1001 samples). The issue asks under
+2 s: measured 0.9–1.5 s in headless Chromium with software WebGL (SwiftShader) on a shared
+2-core machine at load 4–5, of which ~0.4 s is the first WebGL frame of any page; the bound
+is three times the issue's so that a busier test machine does not fail it."""
 
 SAMPLES = 41
 
@@ -253,11 +255,12 @@ def test_a_ten_second_motion_from_the_command_line_opens_in_time(browser, tmp_pa
     for _ in range(3):
         opened = Opened(browser, tmp_path / "v.html")
         try:
-            times.append(opened.view("openedMs") / 1000)
+            opened.page.wait_for_function("window.robomodelView.drawnMs !== undefined")
+            times.append(opened.view("drawnMs") / 1000)
             assert opened.view("samples") == 1001 and opened.errors == []
         finally:
             opened.close()
-    assert min(times) < OPEN_BOUND, f"opened in {times} s"
+    assert max(times) < OPEN_BOUND, f"opened in {times} s"
 
 
 def test_one_configuration_is_drawn_without_a_player(browser, tmp_path):
@@ -278,3 +281,27 @@ def test_one_configuration_is_drawn_without_a_player(browser, tmp_path):
     assert _differ(drawn, without) > MIN_ROBOT_PIXELS
     np.testing.assert_allclose(joints, LinkFrames(robot).joint_frames(q)[:, :3, 3], atol=TOL)
     assert "q5\t1.0000\trad" in values and "q3\t0.0500\tm" in values
+
+
+@pytest.mark.slow
+def test_a_ten_second_simulation_is_played_where_simulate_says_the_gripper_is(browser, tmp_path):
+    # `robomodel simulate` end to end: its x, y, z come from the compiled tool kernel, the
+    # page's tool point from numpy fk; they agree to TOL at every instant looked at
+    run = run_cli("simulate", "mp5", "--forces", "0,0,0,0,0", "--t-end", "10", "--no-plots",
+                  "--no-progress", "--out", tmp_path / "run")  # fmt: skip
+    assert run.code == 0, run.err
+    page = tmp_path / "motion.html"
+    assert run_cli("view", "mp5", "--trajectory", tmp_path / "run", "--out", page).code == 0
+    rows = np.loadtxt(tmp_path / "run" / "trajectory.csv", delimiter=",", skiprows=1)
+    opened = Opened(browser, page, "#t=7.5")
+    try:
+        opened.page.wait_for_function("window.robomodelView.drawnMs !== undefined")
+        seconds = opened.view("drawnMs") / 1000
+        held = {k: opened.view("toolPoint(a[0])", rows[k, 0]) for k in (0, 500, 750, 1000)}
+        at = opened.view("time()")
+    finally:
+        opened.close()
+    assert opened.errors == [] and opened.refused == [] and at == 7.5
+    assert seconds < OPEN_BOUND, f"opened in {seconds:.2f} s"
+    for k, tool in held.items():
+        np.testing.assert_allclose(tool, rows[k, -3:], rtol=0, atol=TOL)

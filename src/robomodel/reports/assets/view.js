@@ -443,4 +443,8 @@
     openedMs: performance.now(),
   };
   document.body.dataset.ready = "true";
+  // the first picture is on the screen when the frame after the first drawing begins
+  requestAnimationFrame(() => requestAnimationFrame(() => {
+    window.robomodelView.drawnMs = performance.now();
+  }));
 })();
