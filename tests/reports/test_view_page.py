@@ -6,6 +6,7 @@ The page in a real browser is tests/reports/test_view_browser.py."""
 from __future__ import annotations
 
 import base64
+import hashlib
 import json
 import re
 from importlib import resources
@@ -59,6 +60,21 @@ def test_three_ships_as_one_pinned_minified_module_with_its_licence():
     )
 
 
+SHA256 = {
+    "three.module.min.js": "08fd7545d13d2c7fb65ab691530a802dafefd638596501854f267d0fb13c39e7",
+    "OrbitControls.js": "80efaadea4f8a636a65fb0bd08bfef62f3d93a0bb94e2e7500f23176c5c07f4e",
+    "three.LICENSE": "4c40a1ef62450b857c3b2aaf294936304cd552d965fbcd9d32d4c5bcf4ba4454",
+}
+"""The files of npm's three@0.170.0 as shipped (assets/README.md): unchanged."""
+
+
+@pytest.mark.parametrize("name", sorted(SHA256))
+def test_the_shipped_files_are_the_npm_packages_unchanged(name):
+    data = ASSETS.joinpath(name).read_bytes()
+    assert hashlib.sha256(data).hexdigest() == SHA256[name]
+    assert SHA256[name] in ASSETS.joinpath("README.md").read_text("utf-8")
+
+
 def test_the_inlined_script_defines_three_and_its_controls_without_modules():
     script = three_script()
     assert script.startswith('const THREE=(function(){"use strict";')
@@ -80,6 +96,8 @@ def test_the_page_names_no_url_and_loads_no_file():
     assert set(re.findall(r"https?://[^\"']*", script)) == {"http://www.w3.org/1999/xhtml"}
     assert page.count("<script") == 3  # the data, three.js with its controls, the view
     assert SHAPES_NOTE in page and f"three.js {THREE_VERSION}" in page
+    licence = ASSETS.joinpath("three.LICENSE").read_text("utf-8").strip()
+    assert licence in page  # the MIT licence travels with the copy of three.js
 
 
 def test_the_page_holds_the_scenes_numbers_exactly():

@@ -165,7 +165,9 @@ def view_html(scene: RobotScene, *, title: str | None = None) -> str:
         "motion": html.escape(motion),
         "note": html.escape(SHAPES_NOTE),
         "version": html.escape(f"robomodel {__version__} · three.js {THREE_VERSION}"),
+        "three_version": THREE_VERSION,
         "data": data,
+        "licence": _asset("three.LICENSE").strip().replace("--", "- -"),
         "three": _script_text(three_script()),
         "view": _script_text(_asset("view.js")),
     }
@@ -183,6 +185,11 @@ _PAGE = """<!DOCTYPE html>
 <meta charset="utf-8">
 <meta name="viewport" content="width=device-width, initial-scale=1">
 <title>{title}</title>
+<!-- This page holds three.js {three_version} (three.module.min.js and OrbitControls.js),
+under its licence:
+
+{licence}
+-->
 <style>
 html, body {{ margin: 0; height: 100%; font: 14px/1.35 system-ui, sans-serif; color: #1f2328; }}
 body {{ display: flex; flex-direction: column; }}
