@@ -37,6 +37,7 @@ VERB_CASES = {
     "derive": (MP5, ("robomodel.symbolic.lagrange", "SymbolicModel")),
     "fk": ([*MP5, "--q", "0,0,0,0,0", "--json"], ("robomodel.cli.arguments", "load_robot")),
     "dynamics": ([*MP5, "--q", "0,0,0,0,0", "--json"], ("robomodel.cli.arguments", "load_robot")),
+    "view": ([*MP5, "--out", "{tmp}/v.html"], ("robomodel.cli.arguments", "load_robot")),
     "regressor": ([*MP5, "--q", "0,0,0,0,0"], ("robomodel.numeric.regressor_numeric", "Regressor")),
     "excite": (
         [*MP5, "--duration", "2", "--out", "{tmp}/e"],

@@ -134,23 +134,23 @@ def robot_scene(robot: Robot, q: np.ndarray, t: np.ndarray | None = None) -> Rob
     ------
     robomodel.Error
         ``q`` of the wrong shape or not finite, ``t`` not increasing or of another length,
-        more than :data:`MAX_SAMPLES` samples (``argument`` ``"q"`` or ``"t"``).
+        more than :data:`MAX_SAMPLES` samples (the message starts ``q:`` or ``t:``).
     """
     kinematics = LinkFrames(robot)
     n = kinematics.n
     q = np.atleast_2d(np.asarray(q, dtype=float))
     if q.ndim != 2 or q.shape[1] != n or len(q) == 0:
         shape = "x".join(map(str, np.shape(q)))
-        raise Error(f"expected {n} joint values per sample, got shape {shape}", argument="q")
+        raise Error(f"q: expected {n} joint values per sample, got shape {shape}")
     if not np.all(np.isfinite(q)):
-        raise Error("joint values must be finite", argument="q")
+        raise Error("q: joint values must be finite")
     if len(q) > MAX_SAMPLES:
-        raise Error(f"{len(q):,} samples: at most {MAX_SAMPLES:,} (keep one in k)", argument="q")
+        raise Error(f"q: {len(q):,} samples: at most {MAX_SAMPLES:,} (keep one in k)")
     t = np.arange(len(q), dtype=float) if t is None else np.asarray(t, dtype=float)
     if t.shape != (len(q),):
-        raise Error(f"expected {len(q)} times, one per sample, got {t.shape}", argument="t")
+        raise Error(f"t: expected {len(q)} times, one per sample, got {t.shape}")
     if not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0):
-        raise Error("times must be finite and increasing", argument="t")
+        raise Error("t: times must be finite and increasing")
     links = np.array([kinematics.frames(row) for row in q])
     joints = np.array([kinematics.joint_frames(row) for row in q])
     resolved = kinematics.robot
