@@ -512,3 +512,22 @@ def test_a_rerun_after_a_stop_in_the_figures_writes_the_report(tmp_path, monkeyp
     assert "0 computed" in printed and "(12 kept from before)" in printed
     assert (out / "report.md").exists() and (out / "figures" / "final_state.png").exists()
     assert not (out / "INCOMPLETE.txt").exists()
+
+
+def test_sizing_for_a_cycle_with_the_fastest_motion(tmp_path):
+    out = tmp_path / "fast"
+    status, printed, err = run_cli(
+        "sizing", EXAMPLES / "ur5.toml", "--payload", "0:2:2", "--target-count", "3",
+        "--motion", "fastest", "--cycle", "1.5", "--out", out, "--workers", "1",
+    )  # fmt: skip
+    assert status == 0, err
+    results = read_results(out / "results.parquet")
+    assert set(results["status"]) == {"reached"}
+    # within the cycle; shorter where holding the arm up is what sets the drives
+    assert np.all(results["duration"] <= 1.5) and np.all(results["duration"] > 0.5)
+    report = (out / "report.md").read_text(encoding="utf-8")
+    assert "on the fastest motion" in report and "Quintic peak:" in report
+    status, _, err = run_cli(
+        "sizing", "mp5", "--payload", "0:1:2", "--motion", "fastest", "--out", tmp_path / "x"
+    )
+    assert status == 2 and "gives no force limits" in err and not (tmp_path / "x").exists()

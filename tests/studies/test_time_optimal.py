@@ -160,3 +160,17 @@ def test_a_path_through_configurations_keeps_them():
     model = compile_model(load_robot("pendulum2"))
     best = to.time_optimal(model, path, force=[40.0, 20.0], velocity=[3.0, 3.0])
     _check_limits(model, best, np.array([40.0, 20.0]), np.array([3.0, 3.0]))
+
+
+def test_the_least_drives_for_a_cycle_are_below_the_quintics():
+    """A quintic of the cycle is a motion along the same path within its own peak forces:
+    the time-optimal motion needs less (velocity unbounded here), and takes the cycle."""
+    model = compile_model(_puma(friction=True))
+    q0, q1 = _ends(6, seed=9)
+    plan = quintic(q0, q1, 1.5)
+    peaks = np.max(np.abs(model.inverse_dynamics(plan.q, plan.qd, plan.qdd)), axis=0)
+    path = to.JointPath.line(q0, q1)
+    best, scale = to.drives_for_cycle(model, path, 1.5, peaks, velocity=1e3)
+    assert scale < 1 and 1.5 * (1 - 2e-3) <= best.duration <= 1.5
+    tau = model.inverse_dynamics(best.plan.q, best.plan.qd, best.plan.qdd)
+    assert np.all(np.max(np.abs(tau), axis=0) <= scale * np.maximum(peaks, 0.01 * peaks.max()))

@@ -39,6 +39,7 @@ CHOICES = {
     ("reach", "--profile"): ("robomodel.studies.reach", "PROFILES"),
     ("reach", "--control"): ("robomodel.studies.reach", "CONTROLS"),
     ("reach", "--path"): ("robomodel.studies.reach", "PATHS"),
+    ("sizing", "--motion"): ("robomodel.studies.sweep.spec", "MOTIONS"),
     ("reach", "--redundancy"): ("robomodel.studies.redundancy", "RULES"),
     ("sweep", "--sample"): ("robomodel.studies.sweep.sampling", "METHODS"),
     ("sweep", "--targets"): ("robomodel.cli.options", "SWEEP_TARGETS"),

@@ -425,6 +425,20 @@ def _sizing(p: Parser) -> None:
         "--duration", type=float, default=2.0, help="the time of each motion, s (default: 2)"
     )
     p.add_argument(
+        "--motion",
+        choices=choices("sizing", "--motion"),
+        default="quintic",
+        help="quintic: each move a quintic of --duration s; fastest: the time-optimal motion "
+        "along the joint line, within --cycle s on the least drives (beside the quintic's), "
+        "or without --cycle as fast as the robot file's drives allow (default: quintic)",
+    )
+    p.add_argument(
+        "--cycle",
+        type=float,
+        metavar="T",
+        help="with --motion fastest: each move within T s, the drives it needs",
+    )
+    p.add_argument(
         "--param",
         action="append",
         default=[],

@@ -122,8 +122,16 @@ def sizing_command(args: argparse.Namespace) -> int:
 
     if args.target_count < 1:
         raise UsageError(f"--target-count: need at least 1 target, got {args.target_count}")
+    if args.cycle is not None and args.motion != "fastest":
+        raise UsageError("--cycle: goes with --motion fastest")
 
     def spec_of(robot):
+        limited = any(link.limits.force is not None for link in robot.links)
+        if args.motion == "fastest" and args.cycle is None and not limited:
+            raise UsageError(
+                "--motion fastest: the robot file gives no force limits, so no drives to be "
+                "fastest with; give --cycle T for the drives a T-second move needs"
+            )
         payload = ParameterRange.parse(f"payload={args.payload}")
         if payload.lo < 0:
             raise UsageError(f"--payload: must not be negative, got {payload.lo:g} kg")
@@ -132,10 +140,12 @@ def sizing_command(args: argparse.Namespace) -> int:
             (payload, *_ranges(args.param)),
             seed=args.seed,
             workspace_targets=args.target_count,
-            t_end=args.duration,
+            t_end=args.cycle if args.cycle is not None else args.duration,
             samples=args.samples,
             q0=_tuple(vector(args.q0, robot.dof, "q0")),
             payload_at=_tuple(vector(args.payload_at, 3, "payload-at")),
+            motion=args.motion,
+            cycle=args.cycle,
         )
 
     return _run(args, spec_of, extra=sizing_section)

@@ -197,7 +197,19 @@ def _sizing_lines(robot, sizing: DriveSizing) -> list[str]:
         "the largest RMS force (what heats a motor):",
         "",
     ]
-    for metric, rows in (("peak", sizing.peak), ("rms", sizing.rms)):
+    if sizing.quintic_peak:
+        lines[2] = (
+            "The largest peak force each drive needs to reach the targets on the fastest "
+            "motion (time-optimal along the joint line), per payload (a point mass at the tool "
+            "point; bold: beyond the robot file's force limit), then the same for today's "
+            "quintic of the same duration, then the largest RMS force (what heats a motor):"
+        )
+    tables = [("peak", sizing.peak)]
+    if sizing.quintic_peak:
+        tables.append(("quintic peak", sizing.quintic_peak))
+    for metric, rows in (*tables, ("rms", sizing.rms)):
+        if metric != "peak":
+            lines += [f"{metric.capitalize()}:", ""]
         lines += [f"| payload (kg) | targets reached | {head} |", "|---|---|" + "---|" * robot.dof]
         for row in rows:
             cells = []
@@ -205,7 +217,7 @@ def _sizing_lines(robot, sizing: DriveSizing) -> list[str]:
                 if need is None:
                     cells.append("")
                     continue
-                beyond = metric == "peak" and limit is not None and need > limit
+                beyond = metric != "rms" and limit is not None and need > limit
                 cells.append(f"**{need:.4g}**" if beyond else f"{need:.4g}")
             lines.append(
                 f"| {row.payload:g} | {row.reached} of {row.points} | {' | '.join(cells)} |"
@@ -214,6 +226,18 @@ def _sizing_lines(robot, sizing: DriveSizing) -> list[str]:
             shown = " | ".join("none" if v is None else f"{v:g}" for v in limits)
             lines.append(f"| force limit | | {shown} |")
         lines.append("")
+    if sizing.cycle:
+        cycles = ", ".join(
+            f"{row.payload:g} kg: {c:.4g} s" if c is not None else f"{row.payload:g} kg: none"
+            for row, c in zip(sizing.peak, sizing.cycle, strict=True)
+        )
+        lines += [
+            f"The longest move of the fastest motion, per payload: {cycles}. The fastest "
+            "motion keeps the robot file's velocity limits and the quintic does not (its "
+            "speeds are reported, not bounded): where a quintic of the cycle is too fast for "
+            "a joint, the fastest motion needs more force than it.",
+            "",
+        ]
     if sizing.unloaded:
         lines += [
             f"The payload does not change what {', '.join(sizing.unloaded)} need: it sits on "

@@ -47,7 +47,7 @@ from robomodel.compiled.runtime import reachability
 from robomodel.studies.planning import JointTrajectory
 from robomodel.studies.planning_errors import PlanningError
 
-__all__ = ["JointPath", "TimeOptimal", "time_optimal", "PASSES", "GRID"]
+__all__ = ["JointPath", "TimeOptimal", "drives_for_cycle", "time_optimal", "PASSES", "GRID"]
 
 GRID = 400
 """Intervals of the default grid in s: durations within 0.1 % of a grid four times finer."""
@@ -453,6 +453,62 @@ def time_optimal(
         tau = np.asarray(model.inverse_dynamics(plan.q, plan.qd, plan.qdd))
         ratio = float(np.max(np.abs(tau) / limits["force"]))
     return TimeOptimal(plan, plan.duration, s, x, u, sets, ratio)
+
+
+def drives_for_cycle(
+    model,
+    path: JointPath,
+    cycle: float,
+    shape: Sequence[float],
+    *,
+    velocity: float | Sequence[float] | None = None,
+    grid: int = 200,
+    tolerance: float = 1e-3,
+) -> tuple[TimeOptimal, float]:
+    """The least drives that make the move within ``cycle`` s: the smallest scale ``k`` of
+    the force limits ``k·shape`` whose time-optimal motion takes at most ``cycle``.
+
+    ``shape`` is the drives' proportions (say the quintic's peak forces for that cycle: a
+    quintic of ``cycle`` s is a motion along the same path within ``shape``, so ``k ≤ 1``);
+    a joint that needs nothing gets a hundredth of the largest, so that every limit is
+    positive. Bisection on ``k`` (the duration falls as the drives grow).
+
+    Returns
+    -------
+    (TimeOptimal, float)
+        The motion at the least scale found, within ``cycle``, and that scale.
+
+    Raises
+    ------
+    PlanningError
+        The velocity limits alone make the move longer than ``cycle``.
+    """
+    shape = np.abs(np.asarray(shape, dtype=float))
+    shape = np.maximum(shape, 0.01 * float(np.max(shape, initial=0.0)) or 1.0)
+
+    def motion(k: float) -> TimeOptimal | None:
+        try:
+            return time_optimal(model, path, force=k * shape, velocity=velocity, grid=grid)
+        except PlanningError:  # too weak to hold the arm
+            return None
+
+    hi, best = 1.0, motion(1.0)
+    while best is None or best.duration > cycle:  # the velocity limits may need more force
+        hi *= 2.0
+        if hi > 1e6:
+            raise PlanningError(
+                f"no drives make this move within {cycle:g} s: the velocity limits need more"
+            )
+        best = motion(hi)
+    lo = 0.0
+    while hi - lo > tolerance * hi:
+        mid = 0.5 * (lo + hi)
+        found = motion(mid)
+        if found is not None and found.duration <= cycle:
+            hi, best = mid, found
+        else:
+            lo = mid
+    return best, hi
 
 
 def _trajectory(path: JointPath, s: np.ndarray, x: np.ndarray, u: np.ndarray) -> JointTrajectory:

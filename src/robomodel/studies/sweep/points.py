@@ -18,7 +18,9 @@ import sympy as sp
 
 from robomodel.compiled.integrator import Status
 from robomodel.compiled.model import CompiledModel, compile_model
+from robomodel.studies import drive_forces, time_optimal
 from robomodel.studies.batch import simulate_batch
+from robomodel.studies.planning_errors import PlanningError
 from robomodel.studies.reach import reach_forces
 from robomodel.studies.sweep.sampling import SweepError
 from robomodel.studies.sweep.spec import SweepSpec
@@ -239,9 +241,14 @@ def _column(out: dict, name: str, values: np.ndarray) -> None:
 
 def _reached(spec: SweepSpec, model: CompiledModel, target, out: dict, k: int) -> None:
     """One point: inverse kinematics, the planned motion, the drive forces along it."""
+    if spec.motion == "fastest":
+        _fastest(spec, model, target, out, k)
+        return
     ik, summary, plan, tau = reach_forces(
         model, target, q_start=spec.q0, duration=spec.t_end, samples=spec.samples
     )
+    if "duration" in out and plan is not None:
+        out["duration"][k] = plan.duration
     out["status"][k] = "reached" if plan is not None else "unreachable"
     out["message"][k] = "" if plan is not None else ik.message
     if "tool_error" in out:
@@ -254,6 +261,43 @@ def _reached(spec: SweepSpec, model: CompiledModel, target, out: dict, k: int) -
     if "within_limits" in out:
         out["within_limits"][k] = float(bool(summary["within_limits"]))
     _final(out, k, plan.q[-1], plan.qd[-1], model.tool(plan.q[-1]))
+
+
+def _fastest(spec: SweepSpec, model: CompiledModel, target, out: dict, k: int) -> None:
+    """One point of a fastest-motion sweep: the time-optimal motion along the joint line,
+    within the cycle on the least drives (beside the quintic's) or as fast as the file's
+    drives allow."""
+    cycle = spec.cycle if spec.cycle is not None else spec.t_end
+    ik, summary, plan, tau = reach_forces(
+        model, target, q_start=spec.q0, duration=cycle, samples=spec.samples
+    )
+    out["status"][k] = "reached" if plan is not None else "unreachable"
+    out["message"][k] = "" if plan is not None else ik.message
+    if "tool_error" in out:
+        out["tool_error"][k] = summary["error"]
+    if plan is None:
+        return
+    _put(out, "quintic_peak_Q", k, summary["peak_force"])
+    path = time_optimal.JointPath.line(plan.q[0], plan.q[-1])
+    try:
+        if spec.cycle is None:
+            best = time_optimal.time_optimal(model, path)
+        else:
+            best, _ = time_optimal.drives_for_cycle(model, path, cycle, summary["peak_force"])
+    except PlanningError as exc:  # limits that no motion keeps: this point's outcome
+        out["status"][k], out["message"][k] = "error", str(exc)
+        return
+    fast = best.plan
+    forces = drive_forces.required_forces(model, fast)
+    report = drive_forces.drive_report(model, fast, forces)
+    _put(out, "peak_Q", k, report["peak_force"])
+    _put(out, "rms_Q", k, report["rms_force"])
+    _put(out, "peak_qd", k, report["peak_velocity"])
+    if "duration" in out:
+        out["duration"][k] = best.duration
+    if "within_limits" in out:
+        out["within_limits"][k] = float(bool(report["within_limits"]))
+    _final(out, k, fast.q[-1], fast.qd[-1], model.tool(fast.q[-1]))
 
 
 def _put(out: dict, prefix: str, k: int, values) -> None:

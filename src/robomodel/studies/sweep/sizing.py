@@ -115,11 +115,19 @@ class DriveSizing:
     unloaded : tuple of str
         The joints whose peak need does not change with the payload (to 1e-9 relative): the
         payload sits on their axes.
+    quintic_peak : tuple of PayloadRow
+        With the fastest motion: the quintic's largest peak for the same cycle (empty
+        otherwise).
+    cycle : tuple of (float or None)
+        With the fastest motion, per payload: the longest of the targets' durations, s (the
+        shortest cycle the drives allow for every target); empty otherwise.
     """
 
     peak: tuple[PayloadRow, ...]
     rms: tuple[PayloadRow, ...]
     unloaded: tuple[str, ...]
+    quintic_peak: tuple[PayloadRow, ...] = ()
+    cycle: tuple[float | None, ...] = ()
 
 
 def payload_needs(robot: Robot, results: dict) -> DriveSizing | None:
@@ -140,8 +148,23 @@ def payload_needs(robot: Robot, results: dict) -> DriveSizing | None:
     if "payload" not in results or "peak_Q1" not in results:
         return None
     ok = np.isin(results["status"], OK)
-    tables = {metric: _rows(robot.dof, results, ok, metric) for metric in ("peak", "rms")}
-    return DriveSizing(tables["peak"], tables["rms"], _unloaded(robot, tables["peak"]))
+    metrics = ("peak", "rms", *(("quintic_peak",) if "quintic_peak_Q1" in results else ()))
+    tables = {metric: _rows(robot.dof, results, ok, metric) for metric in metrics}
+    cycle: tuple[float | None, ...] = ()
+    if "quintic_peak_Q1" in results and "duration" in results:
+        cycle = tuple(
+            float(np.nanmax(np.where(ok & (results["payload"] == v), results["duration"], np.nan)))
+            if np.any(ok & (results["payload"] == v))
+            else None
+            for v in np.unique(results["payload"])
+        )
+    return DriveSizing(
+        tables["peak"],
+        tables["rms"],
+        _unloaded(robot, tables["peak"]),
+        tables.get("quintic_peak", ()),
+        cycle,
+    )
 
 
 def _rows(dof: int, results: dict, ok: np.ndarray, metric: str) -> tuple[PayloadRow, ...]:

@@ -34,7 +34,15 @@ from robomodel.studies.sweep.sampling import (
     sample_points,
 )
 
-__all__ = ["METRICS", "SweepSpec", "chunks", "inputs_table", "metric_columns", "targets_of"]
+__all__ = [
+    "METRICS",
+    "MOTIONS",
+    "SweepSpec",
+    "chunks",
+    "inputs_table",
+    "metric_columns",
+    "targets_of",
+]
 
 METRICS = {
     "peak_force": "the largest |Q| of each drive over the samples, N·m | N",
@@ -47,11 +55,25 @@ METRICS = {
     "tool_error": "reaching: the distance of the tool point from the target at the goal, m",
     "energy_residual": "simulating: the drives' work less friction's, minus the change of "
     "T + P, at the end, J (zero up to the integration error)",
+    "duration": "reaching: the motion's duration, s (with motion='fastest': the time-optimal "
+    "one's: the shortest cycle the drives allow, or the given cycle)",
+    "quintic_peak_force": "reaching with motion='fastest': the quintic's largest |Q| of each "
+    "drive for the same duration, N·m | N (what today's sizing asks of the drives)",
     "status": "how the point ended: completed, a limit, unreachable, error: ...",
 }
 """Every metric a sweep can record, with what it means."""
 
-ONLY = {"tool_error": "reach", "within_limits": "reach", "energy_residual": "forces"}
+ONLY = {
+    "tool_error": "reach",
+    "within_limits": "reach",
+    "energy_residual": "forces",
+    "duration": "reach",
+    "quintic_peak_force": "fastest",
+}
+MOTIONS = ("quintic", "fastest")
+"""How a reaching sweep moves: the quintic of duration ``t_end``, or the time-optimal motion
+along the joint line (:mod:`robomodel.studies.time_optimal`): within ``cycle`` s on the
+least drives, or as fast as the robot file's drives allow."""
 
 
 def metric_columns(metric: str, n: int) -> list[str]:
@@ -59,6 +81,8 @@ def metric_columns(metric: str, n: int) -> list[str]:
     joints = range(1, n + 1)
     if metric == "peak_force":
         return [f"peak_Q{j}" for j in joints]
+    if metric == "quintic_peak_force":
+        return [f"quintic_peak_Q{j}" for j in joints]
     if metric == "rms_force":
         return [f"rms_Q{j}" for j in joints]
     if metric == "peak_velocity":
@@ -107,6 +131,13 @@ class SweepSpec:
         recorded.
     rtol, atol : float
         Simulating: the integrator's tolerances, as in ``robomodel simulate``.
+    motion : {"quintic", "fastest"}
+        Reaching: the quintic of ``t_end`` s, or the time-optimal motion along the joint
+        line (:data:`MOTIONS`).
+    cycle : float or None
+        With ``motion="fastest"``: the cycle time, s; each point then records the least
+        drives that make the move within it (beside the quintic's, of the same duration);
+        ``None``: the shortest cycle the robot file's drives allow.
     payload_at : (x, y, z) or None
         Where a swept ``payload`` sits in the last link's frame ``O_n``, m; default the tool
         point.
@@ -128,6 +159,8 @@ class SweepSpec:
     rtol: float = 1e-10
     atol: float = 1e-12
     payload_at: tuple[float, float, float] | None = None
+    motion: str = "quintic"
+    cycle: float | None = None
 
     def __post_init__(self) -> None:
         names = [r.name for r in self.ranges]
@@ -190,8 +223,10 @@ class SweepSpec:
             raise SweepError(
                 "needs a parameter to sample (a range)", argument="sample", item=self.sample
             )
+        self._check_motion()
+        kinds = {self.mode, *(("fastest",) if self.motion == "fastest" else ())}
         if self.metrics is None:
-            chosen = tuple(m for m in METRICS if ONLY.get(m, self.mode) == self.mode)
+            chosen = tuple(m for m in METRICS if ONLY.get(m, self.mode) in kinds)
             object.__setattr__(self, "metrics", chosen)
         for metric in self.metrics:
             if metric not in METRICS:
@@ -202,8 +237,12 @@ class SweepSpec:
                     f"no metric '{metric}'{hint} (there are: {', '.join(METRICS)})",
                     argument="metrics",
                 )
-            if ONLY.get(metric, self.mode) != self.mode:
-                what = "targets to reach" if ONLY[metric] == "reach" else "forces to simulate under"
+            if ONLY.get(metric, self.mode) not in kinds:
+                what = {
+                    "reach": "targets to reach",
+                    "forces": "forces to simulate under",
+                    "fastest": "the fastest motion (motion='fastest')",
+                }[ONLY[metric]]
                 raise SweepError(f"needs {what}", argument="metrics", item=metric)
         if "status" not in self.metrics:
             object.__setattr__(self, "metrics", (*self.metrics, "status"))
@@ -214,6 +253,19 @@ class SweepSpec:
                 f"the sweep has {len(values):,} parameter points x {targets:,} targets, more "
                 f"than {MAX_POINTS:,} points"
             )
+
+    def _check_motion(self) -> None:
+        if self.motion not in MOTIONS:
+            raise SweepError(
+                f"must be one of {', '.join(MOTIONS)}, got {self.motion!r}", argument="motion"
+            )
+        if self.motion == "fastest" and self.mode != "reach":
+            raise SweepError("the fastest motion needs targets to reach", argument="motion")
+        if self.cycle is not None:
+            if self.motion != "fastest":
+                raise SweepError("a cycle time goes with motion='fastest'", argument="cycle")
+            if not (math.isfinite(self.cycle) and 0.01 <= self.cycle <= 10_000):
+                raise SweepError(f"seconds in [0.01, 10000], got {self.cycle}", argument="cycle")
 
     def _check_values(self) -> None:
         """The robot file's checks (masses not negative, inertias physical, ...) at the
@@ -294,6 +346,8 @@ class SweepSpec:
             "payload_at": list(self.payload_at) if self.payload_at is not None else None,
             "rtol": self.rtol if self.mode == "forces" else None,
             "atol": self.atol if self.mode == "forces" else None,
+            "motion": self.motion,
+            "cycle": self.cycle,
         }
 
     def key(self, *texts: str) -> str:
