@@ -174,3 +174,30 @@ def test_the_least_drives_for_a_cycle_are_below_the_quintics():
     assert scale < 1 and 1.5 * (1 - 2e-3) <= best.duration <= 1.5
     tau = model.inverse_dynamics(best.plan.q, best.plan.qd, best.plan.qdd)
     assert np.all(np.max(np.abs(tau), axis=0) <= scale * np.maximum(peaks, 0.01 * peaks.max()))
+
+
+@pytest.mark.slow
+def test_reach_fastest_ends_at_the_target_and_a_closed_loop_follows_it():
+    from robomodel.studies.reach import reach
+
+    robot = load_robot(EXAMPLES / "ur5.toml")  # 150 / 28 N·m and 3.15 rad/s limits
+    target = [0.3, 0.3, 0.4]
+    fast = reach(robot, target, profile="time-optimal", controller="computed-torque")
+    s = fast.summary
+    assert s["within_limits"] and s["duration"] < s["time_optimal"]["quintic_fastest_duration"]
+    q_end = fast.plan.q[-1]
+    assert np.linalg.norm(compile_model(robot).tool(q_end) - target) < 1e-6
+    assert s["closed_loop"]["final_error"] < 1e-6  # computed torque on the nominal model
+
+
+def test_a_path_the_drives_cannot_hold_is_one_line_and_no_folder(tmp_path):
+    from cli_runner import run_cli
+
+    weak = tmp_path / "weak.toml"
+    text = (EXAMPLES / "ur5.toml").read_text(encoding="utf-8")
+    weak.write_text(text.replace("force = 150.0}", "force = 5.0}"), encoding="utf-8")
+    out = tmp_path / "reach"
+    code, _, err = run_cli("reach", weak, "--to", "0.3,0.3,0.4", "--fastest", "--out", out)
+    errors = [line for line in err.splitlines() if "error" in line]
+    assert code == 2 and len(errors) == 1 and "cannot hold the arm" in errors[0], err
+    assert not out.exists()
