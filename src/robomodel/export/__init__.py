@@ -1,8 +1,11 @@
-"""Controller-ready code of a robot's model: standalone C, Python and Octave/MATLAB.
+"""Controller-ready code of a robot's model: standalone C, Python and Octave/MATLAB, and
+CasADi graphs.
 
 The exported code needs nothing of robomodel at run time. Every language prints the same
 kernel plan (:mod:`robomodel.compiled.kernel_plan`: the formulas of robomodel's own
-compiled model) and offers the same functions (:data:`robomodel.export.interface.FUNCTIONS`).
+compiled model) and offers the same functions (:data:`robomodel.export.interface.FUNCTIONS`);
+C, Python and Octave also the dynamics' derivatives
+(:data:`robomodel.export.interface.DERIVATIVES`), which CasADi takes from its own graphs.
 
 Examples
 --------
@@ -21,7 +24,8 @@ from robomodel.description.robot import Robot
 
 __all__ = ["LANGUAGES", "MANIFEST", "ExportError", "export_files", "write_export"]
 
-LANGUAGES = ("c", "python", "octave")
+LANGUAGES = ("c", "python", "octave", "casadi")
+"""The languages of :func:`export_files` (the choices of ``robomodel export --lang``)."""
 
 
 class ExportError(Error, ValueError):
@@ -32,18 +36,25 @@ MANIFEST = ".robomodel-export"
 """The file in an export's folder that lists what robomodel wrote there."""
 
 
-def export_files(robot: Robot, lang: str, *, name: str | None = None) -> dict[str, str]:
+def export_files(
+    robot: Robot, lang: str, *, name: str | None = None, derivatives: bool = True
+) -> dict[str, str]:
     """The files of ``robot``'s model as standalone code, file name → text.
 
     Parameters
     ----------
     robot
         The description; every parameter must be numeric.
-    lang : {"c", "python", "octave"}
+    lang : {"c", "python", "octave", "casadi"}
         C99 (``NAME.h``, ``NAME.c``, ``example.c``, ``Makefile``), Python with numpy
-        (``NAME.py``) or Octave/MATLAB (``NAME_<function>.m``).
+        (``NAME.py``), Octave/MATLAB (``NAME_<function>.m``) or a Python module of CasADi
+        ``casadi.Function`` graphs (``NAME.py``; importing it needs ``casadi``).
     name
         The identifier of the code (default: the robot's name made one).
+    derivatives
+        C, Python and Octave: also ``NAME_inverse_dynamics_derivatives`` and
+        ``NAME_forward_dynamics_derivatives`` (:data:`~robomodel.export.interface.DERIVATIVES`;
+        about 3 s more for a 7-axis arm). CasADi differentiates its graphs itself.
 
     Raises
     ------
@@ -55,7 +66,7 @@ def export_files(robot: Robot, lang: str, *, name: str | None = None) -> dict[st
 
     if lang not in LANGUAGES:
         raise ExportError(f"must be one of {', '.join(LANGUAGES)}, not {lang!r}", argument="lang")
-    model = export_model(robot, name=name)
+    model = export_model(robot, name=name, derivatives=derivatives and lang != "casadi")
     if lang == "c":
         from robomodel.export.c_code import c_files
 
@@ -64,6 +75,10 @@ def export_files(robot: Robot, lang: str, *, name: str | None = None) -> dict[st
         from robomodel.export.python_code import python_files
 
         return python_files(model)
+    if lang == "casadi":
+        from robomodel.export.casadi_code import casadi_files
+
+        return casadi_files(model)
     from robomodel.export.octave_code import octave_files
 
     return octave_files(model)

@@ -28,13 +28,16 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-from robomodel.compiled.kernel_plan import KernelPlan, Target, plan_kernels, variables
+from robomodel.compiled.kernel_plan import Kernel, KernelPlan, Target, plan_kernels, variables
 from robomodel.core.version import __version__
 from robomodel.description.robot import Robot
 from robomodel.export import ExportError
+from robomodel.symbolic.derivatives import inverse_dynamics_derivatives
 from robomodel.symbolic.lagrange import SymbolicModel
 
 __all__ = [
+    "DERIVATIVES",
+    "Derivative",
     "FUNCTIONS",
     "MAX_NAME",
     "ExportModel",
@@ -219,6 +222,61 @@ FUNCTIONS: tuple[Function, ...] = (
 
 
 @dataclass(frozen=True)
+class Derivative:
+    """One exported function of the dynamics' derivatives (row i: output i, column j:
+    input j; see docs/derivatives.md).
+
+    Attributes
+    ----------
+    name : str
+        Its name after the robot's prefix.
+    inputs : tuple of str
+        Its arguments, each a vector of n joint values.
+    outputs : tuple of str
+        Its results, each an n × n matrix (row-major in C).
+    summary : str
+        What it computes, with units.
+    """
+
+    name: str
+    inputs: tuple[str, ...]
+    outputs: tuple[str, ...]
+    summary: str
+
+
+DERIVATIVES: tuple[Derivative, ...] = (
+    Derivative(
+        "inverse_dynamics_derivatives",
+        ("q", "qd", "qdd"),
+        ("dtau_dq", "dtau_dqd"),
+        "dtau/dq and dtau/dqd at (q, qd, qdd), row i output tau_i, column j input q_j | qd_j "
+        "(N·m/rad, N·m·s/rad ... by the joints' kinds); dtau/dqdd is M. Viscous friction is "
+        "on dtau/dqd's diagonal; Coulomb friction c sign(qd) contributes 0",
+    ),
+    Derivative(
+        "forward_dynamics_derivatives",
+        ("q", "qd", "tau"),
+        ("dqdd_dq", "dqdd_dqd", "Minv"),
+        "dqdd/dq = -M^-1 dtau/dq and dqdd/dqd = -M^-1 dtau/dqd at qdd = M^-1 (tau - h), and "
+        "dqdd/dtau = M^-1 (1/s², 1/s, 1/(kg·m²) ... by the joints' kinds)",
+    ),
+)
+"""The derivatives every export but CasADi's holds where asked (``derivatives=True``, the
+default): CasADi differentiates its graphs itself."""
+
+
+def derivative_kernel(robot: Robot) -> Kernel:
+    """``∂τ/∂q`` (targets ``("dq", i*n + j)``) and ``∂τ/∂q̇`` (``("dqd", i*n + j)``) of the
+    resolved, numeric ``robot`` as one straight-line kernel, structural zeros left out (the
+    caller zeroes both arrays): the forward-mode derivatives of the Newton–Euler pass
+    (:func:`robomodel.symbolic.derivatives.inverse_dynamics_derivatives`), the same kernel
+    :mod:`robomodel.compiled.derivatives_module` compiles."""
+    code = inverse_dynamics_derivatives(robot)
+    outputs = code.outputs("q", "dq") + code.outputs("qd", "dqd")
+    return Kernel(outputs, code.definitions, regroup=False)
+
+
+@dataclass(frozen=True)
 class ExportModel:
     """A robot ready to be written as code.
 
@@ -235,6 +293,9 @@ class ExportModel:
         The derivation the plan comes from.
     joints : tuple of Joint
         Label, kind and units of each joint, in order.
+    derivatives : Kernel or None
+        ∂τ/∂q and ∂τ/∂q̇ (:func:`derivative_kernel`), where asked for: the writers then
+        add the functions of :data:`DERIVATIVES`.
     """
 
     name: str
@@ -242,6 +303,7 @@ class ExportModel:
     plan: KernelPlan
     symbolic: SymbolicModel
     joints: tuple[Joint, ...]
+    derivatives: Kernel | None = None
 
     @property
     def n(self) -> int:
@@ -270,7 +332,13 @@ class ExportModel:
         return lines
 
 
-def export_model(robot: Robot, *, name: str | None = None, simplify: str = "auto") -> ExportModel:
+def export_model(
+    robot: Robot,
+    *,
+    name: str | None = None,
+    simplify: str = "auto",
+    derivatives: bool = True,
+) -> ExportModel:
     """Derive ``robot`` and plan its kernels for export.
 
     Parameters
@@ -282,6 +350,10 @@ def export_model(robot: Robot, *, name: str | None = None, simplify: str = "auto
         :func:`identifier`).
     simplify : {"auto", "fourier", "none"}
         The symbolic form (see :class:`~robomodel.symbolic.lagrange.SymbolicModel`).
+    derivatives
+        Also derive ∂τ/∂q and ∂τ/∂q̇ (:func:`derivative_kernel`: about 3 s more for a
+        7-axis arm), for the functions of :data:`DERIVATIVES`; the CasADi export, which
+        differentiates its own graphs, asks for none.
 
     Raises
     ------
@@ -305,4 +377,11 @@ def export_model(robot: Robot, *, name: str | None = None, simplify: str = "auto
         )
         for link in resolved.links
     )
-    return ExportModel(name=name, robot=resolved, plan=plan, symbolic=symbolic, joints=joints)
+    return ExportModel(
+        name=name,
+        robot=resolved,
+        plan=plan,
+        symbolic=symbolic,
+        joints=joints,
+        derivatives=derivative_kernel(resolved) if derivatives else None,
+    )
