@@ -24,8 +24,14 @@ from __future__ import annotations
 import math
 import textwrap
 
-from robomodel.compiled.codegen import NOINLINE_MACRO, c_names, plan_source, template
-from robomodel.export.interface import FUNCTIONS, ExportModel, Function
+from robomodel.compiled.codegen import (
+    NOINLINE_MACRO,
+    c_names,
+    c_statements,
+    plan_source,
+    template,
+)
+from robomodel.export.interface import DERIVATIVES, FUNCTIONS, Derivative, ExportModel, Function
 
 __all__ = ["c_files"]
 
@@ -52,8 +58,12 @@ def _size(f: Function, n: int) -> int:
     return size
 
 
-def _signature(model: ExportModel, f: Function) -> str:
+def _signature(model: ExportModel, f: Function | Derivative) -> str:
     args = ", ".join(f"const double {a}[]" for a in f.inputs)
+    if isinstance(f, Derivative):
+        outs = ", ".join(f"double {a}[]" for a in f.outputs)
+        returns = "int" if f.name.startswith("forward") else "void"
+        return f"{returns} {model.name}_{f.name}({args}, {outs})"
     if f.name == "potential_energy":
         return f"double {model.name}_{f.name}({args})"
     returns = "int" if f.name == "forward_dynamics" else "void"
@@ -116,6 +126,15 @@ def _header(model: ExportModel) -> str:
         if f.name == "potential_energy":
             doc = f"{f.summary}."
         parts.append(f"{_comment([doc])}\n{_signature(model, f)};")
+    if model.derivatives is not None:
+        for d in DERIVATIVES:
+            doc = f"{d.summary}. {', '.join(d.outputs)}: {n} x {n} each, row-major."
+            if d.name.startswith("forward"):
+                doc += (
+                    " Returns 0, or 1 where M(q) is not positive definite (then the outputs "
+                    "are not meaningful)."
+                )
+            parts.append(f"{_comment([doc])}\n{_signature(model, d)};")
     parts.append(f"{_comment([_CONTROL_DOC])}\n{_control_signature(model)};")
     parts += ["#ifdef __cplusplus\n}\n#endif", f"#endif /* {guard} */"]
     return "\n\n".join(parts) + "\n"
@@ -187,6 +206,82 @@ def _wrappers(model: ExportModel) -> str:
     return "\n\n".join(out)
 
 
+_CHOLESKY_RESOLVE = """\
+/* x = M^-1 x with the factor L that cholesky_solve left in M's lower triangle. */
+static void cholesky_resolve(const double *L, double *x)
+{
+    for (int i = 0; i < NDOF; i++) {
+        double s = x[i];
+        for (int k = 0; k < i; k++)
+            s -= L[i * NDOF + k] * x[k];
+        x[i] = s / L[i * NDOF + i];
+    }
+    for (int i = NDOF - 1; i >= 0; i--) {
+        double s = x[i];
+        for (int k = i + 1; k < NDOF; k++)
+            s -= L[k * NDOF + i] * x[k];
+        x[i] = s / L[i * NDOF + i];
+    }
+}"""
+
+# The body of NAME_forward_dynamics_derivatives: qdd = M^-1 (tau - h) by the one Cholesky
+# factor, M^-1 column by column from it, and dqdd/dx = -M^-1 dtau/dx at that qdd (the
+# identity robomodel.compiled.derivatives_module uses).
+_FORWARD_DERIVATIVES = """\
+    double M[NDOF * NDOF], qdd[NDOF], tq[NDOF * NDOF], tqd[NDOF * NDOF], col[NDOF];
+    k_mass(q, M);
+    k_bias(q, qd, qdd);
+    for (int i = 0; i < NDOF; i++)
+        qdd[i] = tau[i] - qdd[i];
+    if (cholesky_solve(M, qdd, NDOF))
+        return 1;
+    @NAME@_inverse_dynamics_derivatives(q, qd, qdd, tq, tqd);
+    for (int j = 0; j < NDOF; j++) {
+        for (int i = 0; i < NDOF; i++)
+            col[i] = i == j ? 1.0 : 0.0;
+        cholesky_resolve(M, col);
+        for (int i = 0; i < NDOF; i++)
+            Minv[i * NDOF + j] = col[i];
+    }
+    for (int i = 0; i < NDOF; i++)
+        for (int j = 0; j < NDOF; j++) {
+            double a = 0.0, b = 0.0;
+            for (int k = 0; k < NDOF; k++) {
+                a += Minv[i * NDOF + k] * tq[k * NDOF + j];
+                b += Minv[i * NDOF + k] * tqd[k * NDOF + j];
+            }
+            dqdd_dq[i * NDOF + j] = -a;
+            dqdd_dqd[i * NDOF + j] = -b;
+        }
+    return 0;"""
+
+
+def _derivatives(model: ExportModel) -> list[str]:
+    """``k_id_derivatives`` (the forward-mode kernel, structural zeros not written) and the
+    two public functions of :data:`~robomodel.export.interface.DERIVATIVES`."""
+    ins, outs = ("q", "qd", "qdd"), ("dq", "dqd")
+    params = [f"const double *{a}" for a in ins] + [f"double *{a}" for a in outs]
+    lines = [f"(void){a};" for a in (*ins, *outs)]
+    lines += c_statements(model.derivatives, c_names(model.symbolic))
+    body = "\n".join(f"    {line}" for line in lines)
+    kernel = f"static ROBOMODEL_NOINLINE void k_id_derivatives({', '.join(params)})\n{{\n{body}\n}}"
+    inverse, forward = DERIVATIVES
+    inverse_body = (
+        "    for (int i = 0; i < NDOF * NDOF; i++) {\n"
+        "        dtau_dq[i] = 0.0;\n"
+        "        dtau_dqd[i] = 0.0;\n"
+        "    }\n"
+        "    k_id_derivatives(q, qd, qdd, dtau_dq, dtau_dqd);"
+    )
+    forward_body = _FORWARD_DERIVATIVES.replace("@NAME@", model.name)
+    return [
+        kernel,
+        _CHOLESKY_RESOLVE,
+        f"{_signature(model, inverse)}\n{{\n{inverse_body}\n}}",
+        f"{_signature(model, forward)}\n{{\n{forward_body}\n}}",
+    ]
+
+
 def _source(model: ExportModel) -> str:
     plan = model.plan
     kernels = plan_source(plan, c_names(model.symbolic), pair=False)
@@ -205,9 +300,11 @@ def _source(model: ExportModel) -> str:
         NOINLINE_MACRO,
         kernels,
     ]
-    if plan.forward is None:
+    if plan.forward is None or model.derivatives is not None:
         parts.append(template("cholesky_solve.c").strip())
     parts.append(_wrappers(model))
+    if model.derivatives is not None:
+        parts += _derivatives(model)
     parts.append(_control(model))
     return "\n\n".join(parts) + "\n"
 
@@ -289,7 +386,8 @@ def c_files(model: ExportModel) -> dict[str, str]:
     -------
     dict
         ``NAME.h`` (the interface: ``NAME_DOF`` and one function per
-        :data:`~robomodel.export.interface.FUNCTIONS`, with units and shapes),
+        :data:`~robomodel.export.interface.FUNCTIONS`, with units and shapes, and those of
+        :data:`~robomodel.export.interface.DERIVATIVES` where the model has them),
         ``NAME.c``, ``example.c`` (calls the model and checks it on itself) and a
         ``Makefile``.
     """

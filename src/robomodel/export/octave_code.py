@@ -43,7 +43,7 @@ from sympy.printing.octave import OctaveCodePrinter
 from robomodel.compiled.kernel_plan import Kernel, KernelPlan
 from robomodel.core.precision import exact_to_double
 from robomodel.export import ExportError
-from robomodel.export.interface import FUNCTIONS, ExportModel, Function
+from robomodel.export.interface import DERIVATIVES, FUNCTIONS, Derivative, ExportModel, Function
 
 __all__ = ["octave_expression", "octave_files"]
 
@@ -53,7 +53,7 @@ Place = Callable[[str, int], str]
 # Names the printed code uses besides its locals: a local of the same name would shadow them.
 _USED_WORDS = """
     q qd qdd tau out pivot M C g F h T p J A P R n e s v j cp cm col pi sin cos tan sign abs
-    sqrt exp log atan2 zeros NaN all max chol numel error
+    sqrt exp log atan2 zeros NaN all max chol numel error dq dqd eye Minv
 """
 _USED_NAMES = frozenset(_USED_WORDS.split())
 
@@ -176,6 +176,12 @@ def _kernels(model: ExportModel) -> dict[str, tuple[str, set[str]]]:
     out |= _force_kernels(plan, n, names)
     out |= _velocity_product_kernels(plan, n, names)
     out |= _kinematic_kernels(plan, n, names)
+    if model.derivatives is not None:
+        prelude = [f"dq = zeros({n}, {n});", f"dqd = zeros({n}, {n});"]
+        comment = "dtau/dq and dtau/dqd: forward mode through Newton-Euler"
+        signature = "[dq, dqd] = k_id_derivatives(q, qd, qdd)"
+        text = _straight(names, signature, model.derivatives, prelude, _row_major(n, n), comment)
+        out["k_id_derivatives"] = (text, set())
     return out
 
 
@@ -379,6 +385,11 @@ def _help(model: ExportModel, f: Function) -> list[str]:
     body.append(
         f"An argument of another size is an error ('{name}: {first} must have {n} entries')."
     )
+    return _help_lines(model, h1, body)
+
+
+def _help_lines(model: ExportModel, h1: str, body: list[str]) -> list[str]:
+    """The H1 line, the paragraphs of ``body`` and the model's description, as help text."""
     lines = [h1]
     for line in body:
         lines += textwrap.wrap(line, 88, initial_indent="  ", subsequent_indent="  ")
@@ -435,10 +446,8 @@ def _main(model: ExportModel, f: Function) -> list[str]:
     ]
 
 
-def _file(model: ExportModel, f: Function, kernels: dict[str, tuple[str, set[str]]]) -> str:
-    """One function file: the public function, then every kernel it needs, once each."""
-    name = f"{model.name}_{f.name}"
-    main = _main(model, f)
+def _needed(main: list[str], kernels: dict[str, tuple[str, set[str]]]) -> list[str]:
+    """The local functions that the lines ``main`` call, and those they call, once each."""
     needed: list[str] = []
     stack = sorted(set(re.findall(r"\bk_\w+", "\n".join(main))), reverse=True)
     while stack:
@@ -446,11 +455,75 @@ def _file(model: ExportModel, f: Function, kernels: dict[str, tuple[str, set[str
         if k not in needed:
             needed.append(k)
             stack.extend(sorted(kernels[k][1], reverse=True))
+    return needed
+
+
+def _file(model: ExportModel, f: Function, kernels: dict[str, tuple[str, set[str]]]) -> str:
+    """One function file: the public function, then every kernel it needs, once each."""
+    name = f"{model.name}_{f.name}"
+    main = _main(model, f)
+    needed = _needed(main, kernels)
     head = f"function {f.output} = {name}({', '.join(f.inputs)})"
     help_text = "\n".join(f"%{line}".rstrip() for line in _help(model, f))
     body = "\n".join(f"  {line}" for line in main)
     parts = [f"{head}\n{help_text}\n\n{body}\nend\n"]
     parts += [kernels[k][0] for k in needed]
+    return "\n".join(parts)
+
+
+def _derivative_main(model: ExportModel, d: Derivative) -> list[str]:
+    """The body of a function of :data:`~robomodel.export.interface.DERIVATIVES`."""
+    n = model.n
+    lines = []
+    for a in d.inputs:
+        lines += [
+            f"if numel({a}) ~= {n}",
+            f"  error('{model.name}_{d.name}: {a} must have {n} entries');",
+            "end",
+            f"{a} = {a}(:);",
+        ]
+    if d.name.startswith("inverse"):
+        return [*lines, "[dtau_dq, dtau_dqd] = k_id_derivatives(q, qd, qdd);"]
+    # qdd = M^-1 (tau - h) by the Cholesky factor, then dqdd/dx = -M^-1 dtau/dx there
+    return [
+        *lines,
+        "M = k_mass(q);",
+        "h = k_bias(q, qd);",
+        "[R, p] = chol(M);",
+        "if p ~= 0",
+        f"  dqdd_dq = NaN({n}, {n});",
+        f"  dqdd_dqd = NaN({n}, {n});",
+        f"  Minv = NaN({n}, {n});",
+        "else",
+        "  qdd = R \\ (R' \\ (tau - h));",
+        f"  Minv = R \\ (R' \\ eye({n}));",
+        "  [dq, dqd] = k_id_derivatives(q, qd, qdd);",
+        "  dqdd_dq = -Minv * dq;",
+        "  dqdd_dqd = -Minv * dqd;",
+        "end",
+    ]
+
+
+def _derivative_file(
+    model: ExportModel, d: Derivative, kernels: dict[str, tuple[str, set[str]]]
+) -> str:
+    """The function file of one of :data:`~robomodel.export.interface.DERIVATIVES`."""
+    n, name = model.n, f"{model.name}_{d.name}"
+    args, outs = ", ".join(d.inputs), ", ".join(d.outputs)
+    body = [
+        f"[{outs}] = {name}({args})",
+        f"{d.summary}.",
+        f"{args}: {n} x 1 each (a row vector is accepted too). {outs}: {n} x {n} each, "
+        "row i: output i, column j: input j.",
+    ]
+    if d.name.startswith("forward"):
+        body.append(f"Where M(q) is not positive definite every output is NaN({n}, {n}).")
+    h1 = f"{name.upper()} {d.summary.split(' at ')[0]}"
+    help_text = "\n".join(f"%{line}".rstrip() for line in map(_ascii, _help_lines(model, h1, body)))
+    main = _derivative_main(model, d)
+    body_text = "\n".join(f"  {line}" for line in main)
+    parts = [f"function [{outs}] = {name}({args})\n{help_text}\n\n{body_text}\nend\n"]
+    parts += [kernels[k][0] for k in _needed(main, kernels)]
     return "\n".join(parts)
 
 
@@ -481,6 +554,9 @@ def octave_files(model: ExportModel) -> dict[str, str]:
     """
     kernels = _kernels(model)
     files = {f"{model.name}_{f.name}.m": _file(model, f, kernels) for f in FUNCTIONS}
+    if model.derivatives is not None:
+        for d in DERIVATIVES:
+            files[f"{model.name}_{d.name}.m"] = _derivative_file(model, d, kernels)
     files[f"{model.name}_example.m"] = _example(model)
     return files
 

@@ -41,7 +41,7 @@ from sympy.printing.precedence import PRECEDENCE
 from robomodel.compiled.kernel_plan import Kernel, Target
 from robomodel.core.precision import exact_to_double
 from robomodel.export import ExportError
-from robomodel.export.interface import FUNCTIONS, ExportModel, Function
+from robomodel.export.interface import DERIVATIVES, FUNCTIONS, ExportModel, Function
 
 __all__ = ["python_files", "python_source"]
 
@@ -117,20 +117,23 @@ def _kernel_function(
     variables: dict[sp.Symbol, Target],
     epilogue: tuple[str, ...] = (),
     doc: str = "",
+    zeros: dict[str, int] | None = None,
 ) -> str:
     """A kernel as ``def name(arguments):``: its outputs in fresh arrays (one per target
     array, rows of the batch or numbers), its locals in evaluation order, then ``epilogue``;
-    returns the arrays in order of their first target."""
+    returns the arrays in order of their first target. ``zeros``: arrays of those sizes,
+    zeroed first, for a kernel that leaves its structural zeros out."""
     names = {s: f"{a}[{i}]" for s, (a, i) in variables.items() if a in arguments}
-    sizes: dict[str, int] = {}
+    sizes: dict[str, int] = dict(zeros or {})
     for array, index in kernel.targets:
         sizes[array] = max(sizes.get(array, 0), index + 1)
     taken = {*_TAKEN, *arguments, *sizes}
     printer = _Printer(names)
     lines = [f'"""{doc}"""'] if doc else []
     # the outputs are numbers for one state and rows of N for a batch: q[0] says which
+    fill = "zeros" if zeros else "empty"
     lines += [
-        f"{a} = numpy.empty(({size},) + {arguments[0]}.shape[1:])" for a, size in sizes.items()
+        f"{a} = numpy.{fill}(({size},) + {arguments[0]}.shape[1:])" for a, size in sizes.items()
     ]
     for s, value in kernel.assignments:
         text = printer.doprint(value)
@@ -304,9 +307,22 @@ def _kernels(model: ExportModel) -> list[str]:
     if plan.forward is not None:
         doc = "qdd by the articulated-body algorithm, and pivots all > 0 iff M is definite."
         parts.append(kernel("_k_forward", ("q", "qd", "tau"), plan.forward, doc))
-    else:
+    if plan.forward is None or model.derivatives is not None:
         doc = "x with M x = b, M = L L^T (row-major); NaN where M is not positive definite."
         parts.append(_assembled("_cholesky_solve", "M, b", doc, _CHOLESKY_SOLVE))
+    if model.derivatives is not None:
+        doc = "dtau/dq and dtau/dqd, row-major (forward mode through Newton-Euler)."
+        arguments = ("q", "qd", "qdd")
+        parts.append(
+            _kernel_function(
+                "_k_id_derivatives",
+                arguments,
+                model.derivatives,
+                variables,
+                doc=doc,
+                zeros={"dq": n * n, "dqd": n * n},
+            )
+        )
     if plan.tool_frame is None:
         raise ValueError("the plan has no tool frame: build the model with export_model()")
     parts += [
@@ -393,6 +409,58 @@ def _public(model: ExportModel, f: Function) -> str:
     return f"def {f.name}({args}):\n{body}\n"
 
 
+_INVERSE_DERIVATIVES = """\
+q, qd, qdd = _inputs(("q", "qd", "qdd"), q, qd, qdd)
+dq, dqd = _k_id_derivatives(q, qd, qdd)
+return _result(dq, (DOF, DOF)), _result(dqd, (DOF, DOF))
+"""
+
+# qdd = M^-1 (tau - h) by Cholesky, M^-1 column by column, then dqdd/dx = -M^-1 dtau/dx at
+# that qdd (the identity robomodel.compiled.derivatives_module uses); NaN where M is not
+# positive definite (_cholesky_solve's NaN carries through).
+_FORWARD_DERIVATIVES = """\
+q, qd, tau = _inputs(("q", "qd", "tau"), q, qd, tau)
+with numpy.errstate(divide="ignore", invalid="ignore", over="ignore"):
+    M = _k_mass(q)
+    qdd = _cholesky_solve(M, tau - _k_bias(q, qd))
+    dq, dqd = _k_id_derivatives(q, qd, qdd)
+    e = numpy.zeros_like(q)
+    columns = []
+    for j in range(DOF):
+        e[j] = 1.0
+        columns.append(_cholesky_solve(M, e))
+        e[j] = 0.0
+    shape = (DOF, DOF) + q.shape[1:]
+    minv = numpy.stack(columns, axis=1)  # minv[i, j]: entry i of column j
+    out = [
+        -numpy.einsum("ik...,kj...->ij...", minv, dq.reshape(shape)),
+        -numpy.einsum("ik...,kj...->ij...", minv, dqd.reshape(shape)),
+        minv,
+    ]
+return tuple(_result(x.reshape((DOF * DOF,) + q.shape[1:]), (DOF, DOF)) for x in out)
+"""
+
+
+def _derivative_functions(model: ExportModel) -> list[str]:
+    """The public functions of :data:`~robomodel.export.interface.DERIVATIVES`."""
+    n = model.n
+    out = []
+    for d, body in zip(DERIVATIVES, (_INVERSE_DERIVATIVES, _FORWARD_DERIVATIVES), strict=True):
+        inputs = "\n".join(
+            f"{a} : array of shape ({n},), or (N, {n}) for N states" for a in d.inputs
+        )
+        returns = [f"{o} : ({n}, {n}), (N, {n}, {n}) for a batch" for o in d.outputs]
+        doc = [*textwrap.wrap(f"{d.summary}.", 84), "", "Parameters", "----------", inputs]
+        doc += ["", "Returns", "-------", *returns]
+        if d.name.startswith("forward"):
+            doc += textwrap.wrap(_NOT_POSITIVE, 84, initial_indent="    ", subsequent_indent="    ")
+        doc += ["", "Raises", "------", "ValueError", "    If an argument has another shape."]
+        docstring = '"""' + "\n".join(doc) + '\n"""\n'
+        head = f"def {d.name}({', '.join(d.inputs)}):\n"
+        out.append(head + textwrap.indent(docstring + body, "    "))
+    return out
+
+
 def _docstring_text(lines: list[str], width: int = 88) -> list[str]:
     """Lines wrapped for a docstring; backslashes and quotes that would end it escaped."""
     out = []
@@ -420,6 +488,11 @@ def _head(model: ExportModel) -> str:
         lines.append(f"      {f.summary}.")
         if f.name == "forward_dynamics":
             lines.append(f"      {_NOT_POSITIVE}")
+    if model.derivatives is not None:
+        for d in DERIVATIVES:
+            outs = ", ".join(d.outputs)
+            lines.append(f"  {d.name}({', '.join(d.inputs)}) -> {outs}: ({n}, {n}) each.")
+            lines.append(f"      {d.summary}. Row i: output i, column j: input j.")
     q = ", ".join(f"{0.1 * (k + 1):.1f}" for k in range(n))
     lines += [
         "",
@@ -441,13 +514,17 @@ def _head(model: ExportModel) -> str:
 def python_source(model: ExportModel) -> str:
     """The text of the module ``NAME.py`` (see :func:`python_files`)."""
     labels = tuple(j.label for j in model.joints)
-    names = ", ".join(repr(s) for s in ["DOF", "JOINTS", *sorted(f.name for f in FUNCTIONS)])
+    public = [f.name for f in FUNCTIONS]
+    if model.derivatives is not None:
+        public += [d.name for d in DERIVATIVES]
+    names = ", ".join(repr(s) for s in ["DOF", "JOINTS", *sorted(public)])
     parts = [
         _head(model),
         f"import numpy\n\n__all__ = [{names}]\n\nDOF = {model.n}\nJOINTS = {labels!r}",
         _HELPERS.strip() + "\n",
         *_kernels(model),
         *(_public(model, f) for f in FUNCTIONS),
+        *(_derivative_functions(model) if model.derivatives is not None else []),
     ]
     return "\n\n\n".join(p.rstrip() for p in parts) + "\n"
 
