@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from robomodel.export.interface import FUNCTIONS, ExportModel
+from robomodel.export.interface import DERIVATIVES, FUNCTIONS, ExportModel
 
 __all__ = ["STRICT", "CLibrary", "compiler", "write_files"]
 
@@ -69,3 +69,17 @@ class CLibrary:
         out = np.full(self._shape(name), np.nan)
         status = fn(*pointers, out.ctypes.data_as(ctypes.POINTER(ctypes.c_double)))
         return (out, status) if name == "forward_dynamics" else out
+
+    def derivatives(self, name: str, *args: np.ndarray) -> tuple[tuple[np.ndarray, ...], int]:
+        """Call ``NAME_<name>`` of :data:`DERIVATIVES` on vectors of n doubles: its n × n
+        outputs, and its status (0 for the inverse dynamics' derivatives, which return
+        nothing)."""
+        d = next(d for d in DERIVATIVES if d.name == name)
+        fn = getattr(self.lib, f"{self.name}_{name}")
+        arrays = [np.ascontiguousarray(a, dtype=np.float64) for a in args]
+        assert len(arrays) == len(d.inputs)
+        outs = [np.full((self.n, self.n), np.nan) for _ in d.outputs]
+        pointer = ctypes.POINTER(ctypes.c_double)
+        fn.restype = ctypes.c_int if name.startswith("forward") else None
+        status = fn(*(a.ctypes.data_as(pointer) for a in (*arrays, *outs)))
+        return tuple(outs), status or 0

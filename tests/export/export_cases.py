@@ -5,6 +5,8 @@
 - ``panda``: the Franka Panda URDF of example-robot-data to its hand, 7 axes (general form:
   Newton–Euler and articulated-body kernels, M column by column, C polarized).
 - ``mp5-drives``: mp5 with viscous and Coulomb friction and rotor inertia on every joint.
+- ``random7-drives`` (not in :data:`ROBOTS`): a random 7-link arm with arbitrary angles and
+  every drive term, for the CasADi export and the derivatives.
 
 The oracles: robomodel's compiled model (the same formulas, compiled for Python: agreement
 to 1e-12 relative), and Pinocchio built from the same description (CRBA, RNEA, ABA, its
@@ -22,17 +24,22 @@ import pinocchio as pin
 from drives import friction as joint_friction
 from drives import with_drives
 from pinocchio_builder import pinocchio_model
+from robots import random_robot
 from urdf_arms import urdf_path
 
+from robomodel.compiled.derivatives_module import CompiledDerivatives, compile_derivatives
 from robomodel.compiled.model import CompiledModel, compile_model
 from robomodel.description.robot import Robot
 from robomodel.description.robot_file import load_robot
 from robomodel.export.interface import ExportModel, export_model
 
 __all__ = [
+    "DERIVATIVE_RTOL",
     "ROBOTS",
     "arguments",
     "compare",
+    "compare_derivatives",
+    "derivative_expected",
     "expected",
     "pinocchio_expected",
     "RTOL",
@@ -47,6 +54,7 @@ __all__ = [
 
 ROBOTS = ["mp5", "puma560", "panda", "mp5-drives"]
 RTOL = 1e-12
+DERIVATIVE_RTOL = 1e-10
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
 
@@ -61,6 +69,8 @@ def robot(key: str) -> Robot:
         return load_robot(urdf_path("panda-hand"), tip="panda_hand")
     if key == "mp5-drives":
         return with_drives(load_robot("mp5"), seed=3)
+    if key == "random7-drives":  # arbitrary angles (every float's digits), every drive term
+        return with_drives(random_robot(31, 7, digits=None), seed=5)
     raise KeyError(key)
 
 
@@ -74,6 +84,12 @@ def exported(key: str) -> ExportModel:
 def compiled(key: str) -> CompiledModel:
     """robomodel's own compiled model of a robot."""
     return compile_model(robot(key))
+
+
+@cache
+def derivatives(key: str) -> CompiledDerivatives:
+    """robomodel's own compiled derivatives of a robot."""
+    return compile_derivatives(robot(key), progress=False)
 
 
 def states(key: str, count: int = 5, seed: int = 11) -> list[tuple[np.ndarray, ...]]:
@@ -209,6 +225,29 @@ def compare(key: str, results: list[dict[str, np.ndarray]], where: str) -> None:
             close(got[name], value, f"{where} {key} state {k}: {name} vs compiled model")
         for name, value in pinocchio_expected(key, state).items():
             close(got[name], value, f"{where} {key} state {k}: {name} vs Pinocchio")
+
+
+def derivative_expected(key: str, state: tuple[np.ndarray, ...]) -> dict[str, tuple]:
+    """What each exported derivative function must return at ``state = (q, qd, x)`` (``x``
+    is q̈ for the inverse dynamics' derivatives, τ for forward dynamics'), from
+    :func:`~robomodel.compiled.derivatives_module.compile_derivatives`."""
+    d = derivatives(key)
+    q, qd, x = state
+    return {
+        "inverse_dynamics_derivatives": d.inverse_dynamics_derivatives(q, qd, x),
+        "forward_dynamics_derivatives": d.forward_dynamics_derivatives(q, qd, x),
+    }
+
+
+def compare_derivatives(key: str, results: list[dict[str, tuple]], where: str) -> None:
+    """Check an export's derivatives at :func:`states` (one dict per state, function name →
+    its tuple of matrices) against the compiled derivatives, to :data:`DERIVATIVE_RTOL`."""
+    for k, (state, got) in enumerate(zip(states(key), results, strict=True)):
+        for name, values in derivative_expected(key, state).items():
+            assert len(got[name]) == len(values), f"{where}: {name} gives {len(got[name])}"
+            for m, (a, e) in enumerate(zip(got[name], values, strict=True)):
+                what = f"{where} {key} state {k}: {name} output {m} vs compiled derivatives"
+                close(a, e, what, DERIVATIVE_RTOL)
 
 
 def massless_turntable() -> Robot:

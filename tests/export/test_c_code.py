@@ -10,11 +10,19 @@ import subprocess
 import numpy as np
 import pytest
 from c_library import STRICT, CLibrary, compiler, write_files
-from export_cases import ROBOTS, arguments, compare, exported, massless_turntable, states
+from export_cases import (
+    ROBOTS,
+    arguments,
+    compare,
+    compare_derivatives,
+    exported,
+    massless_turntable,
+    states,
+)
 
 from robomodel.description.robot_file import parse_robot
 from robomodel.export.c_code import c_files
-from robomodel.export.interface import FUNCTIONS, export_model
+from robomodel.export.interface import DERIVATIVES, FUNCTIONS, export_model
 
 
 @pytest.fixture(scope="module")
@@ -45,6 +53,28 @@ def test_exported_c_agrees_with_the_compiled_model_and_pinocchio(key, libraries)
             got[f.name] = out
         results.append(got)
     compare(key, results, "C")
+
+
+@pytest.mark.parametrize(
+    "key", [k if k.startswith("mp5") else pytest.param(k, marks=pytest.mark.slow) for k in ROBOTS]
+)
+def test_exported_c_derivatives_agree_with_the_compiled_derivatives(key, libraries):
+    lib = libraries(key)
+    results = []
+    for q, qd, x in states(key):
+        inverse, status = lib.derivatives("inverse_dynamics_derivatives", q, qd, x)
+        forward, status = lib.derivatives("forward_dynamics_derivatives", q, qd, x)
+        assert status == 0
+        results.append(
+            {"inverse_dynamics_derivatives": inverse, "forward_dynamics_derivatives": forward}
+        )
+    compare_derivatives(key, results, "C")
+
+
+def test_the_derivatives_are_left_out_where_not_asked_for():
+    files = c_files(export_model(parse_robot(UNUSUAL["one_skew"]), derivatives=False))
+    assert "derivatives" not in files["one_skew.h"]
+    assert "k_id_derivatives" not in files["one_skew.c"]
 
 
 def test_the_example_and_the_makefile_build_without_warnings_and_pass(tmp_path):
@@ -114,7 +144,8 @@ def test_the_code_has_no_globals_no_allocation_and_no_io(key, tmp_path):
     for line in symbols.stdout.splitlines():
         kind, name = line.split()[-2:]
         kinds.setdefault(kind, set()).add(name)
-    public = {f"{model.name}_{f.name}" for f in FUNCTIONS} | {f"{model.name}_computed_torque"}
+    public = {f"{model.name}_{f.name}" for f in (*FUNCTIONS, *DERIVATIVES)}
+    public.add(f"{model.name}_computed_torque")
     assert kinds.get("T", set()) == public
     data = {k: v for k, v in kinds.items() if k.upper() in "BDCGSV"}
     assert not data, f"data in the object file: {data}"
@@ -125,8 +156,10 @@ def test_the_code_has_no_globals_no_allocation_and_no_io(key, tmp_path):
 def test_the_header_states_units_and_shapes_of_every_function():
     header = c_files(exported("puma560"))["puma560.h"]
     assert "#define PUMA560_DOF 6" in header
-    for f in FUNCTIONS:
+    for f in (*FUNCTIONS, *DERIVATIVES):
         assert f"puma560_{f.name}(" in header
+    assert "int puma560_forward_dynamics_derivatives(const double q[]" in header
+    assert "N·m/rad" in header and "row-major" in header
     assert "kg·m²" in header and "N·m" in header and "rad/s²" in header
     assert "6 x 6" in header and "6 x 6." in header and "4 x 4" in header
     assert 'extern "C"' in header
@@ -142,9 +175,15 @@ def test_forward_dynamics_reports_a_mass_matrix_that_is_not_positive_definite(tm
     zero = np.zeros(2)
     _, status = lib("forward_dynamics", zero, zero, zero)
     assert status == 1
+    _, status = lib.derivatives("forward_dynamics_derivatives", zero, zero, zero)
+    assert status == 1
     qdd, status = lib("forward_dynamics", np.array([0.0, 0.4]), zero, np.array([0.0, 1.0]))
     assert status == 0
     assert np.all(np.isfinite(qdd))
+    good = (np.array([0.0, 0.4]), zero, np.array([0.0, 1.0]))
+    (_, _, minv), status = lib.derivatives("forward_dynamics_derivatives", *good)
+    assert status == 0
+    np.testing.assert_allclose(minv @ lib("mass_matrix", good[0]), np.eye(2), atol=1e-12)
 
 
 def test_one_state_after_another_gives_the_same_numbers(libraries):

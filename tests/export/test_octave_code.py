@@ -19,10 +19,18 @@ import numpy as np
 import pytest
 import sympy as sp
 from c_library import write_files
-from export_cases import ROBOTS, arguments, compare, exported, massless_turntable, states
+from export_cases import (
+    ROBOTS,
+    arguments,
+    compare,
+    compare_derivatives,
+    exported,
+    massless_turntable,
+    states,
+)
 
 from robomodel.compiled.kernel_plan import plan_kernels
-from robomodel.export.interface import FUNCTIONS, ExportModel, export_model
+from robomodel.export.interface import DERIVATIVES, FUNCTIONS, ExportModel, export_model
 from robomodel.export.octave_code import octave_expression, octave_files
 
 
@@ -109,6 +117,36 @@ def test_exported_octave_agrees_with_the_compiled_model_and_pinocchio(key, octav
     compare(key, results, "Octave")
 
 
+@pytest.mark.parametrize(
+    "key", [k if k.startswith("mp5") else pytest.param(k, marks=pytest.mark.slow) for k in ROBOTS]
+)
+def test_exported_octave_derivatives_agree_with_the_compiled_derivatives(key, octave, tmp_path):
+    model = exported(key)
+    write_files(octave_files(model), tmp_path)
+    lines = ["fid = fopen('results.txt', 'w');"]
+    for k, state in enumerate(states(key)):
+        args = ", ".join(literal(a, row=k % 2 == 1) for a in state)
+        for d in DERIVATIVES:
+            outs = [f"X{m}" for m in range(len(d.outputs))]
+            lines.append(f"[{', '.join(outs)}] = {model.name}_{d.name}({args});")
+            for m, x in enumerate(outs):
+                lines += [
+                    f"fprintf(fid, '{d.name} {k} {m} %d %d', size({x}));",
+                    f"fprintf(fid, ' %.17g', {x}(:));",
+                    "fprintf(fid, '\\n');",
+                ]
+    lines.append("fclose(fid);")
+    run_octave(octave, tmp_path, "\n".join(lines) + "\n")
+    results: list[dict] = [{d.name: {} for d in DERIVATIVES} for _ in states(key)]
+    for line in (tmp_path / "results.txt").read_text().splitlines():
+        name, k, m, rows, cols, *values = line.split()
+        assert (int(rows), int(cols)) == (model.n, model.n), f"{name}: size {rows} x {cols}"
+        value = np.array([float(v) for v in values]).reshape((model.n, model.n), order="F")
+        results[int(k)][name][int(m)] = value
+    results = [{n: tuple(v[m] for m in sorted(v)) for n, v in r.items()} for r in results]
+    compare_derivatives(key, results, "Octave")
+
+
 def test_a_wrong_size_argument_is_a_one_line_error_and_the_help_states_shapes(octave, tmp_path):
     model = exported("mp5")
     write_files(octave_files(model), tmp_path)
@@ -152,10 +190,16 @@ q = [0; 0.4]; qd = [0.3; -0.2]; tau = [0; 1];
 fprintf(fmt, massless_turntable_forward_dynamics(q, qd, tau));
 fprintf(fmt, massless_turntable_mass_matrix(q));
 fprintf(fmt, massless_turntable_bias(q, qd));
+[A, B, Minv] = massless_turntable_forward_dynamics_derivatives([0; 0], [0; 0], [0; 0]);
+fprintf(fmt, [A, B, Minv]);
+[A, B, Minv] = massless_turntable_forward_dynamics_derivatives(q, qd, tau);
+fprintf(fmt, Minv * massless_turntable_mass_matrix(q));
 """
     out = run_octave(octave, tmp_path, script)
     rows = np.array([[float(v) for v in line.split()] for line in out.splitlines()])
-    assert rows.shape == (5, 2)
+    assert rows.shape == (13, 2)
+    assert np.all(np.isnan(rows[5:11]))  # every derivative NaN where M is singular
+    np.testing.assert_allclose(rows[11:13], np.eye(2), atol=1e-12)
     assert np.all(np.isnan(rows[0]))
     qdd, mass, h = rows[1], rows[2:4], rows[4]
     assert np.all(np.isfinite(qdd))
@@ -177,7 +221,8 @@ SYNTAX = {
 @pytest.mark.parametrize("key", ["mp5", "panda"])
 def test_the_files_use_only_syntax_matlab_shares(key):
     files = octave_files(exported(key))
-    assert sorted(files) == sorted([f"{key}_example.m", *(f"{key}_{f.name}.m" for f in FUNCTIONS)])
+    names = [f"{key}_{f.name}.m" for f in (*FUNCTIONS, *DERIVATIVES)]
+    assert sorted(files) == sorted([f"{key}_example.m", *names])
     for name, text in files.items():
         assert text.isascii(), name
         for what, pattern in SYNTAX.items():
@@ -188,7 +233,8 @@ def test_the_files_use_only_syntax_matlab_shares(key):
             assert lines[0].startswith(f"% {key.upper()}_EXAMPLE ")
             assert not any(line.startswith("function ") for line in lines)
             continue
-        assert re.fullmatch(rf"function \w+ = {name[:-2]}\(\w+(, \w+)*\)", lines[0]), name
+        outputs = r"(\w+|\[\w+(, \w+)*\])"
+        assert re.fullmatch(rf"function {outputs} = {name[:-2]}\(\w+(, \w+)*\)", lines[0]), name
         assert lines[1].startswith(f"%{name[:-2].upper()} "), f"{name}: no H1 line"
         # MATLAB: where one function of a file ends with `end`, every one must.
         functions = sum(line.startswith("function ") for line in lines)

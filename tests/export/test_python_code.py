@@ -14,10 +14,18 @@ from pathlib import Path
 import numpy as np
 import pytest
 from c_library import write_files
-from export_cases import ROBOTS, arguments, compare, exported, massless_turntable, states
+from export_cases import (
+    ROBOTS,
+    arguments,
+    compare,
+    compare_derivatives,
+    exported,
+    massless_turntable,
+    states,
+)
 
 from robomodel.compiled.kernel_plan import plan_kernels
-from robomodel.export.interface import FUNCTIONS, ExportModel, export_model
+from robomodel.export.interface import DERIVATIVES, FUNCTIONS, ExportModel, export_model
 from robomodel.export.python_code import python_files
 
 _names = itertools.count()
@@ -85,6 +93,24 @@ def test_a_batch_gives_each_state_what_it_gives_alone(key, modules):
             assert err <= 1e-14 * scale, f"{key} {f.name} state {k}: {err:.3g} (scale {scale:.3g})"
 
 
+@pytest.mark.parametrize(
+    "key", [k if k.startswith("mp5") else pytest.param(k, marks=pytest.mark.slow) for k in ROBOTS]
+)
+def test_exported_python_derivatives_agree_with_the_compiled_derivatives(key, modules):
+    module = modules(key)
+    results = []
+    for state in states(key):
+        results.append({d.name: getattr(module, d.name)(*state) for d in DERIVATIVES})
+    compare_derivatives(key, results, "Python")
+    # a batch gives each state what it gives alone
+    batch = [np.stack(a) for a in zip(*states(key), strict=True)]
+    for d in DERIVATIVES:
+        together = getattr(module, d.name)(*batch)
+        for k, state in enumerate(states(key)):
+            for a, b in zip(together, getattr(module, d.name)(*state), strict=True):
+                np.testing.assert_allclose(a[k], b, rtol=1e-14, atol=1e-14 * np.max(np.abs(b)))
+
+
 def test_the_module_imports_numpy_alone(modules, tmp_path):
     module = modules("panda")
     tree = ast.parse(Path(module.__file__).read_text(encoding="utf-8"))
@@ -143,7 +169,9 @@ def test_forward_dynamics_is_nan_where_the_mass_matrix_is_singular(route, tmp_pa
     if route == "articulated-body":
         # the same robot with the pivot test of the articulated-body kernel in place of Cholesky
         plan = plan_kernels(model.symbolic, recursive=True, tool_frame=True)
-        model = ExportModel(model.name, model.robot, plan, model.symbolic, model.joints)
+        model = ExportModel(
+            model.name, model.robot, plan, model.symbolic, model.joints, model.derivatives
+        )
     assert (model.plan.forward is not None) == (route == "articulated-body")
     module = load(model, tmp_path)
     zero = np.zeros(2)
@@ -160,6 +188,13 @@ def test_forward_dynamics_is_nan_where_the_mass_matrix_is_singular(route, tmp_pa
     np.testing.assert_allclose(qdd, expected, rtol=1e-12, atol=1e-12)
     assert np.all(np.isnan(batch[0]))
     np.testing.assert_array_equal(batch[1], qdd)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        derivatives = module.forward_dynamics_derivatives(*(np.stack([zero, a]) for a in good))
+    for matrix in derivatives:  # NaN at the singular state, numbers at the other
+        assert matrix.shape == (2, 2, 2)
+        assert np.all(np.isnan(matrix[0])) and np.all(np.isfinite(matrix[1]))
+    np.testing.assert_allclose(derivatives[2][1] @ M, np.eye(2), atol=1e-12)
 
 
 def test_the_head_documents_every_function_with_units_and_shapes(modules):
