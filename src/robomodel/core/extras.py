@@ -32,7 +32,7 @@ EXTRAS: dict[str, tuple[str, str]] = {
     "distributed": ("sweep", "a sweep on a Dask cluster"),
     "pyarrow": ("sweep", "writing a sweep's results (Parquet)"),
     "mujoco": ("mjcf", "reading or writing MJCF (MuJoCo) files"),
-    "casadi": ("casadi", "the CasADi functions of a model"),
+    "casadi": ("casadi", "building a model's CasADi functions"),
 }
 """Top-level module → (the extra of ``pyproject.toml`` that installs it, what needs it)."""
 
