@@ -67,7 +67,7 @@ def _export(p: Parser) -> None:
         "--lang",
         required=True,
         choices=choices("export", "--lang"),
-        help="the language of the code",
+        help="the language of the code (casadi: a Python module of CasADi functions)",
     )
     p.add_argument(
         "--out",

@@ -5,7 +5,10 @@ The kernels are the ones robomodel's own extension module runs
 one public function per entry of :data:`robomodel.export.interface.FUNCTIONS`, each named
 ``NAME_<function>``. The code allocates nothing, has no globals and no I/O, is reentrant
 and needs only libm; it compiles cleanly with ``gcc -std=c99 -O2 -Wall -Wextra -Werror
--pedantic``. Arrays are ``double``, row-major, provided by the caller.
+-pedantic``. Arrays are ``double``, row-major, provided by the caller. Where the model carries its
+derivatives (:data:`~robomodel.export.interface.DERIVATIVES`, the default),
+``NAME_inverse_dynamics_derivatives`` and ``NAME_forward_dynamics_derivatives`` (1 where M
+is not positive definite) too, from the forward-mode kernel ``k_id_derivatives``.
 
 Examples
 --------

@@ -13,7 +13,10 @@ Inputs are column vectors of n entries (a row vector is accepted too); matrices 
 vectors n x 1, the Jacobian 6 x n, the tool frame 4 x 4, the link frames 4 x 4 x n
 (``A(:, :, i)`` is ``A_0i``, MATLAB's habit for a stack of matrices), the potential energy a
 scalar. A wrong-size argument raises a one-line ``error``. Forward dynamics returns
-``NaN(n, 1)`` where M(q) is not positive definite. The code uses only syntax that MATLAB and
+``NaN(n, 1)`` where M(q) is not positive definite. Where the model carries its
+derivatives (:data:`~robomodel.export.interface.DERIVATIVES`, the default) two more files
+return them, ``[dtau_dq, dtau_dqd]`` and ``[dqdd_dq, dqdd_dqd, Minv]``, NaN where M is
+singular. The code uses only syntax that MATLAB and
 Octave share (``%`` comments, ``end``, ``~=``) and plain ASCII.
 
 Examples
@@ -21,8 +24,8 @@ Examples
 >>> from robomodel.description.robot_file import load_robot
 >>> from robomodel.export.interface import export_model
 >>> files = octave_files(export_model(load_robot("mp5")))
->>> len(files), sorted(files)[:2]      # a file per function, and mp5_example.m
-(13, ['mp5_bias.m', 'mp5_coriolis.m'])
+>>> len(files), sorted(files)[:2]      # a file per function and derivative, mp5_example.m
+(15, ['mp5_bias.m', 'mp5_coriolis.m'])
 >>> print(files["mp5_mass_matrix.m"].splitlines()[0])
 function M = mp5_mass_matrix(q)
 >>> "error('mp5_mass_matrix: q must have 5 entries')" in files["mp5_mass_matrix.m"]

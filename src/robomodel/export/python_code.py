@@ -9,7 +9,10 @@ agree with the compiled model to rounding. One public function per entry of
 :data:`robomodel.export.interface.FUNCTIONS` takes one state (vectors of shape ``(n,)``) or
 a batch of N states (``(N, n)``): a kernel reads ``q[i]``, a number or a row of N values, so
 the same code runs both ways, elementwise. A wrong shape raises ``ValueError``; forward
-dynamics gives NaN for a state whose M(q) is not positive definite.
+dynamics gives NaN for a state whose M(q) is not positive definite. Where the model carries its
+derivatives (:data:`~robomodel.export.interface.DERIVATIVES`, the default),
+``inverse_dynamics_derivatives`` and ``forward_dynamics_derivatives`` return their n × n
+matrices the same way.
 
 Examples
 --------
