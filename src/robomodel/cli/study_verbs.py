@@ -269,9 +269,10 @@ def _reach(p: Parser) -> None:
     p.add_argument(
         "--path",
         choices=choices("reach", "--path"),
-        default="joint",
-        help="the time-optimal motion's path: the straight joint-space line or the tool's "
-        "straight line (default: joint)",
+        default="free",
+        help="the time-optimal motion's path: free (the fastest motion of all, by "
+        "collocation; needs casadi), the straight joint-space line or the tool's straight "
+        "line (default: free)",
     )
     p.add_argument(
         "--control",

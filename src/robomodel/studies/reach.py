@@ -50,8 +50,9 @@ __all__ = [
 
 PROFILES = ("quintic", "trapezoid", "line", "time-optimal")
 CONTROLS = ("none", "computed-torque", "pd")
-PATHS = ("joint", "tool")
-"""The paths a time-optimal motion follows: the joint-space line, the tool's straight line."""
+PATHS = ("free", "joint", "tool")
+"""The paths a time-optimal motion follows: free (the fastest of all motions, by
+collocation), the joint-space line, the tool's straight line (both by TOPP-RA)."""
 TOOL_PATH_POINTS = 101
 """Inverse-kinematics points of a tool line's path (a cubic spline through them)."""
 
@@ -130,29 +131,69 @@ def _plan_fn(model, profile, q_start, q_goal, p_start, target, v_max, a_max, sam
 def _time_optimal(model, q0, q_goal, p_start, target, path, v_max, a_max, log):
     """The fastest motion along the joint line or the tool line, and what reach.json says
     of it: the method, the grid, the worst force ratio and today's stretched quintic."""
-    if path == "joint":
-        line = time_optimal.JointPath.line(q0, q_goal)
+    free = None
+    if path == "free":
+        free = _free(model, q0, q_goal, v_max, a_max, log)
+        path = "joint" if free is None else path
+    if free is not None:
+        best = free
     else:
-        log(f"inverse kinematics at {TOOL_PATH_POINTS} points of the tool's straight line")
-        line = _tool_line(model, q0, p_start, target)
-    log(f"the fastest motion along the {path} path within the drives' limits (TOPP-RA)")
-    best = time_optimal.time_optimal(model, line, velocity=v_max, acceleration=a_max)
+        if path == "joint":
+            line = time_optimal.JointPath.line(q0, q_goal)
+        else:
+            log(f"inverse kinematics at {TOOL_PATH_POINTS} points of the tool's straight line")
+            line = _tool_line(model, q0, p_start, target)
+        log(f"the fastest motion along the {path} path within the drives' limits (TOPP-RA)")
+        best = time_optimal.time_optimal(model, line, velocity=v_max, acceleration=a_max)
     quintic = None
     with contextlib.suppress(PlanningError):  # beside it: the quintic stretched, as before
         quintic = drive_forces.fastest_duration(
             model, lambda T: planning.quintic(q0, q_goal, T), lo=0.05, hi=60.0
         )
     extra = {
-        "method": "TOPP-RA (reachability analysis), the limits at every grid point",
+        "method": "TOPP-RA (reachability analysis), the limits at every grid point"
+        if free is None
+        else "direct collocation (IPOPT through CasADi), started from the joint line's TOPP-RA",
         "path": path,
-        "grid_intervals": len(best.s) - 1,
-        "worst_force_ratio": best.worst_force_ratio,
+        "grid_intervals": len(best.plan.t) - 1,
         "quintic_fastest_duration": quintic,
         "shorter_than_quintic_percent": None
         if quintic is None
         else 100.0 * (1.0 - best.duration / quintic),
     }
+    if free is None:
+        extra["worst_force_ratio"] = best.worst_force_ratio
+    else:
+        extra |= {
+            "path_constrained_duration": free.path_duration,
+            "solver": {
+                "converged": free.converged,
+                "message": free.message,
+                "iterations": free.iterations,
+                "seconds": free.seconds,
+            },
+        }
     return best.plan, extra
+
+
+def _free(model, q0, q_goal, v_max, a_max, log):
+    """The free-path optimum, or ``None`` where casadi is not installed (said in the log)."""
+    from robomodel.core.extras import MissingExtra
+
+    if a_max is not None:
+        log("an acceleration limit is kept on the joint line only: taking the joint line")
+        return None
+    try:
+        from robomodel.studies.time_optimal_free import free_time_optimal
+
+        log("the fastest motion with the path free (collocation, IPOPT), from the joint line's")
+        best = free_time_optimal(model, q0, q_goal, velocity=v_max)
+    except MissingExtra as exc:
+        log(f"{exc}; taking the joint line instead")
+        return None
+    if not best.converged:
+        log(f"the free-path solver did not improve on the joint line ({best.message})")
+    return best
 
 
 def _tool_line(model, q0, p_start, target) -> time_optimal.JointPath:
@@ -194,7 +235,7 @@ def reach_forces(
     log: Callable[[str], None] = lambda m: None,
     orientation: np.ndarray | None = None,
     redundancy: str = "start",
-    path: str = "joint",
+    path: str = "free",
 ) -> tuple[IKResult, dict, planning.JointTrajectory | None, np.ndarray | None]:
     """The open-loop part of :func:`reach` on a compiled model: inverse kinematics, the
     planned motion and the forces the drives must create along it (what a sweep computes
@@ -300,7 +341,7 @@ def reach(
     log: Callable[[str], None] = lambda m: None,
     orientation: np.ndarray | None = None,
     redundancy: str = "start",
-    path: str = "joint",
+    path: str = "free",
 ) -> ReachResult:
     """Plan and check the motion of the gripper from ``q_start`` to ``target``.
 
@@ -320,8 +361,10 @@ def reach(
         the file's velocity limits or 1, and 2), a straight line of the gripper, or the
         fastest motion along ``path`` within the force and velocity limits (and ``a_max``
         where given): :mod:`robomodel.studies.time_optimal`.
-    path : {"joint", "tool"}
-        The time-optimal profile's path: the joint-space line or the tool's straight line.
+    path : {"free", "joint", "tool"}
+        The time-optimal profile's path: free (the fastest motion of all, by collocation
+        with IPOPT, :mod:`robomodel.studies.time_optimal_free`; needs ``casadi``, else the
+        joint line, said in the log), the joint-space line or the tool's straight line.
     controller : {"none", "computed-torque", "pd"}
         Also simulate the closed loop following the plan; the simulated robot's link masses
         are ``1 + mismatch/100`` times the controller's model.
