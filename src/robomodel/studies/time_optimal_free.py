@@ -18,8 +18,8 @@ limits between the instants by a factor 2.7 at N = 30). ID is the robot's invers
 (friction included) as a CasADi graph of the same kernel plan the compiled model runs
 (:func:`robomodel.export.casadi_code.casadi_functions`): IPOPT, the interior-point solver
 CasADi ships, gets exact first and second derivatives. It starts from the path-constrained
-optimum along the joint line, so its answer is never slower than that one; where IPOPT does not converge, that one is the
-answer and the result says so.
+optimum along the joint line, so its answer is never slower than that one; where IPOPT
+does not converge, that one is the answer and the result says so.
 
 SI units: s, rad | m, N·m | N.
 """
