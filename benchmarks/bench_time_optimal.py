@@ -4,7 +4,8 @@ Each case is a straight joint-space path between two seeded random configuration
 same force and velocity limits and the same grid (400 intervals) for both; toppra's torque
 constraint calls robomodel's compiled inverse dynamics (the same model: what is timed is
 the parameterisation, not the dynamics). Friction is off, as toppra has no viscous term.
-Figures are the best of 7 runs, ms; the ratio is ours / toppra's (target: ≤ 1).
+Figures are the best of 7 runs, ms; the ratio is ours / toppra's (target: ≤ 1). Then the
+free-path optimum of the 7-axis Panda, once, graph and solver together (target: ≤ 10 s).
 
 Run::
 
@@ -98,6 +99,42 @@ def _toppra(model, q0, q1, force, velocity):
     return run
 
 
+def _free_path() -> dict | None:
+    """The free-path optimum of the 7-axis Panda (its URDF's limits, friction as it is)."""
+    try:
+        import casadi  # noqa: F401
+    except ImportError:
+        print("- free path: not measured (casadi is not installed)")
+        return None
+    from robomodel.export.casadi_code import casadi_functions
+    from robomodel.studies.time_optimal_free import free_time_optimal
+
+    path, tip = ARMS["panda-hand"]
+    urdf = robots_folder() / path
+    if not urdf.is_file():
+        return None
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        robot = load_robot(urdf, tip=tip)
+    model = compile_model(robot)
+    q0 = np.array([0.0, -0.4, 0.0, -2.0, 0.0, 1.6, 0.8])
+    q1 = np.array([1.0, 0.3, -0.5, -1.2, 0.6, 2.2, -0.3])
+    start = time.perf_counter()
+    functions = casadi_functions(robot)
+    graph = time.perf_counter() - start
+    best = free_time_optimal(model, q0, q1, functions=functions)
+    return {
+        "robot": "panda (URDF)",
+        "joints": model.n,
+        "seconds": time.perf_counter() - start,
+        "graph_s": graph,
+        "ipopt_s": best.seconds,
+        "duration_s": best.duration,
+        "line_s": best.path_duration,
+        "converged": best.converged,
+    }
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", type=Path, help="also write the figures as JSON")
@@ -135,8 +172,16 @@ def main(argv: list[str] | None = None) -> int:
         )
     met = sum(r["ratio"] <= 1.0 for r in rows)
     print(f"- path level <= toppra's time: met for {met} of {len(rows)} arms")
+    free = _free_path()
+    if free is not None:
+        print(
+            f"- free path, {free['robot']} ({free['joints']} joints): {free['seconds']:.2f} s "
+            f"(CasADi graph {free['graph_s']:.2f} s, IPOPT {free['ipopt_s']:.2f} s), "
+            f"{free['duration_s']:.4f} s against the joint line's {free['line_s']:.4f} s "
+            f"(target: <= 10 s)"
+        )
     if args.json:
-        atomic_write_text(args.json, to_json({"machine": info, "rows": rows}))
+        atomic_write_text(args.json, to_json({"machine": info, "rows": rows, "free": free}))
     return 0
 
 

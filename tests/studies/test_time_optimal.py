@@ -201,3 +201,21 @@ def test_a_path_the_drives_cannot_hold_is_one_line_and_no_folder(tmp_path):
     errors = [line for line in err.splitlines() if "error" in line]
     assert code == 2 and len(errors) == 1 and "cannot hold the arm" in errors[0], err
     assert not out.exists()
+
+
+@pytest.mark.slow
+def test_the_panda_urdf_within_half_a_percent_of_toppra():
+    from urdf_arms import ARMS, robots_folder
+
+    path, tip = ARMS["panda-hand"]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RobotFileWarning)  # its fingers are locked
+        robot = _frictionless(load_robot(robots_folder() / path, tip=tip))
+    model = compile_model(robot)
+    force = np.array([link.limits.force for link in robot.links])
+    velocity = np.array([link.limits.velocity for link in robot.links])
+    q0, q1 = _ends(7, seed=28)
+    best = to.time_optimal(model, to.JointPath.line(q0, q1), force=force, velocity=velocity)
+    peer = _toppra_duration(model, q0, q1, force, velocity)
+    assert abs(best.duration / peer - 1) < DURATION
+    _check_limits(model, best, force, velocity)
