@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import math
 import warnings
+from dataclasses import replace
 
 import numpy as np
 import sympy as sp
@@ -42,6 +43,7 @@ from robomodel.description.robot import (
     Link,
     Robot,
     axis_factors,
+    transform_matrix,
 )
 from robomodel.description.spatial import combined_inertia, elementary
 from robomodel.description.validation import (
@@ -365,7 +367,7 @@ class _Builder:
     def _links(self, base: str, path: list[Edge]):
         """The moving links (massless yet), each body's link, the frames and the tool."""
         m = self.model
-        owner: dict[int, int] = {self.tree_body(base): 0}
+        owner: dict[int, int] = {self._body_id(base): 0}
         links: list[Link] = []
         frames: list[Frame] = []
         pending: list[Elementary] = []
@@ -386,7 +388,7 @@ class _Builder:
                 owner[b] = len(links)
         return links, owner, frames, tool
 
-    def tree_body(self, name: str) -> int:
+    def _body_id(self, name: str) -> int:
         return self.names.body.index(name)
 
     def _moving(self, k: int, name: str, j: int, before: list[Elementary]) -> Link:
@@ -462,7 +464,7 @@ class _Builder:
         m = self.model
         carried = dict(owner)
         self.locked: list[str] = []
-        on_path = {self.edges[e.name][0] for e in path} | {self.tree_body(base)}
+        on_path = {self.edges[e.name][0] for e in path} | {self._body_id(base)}
         children: dict[int, list[int]] = {}
         for b in range(1, m.nbody):
             children.setdefault(int(m.body_parentid[b]), []).append(b)
@@ -488,7 +490,7 @@ class _Builder:
     def _ends_link(self, b: int, i: int, base: str) -> bool:
         """Whether body ``b`` is the frame ``O_i`` itself (not a body welded to it)."""
         if i == 0:
-            return b == self.tree_body(base)
+            return b == self._body_id(base)
         return self.model.body_jntnum[b] > 0
 
     def _inertial(self, link: Link, body: int, massive: list[int]) -> Link:
@@ -529,7 +531,7 @@ class _Builder:
         )
 
     def _gravity(self, base: str) -> tuple[sp.Expr, sp.Expr, sp.Expr]:
-        g = self.world[self.tree_body(base)][:3, :3].T @ self.model.opt.gravity
+        g = self.world[self._body_id(base)][:3, :3].T @ self.model.opt.gravity
         return tuple(exact(float(v) + 0.0) if abs(v) > 1e-12 else sp.Integer(0) for v in g)
 
     def _warn(self, carried: dict[int, int], path: list[Edge]) -> None:
@@ -575,12 +577,8 @@ _EQ_NAMES = {_EQ_CONNECT: "connect", _EQ_WELD: "weld", _EQ_JOINT: "joint", _EQ_T
 
 
 def _with_body(link: Link, mass, com, inertia, inertia_frame) -> Link:
-    from dataclasses import replace
-
     return replace(link, mass=mass, com=com, inertia=inertia, inertia_frame=inertia_frame)
 
 
 def _translation(factors: list[Elementary]) -> tuple[sp.Expr, sp.Expr, sp.Expr]:
-    from robomodel.description.robot import transform_matrix
-
     return tuple(transform_matrix(tuple(factors))[:3, 3])
