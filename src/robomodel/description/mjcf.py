@@ -42,7 +42,7 @@ from robomodel.description.mjcf_chain import MAX_BODIES, chain_from_model
 from robomodel.description.robot import Robot
 from robomodel.description.validation import Mistakes, RobotFileError, magnitude_problem
 
-__all__ = ["read_mjcf", "parse_mjcf", "is_mjcf", "MAX_BODIES"]
+__all__ = ["read_mjcf", "parse_mjcf", "is_mjcf", "compiled_mjcf", "MAX_BODIES"]
 
 _DECIMAL = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
 """A number as MJCF writes one: ASCII digits, an optional point and exponent."""
@@ -130,6 +130,27 @@ def parse_mjcf(
     except (ValueError, UnicodeDecodeError) as exc:
         raise RobotFileError(f"{source}: {_mujoco_message(exc)}") from None
     return _robot(spec, Path.cwd(), source, base, tip)
+
+
+def compiled_mjcf(path: str | Path):
+    """``(model, missing)``: the file compiled by MuJoCo as :func:`read_mjcf` compiles it
+    (files that are not there dropped first), and the mesh files it names that are missing.
+
+    For what the model shows (its meshes, :mod:`robomodel.description.visuals`); the numbers
+    are not checked here (:func:`read_mjcf` does). Raises :class:`RobotFileError`.
+    """
+    path = Path(path)
+    mujoco = _mujoco()
+    try:
+        spec = mujoco.MjSpec.from_file(str(path))
+    except ValueError as exc:
+        raise RobotFileError(f"{path.name}: {_mujoco_message(exc)}") from None
+    missing = [m.file for m in spec.meshes if _missing(path.parent, spec.meshdir, m.file)]
+    _drop_missing_files(spec, path.parent)
+    try:
+        return spec.compile(), missing
+    except ValueError as exc:
+        raise RobotFileError(f"{path.name}: {_mujoco_message(exc)}") from None
 
 
 def check_numbers(data: bytes, source: str, *, folder: Path, seen: set | None = None) -> None:

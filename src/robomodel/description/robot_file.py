@@ -127,6 +127,7 @@ def load_robot(
         raise RobotFileError(f"{text_name[:200]}: {what} or catalog robot{hint} (catalog: {known})")
     from robomodel.description.mjcf import is_mjcf
 
+    robot_obj = None
     if is_mjcf(path):
         from robomodel.description.mjcf import read_mjcf
 
@@ -135,6 +136,10 @@ def load_robot(
         from robomodel.description.urdf import read_urdf
 
         robot_obj = read_urdf(path, base=base, tip=tip)
+    if robot_obj is not None:  # a URDF or MJCF: where its meshes are (description.visuals)
+        from robomodel.description.visuals import remember_file
+
+        remember_file(robot_obj.source, path)
     else:
         if base is not None or tip is not None:
             raise RobotFileError(

@@ -46,8 +46,9 @@ __all__ = ["THREE_VERSION", "scene_data", "three_script", "view_html", "write_vi
 THREE_VERSION = "0.170.0"
 """The three.js release shipped in ``reports/assets`` (npm ``three@0.170.0``)."""
 
-SHAPES_NOTE = "links drawn as shapes (cylinders between the joints; no meshes)"
-"""What the page says of how the links are drawn."""
+SHAPES_NOTE = "links drawn as shapes"
+"""What the page says where the links are drawn as cylinders between the joints (the
+scene's first note says why: no meshes named, none found, trimesh missing)."""
 
 _ASSETS = ("three.module.min.js", "OrbitControls.js", "view.js")
 
@@ -93,10 +94,44 @@ def three_script() -> str:
     return three + orbit
 
 
-def _b64(array: np.ndarray) -> str:
-    """A float array as base64 of its little-endian float64 bytes (exact, row-major)."""
-    raw = np.ascontiguousarray(array, dtype="<f8").tobytes()
+def _b64(array: np.ndarray, dtype: str = "<f8") -> str:
+    """An array as base64 of its little-endian bytes (float64 by default: exact), row-major."""
+    raw = np.ascontiguousarray(array, dtype=dtype).tobytes()
     return base64.b64encode(raw).decode("ascii")
+
+
+def _meshes(scene: RobotScene) -> list[dict]:
+    """Each mesh: its link (0: the base), placement in it (3x4, float64), vertices (float32,
+    m) and triangles (uint32)."""
+    return [
+        {
+            "link": int(m.link),
+            "part": m.part,
+            "placement": _b64(np.asarray(m.placement)[:3, :]),
+            "vertices": _b64(m.vertices, "<f4"),
+            "faces": _b64(m.faces, "<u4"),
+        }
+        for m in scene.meshes
+    ]
+
+
+def _points(scene: RobotScene) -> dict | None:
+    """The point cloud: positions (float64), values (NaN: none) and the legend's range."""
+    cloud = scene.points
+    if cloud is None:
+        return None
+    values = np.asarray(cloud.values, dtype=float)
+    finite = values[np.isfinite(values)]
+    lo, hi = (float(finite.min()), float(finite.max())) if finite.size else (0.0, 0.0)
+    return {
+        "count": len(values),
+        "xyz": _b64(cloud.points),
+        "values": _b64(values),
+        "label": cloud.label,
+        "lo": lo,
+        "hi": hi,
+        "names": list(cloud.names),
+    }
 
 
 def scene_data(scene: RobotScene) -> dict:
@@ -104,6 +139,8 @@ def scene_data(scene: RobotScene) -> dict:
 
     ``link_frames``, ``tool_frame`` and ``named_frames`` keep the top three rows of each 4x4
     (rotation and origin, row-major); ``skeleton`` is (N, 2n + 2, 3), ``joint_axes`` (N, n, 3).
+    ``meshes`` lists each mesh (vertices float32, faces uint32, its placement float64);
+    ``points`` is the point cloud or ``None``.
     """
     named = list(scene.named_frames)
     frames = (
@@ -126,6 +163,8 @@ def scene_data(scene: RobotScene) -> dict:
         "joint_axes": _b64(scene.joint_axes),
         "tool_frame": _b64(scene.tool_frame[:, :3, :]),
         "named_frames": _b64(frames[:, :, :3, :]),
+        "meshes": _meshes(scene),
+        "points": _points(scene),
     }
 
 
@@ -163,7 +202,7 @@ def view_html(scene: RobotScene, *, title: str | None = None) -> str:
         "title": html.escape(heading),
         "source": html.escape(scene.source),
         "motion": html.escape(motion),
-        "note": html.escape(SHAPES_NOTE),
+        "note": html.escape(" · ".join(scene.notes) or SHAPES_NOTE),
         "version": html.escape(f"robomodel {__version__} · three.js {THREE_VERSION}"),
         "three_version": THREE_VERSION,
         "data": data,
@@ -227,11 +266,13 @@ label {{ display: block; }}
 <h2>Joint values</h2>
 <table id="values"></table>
 <h2>Show</h2>
-<label><input type="checkbox" id="show-robot" checked> links and joints</label>
+<label><input type="checkbox" id="show-meshes" checked> meshes</label>
+<label><input type="checkbox" id="show-robot" checked> links and joints (shapes)</label>
 <label><input type="checkbox" id="show-axes" checked> joint axes (arrows)</label>
 <label><input type="checkbox" id="show-frames" checked> link and tool frames</label>
 <label><input type="checkbox" id="show-named" checked> named frames</label>
 <label><input type="checkbox" id="show-path" checked> tool path</label>
+<label><input type="checkbox" id="show-points" checked> points</label>
 <label><input type="checkbox" id="show-grid" checked> floor grid</label>
 <p><button id="home" type="button">reset view</button></p>
 <h2>Key</h2>
@@ -239,6 +280,10 @@ label {{ display: block; }}
  style="background:#2f9e44"></span>y<span style="background:#1c7ed6"></span>z<br>
 joint axes:<span style="background:#d4a017"></span>positive motion<br>
 tool:<span style="background:#d62f2f"></span>point and path</p>
+<div id="legend" hidden><h2 id="legend-title"></h2>
+<canvas id="legend-bar" width="240" height="14"></canvas>
+<p><span id="legend-lo"></span><span id="legend-hi" style="float:right"></span><br>
+<span id="legend-none"></span></p></div>
 <p id="gridnote"></p>
 <p>Drag to orbit, scroll to zoom, right-drag to pan; hover for names. The address's
 <code>#t=SECONDS</code> opens the page at that instant.</p>

@@ -32,13 +32,52 @@ from robomodel.compiled.frames import LinkFrames, frame_placements
 from robomodel.core.errors import Error
 from robomodel.description.robot import Robot
 
-__all__ = ["MAX_SAMPLES", "RobotScene", "TrajectoryFileError", "read_trajectory", "robot_scene"]
+__all__ = [
+    "MAX_PAGE_SAMPLES",
+    "MAX_SAMPLES",
+    "PointCloud",
+    "RobotScene",
+    "TrajectoryFileError",
+    "read_trajectory",
+    "robot_scene",
+    "thinned",
+    "trajectory_scene",
+    "workspace_scene",
+]
 
 MAX_SAMPLES = 100_000
 """Most time samples a scene holds: a 7-joint arm's frames are ~200 numbers a sample, so
 this is a page of ~160 MB; a longer motion is a mistake (keep one sample in k)."""
 
+MAX_PAGE_SAMPLES = 2_000
+"""Most samples of a motion a report's page shows (:func:`trajectory_scene` keeps one in k
+and the last): a 7-joint arm's page is then ~3.5 MB of numbers at most, where its 10 001
+samples would be ~16 MB; the page says when it kept fewer than the motion has."""
+
 _AXES = {"x": 0, "y": 1, "z": 2}
+
+
+@dataclass(frozen=True)
+class PointCloud:
+    """Points drawn beside the robot, coloured by a value (a sizing's targets by the force
+    they need).
+
+    Attributes
+    ----------
+    points : ndarray, shape (M, 3)
+        In ``O_0``, m.
+    values : ndarray, shape (M,)
+        The colour's quantity; NaN where there is none (a target not reached: grey).
+    label : str
+        What the value is, with its unit (the legend's title).
+    names : tuple of str
+        What each point is called on hover (optional, M or none).
+    """
+
+    points: np.ndarray
+    values: np.ndarray
+    label: str
+    names: tuple[str, ...] = ()
 
 
 class TrajectoryFileError(Error, ValueError):
@@ -77,6 +116,12 @@ class RobotScene:
         The points the links are drawn between: ``O_0``'s origin, then for each link i its
         joint's origin and its frame's origin, then the gripper point. Coincident points
         (a DH row without offset) stand for no segment.
+    meshes : tuple of robomodel.studies.meshes.SceneMesh
+        The robot file's meshes, each in its link's frame (empty: links drawn as shapes).
+    points : PointCloud, optional
+        Points drawn beside the robot (a workspace's targets).
+    notes : tuple of str
+        What the page says of how it draws (meshes or shapes, samples kept of a motion).
     """
 
     robot: str
@@ -92,6 +137,9 @@ class RobotScene:
     tool_frame: np.ndarray
     named_frames: dict[str, np.ndarray] = field(default_factory=dict)
     skeleton: np.ndarray = field(default_factory=lambda: np.zeros((0, 2, 3)))
+    meshes: tuple = ()
+    points: PointCloud | None = None
+    notes: tuple[str, ...] = ()
 
     @property
     def samples(self) -> int:
@@ -113,7 +161,15 @@ class RobotScene:
         return self.joint_frames[k, :, :3, 3]
 
 
-def robot_scene(robot: Robot, q: np.ndarray, t: np.ndarray | None = None) -> RobotScene:
+def robot_scene(
+    robot: Robot,
+    q: np.ndarray,
+    t: np.ndarray | None = None,
+    *,
+    meshes: bool = True,
+    points: PointCloud | None = None,
+    notes: tuple[str, ...] = (),
+) -> RobotScene:
     """Every frame of ``robot`` at each configuration of ``q``, by numpy forward kinematics.
 
     Parameters
@@ -125,6 +181,13 @@ def robot_scene(robot: Robot, q: np.ndarray, t: np.ndarray | None = None) -> Rob
     t
         The samples' times, s, shape (N,), increasing; default ``0, 1, ..., N-1``
         (``[0]`` for one configuration).
+    meshes
+        Read the meshes the robot's URDF or MJCF names (:func:`robomodel.studies.meshes.
+        link_meshes`; the file as loaded in this process); ``False``: shapes only.
+    points
+        Points to draw beside the robot.
+    notes
+        More for the page to say.
 
     Returns
     -------
@@ -166,6 +229,12 @@ def robot_scene(robot: Robot, q: np.ndarray, t: np.ndarray | None = None) -> Rob
     skeleton[:, 1 : 2 * n + 1 : 2] = joints[:, :, :3, 3]
     skeleton[:, 2 : 2 * n + 2 : 2] = links[:, :, :3, 3]
     skeleton[:, -1] = tool_frame[:, :3, 3]
+    drawn: tuple = ()
+    note = "links drawn as shapes (no meshes asked)"
+    if meshes:
+        from robomodel.studies.meshes import link_meshes
+
+        drawn, note = link_meshes(robot)
     return RobotScene(
         robot=resolved.name,
         source=str(resolved.source or resolved.name),
@@ -180,7 +249,86 @@ def robot_scene(robot: Robot, q: np.ndarray, t: np.ndarray | None = None) -> Rob
         tool_frame=tool_frame,
         named_frames=named,
         skeleton=skeleton,
+        meshes=drawn,
+        points=points,
+        notes=(note, *notes),
     )
+
+
+def thinned(
+    t: np.ndarray, q: np.ndarray, most: int = MAX_PAGE_SAMPLES
+) -> tuple[np.ndarray, np.ndarray, str | None]:
+    """``(t, q, note)``: at most ``most`` samples of a motion, one in k and the last.
+
+    ``note`` says what was kept (``None`` where nothing was left out).
+    """
+    t, q = np.asarray(t, dtype=float), np.atleast_2d(np.asarray(q, dtype=float))
+    if len(t) <= most:
+        return t, q, None
+    k = -(-(len(t) - 1) // (most - 1))  # ceil: (len - 1) / k intervals, the last kept
+    keep = np.arange(0, len(t), k)
+    if keep[-1] != len(t) - 1:
+        keep = np.append(keep, len(t) - 1)
+    note = f"{len(keep):,} of the motion's {len(t):,} samples shown (one in {k}, and the last)"
+    return t[keep], q[keep], note
+
+
+def trajectory_scene(
+    robot: Robot,
+    t: np.ndarray,
+    q: np.ndarray,
+    *,
+    most: int = MAX_PAGE_SAMPLES,
+    meshes: bool = True,
+    what: str | None = None,
+) -> RobotScene:
+    """A motion's scene for a report's page: at most ``most`` samples (:func:`thinned`).
+
+    Parameters
+    ----------
+    robot
+        The robot.
+    t, q
+        The motion: times (N,), s, and joint values (N, n), rad | m.
+    most
+        Most samples kept (default :data:`MAX_PAGE_SAMPLES`).
+    meshes
+        Draw the robot file's meshes.
+    what
+        What the motion is, for the page (``"the planned motion"``).
+    """
+    t, q, note = thinned(t, q, most)
+    notes = tuple(n for n in (what, note) if n)
+    return robot_scene(robot, q, t, meshes=meshes, notes=notes)
+
+
+def workspace_scene(
+    robot: Robot,
+    points: np.ndarray,
+    values: np.ndarray,
+    label: str,
+    *,
+    q: np.ndarray | None = None,
+    meshes: bool = True,
+) -> RobotScene:
+    """The robot at rest (``q``, default zero) beside points coloured by ``values``.
+
+    Parameters
+    ----------
+    points : ndarray, shape (M, 3)
+        m, in ``O_0``.
+    values : ndarray, shape (M,)
+        The colour's quantity; NaN for none (drawn grey).
+    label
+        The legend's title, with the unit.
+    """
+    points = np.asarray(points, dtype=float).reshape(-1, 3)
+    values = np.asarray(values, dtype=float).reshape(-1)
+    if len(values) != len(points):
+        raise Error(f"values: expected {len(points)} values, one per point, got {len(values)}")
+    q0 = np.zeros(robot.dof) if q is None else np.asarray(q, dtype=float)
+    cloud = PointCloud(points, values, label)
+    return robot_scene(robot, q0, meshes=meshes, points=cloud)
 
 
 def read_trajectory(path: str | Path, dof: int) -> tuple[np.ndarray, np.ndarray]:

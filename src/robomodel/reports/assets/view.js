@@ -1,23 +1,32 @@
 // robomodel's 3D view of a robot: draws the frames robomodel computed (nothing is computed
 // here but where to put each shape). THREE and OrbitControls are defined before this runs,
 // in the same page (three.js r170, MIT; see three.LICENSE). Data: the JSON script tag
-// #robomodel-scene, arrays as base64 little-endian float64.
+// #robomodel-scene, arrays as base64 little-endian float64 (mesh vertices float32, their
+// triangles uint32).
 "use strict";
 (function () {
   const data = JSON.parse(document.getElementById("robomodel-scene").textContent);
 
-  function f64(text) {
+  function bytesOf(text) {
     const raw = atob(text);
     const bytes = new Uint8Array(raw.length);
     for (let i = 0; i < raw.length; i++) bytes[i] = raw.charCodeAt(i);
-    return new Float64Array(bytes.buffer);
+    return bytes.buffer;
   }
+  const f64 = (text) => new Float64Array(bytesOf(text));
 
   const N = data.samples, n = data.joints.length, P = 2 * n + 2, K = data.named.length;
   const T = f64(data.t), Q = f64(data.q), S = f64(data.skeleton);
   const LF = f64(data.link_frames), AX = f64(data.joint_axes), TF = f64(data.tool_frame);
   const NF = f64(data.named_frames);
   const hasMotion = N > 1;
+  const meshData = data.meshes.map((m) => ({
+    link: m.link, part: m.part, placement: f64(m.placement),
+    vertices: new Float32Array(bytesOf(m.vertices)), faces: new Uint32Array(bytesOf(m.faces)),
+  }));
+  const cloud = data.points;
+  const cloudXYZ = cloud ? f64(cloud.xyz) : new Float64Array(0);
+  const cloudValues = cloud ? f64(cloud.values) : new Float64Array(0);
 
   // ---- where things are, from the data (float64, as robomodel computed them) ----
   function point(k, p) {
@@ -68,6 +77,7 @@
       box.expandByPoint(v.set(NF[o + 3], NF[o + 7], NF[o + 11]));
     }
   }
+  for (let i = 0; i < cloudValues.length; i++) box.expandByPoint(v.fromArray(cloudXYZ, 3 * i));
   const center = box.getCenter(new THREE.Vector3());
   const L = Math.max(box.getSize(new THREE.Vector3()).length() / 2, 0.05);
   const r = 0.03 * L;
@@ -102,7 +112,7 @@
   scene.add(sun);
 
   const layers = {};
-  for (const name of ["robot", "axes", "frames", "named", "path", "grid"]) {
+  for (const name of ["meshes", "robot", "axes", "frames", "named", "path", "points", "grid"]) {
     layers[name] = new THREE.Group();
     scene.add(layers[name]);
   }
@@ -198,7 +208,69 @@
   const toolBall = labelled(new THREE.Mesh(ball, new THREE.MeshLambertMaterial({
     color: 0xd62f2f })), () => `tool point ${fmtPoint(point(current, P - 1))} m`);
   toolBall.scale.setScalar(0.9 * r);
-  layers.robot.add(toolBall);
+  layers.path.add(toolBall);
+
+  // ---- meshes: each in its link's frame (link 0: the base), placed as the data says ----
+  const identity = new THREE.Matrix4();
+  const meshObjects = meshData.map((m, j) => {
+    const geometry = new THREE.BufferGeometry();
+    geometry.setAttribute("position", new THREE.BufferAttribute(m.vertices, 3));
+    geometry.setIndex(new THREE.BufferAttribute(m.faces, 1));
+    geometry.computeVertexNormals();
+    const colour = palette[m.link === 0 ? 0 : 1 + ((m.link - 1) % 7)];
+    const mesh = new THREE.Mesh(geometry, new THREE.MeshLambertMaterial({
+      color: colour, side: THREE.DoubleSide }));
+    mesh.matrixAutoUpdate = false;
+    mesh.userData.placement = frame34(m.placement, 0);
+    layers.meshes.add(labelled(mesh, () => `${linkName(m.link)} (mesh of ${m.part})`));
+    return mesh;
+  });
+  const hasMeshes = meshObjects.length > 0;
+
+  // ---- points: a workspace's targets, coloured by their value (a legend in the panel) ----
+  const ramp = [[0.050, 0.030, 0.528], [0.494, 0.012, 0.658], [0.798, 0.280, 0.470],
+    [0.973, 0.585, 0.254], [0.940, 0.975, 0.131]]; // plasma, as the report's figure
+  function colourOf(x) {
+    if (!Number.isFinite(x)) return [0.62, 0.64, 0.68];
+    const span = cloud.hi - cloud.lo;
+    const u = span > 0 ? Math.min(Math.max((x - cloud.lo) / span, 0), 1) * (ramp.length - 1) : 0;
+    const i = Math.min(Math.floor(u), ramp.length - 2), w = u - i;
+    return ramp[i].map((c, k) => c + w * (ramp[i + 1][k] - c));
+  }
+  if (cloud) {
+    const M = cloudValues.length;
+    const xyz = new Float32Array(M * 3), rgb = new Float32Array(M * 3);
+    for (let i = 0; i < M; i++) {
+      xyz.set([cloudXYZ[3 * i], cloudXYZ[3 * i + 1], cloudXYZ[3 * i + 2]], 3 * i);
+      rgb.set(colourOf(cloudValues[i]), 3 * i);
+    }
+    const geometry = new THREE.BufferGeometry();
+    geometry.setAttribute("position", new THREE.BufferAttribute(xyz, 3));
+    geometry.setAttribute("color", new THREE.BufferAttribute(rgb, 3));
+    const dots = new THREE.Points(geometry, new THREE.PointsMaterial({
+      size: 1.6 * r, vertexColors: true, sizeAttenuation: true }));
+    dots.userData.label = (hit) => {
+      const i = hit.index, x = cloudValues[i];
+      const name = cloud.names[i] ? `${cloud.names[i]} ` : "";
+      return `${name}(${fmtPoint([cloudXYZ[3 * i], cloudXYZ[3 * i + 1], cloudXYZ[3 * i + 2]])})` +
+        ` m: ${Number.isFinite(x) ? `${x.toPrecision(4)}` : "none"}`;
+    };
+    pickable.push(dots);
+    layers.points.add(dots);
+    document.getElementById("legend").hidden = false;
+    document.getElementById("legend-title").textContent = cloud.label;
+    document.getElementById("legend-lo").textContent = cloud.lo.toPrecision(4);
+    document.getElementById("legend-hi").textContent = cloud.hi.toPrecision(4);
+    const none = Array.from(cloudValues).filter((x) => !Number.isFinite(x)).length;
+    document.getElementById("legend-none").textContent =
+      `${M} points` + (none ? `; grey: ${none} without a value` : "");
+    const bar = document.getElementById("legend-bar").getContext("2d");
+    for (let px = 0; px < 240; px++) {
+      const c = colourOf(cloud.lo + ((cloud.hi - cloud.lo) * px) / 239);
+      bar.fillStyle = `rgb(${c.map((x) => Math.round(255 * x)).join(",")})`;
+      bar.fillRect(px, 0, 1, 14);
+    }
+  }
 
   function arrow(color, length, radius) {
     const g = new THREE.Group();
@@ -288,6 +360,11 @@
     toolTriad.matrix.copy(frame34(TF, k * 12));
     toolBall.position.fromArray(point(k, P - 1));
     for (let j = 0; j < K; j++) namedTriads[j].matrix.copy(frame34(NF, (k * K + j) * 12));
+    meshObjects.forEach((mesh, j) => {
+      const link = meshData[j].link;
+      const frame = link === 0 ? identity : frame34(LF, (k * n + link - 1) * 12);
+      mesh.matrix.multiplyMatrices(frame, mesh.userData.placement);
+    });
     if (pathLine) pathLine.geometry.setDrawRange(0, k + 1);
     showValues(k);
   }
@@ -364,6 +441,12 @@
       requestAnimationFrame(step);
     });
   }
+  if (!hasMeshes) document.getElementById("show-meshes").parentElement.hidden = true;
+  if (!cloud) document.getElementById("show-points").parentElement.hidden = true;
+  if (hasMeshes) { // the meshes are the links: the shapes only on demand
+    layers.robot.visible = false;
+    document.getElementById("show-robot").checked = false;
+  }
   for (const name of Object.keys(layers)) {
     const box = document.getElementById(`show-${name}`);
     if (!box) continue;
@@ -374,6 +457,7 @@
   // ---- labels on hover ----
   const tip = document.getElementById("tip");
   const ray = new THREE.Raycaster();
+  ray.params.Points.threshold = r;
   const mouse = new THREE.Vector2();
   renderer.domElement.addEventListener("pointermove", (event) => {
     const rect = renderer.domElement.getBoundingClientRect();
@@ -383,7 +467,7 @@
     const hit = ray.intersectObjects(pickable.filter(visible), false)[0];
     if (!hit) { tip.hidden = true; return; }
     const label = hit.object.userData.label;
-    tip.textContent = typeof label === "function" ? label() : label;
+    tip.textContent = typeof label === "function" ? label(hit) : label;
     tip.style.left = `${event.clientX - rect.left + 14}px`;
     tip.style.top = `${event.clientY - rect.top + 10}px`;
     tip.hidden = false;
@@ -432,6 +516,13 @@
     toolPoint: (t) => point(at(t), P - 1),
     q: (t) => Array.from(Q.subarray(at(t) * n, at(t) * n + n)),
     setVisible: (name, on) => { layers[name].visible = on; render(); },
+    meshes: meshData.length,
+    meshTriangles: meshData.reduce((a, m) => a + m.faces.length / 3, 0),
+    // where mesh j is placed at the time shown: its 4x4 in O_0, row-major
+    meshMatrix: (j) => { const e = meshObjects[j].matrix.elements;
+      return [0, 1, 2, 3].map((i) => [e[i], e[i + 4], e[i + 8], e[i + 12]]); },
+    points: cloudValues.length,
+    pointColour: (i) => colourOf(cloudValues[i]),
     // where a point of O_0 (m) is drawn, in CSS pixels of the page
     screenPoint: (p) => {
       const s = new THREE.Vector3(...p).project(camera);
