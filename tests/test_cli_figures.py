@@ -107,6 +107,8 @@ def test_no_plots_writes_no_image_and_the_report_still_works(verb, tmp_path, log
     assert images(out) == []
     assert not (out / "figures").exists()
     for page in out.glob("*.html"):  # the report says nothing of missing pictures
+        if page.name.startswith("view"):  # the 3D view (a page of its own, no report)
+            continue
         text = page.read_text(encoding="utf-8")
         assert "<img" not in text
         assert "figures/" not in text
@@ -121,6 +123,8 @@ def test_figures_are_png_and_svg_adds_svg(verb, tmp_path, log):
     pictures = images(png)
     assert pictures and all(p.startswith("figures/") and p.endswith(".png") for p in pictures)
     for page in png.glob("*.html"):  # a report shows its pictures inline, from the PNGs
+        if page.name.startswith("view"):  # the 3D view: no pictures, a script
+            continue
         text = page.read_text(encoding="utf-8")
         assert text.count("data:image/png;base64,") >= 1 and "image/svg" not in text
     both = tmp_path / "both"

@@ -159,7 +159,8 @@ def test_the_page_loads_offline_draws_the_robot_and_holds_fk(browser, motion):
     try:
         assert opened.view("time()") == 0.0
         drawn = opened.pixels()
-        for layer in ("robot", "axes", "frames", "named", "path"):
+        meshes = opened.view("meshes")
+        for layer in ("meshes", "robot", "axes", "frames", "named", "path"):
             opened.view("setVisible(a[0], false)", layer)
         without = opened.pixels()
         fk = LinkFrames(robot)
@@ -175,6 +176,7 @@ def test_the_page_loads_offline_draws_the_robot_and_holds_fk(browser, motion):
     assert opened.allowed == [opened.uri]  # the file itself, once: nothing else was asked
     share = _differ(drawn, without)
     assert share > MIN_ROBOT_PIXELS, f"the robot covers {share:.2%} of the view"
+    assert meshes == (7 if robot.name.startswith("ur5") else 0)  # the UR5's files: 7 links
     for k, (joints, links, tool, values) in held.items():
         np.testing.assert_allclose(joints, fk.joint_frames(q[k])[:, :3, 3], rtol=0, atol=TOL)
         np.testing.assert_allclose(links, fk.frames(q[k])[:, :3, 3], rtol=0, atol=TOL)

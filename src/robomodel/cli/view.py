@@ -31,8 +31,25 @@ def view_options(p: Parser) -> None:
     p.add_argument(
         "--title", metavar="TEXT", help="the page's heading (default: '<robot>: 3D view')"
     )
+    p.add_argument("--out", metavar="FILE", help="the HTML file to write (e.g. view.html)")
     p.add_argument(
-        "--out", required=True, metavar="FILE", help="the HTML file to write (e.g. view.html)"
+        "--animation",
+        metavar="FILE",
+        help="also (or only) an animation of the motion: a .gif, or an .mp4 where ffmpeg is "
+        "installed (drawn by matplotlib: the skeleton, joints, frames and tool path)",
+    )
+    p.add_argument(
+        "--fps",
+        type=float,
+        default=20.0,
+        metavar="N",
+        help="the animation's frames per second, one per 1/N s of the motion (default 20; at "
+        "most 300 frames: a longer motion plays faster)",
+    )
+    p.add_argument(
+        "--no-meshes",
+        action="store_true",
+        help="draw the links as shapes even where the URDF or MJCF names meshes",
     )
 
 
@@ -48,15 +65,30 @@ VIEW_VERB = Verb(
 """``robomodel view``: its line in ``robomodel --help``, its description, its options."""
 
 
-def _out_file(text: str) -> Path:
-    """``--out`` as a file to write, checked before any work."""
+def _out_file(text: str, option: str = "--out", what: str = "the HTML file") -> Path:
+    """``--out`` (or ``--animation``) as a file to write, checked before any work."""
     from robomodel.cli.arguments import UsageError
 
     path = Path(text)
     if path.is_dir():
-        raise UsageError(f"--out: {text[:200]} is a folder; name the HTML file to write")
+        raise UsageError(f"{option}: {text[:200]} is a folder; name {what} to write")
     if not path.parent.is_dir():
-        raise UsageError(f"--out: {str(path.parent)[:200]}: no such folder")
+        raise UsageError(f"{option}: {str(path.parent)[:200]}: no such folder")
+    return path
+
+
+def _animation_file(text: str) -> Path:
+    """``--animation``: a .gif, or an .mp4 where ffmpeg is installed."""
+    import shutil
+
+    from robomodel.cli.arguments import UsageError
+
+    path = _out_file(text, "--animation", "the .gif or .mp4 file")
+    suffix = path.suffix.lower()
+    if suffix not in (".gif", ".mp4"):
+        raise UsageError(f"--animation: {path.name[:200]}: write a .gif or an .mp4")
+    if suffix == ".mp4" and shutil.which("ffmpeg") is None:
+        raise UsageError(f"--animation: {path.name[:200]}: an MP4 needs ffmpeg; write a .gif")
     return path
 
 
@@ -66,7 +98,12 @@ def view_command(args: argparse.Namespace) -> int:
     from robomodel.reports.view_page import write_view
     from robomodel.studies.scene import read_trajectory, robot_scene
 
-    out = _out_file(args.out)
+    if args.out is None and args.animation is None:
+        raise UsageError("--out: name the HTML file to write (or --animation FILE.gif)")
+    out = _out_file(args.out) if args.out is not None else None
+    movie = _animation_file(args.animation) if args.animation is not None else None
+    if not (args.fps > 0 and args.fps <= 1000):
+        raise UsageError(f"--fps: {args.fps:g}: frames per second, above 0 and at most 1000")
     if args.q is not None and args.trajectory is not None:
         raise UsageError("--q: draws one configuration; --trajectory a motion: give one")
     robot = robot_from_args(args)
@@ -80,9 +117,32 @@ def view_command(args: argparse.Namespace) -> int:
         if q is None:
             q = vector(",".join(["0"] * n), n, "q")
         what = "one configuration"
-    scene = robot_scene(robot, q, t)
-    print(f"robomodel: view: {robot.name}, {what}; writing {out}", file=sys.stderr, flush=True)
-    path = write_view(scene, out, title=args.title)
-    size = path.stat().st_size
-    print(f"wrote {path} ({size / 1e6:.1f} MB: {robot.name}, {what}; links drawn as shapes)")
+    scene = robot_scene(robot, q, t, meshes=not args.no_meshes)
+    drawn = scene.notes[0].split(" (")[0]
+    if out is not None:
+        print(f"robomodel: view: {robot.name}, {what}; writing {out}", file=sys.stderr, flush=True)
+        path = write_view(scene, out, title=args.title)
+        size = path.stat().st_size
+        print(f"wrote {path} ({size / 1e6:.1f} MB: {robot.name}, {what}; {drawn})")
+    if movie is not None:
+        _write_movie(scene, movie, args.fps, what)
     return 0
+
+
+def _write_movie(scene, movie: Path, fps: float, what: str) -> None:
+    """The animation, with its progress on stderr once it has run for a second."""
+    import time
+
+    from robomodel.reports.animation import write_animation
+
+    start, said = time.perf_counter(), [0.0]
+
+    def progress(done: int, total: int) -> None:
+        now = time.perf_counter() - start
+        if now > 1.0 and (now - said[0] >= 1.0 or done == total):
+            said[0] = now
+            print(f"robomodel: view: frame {done}/{total}", file=sys.stderr, flush=True)
+
+    path, frames = write_animation(scene, movie, fps=fps, progress=progress)
+    size = path.stat().st_size
+    print(f"wrote {path} ({size / 1e6:.1f} MB: {frames} frames at {fps:g}/s; {what})")

@@ -32,6 +32,7 @@ EXTRAS: dict[str, tuple[str, str]] = {
     "distributed": ("sweep", "a sweep on a Dask cluster"),
     "pyarrow": ("sweep", "writing a sweep's results (Parquet)"),
     "mujoco": ("mjcf", "reading or writing MJCF (MuJoCo) files"),
+    "trimesh": ("view", "drawing a URDF's meshes in the 3D view"),
 }
 """Top-level module → (the extra of ``pyproject.toml`` that installs it, what needs it)."""
 

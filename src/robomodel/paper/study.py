@@ -273,6 +273,12 @@ def _study(
     write("trajectory.csv", traj.csv())
     write("energy.csv", traj.energy_csv())
     results.json("summary.json", traj.summary())
+    if traj.t.size:  # the motion in 3D, linked first in the report
+        from robomodel.reports.view_page import VIEW_FILE, view_html
+        from robomodel.studies.scene import trajectory_scene
+
+        scene = trajectory_scene(robot, traj.t, traj.q, what="the simulated motion")
+        write(VIEW_FILE, view_html(scene, title=f"{robot.name}: the study's motion"))
     if traj.status == "interrupted":  # Ctrl-C: keep what is done, draw nothing more
         results.finish(incomplete=traj.message)
         return traj, {}

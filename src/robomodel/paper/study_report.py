@@ -148,6 +148,10 @@ def study_report(
     """
     p = comparison.get("paper")
     lines = _summary_lines(robot, traj, spec, checks, p)
+    if (folder / "view.html").is_file():  # the view comes first, the figures stay
+        from robomodel.reports.view_page import view_markdown
+
+        lines[4:4] = view_markdown("the simulated motion")
     lines += ["", "## The robot", "", "```", str(robot), "```", ""]
     lines += _equation_lines(symbolic, forms, checks)
     lines += _simulation_lines(robot, traj)

@@ -23,7 +23,9 @@ from robomodel.core.formatting import format_number
 from robomodel.description.robot import Robot
 from robomodel.reports.figures import FORMATS, stacked_figure
 from robomodel.reports.results_folder import ResultsFolder
+from robomodel.reports.view_page import VIEW_FILE, view_html, view_markdown
 from robomodel.studies.identification.excitation import Excitation, excitation
+from robomodel.studies.scene import trajectory_scene
 
 __all__ = ["excitation_figures", "excitation_summary", "run_excitation", "write_excitation"]
 
@@ -117,13 +119,16 @@ def excitation_figures(result: Excitation) -> dict[str, Figure]:
     return figures
 
 
-def _markdown(result: Excitation, summary: dict[str, Any], image: str | None) -> str:
+def _markdown(
+    result: Excitation, summary: dict[str, Any], image: str | None, view: bool = False
+) -> str:
     g = format_number
     lim, peaks = result.limits, summary["peaks"]
     kinds = [j.kind for j in result.robot.joints]
     lines = [
         f"# {result.robot.name}: excitation trajectory",
         "",
+        *(view_markdown("the excitation trajectory") if view else []),
         f"Periodic joint motion for identifying the {len(result.base_names)} base parameters: "
         f"a finite Fourier series of {result.harmonics} harmonics of "
         f"{g(result.omega / (2 * np.pi))} Hz (ω_f = {g(result.omega)} rad/s) per joint, "
@@ -171,7 +176,8 @@ def _markdown(result: Excitation, summary: dict[str, Any], image: str | None) ->
         ):
             lines += [f"![{caption}](figures/{key}.{image})", ""]
     figures = ", `figures/`" if image is not None else ""
-    lines += [f"Files: `trajectory.csv` (t, q, q̇, q̈), `excitation.json`{figures}.", ""]
+    page = ", `view.html` (the robot in 3D)" if view else ""
+    lines += [f"Files: `trajectory.csv` (t, q, q̇, q̈), `excitation.json`{figures}{page}.", ""]
     return "\n".join(lines)
 
 
@@ -181,19 +187,27 @@ def write_excitation(
     *,
     formats: Sequence[str] = FORMATS,
     rate: float | None = None,
+    view: bool = True,
 ) -> list[Path]:
     """Write ``result`` into the folder ``out`` (created, or an earlier results folder
     replaced); returns the paths written. ``formats=()`` writes no figures; ``rate`` (Hz)
-    samples ``trajectory.csv`` at that rate (default: the optimisation's samples)."""
+    samples ``trajectory.csv`` at that rate (default: the optimisation's samples);
+    ``view=False`` leaves out ``view.html`` (the trajectory in 3D, linked first)."""
     summary = excitation_summary(result)
     trajectory = result.csv(rate=rate)
     with ResultsFolder(out) as folder:
+        if view:
+            scene = trajectory_scene(
+                result.robot, result.t, result.q, what="the excitation trajectory"
+            )
+            folder.text(VIEW_FILE, view_html(scene, title=f"{result.robot.name}: excitation"))
         folder.text("trajectory.csv", trajectory)
         folder.json("excitation.json", summary)
         if formats:
             folder.figures(excitation_figures(result), formats=formats)
         image = next((f for f in ("png", "svg") if f in formats), None)
-        folder.report(_markdown(result, summary, image), title=f"{result.robot.name}: excitation")
+        markdown = _markdown(result, summary, image, view)
+        folder.report(markdown, title=f"{result.robot.name}: excitation")
     return folder.files
 
 
@@ -204,6 +218,7 @@ def run_excitation(
     *,
     formats: Sequence[str] = FORMATS,
     rate: float | None = None,
+    view: bool = True,
     log: Callable[[str], None] = lambda message: None,
     **options: Any,
 ) -> Excitation:
@@ -211,5 +226,5 @@ def run_excitation(
     keywords) written to ``out`` by :func:`write_excitation`: what ``robomodel excite`` does."""
     result = excitation(robot, duration, log=log, **options)
     log("writing the results")
-    write_excitation(result, out, formats=formats, rate=rate)
+    write_excitation(result, out, formats=formats, rate=rate, view=view)
     return result

@@ -31,6 +31,7 @@ import numpy as np
 from robomodel.reports.figures import FORMATS
 from robomodel.reports.results_folder import INCOMPLETE, ResultsFolder
 from robomodel.reports.sweep_figures import sweep_figures
+from robomodel.reports.view_page import VIEW_FILE, view_html, view_markdown
 from robomodel.studies.sweep import OK, SweepSpec, model_and_inputs
 from robomodel.studies.sweep.run import (
     CHUNKS,
@@ -112,9 +113,13 @@ def _csv_bytes(columns: dict[str, np.ndarray]) -> bytes:
     return sink.getvalue()
 
 
-def _markdown(spec, robot, outcome: SweepOutcome, figures: Sequence[str], extra: str) -> str:
+def _markdown(
+    spec, robot, outcome: SweepOutcome, figures: Sequence[str], extra: str, view: bool = False
+) -> str:
     s = outcome.summary
     lines = [f"# Sweep of {robot.name}", ""]
+    if view:
+        lines += view_markdown("the targets, coloured by the force they need")
     what = "simulated for" if spec.mode == "forces" else "reaching each target in"
     lines += [
         f"{outcome.points:,} points, each {what} {spec.t_end:g} s "
@@ -234,6 +239,7 @@ def write_sweep(
     formats: Sequence[str] = FORMATS,
     log: Callable[[str], None] = lambda m: None,
     report_extra: Callable[[SweepSpec, object, dict], str] | None = None,
+    view: bool = True,
 ) -> SweepOutcome:
     """Run ``spec`` and write its folder ``out`` (see the module's text).
 
@@ -253,6 +259,10 @@ def write_sweep(
         none drawn, and the report shows none.
     report_extra
         A section more for the report, made from ``(spec, robot, results)`` (``sizing``).
+    view
+        For a reaching sweep, ``view.html``: the robot at rest among the targets, each
+        coloured by the load it needs (:func:`robomodel.studies.sweep.view_targets.target_loads`),
+        linked first in the report.
 
     Returns
     -------
@@ -312,8 +322,16 @@ def write_sweep(
         figs = sweep_figures(spec, robot, results) if total and formats else {}
         folder.figures(figs, formats=formats)
         extra = report_extra(spec, robot, results) if report_extra else ""
+        view = view and spec.mode == "reach" and total > 0
+        if view:
+            from robomodel.studies.scene import workspace_scene
+            from robomodel.studies.sweep.view_targets import target_loads
+
+            scene = workspace_scene(robot, *target_loads(robot, results))
+            folder.text(VIEW_FILE, view_html(scene, title=f"{robot.name}: the sweep's targets"))
         folder.report(
-            _markdown(spec, robot, outcome, list(figs), extra), title=f"sweep of {robot.name}"
+            _markdown(spec, robot, outcome, list(figs), extra, view),
+            title=f"sweep of {robot.name}",
         )
     outcome.files = folder.files
     return outcome

@@ -41,7 +41,18 @@ from robomodel.core.files import atomic_write_text
 from robomodel.core.version import __version__
 from robomodel.studies.scene import RobotScene
 
-__all__ = ["THREE_VERSION", "scene_data", "three_script", "view_html", "write_view"]
+__all__ = [
+    "THREE_VERSION",
+    "VIEW_FILE",
+    "scene_data",
+    "three_script",
+    "view_html",
+    "view_markdown",
+    "write_view",
+]
+
+VIEW_FILE = "view.html"
+"""The page's name in a results folder."""
 
 THREE_VERSION = "0.170.0"
 """The three.js release shipped in ``reports/assets`` (npm ``three@0.170.0``)."""
@@ -216,6 +227,15 @@ def view_html(scene: RobotScene, *, title: str | None = None) -> str:
 def write_view(scene: RobotScene, path: str | Path, *, title: str | None = None) -> Path:
     """Write :func:`view_html` of ``scene`` to ``path`` atomically; returns the path."""
     return atomic_write_text(Path(path), view_html(scene, title=title))
+
+
+def view_markdown(what: str, name: str = VIEW_FILE) -> list[str]:
+    """A report's first lines: the link to its 3D view ``name`` (what it shows), a blank."""
+    return [
+        f"**[The robot in 3D: {what}]({name})** — one page that opens offline in any "
+        "browser (orbit, zoom; play the motion, `#t=SECONDS` opens it at an instant).",
+        "",
+    ]
 
 
 _PAGE = """<!DOCTYPE html>

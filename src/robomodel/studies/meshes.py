@@ -130,7 +130,12 @@ def link_meshes(robot: Robot) -> tuple[tuple[SceneMesh, ...], str]:
     """
     from robomodel.core.extras import MissingExtra
 
-    found = visuals(robot_file(robot), robot)
+    path = robot_file(robot)
+    if path is None:
+        toml = not str(robot.source or "").lower().endswith((".urdf", ".xml"))
+        why = "a robot file (TOML) names no meshes" if toml else "its file was not loaded here"
+        return (), f"links drawn as shapes ({why})"
+    found = visuals(path, robot)
     if not found.parts:
         return (), f"links drawn as shapes ({found.note})"
     read: list[tuple[Visual, np.ndarray, np.ndarray]] = []
