@@ -307,3 +307,47 @@ def test_a_ten_second_simulation_is_played_where_simulate_says_the_gripper_is(br
     assert seconds < OPEN_BOUND, f"opened in {seconds:.2f} s"
     for k, tool in held.items():
         np.testing.assert_allclose(tool, rows[k, -3:], rtol=0, atol=TOL)
+
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+
+
+def test_a_reports_view_loads_offline_without_error(browser, tmp_path):
+    # `robomodel excite` writes view.html beside its report, which links it first
+    out = tmp_path / "excite"
+    result = run_cli("excite", EXAMPLES / "planar3.toml", "--duration", "2", "--harmonics", "2",
+                     "--max-iterations", "5", "--no-plots", "--out", out)  # fmt: skip
+    assert result.code == 0, result.err
+    opened = Opened(browser, out / "view.html", "#t=1")
+    try:
+        drawn = opened.pixels()
+        at = opened.view("time()")
+        samples = opened.view("samples")
+    finally:
+        opened.close()
+    assert opened.errors == [] and opened.refused == [] and opened.allowed == [opened.uri]
+    assert samples > 1 and abs(at - 1.0) < 0.1
+    assert float(np.mean(np.abs(drawn - drawn[0, 0]).max(axis=-1) > 8)) > MIN_ROBOT_PIXELS
+
+
+def test_the_sizing_workspace_page_shows_its_points(browser, tmp_path):
+    out = tmp_path / "sizing"
+    result = run_cli("sizing", EXAMPLES / "planar3.toml", "--payload", "0:3:2", "--target-count",
+                     "12", "--duration", "1", "--samples", "101", "--out", out, "--workers", "1",
+                     "--no-progress", "--no-plots")  # fmt: skip
+    assert result.code == 0, result.err
+    opened = Opened(browser, out / "view.html")
+    try:
+        count = opened.view("points")
+        shown = opened.pixels()
+        opened.view("setVisible(a[0], false)", "points")
+        without = opened.pixels()
+        legend = opened.page.inner_text("#legend")
+        colours = [opened.view("pointColour(a[0])", i) for i in range(count)]
+    finally:
+        opened.close()
+    assert opened.errors == [] and opened.refused == []
+    assert count == 12 and "largest drive load" in legend and "12 points" in legend
+    # 12 dots in a 605 x 592 canvas: measured 0.13 % of it; the bound is under half of that
+    assert _differ(shown, without) > 0.0005, "the points change no pixel"
+    assert len({tuple(np.round(c, 3)) for c in colours}) > 1  # coloured by their load

@@ -248,7 +248,7 @@
     geometry.setAttribute("position", new THREE.BufferAttribute(xyz, 3));
     geometry.setAttribute("color", new THREE.BufferAttribute(rgb, 3));
     const dots = new THREE.Points(geometry, new THREE.PointsMaterial({
-      size: 1.6 * r, vertexColors: true, sizeAttenuation: true }));
+      size: 2.5 * r, vertexColors: true, sizeAttenuation: true }));
     dots.userData.label = (hit) => {
       const i = hit.index, x = cloudValues[i];
       const name = cloud.names[i] ? `${cloud.names[i]} ` : "";
