@@ -31,10 +31,11 @@ from robomodel.description.visuals import Visual, robot_file, visuals
 
 __all__ = ["MAX_TRIANGLES", "SceneMesh", "decimate", "link_meshes"]
 
-MAX_TRIANGLES = 200_000
+MAX_TRIANGLES = 150_000
 """Most triangles of all a robot's meshes on one page: ~24 bytes each in the page (float32
-vertices and uint32 faces as base64), ~5 MB, so that a page with a long motion stays under
-~10 MB. Each mesh gets a share in proportion to its own count."""
+vertices and uint32 faces as base64), ~3.6 MB; with three.js (0.75 MB) and a 7-joint arm's
+2 000 samples (~5 MB) a page stays under ~10 MB. Each mesh gets a share in proportion to
+its own count."""
 
 
 @dataclass(frozen=True)

@@ -51,8 +51,9 @@ this is a page of ~160 MB; a longer motion is a mistake (keep one sample in k)."
 
 MAX_PAGE_SAMPLES = 2_000
 """Most samples of a motion a report's page shows (:func:`trajectory_scene` keeps one in k
-and the last): a 7-joint arm's page is then ~3.5 MB of numbers at most, where its 10 001
-samples would be ~16 MB; the page says when it kept fewer than the motion has."""
+and the last): ~2.1 KB a sample for a 6-joint arm (a UR5's 1 668 samples of a 10 s motion
+are 3.5 MB of the page's 4.3 MB), so ~5 MB at most for a 7-joint one, where 10 001 samples
+would be ~25 MB; the page says when it kept fewer than the motion has."""
 
 _AXES = {"x": 0, "y": 1, "z": 2}
 
