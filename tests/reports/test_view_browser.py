@@ -14,6 +14,7 @@ Debian's as root). Without them the tests skip, except under ``CI=true``, where 
 
 from __future__ import annotations
 
+import importlib.util
 import io
 import os
 import shutil
@@ -176,7 +177,8 @@ def test_the_page_loads_offline_draws_the_robot_and_holds_fk(browser, motion):
     assert opened.allowed == [opened.uri]  # the file itself, once: nothing else was asked
     share = _differ(drawn, without)
     assert share > MIN_ROBOT_PIXELS, f"the robot covers {share:.2%} of the view"
-    assert meshes == (7 if robot.name.startswith("ur5") else 0)  # the UR5's files: 7 links
+    readable = importlib.util.find_spec("trimesh") is not None  # the `view` extra
+    assert meshes == (7 if robot.name.startswith("ur5") and readable else 0)  # UR5: 7 links
     for k, (joints, links, tool, values) in held.items():
         np.testing.assert_allclose(joints, fk.joint_frames(q[k])[:, :3, 3], rtol=0, atol=TOL)
         np.testing.assert_allclose(links, fk.frames(q[k])[:, :3, 3], rtol=0, atol=TOL)
