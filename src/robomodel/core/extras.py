@@ -33,6 +33,7 @@ EXTRAS: dict[str, tuple[str, str]] = {
     "pyarrow": ("sweep", "writing a sweep's results (Parquet)"),
     "mujoco": ("mjcf", "reading or writing MJCF (MuJoCo) files"),
     "casadi": ("casadi", "building a model's CasADi functions"),
+    "trimesh": ("view", "drawing a URDF's meshes in the 3D view"),
 }
 """Top-level module → (the extra of ``pyproject.toml`` that installs it, what needs it)."""
 
