@@ -50,6 +50,7 @@ FLAGS = {
     "kp": "--kp",
     "lang": "--lang",
     "max_iterations": "--max-iterations",
+    "method": "--method",
     "metrics": "--metrics",
     "motion": "--motion",
     "name": "--name",

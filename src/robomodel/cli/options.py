@@ -36,6 +36,8 @@ CHOICES = {
     ("export", "--lang"): ("robomodel.export", "LANGUAGES"),
     ("derive", "--format"): ("robomodel.symbolic.printing", "FORMATS"),
     ("identify", "--method"): ("robomodel.studies.identification.estimation", "METHODS"),
+    ("simulate", "--method"): ("robomodel.studies.state_jacobian", "METHODS"),
+    ("reach", "--method"): ("robomodel.studies.reach", "METHODS"),
     ("reach", "--profile"): ("robomodel.studies.reach", "PROFILES"),
     ("reach", "--control"): ("robomodel.studies.reach", "CONTROLS"),
     ("reach", "--path"): ("robomodel.studies.reach", "PATHS"),

@@ -181,6 +181,13 @@ def _simulate(p: Parser) -> None:
         "DOP853)",
     )
     p.add_argument(
+        "--method",
+        choices=choices("simulate", "--method"),
+        help="the integrator: dop853 (adaptive, explicit), radau (adaptive, implicit, the exact "
+        "Jacobian: for stiff motions, a high-gain controller) or rk4 (needs --dt); default: "
+        "rk4 with --dt, else dop853",
+    )
+    p.add_argument(
         "--every",
         type=int,
         default=1,
@@ -282,6 +289,13 @@ def _reach(p: Parser) -> None:
     )
     p.add_argument(
         "--omega", type=float, default=20.0, help="controller bandwidth, rad/s (default: 20)"
+    )
+    p.add_argument(
+        "--method",
+        choices=choices("reach", "--method"),
+        default="dop853",
+        help="the closed loop's integrator: dop853 (explicit; refuses an --omega too fast to "
+        "follow) or radau (implicit, the exact Jacobian: any --omega; default: dop853)",
     )
     p.add_argument(
         "--mismatch",

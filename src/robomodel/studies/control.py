@@ -272,11 +272,27 @@ class _TrackingController:
         self.n = self.model.n
         self.reference = _as_reference(reference)
         self.limits = saturation_limits(self.model.robot, saturation)
+        self._compiled_derivatives = None  # built on the first jacobian()
 
     def _clip(self, tau: np.ndarray) -> np.ndarray:
         if self.limits is None:
             return tau
         return np.clip(tau, -self.limits, self.limits)
+
+    def _unclipped(self, tau: np.ndarray) -> np.ndarray:
+        """``(n, 1)``: 1 for the drives whose command ``tau`` is within its limit, 0 where it
+        is clipped (there the command is the limit, a constant: its derivative is 0)."""
+        if self.limits is None:
+            return np.ones((self.n, 1))
+        return (np.abs(tau) < self.limits).astype(float)[:, None]
+
+    def _derivatives(self):
+        """The exact derivatives of the controller's model (built once, then cached)."""
+        if self._compiled_derivatives is None:
+            from robomodel.compiled.derivatives_module import compile_derivatives
+
+            self._compiled_derivatives = compile_derivatives(self.model.robot)
+        return self._compiled_derivatives
 
     def tracking_error(self, traj) -> np.ndarray:
         """``q_d(t) - q(t)`` at the samples of ``traj``, shape (m, n), rad | m."""
@@ -327,6 +343,17 @@ class PDGravity(_TrackingController):
         tau = self.kp * (q_d - q) + self.kd * (qd_d - qd) + self.model.gravity(q)
         return self._clip(tau)
 
+    def jacobian(self, t: float, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(∂Q/∂q, ∂Q/∂q̇)`` of :meth:`force` at ``(t, q, q̇)``, each (n, n): ``−Kp + ∂g/∂q``
+        and ``−Kd`` (N·m/rad, N·m·s/rad ... by the joints' kinds), rows of clipped drives
+        zero. What an implicit integrator (``simulate(..., method="radau")``) needs."""
+        q_d, qd_d, _ = _evaluate(self.reference, t, self.n)
+        q, qd = np.asarray(q, dtype=float), np.asarray(qd, dtype=float)
+        tau = self.kp * (q_d - q) + self.kd * (qd_d - qd) + self.model.gravity(q)
+        keep = self._unclipped(tau)
+        dq = self._derivatives().gravity_derivative(q) - np.diag(self.kp)
+        return keep * dq, keep * -np.diag(self.kd)
+
     def __repr__(self) -> str:
         return f"PDGravity({self.model.robot.name}, kp={self.kp.tolist()}, kd={self.kd.tolist()})"
 
@@ -372,6 +399,23 @@ class ComputedTorque(_TrackingController):
         q_d, qd_d, qdd_d = _evaluate(self.reference, t, self.n)
         v = qdd_d + self.kd * (qd_d - qd) + self.kp * (q_d - q)
         return self._clip(self.model.inverse_dynamics(q, qd, v))  # M v + h
+
+    def jacobian(self, t: float, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(∂Q/∂q, ∂Q/∂q̇)`` of :meth:`force` at ``(t, q, q̇)``, each (n, n).
+
+        With ``v = q̈_d + Kd (q̇_d − q̇) + Kp (q_d − q)`` and ``Q = ID(q, q̇, v)``:
+        ``∂Q/∂q = ∂ID/∂q − M Kp`` and ``∂Q/∂q̇ = ∂ID/∂q̇ − M Kd``, the inverse dynamics'
+        exact derivatives at ``(q, q̇, v)`` (:mod:`robomodel.compiled.derivatives_module`);
+        rows of clipped drives zero. What an implicit integrator
+        (``simulate(..., method="radau")``) needs.
+        """
+        q_d, qd_d, qdd_d = _evaluate(self.reference, t, self.n)
+        q, qd = np.asarray(q, dtype=float), np.asarray(qd, dtype=float)
+        v = qdd_d + self.kd * (qd_d - qd) + self.kp * (q_d - q)
+        dq, dqd = self._derivatives().inverse_dynamics_derivatives(q, qd, v)
+        m = np.asarray(self.model.mass_matrix(q), dtype=float)
+        keep = self._unclipped(self.model.inverse_dynamics(q, qd, v))
+        return keep * (dq - m * self.kp), keep * (dqd - m * self.kd)
 
     def __repr__(self) -> str:
         return (

@@ -1,6 +1,8 @@
 """The Python engine of :func:`robomodel.studies.simulation.simulate`: the compiled
 integrator's algorithm with scipy's ``DOP853`` stepped by hand (or classical RK4 with the
-forces held over each step) and Python callbacks.
+forces held over each step) and Python callbacks; also the implicit ``Radau`` (IIA, order 5)
+with the exact Jacobian of the state derivative (:mod:`robomodel.studies.state_jacobian`),
+stepped and guarded the same way, for stiff motions.
 
 It runs where a model has no compiled integrator (the Python backend, no C compiler) or when
 ``engine="python"`` is asked for, and behaves as the C one: the same guardrails, the same
@@ -41,6 +43,7 @@ def integrate_python(
     bar,
     max_steps: int = 0,
     coulomb=None,
+    jacobian=None,
 ) -> dict:
     """The integrator of the compiled model, with scipy's DOP853 and Python callbacks.
 
@@ -70,6 +73,11 @@ def integrate_python(
         as the compiled integrator does (a slipping joint's friction ``coulomb·slip`` held
         over the step, a stuck one at ``q̇ = 0`` while its friction can hold it, the changes
         located between steps). None: ``sign(q̇)`` as the model gives it.
+    jacobian : callable, optional
+        The adaptive steps are Radau's instead of DOP853's, with this Jacobian of the state
+        derivative: ``jacobian(t, q, qd, Q, applied, friction)`` (a
+        :class:`~robomodel.studies.state_jacobian.StateJacobian`). Where a joint sticks (its
+        mode's dynamics hold it) the Jacobian is central differences of the right-hand side.
 
     Returns
     -------
@@ -78,6 +86,7 @@ def integrate_python(
     """
     # Friction modes are followed by the adaptive steps only; RK4 holds sign(q̇) as given.
     run = _Run(model, force, y0, float(times[0]), limits, None if dt else coulomb)
+    run.jacobian = jacobian
     status = Status.COMPLETED
     try:
         tau = run.start()
@@ -136,6 +145,9 @@ class _Run:
         self.info = {"joint": -1, "value": 0.0, "bound": 0.0, "message": ""}
         # The last step and Hairer's stiffness test, as the compiled integrator keeps them.
         self.stiffness = {"h": 0.0, "hlamb": 0.0, "iasti": 0, "nonsti": 0, "stiff": 0}
+        self.jacobian = None  # Radau's steps with this Jacobian; None: DOP853's
+        self.njev = 0
+        self.velocity_atol = None  # Radau's absolute tolerance of each velocity
 
     # -- the right-hand side ----------------------------------------------------------------
 
@@ -217,6 +229,56 @@ class _Run:
         n = self.n
         qdd = self.forward(y[:n], y[n : 2 * n], held)
         return np.concatenate([y[n : 2 * n], qdd, self.works(y[n : 2 * n], held)])
+
+    def state_jacobian(self, t: float, y: np.ndarray) -> np.ndarray:
+        """Radau's ``∂ẏ/∂y`` at ``(t, y)``: exact in the friction modes that slip, central
+        differences of :meth:`rate` where a joint sticks (its dynamics are then the free
+        joints' alone)."""
+        n = self.n
+        self.njev += 1
+        if self.slip is not None and np.any((self.coulomb > 0) & (self.slip == 0)):
+            return self.differenced_jacobian(t, y)
+        q, qd = y[:n], y[n : 2 * n]
+        tau = self.force_at(t, y)
+        applied = tau if self.slip is None else tau - self.correction(qd)
+        friction = None
+        if self.width == 2 * n + 2:
+            friction = self.model.friction(qd)
+            if self.slip is not None:
+                friction = friction + self.correction(qd)
+        try:
+            return self.jacobian(t, q.copy(), qd.copy(), tau, applied, friction)
+        except ValueError:  # M not positive definite (SingularMassMatrix)
+            overflowed = not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd)))
+            raise _Singular(overflowed) from None
+        except Exception as exc:  # a user's controller's jacobian(): report, do not crash
+            raise _ForceFailure(f"the force's Jacobian: {type(exc).__name__}: {exc}") from exc
+
+    def radau_atol(self, atol: float) -> np.ndarray:
+        """Radau's absolute tolerances: ``atol`` for the positions; for each velocity at least
+        its rounding floor ``ulp(1)·sqrt(max_j |∂q̈_i/∂q_j|)`` at the start (a gain Kp turns
+        q's last digit into Kp·ulp of acceleration, and the velocities of a loop of
+        bandwidth ω = sqrt(Kp) are fixed no finer than about ω·ulp: no step meets a finer
+        test); none for the works (see :meth:`solver`). Kept in ``velocity_atol``."""
+        n = self.n
+        if self.velocity_atol is None:
+            stiffness = np.max(np.abs(self.state_jacobian(self.t, self.y)[n : 2 * n, :n]), axis=1)
+            self.velocity_atol = np.maximum(atol, np.spacing(1.0) * np.sqrt(stiffness))
+        out = np.full(self.width, np.inf)
+        out[:n] = atol
+        out[n : 2 * n] = self.velocity_atol
+        return out
+
+    def differenced_jacobian(self, t: float, y: np.ndarray) -> np.ndarray:
+        """Central differences of :meth:`rate` in ``q`` and ``q̇`` (the works' columns zero)."""
+        jac = np.zeros((self.width, self.width))
+        for j in range(2 * self.n):
+            h = 6e-6 * max(1.0, abs(y[j]))
+            up, down = np.array(y, dtype=float), np.array(y, dtype=float)
+            up[j] += h
+            down[j] -= h
+            jac[:, j] = (self.rate(t, up) - self.rate(t, down)) / (up[j] - down[j])
+        return jac
 
     # -- the friction modes -----------------------------------------------------------------
 
@@ -357,9 +419,17 @@ class _Run:
     # -- adaptive steps: DOP853 -------------------------------------------------------------
 
     def solver(self, t_end: float, tolerances: dict, **first_step):
-        """scipy's DOP853 from the current instant and state to ``t_end``."""
-        from scipy.integrate import DOP853
+        """scipy's DOP853 (Radau with :meth:`state_jacobian` where the run has a Jacobian)
+        from the current instant and state to ``t_end``."""
+        from scipy.integrate import DOP853, Radau
 
+        if self.jacobian is not None:
+            # The works are quadratures the state drives, out of Radau's error test and Newton
+            # test (an infinite atol): their rate q̇·Q carries the force's rounding (a gain Kp
+            # times q's last digit), undamped, and with it no Newton iteration would converge.
+            tolerances = {**tolerances, "atol": self.radau_atol(tolerances["atol"])}
+            jac = self.state_jacobian
+            return Radau(self.rate, self.t, self.y, t_end, jac=jac, **tolerances, **first_step)
         return DOP853(self.rate, self.t, self.y, t_end, **tolerances, **first_step)
 
     def adaptive_steps(self, times, t_end: float, tolerances: dict, max_steps: int, bar) -> Status:
@@ -375,8 +445,10 @@ class _Run:
                 continue  # shrunk to close in on a failure: try again
             if status:
                 return status
-            # the stages' coefficients of the solver stepped here (its class's A, 12 x 12)
-            _stiffness_test(self.stiffness, solver, y_old, solver.A, 2 * self.n)
+            if self.jacobian is None:  # DOP853: its stages' coefficients (A, 12 x 12)
+                _stiffness_test(self.stiffness, solver, y_old, solver.A, 2 * self.n)
+            else:  # Radau's steps are not held by stiffness: no test, the last step kept
+                self.stiffness["h"] = solver.t - solver.t_old
             end = self.end_of_step(solver)
             self.sample_outputs(times, solver, end.t_sampled, end.dense)
             self.t, self.y = end.t, end.y
@@ -470,6 +542,8 @@ class _Run:
             "stiff": self.stiffness["stiff"],
             "every": every,
             "switches": self.switches,
+            "njev": self.njev,
+            "velocity_atol": None if self.velocity_atol is None else self.velocity_atol.tolist(),
             **self.info,
         }
 

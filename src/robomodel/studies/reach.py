@@ -46,6 +46,7 @@ __all__ = [
     "PROFILES",
     "CONTROLS",
     "PATHS",
+    "METHODS",
 ]
 
 PROFILES = ("quintic", "trapezoid", "line", "time-optimal")
@@ -53,6 +54,9 @@ CONTROLS = ("none", "computed-torque", "pd")
 PATHS = ("free", "joint", "tool")
 """The paths a time-optimal motion follows: free (the fastest of all motions, by
 collocation), the joint-space line, the tool's straight line (both by TOPP-RA)."""
+METHODS = ("dop853", "radau")
+"""The closed loop's integrator: explicit DOP853, or implicit Radau with the exact Jacobian
+(a high ``natural_frequency``: :func:`robomodel.studies.simulation.simulate`'s ``method``)."""
 TOOL_PATH_POINTS = 101
 """Inverse-kinematics points of a tool line's path (a cubic spline through them)."""
 
@@ -342,6 +346,7 @@ def reach(
     orientation: np.ndarray | None = None,
     redundancy: str = "start",
     path: str = "free",
+    method: str = "dop853",
 ) -> ReachResult:
     """Plan and check the motion of the gripper from ``q_start`` to ``target``.
 
@@ -378,6 +383,11 @@ def reach(
     redundancy : {"start", "centre"}
         Which solution a redundant arm takes: the one nearest ``q_start``, or nearest the
         joint-range centres (:mod:`robomodel.studies.redundancy`).
+    method : {"dop853", "radau"}
+        The closed loop's integrator: explicit DOP853, whose steps a high
+        ``natural_frequency`` holds at ``6/ω`` (refused where they would exceed the step
+        budget), or implicit Radau with the exact Jacobian, whose steps it does not hold
+        (a stiff loop: ω = 10⁶ rad/s runs in about a second).
 
     Returns
     -------
@@ -387,6 +397,10 @@ def reach(
         raise ValueError(f"profile must be one of {', '.join(PROFILES)}, not {profile!r}")
     if controller not in CONTROLS:
         raise ValueError(f"control must be one of {', '.join(CONTROLS)}, not {controller!r}")
+    if method not in METHODS:
+        raise PlanningError(
+            f"must be one of {', '.join(METHODS)}, not {method!r}", argument="method"
+        )
     model = compile_model(robot)
     ik, summary, plan, tau = reach_forces(
         model,
@@ -411,35 +425,47 @@ def reach(
     q0 = np.asarray(summary["q_start"])
     closed = None
     if controller != "none":
-        _check_followable(natural_frequency, plan.duration)
+        _check_followable(natural_frequency, plan.duration, method)
         log(f"simulating the closed loop ({controller}, mass mismatch {mismatch:g} %)")
         actual = compile_model(perturbed_robot(robot, 1 + mismatch / 100))
-
-        def reference(t: float):
-            return plan.at(min(max(t, 0.0), plan.duration))
-
-        if controller == "computed-torque":
-            ctl = control.ComputedTorque(
-                model, reference, natural_frequency=natural_frequency, saturation="robot"
-            )
-        else:
-            diag = np.diagonal(model.mass_matrix(ik.q))
-            w = natural_frequency
-            ctl = control.PDGravity(model, reference, w**2 * diag, 2 * w * diag, saturation="robot")
-        closed = simulate(actual, ctl, plan.duration, q0, t_eval=plan.t, progress=False)
+        ctl, reference = _controller(model, plan, ik.q, controller, natural_frequency)
+        closed = simulate(
+            actual, ctl, plan.duration, q0, t_eval=plan.t, progress=False, method=method
+        )
         closed.reference = np.array([reference(t)[0] for t in closed.t])
-        tracking = ctl.tracking_summary(closed)
         summary["closed_loop"] = {
             "controller": controller,
             "natural_frequency": natural_frequency,
             "mass_mismatch_percent": mismatch,
+            "method": method,
+            "integrator": closed.settings["integrator"],
+            "steps": closed.stats["steps"],
+            "wall_seconds": closed.stats["wall_seconds"],
             "status": closed.status,
             "message": closed.message,
-            "tracking": tracking,
+            "tracking": ctl.tracking_summary(closed),
             "final_tool": closed.tool[-1].tolist(),
             "final_error": float(np.linalg.norm(closed.tool[-1] - target)),
         }
     return ReachResult(ik, summary, target, cloud, plan, planned, closed)
+
+
+def _controller(model: CompiledModel, plan, q_goal, controller: str, natural_frequency: float):
+    """The closed loop's controller following ``plan`` (clipped at the robot file's force
+    limits), and its reference."""
+
+    def reference(t: float):
+        return plan.at(min(max(t, 0.0), plan.duration))
+
+    if controller == "computed-torque":
+        ctl = control.ComputedTorque(
+            model, reference, natural_frequency=natural_frequency, saturation="robot"
+        )
+    else:
+        diag = np.diagonal(model.mass_matrix(q_goal))
+        w = natural_frequency
+        ctl = control.PDGravity(model, reference, w**2 * diag, 2 * w * diag, saturation="robot")
+    return ctl, reference
 
 
 # DOP853 is stable for steps h with |λ| h below about 6 on the negative real axis; the
@@ -447,15 +473,18 @@ def reach(
 _STABLE_STEP = 6.0
 
 
-def _check_followable(natural_frequency: float, duration: float) -> None:
+def _check_followable(natural_frequency: float, duration: float, method: str) -> None:
     """Refuse, before it starts, a closed loop whose error dynamics need more steps than a
     run with a Python controller may take: ω·T/6 steps at DOP853's stability limit (a
-    bandwidth of 1e6 rad/s ran 191 s of CPU before its budget stopped it)."""
+    bandwidth of 1e6 rad/s ran 191 s of CPU before its budget stopped it). Radau's steps
+    are not held by the error dynamics (it is L-stable, with the exact Jacobian): no bound."""
     if not (math.isfinite(natural_frequency) and natural_frequency > 0):
         raise PlanningError(
             f"must be a positive number of rad/s, got {natural_frequency:g}",
             argument="natural_frequency",
         )
+    if method == "radau":
+        return
     budget = default_max_steps(DEFAULT_MAX_STEPS_PYTHON, 0.0, duration)
     needed = natural_frequency * duration / _STABLE_STEP
     if needed > budget:
@@ -464,6 +493,7 @@ def _check_followable(natural_frequency: float, duration: float) -> None:
             f"{natural_frequency:g} rad/s makes the error dynamics too fast to simulate: "
             f"steps of {_STABLE_STEP / natural_frequency:.2g} s, some {needed:.2g} for "
             f"{duration:g} s, beyond the {budget:,} a controller in Python may take; at "
-            f"most {top:.3g} rad/s for this motion (a real drive's bandwidth is far lower)",
+            f"most {top:.3g} rad/s for this motion (a real drive's bandwidth is far lower; "
+            "the implicit method radau follows a faster loop)",
             argument="natural_frequency",
         )

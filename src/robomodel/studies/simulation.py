@@ -10,7 +10,10 @@ DOP853 (the 8th-order Dormand–Prince pair of scipy, run in C inside the compil
 its 7th-order dense output at the requested times); ``dt=...`` switches to classical RK4
 with a fixed step and the forces held over each step, as a controller sampled at ``1/dt``
 would apply them. Without a compiled integrator the same algorithm runs in Python
-(:mod:`robomodel.studies.python_engine`).
+(:mod:`robomodel.studies.python_engine`). ``method="radau"`` takes the implicit Radau IIA
+of order 5 (scipy's, in the Python engine) with the exact Jacobian of the state derivative
+(:mod:`robomodel.studies.state_jacobian`): for stiff motions, a high-gain controller whose
+fast error dynamics hold an explicit method's steps at its stability limit.
 
 Along with the state the integrator carries the drives' work ``W = ∫ q̇·Q dt`` and, for a
 robot with joint friction, the work of friction ``W_f = ∫ q̇·F(q̇) dt``, so that the energy
@@ -79,6 +82,7 @@ from robomodel.studies.run_setup import (
     run_times,
     step_budget,
 )
+from robomodel.studies.state_jacobian import integration_method, state_jacobian
 from robomodel.studies.stop_reasons import stop_message
 from robomodel.studies.trajectory import Trajectory
 
@@ -159,6 +163,7 @@ def simulate(
     atol: float = 1e-12,
     max_step: float = math.inf,
     dt: float | None = None,
+    method: str | None = None,
     every: int = 1,
     limits: bool = True,
     progress: bool | None = None,
@@ -191,6 +196,9 @@ def simulate(
     dt
         Fixed-step RK4 with this step (s) instead of DOP853; forces are held over each step
         (zero-order hold). Samples are every ``every`` steps.
+    method : {"dop853", "radau", "rk4"}, optional
+        DOP853 (default), implicit Radau IIA with the exact Jacobian for stiff motions (in
+        Python, :mod:`~.state_jacobian`), or RK4 with the step ``dt`` (default with ``dt``).
     limits
         Stop at the joint limits of the robot file.
     saturate
@@ -235,18 +243,14 @@ def simulate(
     r = model.robot
     t0, t1, times = run_times(t_span, t_eval, samples, dt, max_samples)
     check_options(rtol, atol, max_step, dt, every, max_steps, max_samples)
-    use_c = _uses_compiled_integrator(model, engine)
+    method = integration_method(method, dt)  # "dop853", "radau" or "rk4", checked
+    use_c = _uses_compiled_integrator(model, engine, method)
     q0v, qd0v = _vector(q0, r.dof, "q0"), _vector(qd0, r.dof, "qd0")
     spec, stops = _forces_and_stops(model, forces, limits, saturate)
+    jacobian, note = _radau_jacobian(model, forces, method, limits, saturate)
     kind, fobj = integrator_forces(model, spec) if use_c else (ForceKind.PYTHON, None)
-    if max_steps is None and not dt:  # the default budget: per 100 s, more for Python's
-        python = kind == ForceKind.PYTHON
-        max_steps = default_max_steps(
-            DEFAULT_MAX_STEPS_PYTHON if python else DEFAULT_MAX_STEPS, t0, t1
-        )
-    budget, keep_every, decimated = step_budget(t0, t1, dt, every, max_steps, max_samples)
-    # The works W and, with friction, W_f start at zero (the compiled integrator carries W_f
-    # exactly where the robot has friction, as its kernels were generated).
+    budget, keep_every, decimated = _budget(kind, (t0, t1), dt, every, max_steps, max_samples)
+    # The works W and, with friction, W_f start at zero (carried where the kernels are).
     y0 = np.concatenate([q0v, qd0v, [0.0, 0.0] if model.carries_friction_work else [0.0]])
     run = _IntegratorInputs(
         model=model,
@@ -260,11 +264,33 @@ def simulate(
         max_samples=max_samples,
         limits=stops,
         coulomb=_followed_coulomb(r, dt),
+        jacobian=jacobian,
     )
     settings = _settings(run, t0, spec, limits, "c" if use_c else "python", decimated)
-    settings["saturate"] = saturate
+    settings |= {"saturate": saturate, "method": method, "jacobian": note}
     raw, wall = _integrate(run, (kind, fobj) if use_c else None, spec, t0, progress)
     return trajectory_from_raw(model, raw, settings, wall)
+
+
+def _budget(kind: ForceKind, span, dt, every: int, max_steps, max_samples: int):
+    """:func:`step_budget` with the default budget of an adaptive run: per 100 s of
+    ``span``, more where Python is in the loop (a force called back, Radau)."""
+    t0, t1 = span
+    if max_steps is None and not dt:
+        python = kind == ForceKind.PYTHON
+        max_steps = default_max_steps(
+            DEFAULT_MAX_STEPS_PYTHON if python else DEFAULT_MAX_STEPS, t0, t1
+        )
+    return step_budget(t0, t1, dt, every, max_steps, max_samples)
+
+
+def _radau_jacobian(model: CompiledModel, forces: Any, method: str, limits: bool, saturate: bool):
+    """Radau's :class:`~robomodel.studies.state_jacobian.StateJacobian` and how its force
+    part is had; ``(None, None)`` for the explicit methods. Clipped drives' rows are zero."""
+    if method != "radau":
+        return None, None
+    clip = integrator_limits(model.robot, limits)[3] if saturate else None
+    return state_jacobian(model, forces, clip)
 
 
 def _integrate(run: _IntegratorInputs, compiled, spec, t0: float, progress) -> tuple[dict, float]:
@@ -301,7 +327,11 @@ def _settings(
     n, dt = run.model.n, run.dt
     rtol, atol, _ = run.tolerances
     settings = {
-        "integrator": f"RK4, fixed step {dt} s, forces held over each step" if dt else "DOP853",
+        "integrator": f"RK4, fixed step {dt} s, forces held over each step"
+        if dt
+        else "Radau IIA (implicit, order 5), the exact Jacobian"
+        if run.jacobian is not None
+        else "DOP853",
         "rtol": None if dt else rtol,
         "atol": None if dt else atol,
         "dt": dt,
@@ -319,10 +349,15 @@ def _settings(
     return settings
 
 
-def _uses_compiled_integrator(model: CompiledModel, engine: str) -> bool:
-    """Whether the run takes the compiled integrator (``engine`` checked)."""
+def _uses_compiled_integrator(model: CompiledModel, engine: str, method: str) -> bool:
+    """Whether the run takes the compiled integrator (``engine`` checked): DOP853 and RK4
+    where the model has one; Radau runs in the Python engine."""
     if engine not in ("auto", "c", "python"):
         raise SimulationError(f"engine: must be 'auto', 'c' or 'python', not {engine!r}")
+    if method == "radau":
+        if engine == "c":
+            raise SimulationError("engine: 'c' has no Radau: method='radau' runs in Python")
+        return False
     use_c = model.integrator is not None and engine != "python"
     if engine == "c" and not use_c:
         raise SimulationError("engine: 'c' needs a compiled model (no C compiler was found)")
@@ -351,6 +386,7 @@ class _IntegratorInputs:
     max_samples: int
     limits: tuple[np.ndarray, ...]  # (lower, upper, velocity, force_limit) per joint
     coulomb: np.ndarray | None  # the Coulomb friction the steps follow
+    jacobian: Any = None  # Radau's steps with this StateJacobian; None: DOP853 or RK4
 
 
 def _integrate_compiled(run: _IntegratorInputs, kind: ForceKind, fobj, bar: _Progress) -> dict:
@@ -406,6 +442,7 @@ def _integrate_in_python(run: _IntegratorInputs, spec, bar: _Progress) -> dict:
             bar,
             run.max_steps,
             run.coulomb,
+            run.jacobian,
         )
 
 
@@ -431,6 +468,7 @@ def trajectory_from_raw(model: CompiledModel, raw: dict, settings: dict, wall: f
         "t_stop": float(raw["t_stop"]),
         "last_step": float(raw.get("h", 0.0)),
         "friction_switches": int(raw.get("switches", 0)),
+        "jacobian_evaluations": int(raw.get("njev", 0)),
     }
     return Trajectory(
         robot=r,
