@@ -24,6 +24,7 @@ from typing import NamedTuple
 import numpy as np
 
 from robomodel.compiled.integrator import Status
+from robomodel.studies.state_jacobian import velocity_tolerances
 
 __all__ = ["integrate_python"]
 
@@ -147,7 +148,8 @@ class _Run:
         self.stiffness = {"h": 0.0, "hlamb": 0.0, "iasti": 0, "nonsti": 0, "stiff": 0}
         self.jacobian = None  # Radau's steps with this Jacobian; None: DOP853's
         self.njev = 0
-        self.velocity_atol = None  # Radau's absolute tolerance of each velocity
+        self.velocity_atol = self.velocity_most = None  # Radau's velocity tolerances
+        self.newton_window = (0, 0)  # steps and Jacobians at the start of the last 16 steps
 
     # -- the right-hand side ----------------------------------------------------------------
 
@@ -254,20 +256,32 @@ class _Run:
         except Exception as exc:  # a user's controller's jacobian(): report, do not crash
             raise _ForceFailure(f"the force's Jacobian: {type(exc).__name__}: {exc}") from exc
 
-    def radau_atol(self, atol: float) -> np.ndarray:
-        """Radau's absolute tolerances: ``atol`` for the positions; for each velocity at least
-        its rounding floor ``ulp(1)·sqrt(max_j |∂q̈_i/∂q_j|)`` at the start (a gain Kp turns
-        q's last digit into Kp·ulp of acceleration, and the velocities of a loop of
-        bandwidth ω = sqrt(Kp) are fixed no finer than about ω·ulp: no step meets a finer
-        test); none for the works (see :meth:`solver`). Kept in ``velocity_atol``."""
+    def radau_atol(self, rtol: float, atol: float) -> np.ndarray:
+        """Radau's absolute tolerances: ``atol`` for the positions, none for the works (see
+        :meth:`solver`), the velocities' at least their rounding floor
+        (:func:`~robomodel.studies.state_jacobian.velocity_tolerances`, from the Jacobian at
+        the start), raised by :meth:`newton_is_noise_bound`; kept in ``velocity_atol``."""
         n = self.n
         if self.velocity_atol is None:
-            stiffness = np.max(np.abs(self.state_jacobian(self.t, self.y)[n : 2 * n, :n]), axis=1)
-            self.velocity_atol = np.maximum(atol, np.spacing(1.0) * np.sqrt(stiffness))
+            jac = self.state_jacobian(self.t, self.y)
+            self.velocity_atol, self.velocity_most = velocity_tolerances(jac, n, rtol, atol)
         out = np.full(self.width, np.inf)
         out[:n] = atol
         out[n : 2 * n] = self.velocity_atol
         return out
+
+    def newton_is_noise_bound(self) -> bool:
+        """Whether Radau's Newton iteration is held by rounding: its Jacobian evaluated again
+        (an iteration that did not converge) in half of the last 16 steps. Then the
+        velocities' tolerances are raised tenfold, at most to their ceiling, and True."""
+        steps, evaluations = self.newton_window
+        if self.steps - steps < 16:
+            return False
+        self.newton_window = (self.steps, self.njev)
+        if self.njev - evaluations < 8 or np.all(self.velocity_atol >= self.velocity_most):
+            return False
+        self.velocity_atol = np.minimum(10 * self.velocity_atol, self.velocity_most)
+        return True
 
     def differenced_jacobian(self, t: float, y: np.ndarray) -> np.ndarray:
         """Central differences of :meth:`rate` in ``q`` and ``q̇`` (the works' columns zero)."""
@@ -427,7 +441,8 @@ class _Run:
             # The works are quadratures the state drives, out of Radau's error test and Newton
             # test (an infinite atol): their rate q̇·Q carries the force's rounding (a gain Kp
             # times q's last digit), undamped, and with it no Newton iteration would converge.
-            tolerances = {**tolerances, "atol": self.radau_atol(tolerances["atol"])}
+            atol = self.radau_atol(tolerances["rtol"], tolerances["atol"])
+            tolerances = {**tolerances, "atol": atol}
             jac = self.state_jacobian
             return Radau(self.rate, self.t, self.y, t_end, jac=jac, **tolerances, **first_step)
         return DOP853(self.rate, self.t, self.y, t_end, **tolerances, **first_step)
@@ -462,6 +477,9 @@ class _Run:
                 if self.t >= t_end:
                     break
                 first = min(solver.h_abs, t_end - self.t)
+                solver = self.solver(t_end, tolerances, first_step=first)
+            elif self.jacobian is not None and self.t < t_end and self.newton_is_noise_bound():
+                first = min(solver.h_abs, t_end - self.t)  # on with the raised tolerances
                 solver = self.solver(t_end, tolerances, first_step=first)
             bar(self.t)
         return Status.COMPLETED

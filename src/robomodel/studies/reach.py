@@ -47,6 +47,7 @@ __all__ = [
     "CONTROLS",
     "PATHS",
     "METHODS",
+    "plan_reference",
 ]
 
 PROFILES = ("quintic", "trapezoid", "line", "time-optimal")
@@ -454,9 +455,7 @@ def _controller(model: CompiledModel, plan, q_goal, controller: str, natural_fre
     """The closed loop's controller following ``plan`` (clipped at the robot file's force
     limits), and its reference."""
 
-    def reference(t: float):
-        return plan.at(min(max(t, 0.0), plan.duration))
-
+    reference = plan_reference(plan)
     if controller == "computed-torque":
         ctl = control.ComputedTorque(
             model, reference, natural_frequency=natural_frequency, saturation="robot"
@@ -466,6 +465,42 @@ def _controller(model: CompiledModel, plan, q_goal, controller: str, natural_fre
         w = natural_frequency
         ctl = control.PDGravity(model, reference, w**2 * diag, 2 * w * diag, saturation="robot")
     return ctl, reference
+
+
+def plan_reference(plan: planning.JointTrajectory):
+    """``plan.at(t)`` for one time, clamped to the plan's span, as a controller's reference:
+    the same polynomials (``plan.pieces``) and round-off rule, evaluated by Horner's rule
+    on the interval's coefficients (12 µs a call where ``plan.at`` takes 130: the
+    controller calls it at every evaluation of the equations of motion)."""
+    pieces = plan.pieces
+    x, c = np.asarray(pieces.x, dtype=float), np.asarray(pieces.c, dtype=float)  # (k+1, m, n)
+    k = c.shape[0] - 1
+    c1 = c[:-1] * np.arange(k, 0, -1)[:, None, None]  # the derivatives' coefficients
+    c2 = c1[:-1] * np.arange(k - 1, 0, -1)[:, None, None]
+    zero = np.zeros((1, *c.shape[1:]))
+    # (m, k+1, 3, n): per interval, the coefficients of q, q̇, q̈ (highest power first)
+    stacked = np.stack([c, np.concatenate([zero, c1]), np.concatenate([zero, zero, c2])], axis=2)
+    stacked = np.ascontiguousarray(stacked.transpose(1, 0, 2, 3))
+    rest = (
+        planning.ROUNDOFF
+        * np.array(
+            [0.0, np.max(np.abs(plan.qd), initial=0.0), np.max(np.abs(plan.qdd), initial=0.0)]
+        )[:, None]
+    )
+    t0, t1, last = float(plan.t[0]), float(plan.t[-1]), len(x) - 2
+
+    def reference(t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        t = min(max(float(t), t0), t1)
+        i = min(max(int(np.searchsorted(x, t, side="right")) - 1, 0), last)
+        s = t - x[i]
+        rows = stacked[i]
+        out = rows[0].copy()
+        for row in rows[1:]:
+            out = out * s + row
+        out[1:][np.abs(out[1:]) <= rest[1:]] = 0.0  # round-off rates: exactly zero
+        return out[0], out[1], out[2]
+
+    return reference
 
 
 # DOP853 is stable for steps h with |λ| h below about 6 on the negative real axis; the

@@ -48,6 +48,7 @@ __all__ = [
     "force_jacobian",
     "integration_method",
     "state_jacobian",
+    "velocity_tolerances",
 ]
 
 METHODS = ("dop853", "radau", "rk4")
@@ -94,6 +95,33 @@ def integration_method(method: str | None, dt: float | None) -> str:
             argument="method",
         )
     return method
+
+
+def velocity_tolerances(
+    jacobian: np.ndarray, n: int, rtol: float, atol: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Radau's absolute tolerances of the velocities, (n,) each in rad/s | m/s: where a run
+    starts, and the most they are raised to where its Newton iteration is held by rounding.
+
+    A gain Kp turns q's last digit into Kp·ulp of acceleration, so the velocities of a loop
+    of bandwidth ω = sqrt(Kp) are fixed no finer than about ω·ulp(1): that is the start's
+    floor (``atol`` where larger), ``ω_i = sqrt(max_j |∂q̈_i/∂q_j|)`` from ``jacobian`` (the
+    state derivative's). Radau's Newton iteration must resolve them to κ times their
+    tolerance (scipy's κ = max(10 ε/rtol, min(0.03, √rtol))): ``ulp(1)·ω_i/κ`` is the
+    ceiling, where no iteration is held by the rounding.
+
+    Examples
+    --------
+    >>> jac = np.zeros((3, 3)); jac[1, 0] = -1e12  # one joint, Kp = 1e12 (ω = 1e6 rad/s)
+    >>> start, most = velocity_tolerances(jac, 1, 1e-10, 1e-12)
+    >>> float(start[0]), float(most[0]) > 1e-6
+    (2.220446049250313e-10, True)
+    """
+    bandwidth = np.sqrt(np.max(np.abs(jacobian[n : 2 * n, :n]), axis=1))
+    eps = np.finfo(float).eps
+    kappa = max(10 * eps / rtol, min(0.03, np.sqrt(rtol)))
+    start = np.maximum(atol, eps * bandwidth)
+    return start, np.maximum(start, eps * bandwidth / kappa)
 
 
 class StateJacobian:
@@ -267,7 +295,7 @@ def _expression_jacobian(
         matrix = matrix.replace(sp.DiracDelta, lambda *args: sp.S.Zero)  # d sign(x)/dx, away
         f = sp.lambdify(
             (TIME, robot.q, robot.qd, gravity, bias),
-            matrix,
+            matrix.tolist(),
             modules=[{"Heaviside": _heaviside}, "math"],
         )
     except Exception:  # noqa: BLE001 - any failure of sympy: differences instead
