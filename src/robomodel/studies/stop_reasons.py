@@ -287,7 +287,7 @@ def budget_reason(
             f"{head}: {what} an eigenvalue of about {_num(rate)} 1/s (a time constant of "
             f"{_num(1 / rate)} s: a high-gain controller, stiff coupling or very light "
             f"links?); a fixed step dt below {_num(2.5 / rate)} s passes through "
-            "it"
+            "it, the implicit method radau steps over it"
         )
     with np.errstate(all="ignore"):
         a = np.where(np.isfinite(qdd), np.abs(qdd), np.inf)
