@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 from cli_runner import run_cli
 from drives import with_drives
-from robots import random_robot
+from robots import random_robot, random_robot_data
 
 from robomodel.compiled.model import compile_model
-from robomodel.description.robot_file import load_robot
+from robomodel.description.robot_file import load_robot, parse_robot
 from robomodel.studies import control
 from robomodel.studies.forces import SimulationError, forces_from, with_model_terms
 from robomodel.studies.reach import reach
@@ -224,6 +224,21 @@ def test_friction_that_sticks_is_followed_by_radau_as_by_dop853():
     assert b.stats["friction_switches"] == a.stats["friction_switches"]
     assert np.max(np.abs(a.q - b.q)) < 1e-6
     assert b.relative_energy_residual < 1e-6
+
+
+def test_radau_stops_at_the_limits_where_dop853_does():
+    data = random_robot_data(5, 2)
+    data["gravity"] = [0.0, 0.0, 0.0]
+    data["links"][0]["limits"] = {"velocity": 0.5, "upper": 0.2}
+    model = compile_model(parse_robot(data, source="limited.toml"))
+    for forces, status in (([5.0, 0.0], "velocity limit"), (["-2*qd1 + 1", 0.0], "upper limit")):
+        a = simulate(model, forces, 5.0)
+        b = simulate(model, forces, 5.0, method="radau")
+        assert a.status == b.status == status, b.message
+        assert abs(b.t[-1] - a.t[-1]) < 1e-8  # located on the dense output, as DOP853's
+        assert b.message.split(":")[0] == a.message.split(":")[0]
+    budget = simulate(model, [5.0, 0.0], 5.0, method="radau", max_steps=3, limits=False)
+    assert budget.status == "step budget" and budget.stats["steps"] == 3
 
 
 def test_method_and_dt():
