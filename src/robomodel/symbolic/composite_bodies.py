@@ -34,7 +34,7 @@ Examples
 15
 >>> m = code.matrix({s: 0 for s in robot.q})
 >>> round(float(m[2][2]), 6)  # the lift moves links 3 to 5: their masses, kg
-40.0
+70.0
 """
 
 from __future__ import annotations
