@@ -2,15 +2,16 @@
 
 The model's outputs (M, h, τ, q̈, g, the kinematics, P) can each be computed more than one
 way: from the Lagrange expressions of the symbolic model, or from a symbolic recursive
-Newton–Euler pass (:mod:`robomodel.symbolic.newton_euler`), or, for q̈, the articulated-body
-algorithm (:mod:`robomodel.symbolic.articulated_body`). :func:`plan_kernels` takes each from
-whichever is fewer operations after ``sympy.cse`` and returns a :class:`KernelPlan`:
-one :class:`Kernel` (assignments in evaluation order, then outputs) per straight-line
-function, and ``None`` where a kernel is assembled from others by a loop (M column by
-column, h from its parts, τ = M q̈ + h, q̈ by a Cholesky solve). Every code generator prints
-the same plan: the C of the Python extension (:mod:`robomodel.compiled.codegen`) and the
-standalone C, Python and Octave of :mod:`robomodel.export`, so all of them compute the same
-numbers by the same formulas.
+Newton–Euler pass (:mod:`robomodel.symbolic.newton_euler`), or, for M, the
+composite-rigid-body algorithm (:mod:`robomodel.symbolic.composite_bodies`), or, for q̈, the
+articulated-body algorithm (:mod:`robomodel.symbolic.articulated_body`). :func:`plan_kernels`
+takes each from whichever is fewer operations after ``sympy.cse`` and returns a
+:class:`KernelPlan`: one :class:`Kernel` (assignments in evaluation order, then outputs)
+per straight-line function, and ``None`` where a kernel is assembled from others by a loop
+(M column by column, h from its parts, τ = M q̈ + h, q̈ by a Cholesky solve). Every code
+generator prints the same plan: the C of the Python extension
+(:mod:`robomodel.compiled.codegen`) and the standalone C, Python and Octave of
+:mod:`robomodel.export`, so all of them compute the same numbers by the same formulas.
 
 Examples
 --------
@@ -33,13 +34,14 @@ from functools import cached_property
 import sympy as sp
 from sympy.simplify.cse_main import tree_cse
 
-from robomodel.symbolic import articulated_body, newton_euler
+from robomodel.symbolic import articulated_body, composite_bodies, newton_euler
 from robomodel.symbolic.lagrange import SymbolicModel
 
 __all__ = [
     "Kernel",
     "KernelPlan",
     "Target",
+    "composite_mass_kernel",
     "operation_count",
     "plan_kernels",
     "variables",
@@ -242,11 +244,14 @@ def plan_kernels(
 ) -> KernelPlan:
     """Every kernel of a numeric model, each by its fewest-operations formulation.
 
-    A general arm (``simplify="none"``) takes M column by column, g, h and C(q, q̇) from
-    Newton–Euler kernels and only its kinematics and P from the symbolic model. In the
-    canonical form, M, C, g and the kinematics come from the symbolic model, and
-    ``recursive=False`` takes them from it for any robot. The bias ``h = C q̇ + g + F`` and
-    the inverse dynamics ``τ = M q̈ + h`` are each taken from whichever is fewer operations:
+    A general arm (``simplify="none"``) takes g, h and C(q, q̇) from Newton–Euler kernels
+    and only its kinematics and P from the symbolic model. In the canonical form, M, C, g
+    and the kinematics come from the symbolic model, and ``recursive=False`` takes them from
+    it for any robot. M is taken from the composite-rigid-body algorithm where that is fewer
+    operations than the Lagrange M or, for a general arm, n Newton–Euler passes (one per
+    column, the fallback): about a sixth of them for a general 6-7 axis arm. The bias
+    ``h = C q̇ + g + F`` and the inverse dynamics ``τ = M q̈ + h`` are each taken from
+    whichever is fewer operations:
     the Lagrange expressions, or the symbolic recursive Newton–Euler pass (O(n) where
     Christoffel symbols are O(n³): several times shorter for a general 6-7 axis arm, longer
     for a robot whose canonical form folds to a handful of terms, such as mp5). Forward
@@ -259,9 +264,10 @@ def plan_kernels(
     model
         A symbolic model with every parameter numeric.
     recursive
-        ``True`` or ``False`` forces the recursive algorithms (Newton–Euler, and the
-        articulated-body one where it exists) or Lagrange with Cholesky for all three;
-        ``None`` (default) chooses each by its operation count.
+        ``True`` or ``False`` forces the recursive algorithms (Newton–Euler, the
+        composite-rigid-body one for M, and the articulated-body one where it exists) or
+        Lagrange with Cholesky for all of them; ``None`` (default) chooses each by its
+        operation count.
     tool_frame
         Also the tool's 4x4 frame (the extension module takes it from the link frames).
     parameters
@@ -291,10 +297,14 @@ def plan_kernels(
     dynamics = dict.fromkeys(("mass", "columns", "gravity", "bias", "velocity", "inverse"))
     if lagrange:
         dynamics |= _lagrange_kernels(model, exprs, defs, friction)
-        mass_operations = dynamics["mass"].operations
     else:
         # Newton–Euler without velocities and gravity is τ = M(q) q̈: one pass per column.
         dynamics["columns"] = _newton_euler_kernel(model, "_m", qd=zero, gravity=False)
+    if recursive is not False:
+        _choose_mass(model, dynamics, recursive)
+    if dynamics["mass"] is not None:
+        mass_operations = dynamics["mass"].operations
+    else:
         mass_operations = n * dynamics["columns"].operations
     if recursive is not False:
         bias_operations = _choose_recursive(
@@ -357,6 +367,27 @@ def _lagrange_kernels(model: SymbolicModel, exprs, defs, friction: Kernel | None
     if friction is not None:
         h += exprs.friction
     return {"mass": mass, "gravity": gravity, "bias": Kernel(_vector(h), defs)}
+
+
+def composite_mass_kernel(model: SymbolicModel) -> Kernel:
+    """M's upper triangle (``out[j*n + k]``, ``k ≥ j``) by the composite-rigid-body
+    algorithm (:mod:`robomodel.symbolic.composite_bodies`)."""
+    n = model.n
+    code = composite_bodies.mass_matrix(model.robot, prefix="_c")
+    outputs = [(("out", j * n + k), e) for (j, k), e in code.upper]
+    return Kernel(outputs, code.definitions, regroup=False)
+
+
+def _choose_mass(model: SymbolicModel, dynamics: dict, recursive: bool | None) -> None:
+    """Take M from the composite-rigid-body algorithm where forced or fewer operations than
+    the Lagrange M or n Newton–Euler columns (into ``dynamics``)."""
+    candidate = composite_mass_kernel(model)
+    if dynamics["mass"] is not None:
+        current = dynamics["mass"].operations
+    else:
+        current = model.n * dynamics["columns"].operations
+    if recursive or candidate.operations < current:
+        dynamics["mass"], dynamics["columns"] = candidate, None
 
 
 def _choose_recursive(
