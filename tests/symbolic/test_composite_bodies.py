@@ -22,7 +22,7 @@ from robomodel.compiled.kernel_plan import Kernel, composite_mass_kernel, plan_k
 from robomodel.description.robot import Robot
 from robomodel.description.robot_file import load_robot
 from robomodel.numeric.newton_euler_numeric import Chain
-from robomodel.symbolic.composite_bodies import CrbaCode, mass_matrix
+from robomodel.symbolic.composite_bodies import CrbaCode, folds_exactly, mass_matrix
 from robomodel.symbolic.lagrange import SymbolicModel
 from robomodel.symbolic.newton_euler import inverse_dynamics
 
@@ -192,3 +192,14 @@ def test_the_canonical_form_keeps_its_shorter_lagrange_m(mp5_symbolic):
     forced = plan_kernels(mp5_symbolic, recursive=True)
     assert forced.mass.operations == crba.operations
     assert plan_kernels(mp5_symbolic, recursive=False).mass.operations == plan.mass.operations
+
+
+def test_numbers_below_the_snapping_threshold_keep_the_exact_lagrange_m():
+    # a 1e-60 m length would be 0 in the recursive passes (they snap float residues)
+    tiny = SymbolicModel(load_robot("mp5", values={"a4": 1e-60}))
+    assert not folds_exactly(tiny.robot) and folds_exactly(_robot("mp5"))
+    plan = plan_kernels(tiny)
+    assert plan.mass.operations != composite_mass_kernel(tiny).operations
+    assert plan_kernels(tiny, recursive=True).mass.operations == (
+        composite_mass_kernel(tiny).operations
+    )

@@ -380,7 +380,12 @@ def composite_mass_kernel(model: SymbolicModel) -> Kernel:
 
 def _choose_mass(model: SymbolicModel, dynamics: dict, recursive: bool | None) -> None:
     """Take M from the composite-rigid-body algorithm where forced or fewer operations than
-    the Lagrange M or n Newton–Euler columns (into ``dynamics``)."""
+    the Lagrange M or n Newton–Euler columns (into ``dynamics``). Not over the Lagrange M,
+    exact, of a robot with numbers below the snapping threshold of the recursive passes
+    (they would be 0 there: see :func:`~robomodel.symbolic.composite_bodies.folds_exactly`)."""
+    lagrange = dynamics["mass"] is not None
+    if lagrange and not recursive and not composite_bodies.folds_exactly(model.robot):
+        return
     candidate = composite_mass_kernel(model)
     if dynamics["mass"] is not None:
         current = dynamics["mass"].operations

@@ -48,6 +48,7 @@ import sympy as sp
 from robomodel.description.robot import Robot
 from robomodel.symbolic.recursive_code import (
     PLANE,
+    SNAP,
     Builder,
     Step,
     Vector,
@@ -60,7 +61,7 @@ from robomodel.symbolic.recursive_code import (
     snapped,
 )
 
-__all__ = ["CrbaCode", "mass_matrix"]
+__all__ = ["CrbaCode", "folds_exactly", "mass_matrix"]
 
 _AXES = {"x": 0, "y": 1, "z": 2}
 
@@ -194,6 +195,33 @@ class _Shift:
         """``n + p × f, f``."""
         n, lin = f
         return b.vector([x + y for x, y in zip(n, cross(self.p, lin), strict=True)]), lin
+
+
+def folds_exactly(robot: Robot) -> bool:
+    """Whether every number of ``robot`` survives as itself in the recursive passes: none is
+    non-zero and below :data:`~robomodel.symbolic.recursive_code.SNAP` in magnitude (which
+    the snapping of float residues would take as 0, a 1e-60 m offset say).
+
+    Examples
+    --------
+    >>> from robomodel.description.robot_file import load_robot
+    >>> folds_exactly(load_robot("mp5"))
+    True
+    """
+    r = robot.resolved()
+    values: list = []
+    for link in r.links:
+        values += [link.mass, *link.com, *link.inertia, link.joint.offset]
+        values += [f.value for f in link.transform]
+        values.append(link.joint.reflected_inertia)
+    for value in values:
+        v = sp.sympify(value)
+        if v.free_symbols:
+            continue
+        x = abs(float(v))
+        if 0 < x < SNAP:
+            return False
+    return True
 
 
 def _angle(value: sp.Expr) -> tuple[sp.Expr, sp.Expr]:
