@@ -111,4 +111,5 @@ def test_simulation_files_are_complete_and_strict_even_for_a_failed_run(tmp_path
     files = write_simulation(bad, tmp_path / "bad", figures=False)
     summary = _strict((tmp_path / "bad" / "summary.json").read_text())
     assert summary["status"] == "force error"
-    assert [p.name for p in files] == ["trajectory.csv", "energy.csv", "summary.json"]
+    # what was done before the failure, viewable too
+    assert [p.name for p in files] == ["trajectory.csv", "view.html", "energy.csv", "summary.json"]
