@@ -110,9 +110,14 @@ def test_forward_dynamics_takes_the_route_of_the_plan():
 
 
 @pytest.mark.slow
-def test_the_seven_link_arm_runs_the_articulated_body_pass():
-    text = casadi_source(export_model(robot("random7-drives"), derivatives=False))
-    assert "qdd, pivot = _k_forward(q, qd, tau)" in text
+def test_the_seven_link_arm_runs_the_plans_forward_dynamics():
+    """The plan's articulated-body pass where it has one, else M, h and a solve (with M by
+    composite bodies, a general 7-link arm may take either: the plan counts)."""
+    model = export_model(robot("random7-drives"), derivatives=False)
+    text = casadi_source(model)
+    articulated = "qdd, pivot = _k_forward(q, qd, tau)" in text
+    assert articulated == (model.plan.forward is not None)
+    assert articulated or "casadi.solve(" in text
     assert "casadi.sign(" in text  # Coulomb friction
 
 
