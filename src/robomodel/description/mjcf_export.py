@@ -63,6 +63,7 @@ from robomodel.core.files import atomic_write_text
 from robomodel.core.version import __version__
 from robomodel.description.robot import Elementary, Link, Robot, elementary_matrix
 from robomodel.description.validation import RobotFileError, RobotFileWarning
+from robomodel.description.xml_text import UniqueNames, comment_text, float_text
 
 __all__ = ["mjcf_text", "write_mjcf", "mjcf_names", "MjcfNames"]
 
@@ -153,7 +154,7 @@ def mjcf_names(robot: Robot) -> MjcfNames:
     """
     _refuse_symbolic(robot)
     r = robot.resolved()
-    bodies, joints, sites = _Taken({"world"}), _Taken(), _Taken()
+    bodies, joints, sites = UniqueNames({"world"}), UniqueNames(), UniqueNames()
     frames = {f.name: sites(f.name) for f in r.frames}
     return MjcfNames(
         tuple(bodies(link.name) for link in r.links),
@@ -173,21 +174,6 @@ def _refuse_symbolic(robot: Robot) -> None:
             argument="values",
             item=name,
         )
-
-
-class _Taken:
-    """Hands out names, each once: a name already given gets ``_2``, ``_3``, ..."""
-
-    def __init__(self, reserved: set[str] | None = None) -> None:
-        self.used: set[str] = set(reserved or ())
-
-    def __call__(self, wanted: str) -> str:
-        name, k = wanted, 1
-        while name in self.used:
-            k += 1
-            name = f"{wanted}_{k}"
-        self.used.add(name)
-        return name
 
 
 class _Writer:
@@ -238,10 +224,10 @@ class _Writer:
     def text(self) -> str:
         r, names = self.robot, self.names
         root = ET.Element("mujoco", model=r.name)
-        root.append(ET.Comment(_comment(self._header())))
+        root.append(ET.Comment(comment_text(self._header())))
         compiler = ET.SubElement(root, "compiler", angle="radian", autolimits="true")
         compiler.set("inertiafromgeom", "false")
-        g = " ".join(_float_text(self._number(v, "gravity")) for v in r.gravity)
+        g = " ".join(float_text(self._number(v, "gravity")) for v in r.gravity)
         ET.SubElement(root, "option", gravity=g)
         parent = ET.SubElement(root, "worldbody")
         bodies = [parent]
@@ -257,7 +243,7 @@ class _Writer:
             ET.SubElement(actuator, "motor", name=joint, joint=joint, gear="1")
         if self.low_links:
             for attribute in sorted(self.bounds):
-                compiler.set(attribute, _float_text(_BOUND))
+                compiler.set(attribute, float_text(_BOUND))
             warnings.warn(
                 f"{self.source}: MuJoCo refuses a moving body whose mass or a principal "
                 f"moment of inertia is below 1e-15; raised to {_BOUND:g} kg and kg·m² "
@@ -289,8 +275,8 @@ class _Writer:
         lim, name = link.limits, names.joints[i - 1]
         if lim.velocity is not None:
             unit = "rad/s" if kind == "R" else "m/s"
-            text = f" {name}: velocity limit {_float_text(lim.velocity)} {unit}; MJCF has none "
-            body.append(ET.Comment(_comment(text)))
+            text = f" {name}: velocity limit {float_text(lim.velocity)} {unit}; MJCF has none "
+            body.append(ET.Comment(comment_text(text)))
         joint = ET.SubElement(body, "joint", name=name, type="hinge" if kind == "R" else "slide")
         k = "xyz".index(j.axis)
         axis = [j.sign * after[k, c] for c in range(3)]  # sign · R_Eᵀ e_k: row k of R_E
@@ -303,7 +289,7 @@ class _Writer:
             low = -_FAR if lim.lower is None else lim.lower
             high = _FAR if lim.upper is None else lim.upper
             joint.set("limited", "true")
-            joint.set("range", f"{_float_text(low)} {_float_text(high)}")
+            joint.set("range", f"{float_text(low)} {float_text(high)}")
         drive = f"link {i} '{link.name}', joint"
         for attribute, value in (
             ("armature", j.reflected_inertia),
@@ -312,9 +298,9 @@ class _Writer:
         ):
             number = self._number(value, drive)
             if number != 0:
-                joint.set(attribute, _float_text(number))
+                joint.set(attribute, float_text(number))
         if lim.force is not None:
-            joint.set("actuatorfrcrange", f"{_float_text(-lim.force)} {_float_text(lim.force)}")
+            joint.set("actuatorfrcrange", f"{float_text(-lim.force)} {float_text(lim.force)}")
         return body
 
     def _inertial(self, body: ET.Element, i: int, link: Link) -> None:
@@ -337,12 +323,8 @@ class _Writer:
         if any(low.values()):
             self.bounds |= {attribute for attribute, below in low.items() if below}
             self.low_links.append(f"{i} '{link.name}'")
-        inertial = ET.SubElement(body, "inertial", pos=_vector(com), mass=_float_text(mass))
-        inertial.set("fullinertia", " ".join(_float_text(v) for v in six))
-
-
-def _comment(text: str) -> str:
-    return text.replace("--", "- -")
+        inertial = ET.SubElement(body, "inertial", pos=_vector(com), mass=float_text(mass))
+        inertial.set("fullinertia", " ".join(float_text(v) for v in six))
 
 
 def _quaternion(m: Matrix) -> list[mpmath.mpf]:
@@ -372,9 +354,4 @@ def _placed(el: ET.Element, m: Matrix) -> None:
 
 
 def _vector(values) -> str:
-    return " ".join(_float_text(v) for v in values)
-
-
-def _float_text(value) -> str:
-    """The shortest decimal that reads back to the float nearest ``value`` (no ``-0.0``)."""
-    return repr(float(value) + 0.0)
+    return " ".join(float_text(v) for v in values)

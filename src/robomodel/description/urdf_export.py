@@ -70,6 +70,7 @@ from robomodel.core.files import atomic_write_text
 from robomodel.core.version import __version__
 from robomodel.description.robot import Elementary, Link, Robot
 from robomodel.description.validation import RobotFileError, RobotFileWarning
+from robomodel.description.xml_text import UniqueNames, comment_text, float_text
 
 __all__ = ["urdf_text", "write_urdf", "urdf_names", "UrdfNames"]
 
@@ -168,21 +169,6 @@ def urdf_names(robot: Robot) -> UrdfNames:
         return _Writer(robot, quiet=True).names
 
 
-class _Taken:
-    """Hands out names, each once: a name already given gets ``_2``, ``_3``, ..."""
-
-    def __init__(self) -> None:
-        self.used: set[str] = set()
-
-    def __call__(self, wanted: str) -> str:
-        name, k = wanted, 1
-        while name in self.used:
-            k += 1
-            name = f"{wanted}_{k}"
-        self.used.add(name)
-        return name
-
-
 class _Writer:
     """One export: the names, the numbers at 40 digits and the XML tree."""
 
@@ -262,7 +248,7 @@ class _Writer:
 
     def _name_everything(self) -> UrdfNames:
         r = self.robot
-        link_names, joint_names = _Taken(), _Taken()
+        link_names, joint_names = UniqueNames(), UniqueNames()
         links = tuple(link_names(link.name) for link in r.links)
         frames = {f.name: link_names(f.name) for f in r.frames}
         base = link_names("base")
@@ -315,9 +301,9 @@ class _Writer:
         for i, link in enumerate(self.robot.links, start=1):
             where = f"link {i} '{link.name}'"
             if float(self._number(link.mass, f"{where}, mass")) < _BOUND:
-                bounds["boundmass"] = _float_text(_BOUND)
+                bounds["boundmass"] = float_text(_BOUND)
             if min(self._moments(i, link)) < _BOUND:
-                bounds["boundinertia"] = _float_text(_BOUND)
+                bounds["boundinertia"] = float_text(_BOUND)
         if bounds:
             ET.SubElement(ET.SubElement(root, "mujoco"), "compiler", **dict(sorted(bounds.items())))
 
@@ -329,11 +315,11 @@ class _Writer:
         return list(np.linalg.eigvalsh(tensor))  # the same in any axes: inertia_frame aside
 
     def _header(self) -> str:
-        g = ", ".join(_float_text(self._number(v, "gravity")) for v in self.robot.gravity)
-        return (
+        g = ", ".join(float_text(self._number(v, "gravity")) for v in self.robot.gravity)
+        return comment_text(
             f" {self.robot.name}, written by robomodel {__version__} from {self.source}: "
             f"kinematics and inertias (SI units), no meshes. Gravity in the base frame: "
-            f"({g}) m/s^2. Effort and velocity limits of 0 mean none. ".replace("--", "- -")
+            f"({g}) m/s^2. Effort and velocity limits of 0 mean none. "
         )
 
     def _write_link(self, root: ET.Element, i: int, link: Link) -> None:
@@ -348,20 +334,20 @@ class _Writer:
         _origin(joint, origin)
         ET.SubElement(joint, "parent", link=parent)
         ET.SubElement(joint, "child", link=body)
-        ET.SubElement(joint, "axis", xyz=" ".join(_float_text(a) for a in axis))
+        ET.SubElement(joint, "axis", xyz=" ".join(float_text(a) for a in axis))
         if kind != "continuous" or lim.velocity is not None or lim.force is not None:
             limit = ET.SubElement(joint, "limit")
             if bounded:
                 # one bound only: the other is as far as a float goes the other way
-                limit.set("lower", _float_text(-1e300 if lim.lower is None else lim.lower))
-                limit.set("upper", _float_text(1e300 if lim.upper is None else lim.upper))
-            limit.set("effort", _float_text(lim.force or 0.0))
-            limit.set("velocity", _float_text(lim.velocity or 0.0))
+                limit.set("lower", float_text(-1e300 if lim.lower is None else lim.lower))
+                limit.set("upper", float_text(1e300 if lim.upper is None else lim.upper))
+            limit.set("effort", float_text(lim.force or 0.0))
+            limit.set("velocity", float_text(lim.velocity or 0.0))
         where = f"link {i} '{link.name}', friction"
         damping, friction = self._number(j.viscous, where), self._number(j.coulomb, where)
         if damping != 0 or friction != 0:
             ET.SubElement(
-                joint, "dynamics", damping=_float_text(damping), friction=_float_text(friction)
+                joint, "dynamics", damping=float_text(damping), friction=float_text(friction)
             )
         if shift is None:
             self._inertial(ET.SubElement(root, "link", name=body), i, link)
@@ -385,8 +371,8 @@ class _Writer:
         for k in range(3):
             frame[k][3] = com[k]
         _origin(inertial, frame)
-        ET.SubElement(inertial, "mass", value=_float_text(mass))
-        ixx, iyy, izz, ixy, ixz, iyz = (_float_text(v) for v in six)
+        ET.SubElement(inertial, "mass", value=float_text(mass))
+        ixx, iyy, izz, ixy, ixz, iyz = (float_text(v) for v in six)
         ET.SubElement(inertial, "inertia", ixx=ixx, ixy=ixy, ixz=ixz, iyy=iyy, iyz=iyz, izz=izz)
 
     def _fixed(self, root: ET.Element, parent: str, child: str, m: Matrix) -> ET.Element:
@@ -461,11 +447,6 @@ def _rpy(m: Matrix) -> tuple[mpmath.mpf, mpmath.mpf, mpmath.mpf]:
 
 
 def _origin(el: ET.Element, m: Matrix) -> None:
-    xyz = " ".join(_float_text(m[k][3]) for k in range(3))
-    rpy = " ".join(_float_text(a) for a in _rpy(m))
+    xyz = " ".join(float_text(m[k][3]) for k in range(3))
+    rpy = " ".join(float_text(a) for a in _rpy(m))
     ET.SubElement(el, "origin", xyz=xyz, rpy=rpy)
-
-
-def _float_text(value) -> str:
-    """The shortest decimal that reads back to the float nearest ``value`` (no ``-0.0``)."""
-    return repr(float(value) + 0.0)
