@@ -47,6 +47,7 @@ from robomodel.core.precision import exact_to_double
 from robomodel.description.robot import Robot
 from robomodel.export import ExportError
 from robomodel.export.interface import FUNCTIONS, ExportModel, Function, export_model
+from robomodel.export.python_code import dynamics_functions
 
 __all__ = ["CASADI_FUNCTIONS", "casadi_files", "casadi_functions", "casadi_source"]
 
@@ -208,6 +209,16 @@ _INVERSE_FROM_PARTS = """\
 return casadi.mtimes(_matrix(_k_mass(q), DOF, DOF), qdd) + _k_bias(q, qd)
 """
 
+_BODIES = {
+    "mass": _MASS_FROM_COLUMNS,
+    "bias": _BIAS_FROM_PARTS,
+    "bias_with_friction": _BIAS_FROM_PARTS_WITH_FRICTION,
+    "coriolis": _CORIOLIS_FROM_VELOCITY_TERMS,
+    "inverse": _INVERSE_FROM_PARTS,
+}
+"""The functions this language assembles from the others, by :func:`dynamics_functions`."""
+
+
 _FORWARD_BY_SOLVE = """\
 return casadi.solve(_matrix(_k_mass(q), DOF, DOF), tau - _k_bias(q, qd))
 """
@@ -228,7 +239,7 @@ def _matrix(v, rows, cols):
 
 def _kernels(model: ExportModel) -> list[str]:
     """The private functions ``_k_*`` of the plan, in the order they are defined."""
-    plan, variables, n = model.plan, model.variables, model.n
+    plan, variables = model.plan, model.variables
 
     def kernel(name: str, arguments: tuple[str, ...], k: Kernel, doc: str, *epilogue) -> str:
         return _kernel_function(name, arguments, k, variables, doc, tuple(epilogue))
@@ -238,35 +249,7 @@ def _kernels(model: ExportModel) -> list[str]:
         parts.append(kernel("_k_friction", ("qd",), plan.friction, "F(qd)."))
     else:
         parts.append(_assembled("_k_friction", "qd", "F(qd): no friction.", "return 0 * qd\n"))
-    if plan.mass_columns is not None:
-        doc = "M(q) qdd (Newton-Euler without velocities and gravity)."
-        parts.append(kernel("_k_mass_columns", ("q", "qdd"), plan.mass_columns, doc))
-    if plan.velocity is not None:
-        doc = "The velocity terms C(q, qd) qd alone, a quadratic form in qd."
-        parts.append(kernel("_k_velocity", ("q", "qd"), plan.velocity, doc))
-    doc = "M(q), row-major."
-    if plan.mass is not None:
-        mirror = [f"out[{k * n + j}] = out[{j * n + k}]" for j in range(n) for k in range(j + 1, n)]
-        parts.append(kernel("_k_mass", ("q",), plan.mass, doc, *mirror))
-    else:
-        parts.append(_assembled("_k_mass", "q", doc, _MASS_FROM_COLUMNS))
-    parts.append(kernel("_k_gravity", ("q",), plan.gravity, "g(q)."))
-    doc = "h(q, qd) = C qd + g + F."
-    if plan.bias is not None:
-        parts.append(kernel("_k_bias", ("q", "qd"), plan.bias, doc))
-    else:
-        body = _BIAS_FROM_PARTS_WITH_FRICTION if plan.friction else _BIAS_FROM_PARTS
-        parts.append(_assembled("_k_bias", "q, qd", doc, body))
-    doc = "C(q, qd), row-major."
-    if plan.coriolis is not None:
-        parts.append(kernel("_k_coriolis", ("q", "qd"), plan.coriolis, doc))
-    else:
-        parts.append(_assembled("_k_coriolis", "q, qd", doc, _CORIOLIS_FROM_VELOCITY_TERMS))
-    doc = "tau = M qdd + h."
-    if plan.inverse is not None:
-        parts.append(kernel("_k_inverse", ("q", "qd", "qdd"), plan.inverse, doc))
-    else:
-        parts.append(_assembled("_k_inverse", "q, qd, qdd", doc, _INVERSE_FROM_PARTS))
+    parts += dynamics_functions(plan, kernel, _assembled, _BODIES)
     doc = "qdd = M^-1 (tau - h)."
     if plan.forward is not None:
         doc2 = "qdd by the articulated-body algorithm, and its pivots."

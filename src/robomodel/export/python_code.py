@@ -46,7 +46,7 @@ from robomodel.core.precision import exact_to_double
 from robomodel.export import ExportError
 from robomodel.export.interface import DERIVATIVES, FUNCTIONS, ExportModel, Function
 
-__all__ = ["python_files", "python_source"]
+__all__ = ["dynamics_functions", "python_files", "python_source"]
 
 
 def _float(value: float) -> str:
@@ -212,6 +212,55 @@ for j in range(DOF):
 return out
 """
 
+_BODIES = {
+    "mass": _MASS_FROM_COLUMNS,
+    "bias": _BIAS_FROM_PARTS,
+    "bias_with_friction": _BIAS_FROM_PARTS_WITH_FRICTION,
+    "coriolis": _CORIOLIS_FROM_VELOCITY_TERMS,
+    "inverse": _INVERSE_FROM_PARTS,
+}
+"""The functions this language assembles from the others, by :func:`dynamics_functions`."""
+
+
+def dynamics_functions(plan, kernel, assembled, bodies: dict[str, str]) -> list[str]:
+    """The dynamics' functions of a Python-like module, in the plan's order: each a kernel
+    of the plan where it has one, else assembled from the others by a language's ``bodies``
+    (``mass``, ``bias``, ``bias_with_friction``, ``coriolis``, ``inverse``). The numpy and the
+    CasADi writers print the same plan this way, each with its own ``kernel``/``assembled``.
+    """
+    n, parts = plan.n, []
+    if plan.mass_columns is not None:
+        doc = "M(q) qdd (Newton-Euler without velocities and gravity)."
+        parts.append(kernel("_k_mass_columns", ("q", "qdd"), plan.mass_columns, doc))
+    if plan.velocity is not None:
+        doc = "The velocity terms C(q, qd) qd alone, a quadratic form in qd."
+        parts.append(kernel("_k_velocity", ("q", "qd"), plan.velocity, doc))
+    doc = "M(q), row-major."
+    if plan.mass is not None:
+        mirror = [f"out[{k * n + j}] = out[{j * n + k}]" for j in range(n) for k in range(j + 1, n)]
+        parts.append(kernel("_k_mass", ("q",), plan.mass, doc, *mirror))
+    else:
+        parts.append(assembled("_k_mass", "q", doc, bodies["mass"]))
+    parts.append(kernel("_k_gravity", ("q",), plan.gravity, "g(q)."))
+    doc = "h(q, qd) = C qd + g + F."
+    if plan.bias is not None:
+        parts.append(kernel("_k_bias", ("q", "qd"), plan.bias, doc))
+    else:
+        body = bodies["bias_with_friction" if plan.friction else "bias"]
+        parts.append(assembled("_k_bias", "q, qd", doc, body))
+    doc = "C(q, qd), row-major."
+    if plan.coriolis is not None:
+        parts.append(kernel("_k_coriolis", ("q", "qd"), plan.coriolis, doc))
+    else:
+        parts.append(assembled("_k_coriolis", "q, qd", doc, bodies["coriolis"]))
+    doc = "tau = M qdd + h."
+    if plan.inverse is not None:
+        parts.append(kernel("_k_inverse", ("q", "qd", "qdd"), plan.inverse, doc))
+    else:
+        parts.append(assembled("_k_inverse", "q, qd, qdd", doc, bodies["inverse"]))
+    return parts
+
+
 _CHOLESKY_SOLVE = """\
 L = M.copy()
 x = b.copy()
@@ -278,35 +327,7 @@ def _kernels(model: ExportModel) -> list[str]:
     parts = []
     if plan.friction is not None:
         parts.append(kernel("_k_friction", ("qd",), plan.friction, "F(qd)."))
-    if plan.mass_columns is not None:
-        doc = "M(q) qdd (Newton-Euler without velocities and gravity)."
-        parts.append(kernel("_k_mass_columns", ("q", "qdd"), plan.mass_columns, doc))
-    if plan.velocity is not None:
-        doc = "The velocity terms C(q, qd) qd alone, a quadratic form in qd."
-        parts.append(kernel("_k_velocity", ("q", "qd"), plan.velocity, doc))
-    doc = "M(q), row-major."
-    if plan.mass is not None:
-        mirror = [f"out[{k * n + j}] = out[{j * n + k}]" for j in range(n) for k in range(j + 1, n)]
-        parts.append(kernel("_k_mass", ("q",), plan.mass, doc, *mirror))
-    else:
-        parts.append(_assembled("_k_mass", "q", doc, _MASS_FROM_COLUMNS))
-    parts.append(kernel("_k_gravity", ("q",), plan.gravity, "g(q)."))
-    doc = "h(q, qd) = C qd + g + F."
-    if plan.bias is not None:
-        parts.append(kernel("_k_bias", ("q", "qd"), plan.bias, doc))
-    else:
-        body = _BIAS_FROM_PARTS_WITH_FRICTION if plan.friction else _BIAS_FROM_PARTS
-        parts.append(_assembled("_k_bias", "q, qd", doc, body))
-    doc = "C(q, qd), row-major."
-    if plan.coriolis is not None:
-        parts.append(kernel("_k_coriolis", ("q", "qd"), plan.coriolis, doc))
-    else:
-        parts.append(_assembled("_k_coriolis", "q, qd", doc, _CORIOLIS_FROM_VELOCITY_TERMS))
-    doc = "tau = M qdd + h."
-    if plan.inverse is not None:
-        parts.append(kernel("_k_inverse", ("q", "qd", "qdd"), plan.inverse, doc))
-    else:
-        parts.append(_assembled("_k_inverse", "q, qd, qdd", doc, _INVERSE_FROM_PARTS))
+    parts += dynamics_functions(plan, kernel, _assembled, _BODIES)
     if plan.forward is not None:
         doc = "qdd by the articulated-body algorithm, and pivots all > 0 iff M is definite."
         parts.append(kernel("_k_forward", ("q", "qd", "tau"), plan.forward, doc))
