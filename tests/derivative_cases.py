@@ -9,6 +9,7 @@ from functools import cache
 from pathlib import Path
 
 import numpy as np
+import sympy as sp
 from drives import coefficients, friction, with_drives
 from robots import random_robot
 
@@ -20,6 +21,7 @@ __all__ = [
     "QUICK",
     "SLOW",
     "central",
+    "evaluate_code",
     "numeric_derivatives",
     "pinocchio_derivatives",
     "robot",
@@ -47,6 +49,21 @@ def robot(key: str) -> Robot:
     if key == "random7-drives":  # arbitrary angles (every float's digits), every drive term
         return with_drives(random_robot(31, 7, digits=None), seed=5).resolved()
     raise KeyError(key)
+
+
+def evaluate_code(r: Robot, code, q, qd, qdd) -> dict[str, np.ndarray]:
+    """Every Jacobian of a :class:`~robomodel.symbolic.derivatives.DerivativeCode` at a
+    state, its names substituted in order (exact sympy arithmetic on floats: slow, for
+    small robots)."""
+    values = {s: sp.Float(float(x)) for s, x in zip(r.q, q, strict=True)}
+    values.update({s: sp.Float(float(x)) for s, x in zip(r.qd, qd, strict=True)})
+    values.update({s: sp.Float(float(x)) for s, x in zip(r.qdd, qdd, strict=True)})
+    for name, expr in code.definitions:
+        values[name] = sp.Float(float(expr.xreplace(values)))
+    return {
+        k: np.array([[float(sp.sympify(e).xreplace(values)) for e in row] for row in rows])
+        for k, rows in code.jacobians.items()
+    }
 
 
 def states(n: int, count: int = 3, seed: int = 7) -> list[tuple[np.ndarray, ...]]:

@@ -54,16 +54,20 @@ def test_six_and_seven_axis_arms(key):
     _check(key, count=3)
 
 
-def test_a_batch_is_the_states_one_by_one():
-    r = robot("mp5-drives")
+@pytest.mark.parametrize(("key", "count"), [("mp5-drives", 6), ("random7-drives", 9)])
+def test_a_batch_is_the_states_one_by_one(key, count):
+    """A batch goes four states at a time through the lanes kernels (AVX2 where the CPU has
+    it) and the rest one by one: every state's numbers are the one-state call's, bit for bit
+    (``count`` is no multiple of 4, so both paths run)."""
+    r = robot(key)
     d = compile_derivatives(r, progress=False)
-    rows = states(r.dof, count=4, seed=3)
+    rows = states(r.dof, count=count, seed=3)
     q, qd, qdd = (np.array(x) for x in zip(*rows, strict=True))
     tau = np.array([numeric_derivatives(r, *s)["tau"] for s in rows])
     batch = [*d.inverse_dynamics_derivatives(q, qd, qdd), d.gravity_derivative(q)]
     batch += list(d.forward_dynamics_derivatives(q, qd, tau))
-    assert [b.shape for b in batch] == [(4, 5, 5)] * 6
-    for i in range(4):
+    assert [b.shape for b in batch] == [(count, r.dof, r.dof)] * 6
+    for i in range(count):
         one = [*d.inverse_dynamics_derivatives(q[i], qd[i], qdd[i]), d.gravity_derivative(q[i])]
         one += list(d.forward_dynamics_derivatives(q[i], qd[i], tau[i]))
         for b, o in zip(batch, one, strict=True):
@@ -130,6 +134,12 @@ def test_singular_mass_matrix_is_one_error():
         d.forward_dynamics_derivatives(
             np.array([fine, singular]), np.zeros((2, 2)), np.zeros((2, 2))
         )
+    # in a group of four that the lanes kernels take at once, and after one
+    for states_, bad in (([fine, fine, singular, singular, fine], 2), ([fine] * 5 + [singular], 5)):
+        with pytest.raises(SingularMassMatrix, match=f"at state {bad}$"):
+            d.forward_dynamics_derivatives(
+                np.array(states_), np.zeros((len(states_), 2)), np.zeros((len(states_), 2))
+            )
     assert np.isfinite(d.forward_dynamics_derivatives(fine, np.zeros(2), np.zeros(2))[0]).all()
 
 

@@ -4,31 +4,23 @@ Pinocchio's analytical derivatives (friction added), and the structure of forwar
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
 import sympy as sp
-from derivative_cases import numeric_derivatives, pinocchio_derivatives, robot, states
+from derivative_cases import (
+    evaluate_code,
+    numeric_derivatives,
+    pinocchio_derivatives,
+    robot,
+    states,
+)
 from urdf_arms import relative_error
 
 from robomodel.symbolic import derivatives
-from robomodel.symbolic.derivatives import DerivativeCode, forward_mode
+from robomodel.symbolic.derivatives import forward_mode
 
 pytest.importorskip("pinocchio")
 
 TOL = 1e-10  # relative to the largest entry (at least 1)
-
-
-def _evaluate(r, code: DerivativeCode, q, qd, qdd) -> dict[str, np.ndarray]:
-    """Every Jacobian of ``code`` at a state, its names substituted in order."""
-    values = {s: sp.Float(float(x)) for s, x in zip(r.q, q, strict=True)}
-    values.update({s: sp.Float(float(x)) for s, x in zip(r.qd, qd, strict=True)})
-    values.update({s: sp.Float(float(x)) for s, x in zip(r.qdd, qdd, strict=True)})
-    for name, expr in code.definitions:
-        values[name] = sp.Float(float(expr.xreplace(values)))
-    return {
-        k: np.array([[float(sp.sympify(e).xreplace(values)) for e in row] for row in rows])
-        for k, rows in code.jacobians.items()
-    }
 
 
 @pytest.mark.parametrize("key", ["pendulum2", "mp5", "mp5-drives"])
@@ -38,9 +30,9 @@ def test_against_differences_and_pinocchio(key):
     gravity = derivatives.gravity_derivative(r)
     mass = derivatives.mass_matrix(r)
     for q, qd, qdd in states(r.dof, count=2):
-        ours = _evaluate(r, ident, q, qd, qdd)
-        dg = _evaluate(r, gravity, q, qd, qdd)["q"]
-        m = _evaluate(r, mass, q, qd, qdd)["qdd"]
+        ours = evaluate_code(r, ident, q, qd, qdd)
+        dg = evaluate_code(r, gravity, q, qd, qdd)["q"]
+        m = evaluate_code(r, mass, q, qd, qdd)["qdd"]
         for ref in (numeric_derivatives(r, q, qd, qdd), pinocchio_derivatives(r, q, qd, qdd)):
             assert relative_error(ours["q"], ref["dtau_dq"]) < TOL
             assert relative_error(ours["qd"], ref["dtau_dqd"]) < TOL

@@ -141,20 +141,25 @@ class _PairPrinter(_Printer):
     register: each operation then does two states at once, lane by lane with IEEE
     results identical to the scalar code. Numbers are printed as doubles (a scalar operand
     is applied to both lanes); ``cos`` and ``sin`` go lane by lane (``pair_cos`` in
-    ``csrc/kernels.c``)."""
+    ``csrc/kernels.c``). ``vector`` names another such type and its functions: ``lanes``
+    for ``lanes_t`` and ``lanes_cos`` (``csrc/derivatives.c``)."""
+
+    def __init__(self, names: dict[sp.Symbol, str], vector: str = "pair") -> None:
+        super().__init__(names)
+        self._vector = vector
 
     def _print_Integer(self, expr: sp.Integer) -> str:
         value = int(expr)
         return f"{value}.0" if abs(value) < 2**53 else _exact(value)
 
     def _print_lanewise(self, expr: sp.Expr) -> str:
-        return f"pair_{type(expr).__name__}({self._print(expr.args[0])})"
+        return f"{self._vector}_{type(expr).__name__}({self._print(expr.args[0])})"
 
     _print_cos = _print_sin = _print_sign = _print_lanewise
 
     def _print_Function(self, expr: sp.Expr) -> str:
         if isinstance(expr, sp.Function):  # (powers come here too, and print as usual)
-            raise NotImplementedError(f"no pair version of {type(expr).__name__}()")
+            raise NotImplementedError(f"no {self._vector} version of {type(expr).__name__}()")
         return super()._print_Function(expr)
 
 
@@ -174,13 +179,16 @@ def c_expression(expr: sp.Expr, names: dict[sp.Symbol, str] | None = None) -> st
     return _Printer(names or {}).doprint(sp.sympify(expr))
 
 
-def c_statements(kernel: Kernel, names: dict[sp.Symbol, str], *, pair: bool = False) -> list[str]:
+def c_statements(
+    kernel: Kernel, names: dict[sp.Symbol, str], *, pair: bool = False, vector: str = "pair"
+) -> list[str]:
     """C statements computing every output of ``kernel`` (``const double t_0 = ...;``, then
     ``out[3] = ...;``); with ``pair``, on ``pair_t`` values (two states at once, see
-    :class:`_PairPrinter`)."""
+    :class:`_PairPrinter`), or on ``{vector}_t`` values (``vector="lanes"``: as many states
+    as that GNU vector type holds)."""
     local_names = dict(names)
-    kind, printer_class = ("pair_t", _PairPrinter) if pair else ("double", _Printer)
-    printer = printer_class(local_names)
+    kind = f"{vector}_t" if pair else "double"
+    printer = _PairPrinter(local_names, vector) if pair else _Printer(local_names)
     lines = []
     for s, value in kernel.assignments:
         local = Kernel.local_name(s)
@@ -188,8 +196,11 @@ def c_statements(kernel: Kernel, names: dict[sp.Symbol, str], *, pair: bool = Fa
         local_names[s] = local
     for (array, index), e in zip(kernel.targets, kernel.outputs, strict=True):
         text = printer.doprint(e)
-        if pair and sp.sympify(e).is_Number:
-            text = f"(pair_t){{{text}, {text}}}"  # a vector is not made from a scalar
+        if pair and sp.sympify(e).is_Number:  # a vector is not made from a scalar
+            if vector == "pair":
+                text = f"(pair_t){{{text}, {text}}}"
+            else:  # x - 0 is x for every x, -0.0 too: the number in each lane
+                text = f"({text} - ({kind}){{0}})"
         lines.append(f"{array}[{index}] = {text};")
     return lines
 

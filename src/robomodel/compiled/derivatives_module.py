@@ -1,9 +1,9 @@
 """Exact derivatives of the dynamics compiled to C: one state or a batch per call.
 
 :func:`compile_derivatives` prints the symbolic derivatives of the recursive Newton–Euler
-pass (:mod:`robomodel.symbolic.derivatives`: forward mode through its named intermediates,
-common subexpressions eliminated) as four C kernels — ``∂τ/∂q`` with ``∂τ/∂q̇``, ``∂g/∂q``,
-M's lower triangle and the bias ``h`` — builds them into a small extension module of their
+pass (:mod:`robomodel.symbolic.spatial_derivatives`: composite bodies and one spatial force
+per pair of joints, common subexpressions eliminated) as four C kernels — ``∂τ/∂q`` with
+``∂τ/∂q̇``, ``∂g/∂q``, M's lower triangle (the composite-rigid-body algorithm) and the bias
 own through the kernel cache (keyed like the models: the robot, the package's source, the
 compiler; never part of a model's ordinary build) and returns a
 :class:`CompiledDerivatives`. Forward dynamics' derivatives follow from the identity
@@ -44,7 +44,7 @@ from robomodel.compiled.kernel_plan import Kernel
 from robomodel.compiled.model import robot_fingerprint
 from robomodel.core.errors import Error
 from robomodel.description.robot import Robot
-from robomodel.symbolic import derivatives, newton_euler
+from robomodel.symbolic import composite_bodies, newton_euler, spatial_derivatives
 
 __all__ = ["CompiledDerivatives", "SingularMassMatrix", "compile_derivatives"]
 
@@ -57,6 +57,9 @@ _SIGNATURES = {
     "k_mass": (("q",), ("out",)),
     "k_bias": (("q", "qd"), ("out",)),
 }
+# Each array's length per state (C macros of the template): a matrix, or a vector.
+_SIZES = {"dq": "NN", "dqd": "NN"}
+_SIZES_OF = {"k_mass": {"out": "NN"}}
 
 
 class SingularMassMatrix(Error, ValueError):
@@ -66,18 +69,26 @@ class SingularMassMatrix(Error, ValueError):
 
 def kernels(robot: Robot) -> dict[str, Kernel]:
     """The four kernels of :data:`_SIGNATURES` for ``robot`` (resolved, numeric), as
-    :class:`~robomodel.compiled.kernel_plan.Kernel` objects any code generator can print."""
+    :class:`~robomodel.compiled.kernel_plan.Kernel` objects any code generator can print.
+
+    ``∂τ/∂q``, ``∂τ/∂q̇`` and ``∂g/∂q`` come from the composite formulas of
+    :mod:`robomodel.symbolic.spatial_derivatives`, M from the composite-rigid-body algorithm
+    and h from a Newton–Euler pass. Forward mode through the pass
+    (:mod:`robomodel.symbolic.derivatives`) is the tests' second algorithm, not a candidate:
+    it is about twice the operations on every robot measured (mp5 913 against 511, PUMA 560
+    5 496 against 2 867, the Panda 9 517 against 4 077, a random 7-link arm 10 106 against
+    5 049), and deriving both to count them would double the build.
+    """
     n = robot.dof
-    ident = derivatives.inverse_dynamics_derivatives(robot)
-    gravity = derivatives.gravity_derivative(robot)
-    mass = derivatives.mass_matrix(robot)
-    lower = [
-        (("out", i * n + j), e)
-        for i, row in enumerate(mass.jacobians["qdd"])
-        for j, e in enumerate(row)
-        if j <= i and e != 0
-    ]
-    bias = newton_euler.inverse_dynamics(robot, qdd=[0] * n, prefix="_h")
+    ident = spatial_derivatives.inverse_dynamics_derivatives(robot, prefix="_d")
+    zero = [0] * n
+    gravity = spatial_derivatives.inverse_dynamics_derivatives(
+        robot, qd=zero, qdd=zero, friction=False, prefix="_dg"
+    )
+    mass = composite_bodies.mass_matrix(robot, prefix="_dm")
+    # M's lower triangle, which is all cholesky_solve reads: M_kj = M_jk of the upper one.
+    lower = [(("out", k * n + j), e) for (j, k), e in mass.upper if e != 0]
+    bias = newton_euler.inverse_dynamics(robot, qdd=zero, prefix="_h")
     return {
         "k_id_derivatives": Kernel(
             ident.outputs("q", "dq") + ident.outputs("qd", "dqd"), ident.definitions, regroup=False
@@ -109,14 +120,40 @@ def _c_function(name: str, kernel: Kernel, names: dict[sp.Symbol, str]) -> str:
     return f"static ROBOMODEL_NOINLINE void {name}({', '.join(params)})\n{{\n{body}\n}}"
 
 
+def _lanes_function(name: str, kernel: Kernel, names: dict[sp.Symbol, str]) -> str:
+    """``{name}_lanes``: the kernel on LANES states at once, every array one ``lanes_t`` per
+    entry (one AVX2 register where the CPU has it: see ``ROBOMODEL_LANES_TARGETS`` in
+    ``csrc/derivatives.c``), lane by lane, so that each state's results are the scalar
+    kernel's bit for bit."""
+    ins, outs = _SIGNATURES[name]
+    size = {**_SIZES, **_SIZES_OF.get(name, {})}
+    params = [f"const lanes_t *{a}" for a in ins] + [f"lanes_t *{a}" for a in outs]
+    lines = [f"(void){a};" for a in ins]
+    lines += [f"memset({a}, 0, sizeof(lanes_t) * {size.get(a, 'NDOF')});" for a in outs]
+    lines += c_statements(kernel, names, pair=True, vector="lanes")
+    body = "\n".join(f"    {line}" for line in lines)
+    return (
+        f"static ROBOMODEL_NOINLINE ROBOMODEL_LANES_TARGETS void {name}_lanes"
+        f"({', '.join(params)})\n{{\n{body}\n}}"
+    )
+
+
+def _typed(text: str, kind: str, suffix: str, targets: str) -> str:
+    """``csrc/derivatives_solve.c`` for one number type (see its head)."""
+    return text.replace("@T@", kind).replace("@S@", suffix).replace("@TARGETS@", targets)
+
+
 def _source(robot: Robot, name: str, plan: dict[str, Kernel]) -> str:
     names = _names(robot)
-    functions = "\n\n".join(_c_function(k, plan[k], names) for k in _SIGNATURES)
+    functions = [_c_function(k, plan[k], names) for k in _SIGNATURES]
+    functions += [_lanes_function(k, plan[k], names) for k in _SIGNATURES]
+    solve = template("derivatives_solve.c")
     return (
         template("derivatives.c")
         .replace("@NDOF@", str(robot.dof))
-        .replace("@KERNELS@", functions)
-        .replace("@CHOLESKY@", template("cholesky_solve.c"))
+        .replace("@KERNELS@", "\n\n".join(functions))
+        .replace("@SOLVE@", _typed(solve, "double", "", ""))
+        .replace("@SOLVE_LANES@", _typed(solve, "lanes_t", "_lanes", "ROBOMODEL_LANES_TARGETS"))
         .replace("@MODULE@", name)
     )
 
@@ -309,7 +346,7 @@ def _build(robot: Robot, name: str, say: BuildProgress) -> Any:
     works)."""
     start = time.perf_counter()
     say.start(f"building the derivatives of {robot.name} ({robot.dof} joints)")
-    say.stage("deriving ∂τ/∂q, ∂τ/∂q̇, ∂g/∂q and M by forward mode")
+    say.stage("deriving ∂τ/∂q, ∂τ/∂q̇ and ∂g/∂q by composite bodies, M and h")
     plan = kernels(robot)
     derive = time.perf_counter() - start
     say.stage(f"compiling the C ({derive:.1f} s so far)")

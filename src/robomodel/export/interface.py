@@ -32,8 +32,8 @@ from robomodel.compiled.kernel_plan import Kernel, KernelPlan, Target, plan_kern
 from robomodel.core.version import __version__
 from robomodel.description.robot import Robot
 from robomodel.export import ExportError
-from robomodel.symbolic.derivatives import inverse_dynamics_derivatives
 from robomodel.symbolic.lagrange import SymbolicModel
+from robomodel.symbolic.spatial_derivatives import inverse_dynamics_derivatives
 
 __all__ = [
     "DERIVATIVES",
@@ -268,10 +268,10 @@ default): CasADi differentiates its graphs itself."""
 def derivative_kernel(robot: Robot) -> Kernel:
     """``∂τ/∂q`` (targets ``("dq", i*n + j)``) and ``∂τ/∂q̇`` (``("dqd", i*n + j)``) of the
     resolved, numeric ``robot`` as one straight-line kernel, structural zeros left out (the
-    caller zeroes both arrays): the forward-mode derivatives of the Newton–Euler pass
-    (:func:`robomodel.symbolic.derivatives.inverse_dynamics_derivatives`), the same kernel
-    :mod:`robomodel.compiled.derivatives_module` compiles."""
-    code = inverse_dynamics_derivatives(robot)
+    caller zeroes both arrays): the derivatives of the Newton–Euler pass by composite bodies
+    (:func:`robomodel.symbolic.spatial_derivatives.inverse_dynamics_derivatives`), the same
+    kernel :mod:`robomodel.compiled.derivatives_module` compiles."""
+    code = inverse_dynamics_derivatives(robot, prefix="_d")
     outputs = code.outputs("q", "dq") + code.outputs("qd", "dqd")
     return Kernel(outputs, code.definitions, regroup=False)
 

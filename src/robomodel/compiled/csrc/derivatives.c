@@ -13,25 +13,76 @@
 #define NN (NDOF * NDOF)
 #define ROBOMODEL_NOINLINE __attribute__((noinline))
 
+/* A batch goes LANES states at a time through the kernels' `_lanes` versions: every
+ * operation on a lanes_t of LANES doubles, lane by lane, so each state's results are the
+ * scalar kernel's bit for bit (no reassociation, and no fused multiply-add: the AVX2 clone
+ * is compiled without FMA). On x86-64 the `_lanes` kernels are compiled twice, for AVX2 and
+ * for the baseline (two SSE2 halves), and the loader picks the one the CPU runs
+ * (target_clones: no build fails on an older CPU, and none runs code it lacks). */
+#define LANES 4
+typedef double lanes_t __attribute__((vector_size(LANES * sizeof(double))));
+#if defined(__x86_64__) && defined(__ELF__) && defined(__GNUC__) && !defined(ROBOMODEL_NO_CLONES)
+#define ROBOMODEL_LANES_TARGETS __attribute__((target_clones("avx2", "default")))
+#else
+#define ROBOMODEL_LANES_TARGETS
+#endif
+#define ROBOMODEL_LANEWISE static inline __attribute__((always_inline)) lanes_t
+ROBOMODEL_LANEWISE lanes_cos(lanes_t x)
+{
+    for (int k = 0; k < LANES; k++)
+        x[k] = cos(x[k]);
+    return x;
+}
+ROBOMODEL_LANEWISE lanes_sin(lanes_t x)
+{
+    for (int k = 0; k < LANES; k++)
+        x[k] = sin(x[k]);
+    return x;
+}
+ROBOMODEL_LANEWISE lanes_sign(lanes_t x)
+{
+    for (int k = 0; k < LANES; k++)
+        x[k] = (double)((x[k] > 0.0) - (x[k] < 0.0));
+    return x;
+}
+
+/* The number-type helpers of derivatives_solve.c. */
+static inline int not_positive(double d) { return !(d > 0.0); }
+static inline double root(double d) { return sqrt(d); }
+static inline __attribute__((always_inline)) int not_positive_lanes(lanes_t d)
+{
+    for (int k = 0; k < LANES; k++)
+        if (!(d[k] > 0.0))
+            return 1 + k;
+    return 0;
+}
+ROBOMODEL_LANEWISE root_lanes(lanes_t d)
+{
+    for (int k = 0; k < LANES; k++)
+        d[k] = sqrt(d[k]);
+    return d;
+}
+
 @KERNELS@
 
-@CHOLESKY@
+@SOLVE@
 
-/* x = M^-1 x with the factor L that cholesky_solve left in M's lower triangle. */
-static void cholesky_resolve(const double *L, double *x)
+@SOLVE_LANES@
+
+/* LANES consecutive states of a batch (n doubles each) as n lanes_t, and back. */
+static inline __attribute__((always_inline)) void gather(const double *states, int n,
+                                                         lanes_t *out)
 {
-    for (int i = 0; i < NDOF; i++) {
-        double s = x[i];
-        for (int k = 0; k < i; k++)
-            s -= L[i * NDOF + k] * x[k];
-        x[i] = s / L[i * NDOF + i];
-    }
-    for (int i = NDOF - 1; i >= 0; i--) {
-        double s = x[i];
-        for (int k = i + 1; k < NDOF; k++)
-            s -= L[k * NDOF + i] * x[k];
-        x[i] = s / L[i * NDOF + i];
-    }
+    for (int k = 0; k < LANES; k++)
+        for (int i = 0; i < n; i++)
+            out[i][k] = states[k * n + i];
+}
+static inline __attribute__((always_inline)) void scatter(const lanes_t *in, int n,
+                                                          double *states)
+{
+    for (int k = 0; k < LANES; k++)
+        for (int i = 0; i < n; i++)
+            states[k * n + i] = in[i][k];
 }
 
 /* dtau/dq and dtau/dqd at (q, qd, qdd). */
@@ -43,38 +94,57 @@ static void id_derivatives(const double *q, const double *qd, const double *qdd,
     k_id_derivatives(q, qd, qdd, dq, dqd);
 }
 
-/* dqdd/dq = -M^-1 dtau/dq and dqdd/dqd = -M^-1 dtau/dqd at qdd = M^-1 (tau - h), and M^-1;
- * 1 where M is not positive definite. */
+/* The same for LANES consecutive states. */
+static ROBOMODEL_LANES_TARGETS void id_derivatives_lanes(const double *q, const double *qd,
+                                                         const double *qdd, double *dq,
+                                                         double *dqd)
+{
+    lanes_t x[NDOF], xd[NDOF], xdd[NDOF], tq[NN], tqd[NN];
+    gather(q, NDOF, x);
+    gather(qd, NDOF, xd);
+    gather(qdd, NDOF, xdd);
+    k_id_derivatives_lanes(x, xd, xdd, tq, tqd);
+    scatter(tq, NN, dq);
+    scatter(tqd, NN, dqd);
+}
+
+/* dqdd/dq, dqdd/dqd and M^-1 at qdd = M^-1 (tau - h); 1 where M is not positive definite. */
 static int fd_derivatives(const double *q, const double *qd, const double *tau, double *dq,
                           double *dqd, double *minv)
 {
-    double M[NN], x[NDOF], tq[NN], tqd[NN], col[NDOF];
+    double M[NN], h[NDOF], x[NDOF], tq[NN], tqd[NN];
     memset(M, 0, sizeof M);
-    memset(x, 0, sizeof x);
-    k_mass(q, M); /* the lower triangle, which is all cholesky_solve reads */
-    k_bias(q, qd, x);
-    for (int i = 0; i < NDOF; i++)
-        x[i] = tau[i] - x[i];
-    if (cholesky_solve(M, x, NDOF))
+    memset(h, 0, sizeof h);
+    k_mass(q, M); /* the lower triangle, which is all the factor reads */
+    k_bias(q, qd, h);
+    if (accelerations(M, h, tau, x))
         return 1;
     id_derivatives(q, qd, x, tq, tqd);
-    for (int j = 0; j < NDOF; j++) {
-        for (int i = 0; i < NDOF; i++)
-            col[i] = i == j ? 1.0 : 0.0;
-        cholesky_resolve(M, col);
-        for (int i = 0; i < NDOF; i++)
-            minv[i * NDOF + j] = col[i];
-    }
-    for (int i = 0; i < NDOF; i++)
-        for (int j = 0; j < NDOF; j++) {
-            double a = 0.0, b = 0.0;
-            for (int k = 0; k < NDOF; k++) {
-                a += minv[i * NDOF + k] * tq[k * NDOF + j];
-                b += minv[i * NDOF + k] * tqd[k * NDOF + j];
-            }
-            dq[i * NDOF + j] = -a;
-            dqd[i * NDOF + j] = -b;
-        }
+    divided(M, tq, tqd, dq, dqd, minv);
+    return 0;
+}
+
+/* The same for LANES consecutive states: 0, or 1 + the first of them where M is not
+ * positive definite. */
+static ROBOMODEL_LANES_TARGETS int fd_derivatives_lanes(const double *q, const double *qd,
+                                                        const double *tau, double *dq,
+                                                        double *dqd, double *minv)
+{
+    lanes_t x[NDOF], xd[NDOF], f[NDOF], M[NN], h[NDOF], xdd[NDOF], tq[NN], tqd[NN];
+    lanes_t dx[NN], dxd[NN], inverse[NN];
+    gather(q, NDOF, x);
+    gather(qd, NDOF, xd);
+    gather(tau, NDOF, f);
+    k_mass_lanes(x, M);
+    k_bias_lanes(x, xd, h);
+    int bad = accelerations_lanes(M, h, f, xdd);
+    if (bad)
+        return bad;
+    k_id_derivatives_lanes(x, xd, xdd, tq, tqd);
+    divided_lanes(M, tq, tqd, dx, dxd, inverse);
+    scatter(dx, NN, dq);
+    scatter(dxd, NN, dqd);
+    scatter(inverse, NN, minv);
     return 0;
 }
 
@@ -82,6 +152,14 @@ static void gravity_derivative(const double *q, double *dq)
 {
     memset(dq, 0, sizeof(double) * NN);
     k_gravity_derivative(q, dq);
+}
+
+static ROBOMODEL_LANES_TARGETS void gravity_derivative_lanes(const double *q, double *dq)
+{
+    lanes_t x[NDOF], d[NN];
+    gather(q, NDOF, x);
+    k_gravity_derivative_lanes(x, d);
+    scatter(d, NN, dq);
 }
 
 /* The inputs as C arrays of NDOF doubles per state; the batch size in *batch (-1: one state).
@@ -162,7 +240,11 @@ static PyObject *py_id(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
     const double *q = PyArray_DATA(arr[0]), *qd = PyArray_DATA(arr[1]), *qdd = PyArray_DATA(arr[2]);
     npy_intp count = batch < 0 ? 1 : batch;
     Py_BEGIN_ALLOW_THREADS;
-    for (npy_intp i = 0; i < count; i++)
+    npy_intp i = 0;
+    for (; i + LANES <= count; i += LANES)
+        id_derivatives_lanes(q + i * NDOF, qd + i * NDOF, qdd + i * NDOF, o[0] + i * NN,
+                             o[1] + i * NN);
+    for (; i < count; i++)
         id_derivatives(q + i * NDOF, qd + i * NDOF, qdd + i * NDOF, o[0] + i * NN, o[1] + i * NN);
     Py_END_ALLOW_THREADS;
     return finish(3, arr, 2, out, 1);
@@ -181,7 +263,14 @@ static PyObject *py_fd(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
     const double *q = PyArray_DATA(arr[0]), *qd = PyArray_DATA(arr[1]), *tau = PyArray_DATA(arr[2]);
     npy_intp count = batch < 0 ? 1 : batch;
     Py_BEGIN_ALLOW_THREADS;
-    for (npy_intp i = 0; i < count; i++)
+    npy_intp i = 0;
+    for (; i + LANES <= count; i += LANES) {
+        int failed = fd_derivatives_lanes(q + i * NDOF, qd + i * NDOF, tau + i * NDOF,
+                                          o[0] + i * NN, o[1] + i * NN, o[2] + i * NN);
+        if (failed && bad < 0)
+            bad = i + failed - 1;
+    }
+    for (; i < count; i++)
         if (fd_derivatives(q + i * NDOF, qd + i * NDOF, tau + i * NDOF, o[0] + i * NN,
                            o[1] + i * NN, o[2] + i * NN) &&
             bad < 0)
@@ -214,7 +303,10 @@ static PyObject *py_g(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
     const double *q = PyArray_DATA(arr[0]);
     npy_intp count = batch < 0 ? 1 : batch;
     Py_BEGIN_ALLOW_THREADS;
-    for (npy_intp i = 0; i < count; i++)
+    npy_intp i = 0;
+    for (; i + LANES <= count; i += LANES)
+        gravity_derivative_lanes(q + i * NDOF, o[0] + i * NN);
+    for (; i < count; i++)
         gravity_derivative(q + i * NDOF, o[0] + i * NN);
     Py_END_ALLOW_THREADS;
     return finish(1, arr, 1, out, 1);
