@@ -13,6 +13,7 @@ from urdf_arms import relative_error
 from robomodel.compiled import derivatives_module, kernel_cache
 from robomodel.compiled.derivatives_module import SingularMassMatrix, compile_derivatives
 from robomodel.core.errors import Error
+from robomodel.description.robot_file import load_robot
 
 pytest.importorskip("pinocchio")
 
@@ -151,3 +152,86 @@ def test_shapes_are_checked():
         d.forward_dynamics_derivatives(np.zeros((4, 2)), np.zeros((4, 2)), np.zeros((3, 2)))
     with pytest.raises(ValueError, match="q must be one state"):
         d.gravity_derivative([["a", "b"]])
+
+
+def _same(bound, folded, seed: int, count: int = 9) -> None:
+    """Every derivative of ``bound`` equals ``folded``'s at random states, one by one and in
+    a batch through the lanes (relative to the largest entry: round-off only)."""
+    r = folded.robot
+    rows = states(r.dof, count=count, seed=seed)
+    q, qd, qdd = (np.array(x) for x in zip(*rows, strict=True))
+    for args in ((q, qd, qdd), (q[0], qd[0], qdd[0])):
+        got = [*bound.inverse_dynamics_derivatives(*args), bound.gravity_derivative(args[0])]
+        got += bound.forward_dynamics_derivatives(*args)
+        ref = [*folded.inverse_dynamics_derivatives(*args), folded.gravity_derivative(args[0])]
+        ref += folded.forward_dynamics_derivatives(*args)
+        for k, (a, b) in enumerate(zip(got, ref, strict=True)):
+            assert relative_error(a, b) < 1e-12, k
+
+
+def test_run_time_parameters_are_the_build_with_them_folded_in():
+    d = compile_derivatives(load_robot("mp5"), parameters=["m5", "a4"], progress=False)
+    assert d.backend == "c" and d.parameter_names == ("m5", "a4")
+    assert d.parameter_values.tolist() == [20.0, 0.3]  # mp5.toml: kg, m
+    for k, (m5, a4) in enumerate([(35.5, 0.45), (1.0, 0.05)]):
+        folded = compile_derivatives(load_robot("mp5", values={"m5": m5, "a4": a4}))
+        bound = d.at({"m5": m5, "a4": a4})
+        assert float(bound.robot.links[-1].mass) == pytest.approx(m5, abs=1e-12)
+        _same(bound, folded, seed=k)
+    assert d.parameter_values.tolist() == [20.0, 0.3]  # binding leaves d as it was
+
+
+@pytest.mark.slow
+def test_a_payload_and_a_random_arm_with_run_time_parameters():
+    """The Panda URDF with a payload mass (the general form) and a random 7-link arm with
+    arbitrary angles, its last mass and a tilt of its first transform run-time parameters:
+    the bound derivatives are the folded builds', which the tests above check against
+    Pinocchio and differences."""
+    from compiled.test_runtime_parameters import _random_with_parameters, _tool_point
+
+    from robomodel.description.variants import perturbed_robot, with_payload
+
+    panda = robot("panda-hand")
+    d = compile_derivatives(with_payload(panda), parameters=["payload"], progress=False)
+    folded = perturbed_robot(panda, 1.0, payload=7.0, payload_at=_tool_point(panda))
+    _same(d.at([7.0]), compile_derivatives(folded, progress=False), seed=5)
+    arm = _random_with_parameters(3)
+    d = compile_derivatives(arm, parameters=["mtip", "tilt"], progress=False)
+    values = {"mtip": 0.4, "tilt": -1.2}  # kg, rad
+    folded = compile_derivatives(arm.with_parameters(values=values), progress=False)
+    _same(d.at(values), folded, seed=6)
+
+
+def test_bad_run_time_parameters_are_one_error():
+    r = load_robot("mp5")
+    with pytest.raises(Error, match="no parameter 'm6'"):
+        compile_derivatives(r, parameters=["m6"])
+    with pytest.raises(Error, match="named twice"):
+        compile_derivatives(r, parameters=["m5", "m5"])
+    d = compile_derivatives(r, parameters=["m5"], progress=False)
+    with pytest.raises(Error, match="no run-time parameter 'a4'"):
+        d.at({"a4": 0.2})
+    with pytest.raises(Error, match="expected 1 values"):
+        d.at([1.0, 2.0])
+    with pytest.raises(Error, match="finite"):
+        d.at([float("nan")])
+    with pytest.raises(Error, match="a2"):
+        compile_derivatives(load_robot("mp5", symbolic=["a2"]), parameters=["m5"])
+
+
+def test_a_model_with_run_time_parameters_shares_one_build_of_its_derivatives():
+    """derivatives_of(model): the model's run-time parameters stay the derivatives' (a sweep
+    over them builds once), at the model's values."""
+    from robomodel.compiled.model import compile_model
+
+    model = compile_model(load_robot("mp5"), parameters=["m5"], progress=False)
+    light, heavy = (
+        derivatives_module.derivatives_of(model),
+        derivatives_module.derivatives_of(model.at({"m5": 33.0})),
+    )
+    assert heavy.parameter_names == ("m5",) and heavy.parameter_values.tolist() == [33.0]
+    assert heavy.backend == light.backend == "c"
+    folded = compile_derivatives(load_robot("mp5", values={"m5": 33.0}), progress=False)
+    _same(heavy, folded, seed=8)
+    plain = derivatives_module.derivatives_of(compile_model(load_robot("mp5"), progress=False))
+    assert plain.parameter_names == ()

@@ -48,7 +48,7 @@ from __future__ import annotations
 
 import math
 import re
-from collections.abc import Sequence
+from collections.abc import Collection, Sequence
 from importlib import resources
 
 import sympy as sp
@@ -180,23 +180,34 @@ def c_expression(expr: sp.Expr, names: dict[sp.Symbol, str] | None = None) -> st
 
 
 def c_statements(
-    kernel: Kernel, names: dict[sp.Symbol, str], *, pair: bool = False, vector: str = "pair"
+    kernel: Kernel,
+    names: dict[sp.Symbol, str],
+    *,
+    pair: bool = False,
+    vector: str = "pair",
+    scalars: Collection[sp.Symbol] = (),
 ) -> list[str]:
     """C statements computing every output of ``kernel`` (``const double t_0 = ...;``, then
     ``out[3] = ...;``); with ``pair``, on ``pair_t`` values (two states at once, see
     :class:`_PairPrinter`), or on ``{vector}_t`` values (``vector="lanes"``: as many states
-    as that GNU vector type holds)."""
+    as that GNU vector type holds). ``scalars`` are inputs that are one number for every
+    state (the run-time parameters): a local computed from them alone stays a ``double``,
+    and an output of them alone is spread over the lanes."""
     local_names = dict(names)
     kind = f"{vector}_t" if pair else "double"
     printer = _PairPrinter(local_names, vector) if pair else _Printer(local_names)
+    uniform = set(scalars)  # the symbols whose value is the same in every lane
     lines = []
     for s, value in kernel.assignments:
         local = Kernel.local_name(s)
-        lines.append(f"const {kind} {local} = {printer.doprint(value)};")
+        same = pair and value.free_symbols <= uniform
+        if same:
+            uniform.add(s)
+        lines.append(f"const {'double' if same else kind} {local} = {printer.doprint(value)};")
         local_names[s] = local
     for (array, index), e in zip(kernel.targets, kernel.outputs, strict=True):
         text = printer.doprint(e)
-        if pair and sp.sympify(e).is_Number:  # a vector is not made from a scalar
+        if pair and sp.sympify(e).free_symbols <= uniform:  # a vector is not made from a scalar
             if vector == "pair":
                 text = f"(pair_t){{{text}, {text}}}"
             else:  # x - 0 is x for every x, -0.0 too: the number in each lane

@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -43,10 +43,10 @@ from robomodel.compiled.codegen import c_statements, template
 from robomodel.compiled.kernel_plan import Kernel
 from robomodel.compiled.model import robot_fingerprint
 from robomodel.core.errors import Error
-from robomodel.description.robot import Robot
+from robomodel.description.robot import DescriptionError, Robot
 from robomodel.symbolic import composite_bodies, newton_euler, spatial_derivatives
 
-__all__ = ["CompiledDerivatives", "SingularMassMatrix", "compile_derivatives"]
+__all__ = ["CompiledDerivatives", "SingularMassMatrix", "compile_derivatives", "derivatives_of"]
 
 _modules: dict[str, Any] = {}
 
@@ -105,8 +105,9 @@ def kernels(robot: Robot) -> dict[str, Kernel]:
     }
 
 
-def _names(robot: Robot) -> dict[sp.Symbol, str]:
-    names = {s: f"q[{i}]" for i, s in enumerate(robot.q)}
+def _names(robot: Robot, parameters: Sequence[str] = ()) -> dict[sp.Symbol, str]:
+    names = {sp.Symbol(p, real=True): f"param[{k}]" for k, p in enumerate(parameters)}
+    names.update({s: f"q[{i}]" for i, s in enumerate(robot.q)})
     names.update({s: f"qd[{i}]" for i, s in enumerate(robot.qd)})
     names.update({s: f"qdd[{i}]" for i, s in enumerate(robot.qdd)})
     return names
@@ -120,7 +121,9 @@ def _c_function(name: str, kernel: Kernel, names: dict[sp.Symbol, str]) -> str:
     return f"static ROBOMODEL_NOINLINE void {name}({', '.join(params)})\n{{\n{body}\n}}"
 
 
-def _lanes_function(name: str, kernel: Kernel, names: dict[sp.Symbol, str]) -> str:
+def _lanes_function(
+    name: str, kernel: Kernel, names: dict[sp.Symbol, str], parameters: Sequence[str]
+) -> str:
     """``{name}_lanes``: the kernel on LANES states at once, every array one ``lanes_t`` per
     entry (one AVX2 register where the CPU has it: see ``ROBOMODEL_LANES_TARGETS`` in
     ``csrc/derivatives.c``), lane by lane, so that each state's results are the scalar
@@ -130,7 +133,8 @@ def _lanes_function(name: str, kernel: Kernel, names: dict[sp.Symbol, str]) -> s
     params = [f"const lanes_t *{a}" for a in ins] + [f"lanes_t *{a}" for a in outs]
     lines = [f"(void){a};" for a in ins]
     lines += [f"memset({a}, 0, sizeof(lanes_t) * {size.get(a, 'NDOF')});" for a in outs]
-    lines += c_statements(kernel, names, pair=True, vector="lanes")
+    scalars = [sp.Symbol(p, real=True) for p in parameters]  # one value for every lane
+    lines += c_statements(kernel, names, pair=True, vector="lanes", scalars=scalars)
     body = "\n".join(f"    {line}" for line in lines)
     return (
         f"static ROBOMODEL_NOINLINE ROBOMODEL_LANES_TARGETS void {name}_lanes"
@@ -143,14 +147,15 @@ def _typed(text: str, kind: str, suffix: str, targets: str) -> str:
     return text.replace("@T@", kind).replace("@S@", suffix).replace("@TARGETS@", targets)
 
 
-def _source(robot: Robot, name: str, plan: dict[str, Kernel]) -> str:
-    names = _names(robot)
+def _source(robot: Robot, name: str, plan: dict[str, Kernel], parameters: Sequence[str]) -> str:
+    names = _names(robot, parameters)
     functions = [_c_function(k, plan[k], names) for k in _SIGNATURES]
-    functions += [_lanes_function(k, plan[k], names) for k in _SIGNATURES]
+    functions += [_lanes_function(k, plan[k], names, parameters) for k in _SIGNATURES]
     solve = template("derivatives_solve.c")
     return (
         template("derivatives.c")
         .replace("@NDOF@", str(robot.dof))
+        .replace("@NPARAM@", str(len(parameters)))
         .replace("@KERNELS@", "\n\n".join(functions))
         .replace("@SOLVE@", _typed(solve, "double", "", ""))
         .replace("@SOLVE_LANES@", _typed(solve, "lanes_t", "_lanes", "ROBOMODEL_LANES_TARGETS"))
@@ -171,7 +176,9 @@ class _PythonPrinter(PythonCodePrinter):
         return f"(0.0 if {x} == 0 else copysign(1.0, {x}))"
 
 
-def _python_function(name: str, kernel: Kernel, names: dict[sp.Symbol, str]) -> Callable:
+def _python_function(
+    name: str, kernel: Kernel, names: dict[sp.Symbol, str], param: list[float]
+) -> Callable:
     """The kernel as a Python function of the same arguments (the fallback)."""
     ins, outs = _SIGNATURES[name]
     printer = _PythonPrinter(names)
@@ -182,6 +189,7 @@ def _python_function(name: str, kernel: Kernel, names: dict[sp.Symbol, str]) -> 
         for (a, i), e in zip(kernel.targets, kernel.outputs, strict=True)
     ]
     scope = {k: getattr(math, k) for k in ("cos", "sin", "sqrt", "copysign")}
+    scope["param"] = param
     exec(compile("\n".join(lines), f"<{name}>", "exec"), scope)  # noqa: S102 - our own text
     return scope[name]
 
@@ -189,10 +197,14 @@ def _python_function(name: str, kernel: Kernel, names: dict[sp.Symbol, str]) -> 
 class _PythonModule:
     """The C module's three calls in Python, from the same kernels (no compiler)."""
 
-    def __init__(self, robot: Robot, plan: dict[str, Kernel]) -> None:
-        names = _names(robot)
+    def __init__(self, robot: Robot, plan: dict[str, Kernel], parameters: Sequence[str]) -> None:
+        names = _names(robot, parameters)
         self.n = robot.dof
-        self.k = {k: _python_function(k, plan[k], names) for k in _SIGNATURES}
+        self.param = [0.0] * len(parameters)  # what the kernels read as param[k]
+        self.k = {k: _python_function(k, plan[k], names, self.param) for k in _SIGNATURES}
+
+    def set_parameters(self, values) -> None:
+        self.param[:] = [float(v) for v in values]
 
     def _batch(self, fn: Callable, what: str, labels: Sequence[str], *args) -> Any:
         arrays = [np.asarray(a, dtype=float) for a in args]
@@ -264,28 +276,98 @@ class CompiledDerivatives:
 
     Attributes
     ----------
-    robot : Robot
-        The resolved description.
+    parametric_robot : Robot
+        The resolved description the kernels were built from, its run-time parameters
+        left as symbols.
     n : int
         Joints.
     backend : {"c", "python"}
         ``"python"`` where no compiler worked (the same kernels evaluated in Python).
+    parameter_names : tuple of str
+        The run-time parameters (empty where every number is folded in).
+    parameter_values : numpy.ndarray
+        Their values in this object, one per name (the robot file's units).
     viscous : numpy.ndarray, (n,)
         Each joint's viscous friction coefficient, the diagonal that friction adds to
         ``∂τ/∂q̇`` (N·m·s/rad | N·s/m): what a caller subtracts for the rigid bodies alone.
     """
 
-    def __init__(self, robot: Robot, module: Any) -> None:
-        self.robot = robot
+    def __init__(
+        self,
+        robot: Robot,
+        module: Any,
+        parameter_names: Sequence[str] = (),
+        parameter_values: Sequence[float] = (),
+    ) -> None:
+        self.parametric_robot = robot
         self.n = robot.dof
         self._module = module
         self.backend = "python" if isinstance(module, _PythonModule) else "c"
-        self.viscous = np.array([float(sp.sympify(j.viscous)) for j in robot.joints])
+        self.parameter_names = tuple(parameter_names)
+        self.parameter_values = np.array(parameter_values, dtype=float).reshape(-1)
+        values = self._values()
+        self.viscous = np.array(
+            [float(sp.sympify(j.viscous).xreplace(values)) for j in robot.joints]
+        )
+
+    def _values(self) -> dict[sp.Symbol, sp.Float]:
+        return {
+            sp.Symbol(k, real=True): sp.Float(float(v))
+            for k, v in zip(self.parameter_names, self.parameter_values, strict=True)
+        }
+
+    @property
+    def robot(self) -> Robot:
+        """The robot these derivatives are of (resolved; at ``parameter_values``)."""
+        values = self._values()
+        if not values:
+            return self.parametric_robot
+        return self.parametric_robot.with_parameters(
+            values={str(k): v for k, v in values.items()}
+        ).resolved()
+
+    def at(self, values: Mapping[str, float] | Sequence[float] | np.ndarray) -> CompiledDerivatives:
+        """The same build at other values of its run-time parameters: ``{name: value}``
+        (names not given keep these values) or one value per name of ``parameter_names``,
+        in the robot file's units. Nothing is derived or compiled.
+
+        Raises
+        ------
+        DescriptionError
+            A name that is no run-time parameter, the wrong number of values, or a value
+            that is not a finite number.
+        """
+        names = self.parameter_names
+        if isinstance(values, Mapping):
+            unknown = [k for k in values if k not in names]
+            if unknown:
+                known = ", ".join(names) or "none"
+                raise DescriptionError(
+                    f"no run-time parameter '{unknown[0]}' (this build has: {known})"
+                )
+            current = zip(names, self.parameter_values, strict=True)
+            out = np.array([float(values.get(k, v)) for k, v in current])
+        else:
+            out = np.asarray(values, dtype=float).reshape(-1)
+            if out.size != len(names):
+                raise DescriptionError(
+                    f"expected {len(names)} values ({', '.join(names)}), got {out.size}"
+                )
+        if not np.all(np.isfinite(out)):
+            raise DescriptionError(f"run-time parameters must be finite, got {out.tolist()}")
+        return CompiledDerivatives(self.parametric_robot, self._module, self.parameter_names, out)
+
+    def _ready(self) -> Any:
+        """The module, its run-time parameters set to this object's values (they are per
+        thread in C: one object's calls never see another's values)."""
+        if self.parameter_names:
+            self._module.set_parameters(self.parameter_values)
+        return self._module
 
     def inverse_dynamics_derivatives(self, q, qd, qdd) -> tuple[np.ndarray, np.ndarray]:
         """``(∂τ/∂q, ∂τ/∂q̇)`` at ``(q, q̇, q̈)`` (rad | m, rad/s | m/s, rad/s² | m/s²);
         ``∂τ/∂q̈`` is M."""
-        return self._module.inverse_dynamics_derivatives(q, qd, qdd)
+        return self._ready().inverse_dynamics_derivatives(q, qd, qdd)
 
     def forward_dynamics_derivatives(self, q, qd, tau) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(∂q̈/∂q, ∂q̈/∂q̇, ∂q̈/∂τ = M⁻¹)`` at ``q̈ = FD(q, q̇, τ)`` (τ in N·m | N).
@@ -296,7 +378,7 @@ class CompiledDerivatives:
             M is not positive definite at the state (the message names a batch's state).
         """
         try:
-            return self._module.forward_dynamics_derivatives(q, qd, tau)
+            return self._ready().forward_dynamics_derivatives(q, qd, tau)
         except ValueError as exc:
             if "positive definite" not in str(exc):
                 raise
@@ -304,10 +386,12 @@ class CompiledDerivatives:
 
     def gravity_derivative(self, q) -> np.ndarray:
         """``∂g/∂q`` at ``q`` (N·m/rad | N/m ...): symmetric, the Hessian of the potential."""
-        return self._module.gravity_derivative(q)
+        return self._ready().gravity_derivative(q)
 
 
-def compile_derivatives(robot: Robot, *, progress: bool | None = None) -> CompiledDerivatives:
+def compile_derivatives(
+    robot: Robot, *, parameters: Sequence[str] = (), progress: bool | None = None
+) -> CompiledDerivatives:
     """The compiled derivatives of ``robot`` (built once, then from the kernel cache).
 
     They are a build of their own, never part of :func:`~robomodel.compiled.model.compile_model`'s:
@@ -317,8 +401,11 @@ def compile_derivatives(robot: Robot, *, progress: bool | None = None) -> Compil
     Parameters
     ----------
     robot
-        A description with every parameter numeric (run-time parameters are not supported
-        here yet: give them values first, ``robot.with_parameters``).
+        A description with every parameter numeric, but ``parameters``.
+    parameters
+        Parameters of the robot (names) that the kernels read at run time, as
+        ``compile_model(robot, parameters=...)``'s do: one build serves every value of them
+        (:meth:`CompiledDerivatives.at`); the result starts at the file's values.
     progress
         What a build says on stderr (:class:`~robomodel.compiled.build_progress.BuildProgress`:
         ``None`` one line at its start and one at its end off a terminal, every stage on
@@ -326,22 +413,41 @@ def compile_derivatives(robot: Robot, *, progress: bool | None = None) -> Compil
 
     Raises
     ------
-    ValueError
-        A parameter of the robot is still symbolic.
+    DescriptionError
+        A parameter of the robot other than ``parameters`` is still symbolic, or one of
+        ``parameters`` is not a parameter with a numeric value (named twice, unknown).
     """
-    resolved = robot.resolved()
-    resolved.require_numeric()
-    key = kernel_cache.content_key("derivatives", robot_fingerprint(resolved))
+    names = tuple(parameters)
+    template, values = robot.runtime_parameters(names) if names else (robot, [])
+    return _compiled(template.resolved(), names, values, progress)
+
+
+def derivatives_of(model: Any, *, progress: bool | None = None) -> CompiledDerivatives:
+    """The compiled derivatives of a :class:`~robomodel.compiled.model.CompiledModel`'s
+    robot, with the model's run-time parameters as theirs and at its values: one build
+    serves every value a sweep gives them, as the model's does."""
+    names = tuple(model.parameter_names)
+    if not names:
+        return compile_derivatives(model.robot, progress=progress)
+    return _compiled(model.parametric_robot, names, model.parameter_values, progress)
+
+
+def _compiled(
+    resolved: Robot, names: tuple[str, ...], values: Sequence[float], progress: bool | None
+) -> CompiledDerivatives:
+    """The derivatives of ``resolved`` with ``names`` left symbolic, at ``values``."""
+    resolved.require_numeric(names)
+    key = kernel_cache.content_key("derivatives", robot_fingerprint(resolved), *names)
     name = f"_robomodel_derivatives_{key}"
     if name not in _modules:
         module = kernel_cache.cached_module(name)
         if module is None:
-            module = _build(resolved, name, BuildProgress(progress))
+            module = _build(resolved, name, names, BuildProgress(progress))
         _modules[name] = module
-    return CompiledDerivatives(resolved, _modules[name])
+    return CompiledDerivatives(resolved, _modules[name], names, values)
 
 
-def _build(robot: Robot, name: str, say: BuildProgress) -> Any:
+def _build(robot: Robot, name: str, parameters: tuple[str, ...], say: BuildProgress) -> Any:
     """Derive, print and compile the derivatives (the Python kernels where no compiler
     works)."""
     start = time.perf_counter()
@@ -352,9 +458,10 @@ def _build(robot: Robot, name: str, say: BuildProgress) -> Any:
     say.stage(f"compiling the C ({derive:.1f} s so far)")
     info = {"robot": robot.name, "derivatives": True, "derive_seconds": derive}
     try:
-        module = kernel_cache.build_module(name, _source(robot, name, plan), info=info)
+        source = _source(robot, name, plan, parameters)
+        module = kernel_cache.build_module(name, source, info=info)
     except kernel_cache.BuildError as exc:
         say.stage(f"no C build ({exc}): the same kernels in Python")
-        module = _PythonModule(robot, plan)
+        module = _PythonModule(robot, plan, parameters)
     say.end(f"built the derivatives of {robot.name} in {time.perf_counter() - start:.1f} s")
     return module

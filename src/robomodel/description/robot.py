@@ -22,7 +22,7 @@ Examples
 from __future__ import annotations
 
 import re
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Literal
 
@@ -387,6 +387,31 @@ class Robot:
             raise DescriptionError(
                 f"give values for the symbolic parameters first: {', '.join(left)}"
             )
+
+    def runtime_parameters(self, names: Sequence[str]) -> tuple[Robot, list[float]]:
+        """This robot with the parameters ``names`` left symbolic, for kernels that read them
+        at run time, and their values in the file (one per name, its units).
+
+        Raises
+        ------
+        DescriptionError
+            A name is given twice, is no parameter of the robot, or has no numeric value.
+        """
+        names = list(names)
+        repeated = sorted({k for k in names if names.count(k) > 1})
+        if repeated:
+            raise DescriptionError(f"run-time parameter '{repeated[0]}' is named twice")
+        template = self.with_parameters(symbolic=names)  # an unknown name: DescriptionError
+        known = self.parameter_values()
+        values = []
+        for k in names:
+            value = sp.sympify(known.get(sp.Symbol(k, real=True), sp.nan))
+            if value.free_symbols or not value.is_finite:
+                raise DescriptionError(
+                    f"run-time parameter '{k}' needs a numeric value in the robot file"
+                )
+            values.append(float(value))
+        return template, values
 
     def parameter_values(self) -> dict[sp.Symbol, sp.Expr]:
         """Values of the non-symbolic parameters, each resolved to the symbolic ones only.

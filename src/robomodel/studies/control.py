@@ -291,9 +291,9 @@ class _TrackingController:
     def _derivatives(self):
         """The exact derivatives of the controller's model (built once, then cached)."""
         if self._compiled_derivatives is None:
-            from robomodel.compiled.derivatives_module import compile_derivatives
+            from robomodel.compiled.derivatives_module import derivatives_of
 
-            self._compiled_derivatives = compile_derivatives(self.model.robot)
+            self._compiled_derivatives = derivatives_of(self.model)
         return self._compiled_derivatives
 
     def tracking_error(self, traj) -> np.ndarray:

@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 import sympy as sp
 
-from robomodel.compiled.derivatives_module import CompiledDerivatives, compile_derivatives
+from robomodel.compiled.derivatives_module import CompiledDerivatives, derivatives_of
 from robomodel.compiled.model import CompiledModel
 from robomodel.studies.forces import (
     TIME,
@@ -206,7 +206,7 @@ def state_jacobian(
     clip
         As :class:`StateJacobian`'s.
     """
-    derivatives = compile_derivatives(model.robot)
+    derivatives = derivatives_of(model)
     force, note = force_jacobian(model, derivatives, forces)
     return StateJacobian(derivatives, force, clip), note
 

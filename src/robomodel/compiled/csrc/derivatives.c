@@ -13,6 +13,12 @@
 #define NN (NDOF * NDOF)
 #define ROBOMODEL_NOINLINE __attribute__((noinline))
 
+/* Run-time parameters: the kernels' `param[k]`, one copy per thread (set_parameters). */
+#define NPARAM @NPARAM@
+#if NPARAM > 0
+static __thread double param[NPARAM];
+#endif
+
 /* A batch goes LANES states at a time through the kernels' `_lanes` versions: every
  * operation on a lanes_t of LANES doubles, lane by lane, so each state's results are the
  * scalar kernel's bit for bit (no reassociation, and no fused multiply-add: the AVX2 clone
@@ -312,7 +318,33 @@ static PyObject *py_g(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
     return finish(1, arr, 1, out, 1);
 }
 
+/* set_parameters(values): the NPARAM run-time parameters the calling thread's kernels read. */
+static PyObject *py_set_parameters(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    if (nargs != 1) {
+        PyErr_Format(PyExc_TypeError, "set_parameters() takes 1 argument, got %zd", nargs);
+        return NULL;
+    }
+    PyArrayObject *a =
+        (PyArrayObject *)PyArray_FROMANY(args[0], NPY_DOUBLE, 1, 1, NPY_ARRAY_IN_ARRAY);
+    if (a == NULL)
+        return NULL;
+    if (PyArray_DIM(a, 0) != NPARAM) {
+        Py_DECREF(a);
+        PyErr_Format(PyExc_ValueError, "set_parameters: %d values wanted", NPARAM);
+        return NULL;
+    }
+#if NPARAM > 0
+    memcpy(param, PyArray_DATA(a), sizeof param);
+#endif
+    Py_DECREF(a);
+    Py_RETURN_NONE;
+}
+
 static PyMethodDef METHODS[] = {
+    {"set_parameters", (PyCFunction)(void (*)(void))py_set_parameters, METH_FASTCALL,
+     "the run-time parameters (NPARAM values) of this thread's calls"},
     {"inverse_dynamics_derivatives", (PyCFunction)(void (*)(void))py_id, METH_FASTCALL,
      "(dtau_dq, dtau_dqd) at (q, qd, qdd): (NDOF, NDOF) each, or (N, NDOF, NDOF) for a batch"},
     {"forward_dynamics_derivatives", (PyCFunction)(void (*)(void))py_fd, METH_FASTCALL,
