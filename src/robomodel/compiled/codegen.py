@@ -405,6 +405,10 @@ def plan_functions(
         *_forward_functions(plan.forward, names, pair=pair),
         kernel("k_tool(const double *q, double *out)", plan.tool),
         kernel("k_jacobian(const double *q, double *out)", plan.jacobian),
+        kernel(
+            "k_jacobian_dot_qd(const double *q, const double *qd, double *out)",
+            plan.jacobian_dot_qd,
+        ),
         kernel("k_frames(const double *q, double *out)", plan.frames),
         kernel("k_potential(const double *q, double *out)", plan.potential),
     ]
@@ -420,7 +424,8 @@ def kernel_source(
     parameters: Sequence[sp.Symbol] = (),
 ) -> str:
     """The C kernels ``k_mass``, ``k_coriolis``, ``k_gravity``, ``k_bias``, ``k_inverse``,
-    ``k_tool``, ``k_jacobian``, ``k_frames`` and ``k_potential`` of a numeric model,
+    ``k_tool``, ``k_jacobian``, ``k_jacobian_dot_qd`` (``J̇ q̇``, 6), ``k_frames`` and
+    ``k_potential`` of a numeric model,
     ``k_forward`` and ``k_forward_pair`` where forward dynamics goes by the articulated-body
     algorithm (with ``#define ROBOMODEL_ABA 1`` for the template), and ``k_friction``
     (``F(q̇)``, with ``#define ROBOMODEL_FRICTION 1``) where a joint has friction.

@@ -36,6 +36,7 @@ from sympy.simplify.cse_main import tree_cse
 
 from robomodel.symbolic import articulated_body, composite_bodies, newton_euler
 from robomodel.symbolic.lagrange import SymbolicModel
+from robomodel.symbolic.tool_bias import tool_bias_acceleration
 
 __all__ = [
     "Kernel",
@@ -212,6 +213,13 @@ class KernelPlan:
         (n × 4 × 4) and P.
     tool_frame : Kernel or None
         ``A_0n`` times the tool's transform (4 × 4, row-major), where asked for.
+    jacobian_dot_qd : Kernel or None
+        ``J̇(q, q̇) q̇`` (6, the Jacobian's rows: the tool point's acceleration, m/s², then
+        the last link's angular acceleration, rad/s², in ``O_0``, at ``q̈ = 0`` without
+        gravity): the recursive forward pass
+        (:func:`~robomodel.symbolic.tool_bias.tool_bias_acceleration`, O(n), about
+        70 operations per joint) or, in the canonical form where that is fewer, the
+        Jacobian's expressions differentiated (:func:`jacobian_dot_qd_kernel`).
     parameters : tuple of sympy.Symbol
         The run-time parameters the kernels read (``("param", k)``); empty where every
         number is folded in.
@@ -232,6 +240,7 @@ class KernelPlan:
     frames: Kernel
     potential: Kernel
     tool_frame: Kernel | None
+    jacobian_dot_qd: Kernel
     parameters: tuple[sp.Symbol, ...] = ()
 
 
@@ -341,8 +350,28 @@ def plan_kernels(
         ),
         potential=Kernel([(("out", 0), exprs.potential)], defs),
         tool_frame=tool,
+        jacobian_dot_qd=jacobian_dot_qd_kernel(model, exprs),
         parameters=parameters,
     )
+
+
+def jacobian_dot_qd_kernel(model: SymbolicModel, exprs) -> Kernel:
+    """``J̇ q̇`` (``out[0..5]``) by the fewer operations of two exact formulations: the
+    recursive forward pass rotated into ``O_0`` by the last frame of the expression set
+    ``exprs`` (:func:`~robomodel.symbolic.tool_bias.tool_bias_acceleration`), or,
+    in the canonical form, ``Σ_k (∂J/∂q_k q̇_k) q̇`` from the Jacobian's own expressions
+    (mp5: 48 operations against 109; a general 7-axis arm takes the pass, about 530)."""
+    code = tool_bias_acceleration(model.robot, exprs.frames[-1])
+    definitions = [*exprs.definitions, *code.definitions]
+    recursive = Kernel(_vector(code.outputs), definitions, regroup=False)
+    if exprs.definitions:  # unexpanded trees: differentiating them would expand them
+        return recursive
+    jac = exprs.jacobian
+    rate = sp.zeros(*jac.shape)
+    for qk, vk in zip(model.q, model.qd, strict=True):
+        rate += jac.diff(qk) * vk
+    candidate = Kernel(_vector(rate * sp.Matrix(model.qd)))
+    return candidate if candidate.operations < recursive.operations else recursive
 
 
 def _vector(values) -> list[tuple[Target, sp.Expr]]:

@@ -39,6 +39,7 @@ from robomodel.compiled import kernel_cache as build
 from robomodel.compiled import runtime
 from robomodel.compiled.build_progress import BuildProgress, rough_seconds
 from robomodel.compiled.codegen import module_parts, module_source
+from robomodel.compiled.fingerprint import NOT_IN_KERNELS, robot_fingerprint
 from robomodel.compiled.python_kernels import PythonKernels
 from robomodel.description.robot import DescriptionError, Robot
 from robomodel.symbolic.lagrange import SymbolicModel, choose_simplify
@@ -51,55 +52,6 @@ Kernel2 = Callable[[np.ndarray, np.ndarray], np.ndarray]
 Kernel3 = Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]
 
 _warned = False
-
-
-# The fields of the description that no kernel depends on: text for people, the joints'
-# limits (inputs of the integrator, not of the kernels) and what ``resolved()`` has already
-# put in place (the parameters). Every other field is in the fingerprint, a field added
-# later too: forgetting one can only cost a rebuild, never hand back stale kernels.
-NOT_IN_KERNELS = frozenset(
-    {
-        ("Robot", "name"),
-        ("Robot", "description"),
-        ("Robot", "source"),
-        ("Robot", "parameters"),
-        ("Link", "limits"),
-        ("Joint", "label"),
-        ("Joint", "direction"),
-    }
-)
-
-
-def robot_fingerprint(robot: Robot) -> str:
-    """A canonical text of everything in ``robot`` that the dynamics depend on: every field
-    of its dataclasses (links, joints, transforms, frames ...) except
-    :data:`NOT_IN_KERNELS`, numbers as sympy's ``srepr``.
-
-    >>> from robomodel.description.robot_file import load_robot
-    >>> robot_fingerprint(load_robot("mp5")).startswith("Robot(links=(Link(name=")
-    True
-    """
-    return _canonical(robot.resolved())
-
-
-def _canonical(value: object) -> str:
-    """The text of a description's value: dataclasses field by field, sequences item by
-    item, numbers and expressions exactly."""
-    if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        cls = type(value).__name__
-        fields = (
-            f"{f.name}={_canonical(getattr(value, f.name))}"
-            for f in dataclasses.fields(value)
-            if (cls, f.name) not in NOT_IN_KERNELS
-        )
-        return f"{cls}({', '.join(fields)})"
-    if isinstance(value, tuple | list):
-        return "(" + ", ".join(_canonical(v) for v in value) + ")"
-    if isinstance(value, Mapping):
-        return "{" + ", ".join(f"{k!r}: {_canonical(v)}" for k, v in sorted(value.items())) + "}"
-    if isinstance(value, str | bool) or value is None:
-        return repr(value)
-    return sp.srepr(sp.sympify(value))
 
 
 @dataclass(frozen=True)
@@ -125,6 +77,7 @@ class CompiledModel:
     ``forward_dynamics(q, qd, tau)`` → ``q̈``, ``(n,)``;
     ``inverse_dynamics(q, qd, qdd)`` → ``Q``, ``(n,)``;
     ``tool(q)`` → gripper point in ``O_0``, ``(3,)``, m; ``jacobian(q)`` → ``(6, n)``;
+    ``jacobian_dot_qd(q, qd)`` → ``J̇ q̇``, ``(6,)``, m/s² and rad/s²;
     ``frames(q)`` → ``A_0i``, ``(n, 4, 4)``; ``energy(q, qd)`` → ``(T, P)``, ``(2,)``, J.
 
     The joints' drives are in the equations ``M q̈ + C q̇ + g + F = Q``: each rotor's
@@ -228,6 +181,13 @@ class CompiledModel:
         """``jacobian(q)``: The geometric Jacobian of the gripper point (rows: linear, then angular
         velocity, in O_0): → (6, n) or (N, 6, n)."""
         return self._kernels.jacobian
+
+    @functools.cached_property
+    def jacobian_dot_qd(self) -> Kernel2:
+        """``jacobian_dot_qd(q, qd)``: J̇(q, q̇) q̇, the acceleration at q̈ = 0 without gravity
+        in the Jacobian's rows (the tool point's, m/s², then the last link's angular one,
+        rad/s², in O_0), so that ẍ = J q̈ + J̇ q̇: → (6,) or (N, 6)."""
+        return self._kernels.jacobian_dot_qd
 
     @functools.cached_property
     def frames(self) -> Kernel1:

@@ -14,8 +14,12 @@ Examples
 
 from __future__ import annotations
 
-import numpy as np
+from functools import cached_property
 
+import numpy as np
+import sympy as sp
+
+from robomodel.compiled.kernel_plan import jacobian_dot_qd_kernel
 from robomodel.description.robot import DescriptionError
 from robomodel.numeric.lambdified_model import NumericModel
 from robomodel.symbolic.lagrange import SymbolicModel
@@ -28,7 +32,21 @@ class PythonKernels:
 
     def __init__(self, model: SymbolicModel) -> None:
         self._num = NumericModel(model)
+        self._model = model
         self.n = model.n
+
+    @cached_property
+    def _jacobian_dot_qd(self):
+        """The compiled kernel's own code (:func:`jacobian_dot_qd_kernel`), lambdified."""
+        model = self._model
+        kernel = jacobian_dot_qd_kernel(model, model.expression_set(coriolis=False, lagrange=False))
+        fn = sp.lambdify(
+            (model.q, model.qd),
+            kernel.outputs,
+            modules=[np],
+            cse=lambda exprs: (kernel.assignments, exprs),
+        )
+        return lambda q, qd: np.asarray(fn(q, qd), dtype=float).reshape(6)
 
     def _map(self, fn, *args, what: str):
         arrays = [np.asarray(a, dtype=float) for a in args]
@@ -75,6 +93,9 @@ class PythonKernels:
 
     def jacobian(self, q):
         return self._map(self._num.jacobian, q, what="jacobian")
+
+    def jacobian_dot_qd(self, q, qd):
+        return self._map(self._jacobian_dot_qd, q, qd, what="jacobian_dot_qd")
 
     def frames(self, q):
         return self._map(lambda q: np.array(self._num.frames(q)), q, what="frames")

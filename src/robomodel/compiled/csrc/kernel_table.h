@@ -6,7 +6,7 @@
  * integrator and batches. Both paste this header in, so the two sides read one layout;
  * `abi` is checked before the table is used. Arrays are row-major doubles in SI units.
  */
-#define ROBOMODEL_KERNEL_TABLE_ABI 1
+#define ROBOMODEL_KERNEL_TABLE_ABI 2
 
 /* The table's flags: `friction` is set (the integrator carries its work W_f); `forward_pair`
  * is set (batches go two states at a time). */
@@ -30,6 +30,9 @@ typedef struct {
     void (*inverse)(const double *q, const double *qd, const double *qdd, double *tau); /* n */
     void (*tool)(const double *q, double *p);     /* the gripper point in O_0, 3, m */
     void (*jacobian)(const double *q, double *J); /* 6 x n */
+    /* J' q', the tool point's acceleration (m/s^2) and the last link's angular one (rad/s^2)
+     * in O_0 at q'' = 0 without gravity, the Jacobian's rows: 6 */
+    void (*jacobian_dot_qd)(const double *q, const double *qd, double *a);
     void (*frames)(const double *q, double *A);   /* n x 4 x 4 */
     void (*potential)(const double *q, double *P); /* 1, J */
     void (*friction)(const double *qd, double *F); /* n; NULL without KERNELS_HAVE_FRICTION */

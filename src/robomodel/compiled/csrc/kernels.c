@@ -116,7 +116,7 @@ static int forward_by_cholesky(const double *q, const double *qd, const double *
 static const robomodel_kernels TABLE = {
     ROBOMODEL_KERNEL_TABLE_ABI, NDOF, NPARAM, FRICTION_FLAG | PAIR_FLAG,
     k_mass, k_coriolis, k_gravity, k_bias, FORWARD, FORWARD_PAIR, k_inverse, k_tool,
-    k_jacobian, k_frames, k_potential, FRICTION, set_parameters, get_parameters,
+    k_jacobian, k_jacobian_dot_qd, k_frames, k_potential, FRICTION, set_parameters, get_parameters,
 };
 
 static struct PyModuleDef MODULE = {PyModuleDef_HEAD_INIT, "@MODULE@", NULL, -1, NULL};

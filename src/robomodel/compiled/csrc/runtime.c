@@ -155,6 +155,9 @@ static PyMethodDef KERNELS_METHODS[] = {
     FASTCALL(jacobian, "jacobian(q) -> geometric Jacobian, (6, n) or (N, 6, n)"),
     FASTCALL(frames, "frames(q) -> A_0i, (n, 4, 4) or (N, n, 4, 4)"),
     FASTCALL(energy, "energy(q, qd) -> (T, P), (2,) or (N, 2), J"),
+    FASTCALL(jacobian_dot_qd,
+             "jacobian_dot_qd(q, qd) -> J' q', the tool point's and last link's acceleration "
+             "at q'' = 0 without gravity, (6,) or (N, 6), m/s^2 and rad/s^2"),
     {"integrate", (PyCFunction)(void (*)(void))py_integrate, METH_VARARGS | METH_KEYWORDS,
      "integrate(...) -> dict; see robomodel.studies.simulation"},
     {"integrate_batch", (PyCFunction)(void (*)(void))py_integrate_batch,

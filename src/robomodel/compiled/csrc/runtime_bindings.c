@@ -42,6 +42,11 @@ static int c_jacobian(const robomodel_kernels *k, const double *const *in, doubl
     k->jacobian(in[0], out);
     return 0;
 }
+static int c_jacobian_dot_qd(const robomodel_kernels *k, const double *const *in, double *out)
+{
+    k->jacobian_dot_qd(in[0], in[1], out);
+    return 0;
+}
 static int c_frames(const robomodel_kernels *k, const double *const *in, double *out)
 {
     k->frames(in[0], out);
@@ -90,6 +95,7 @@ static const kernel_spec SPECS[] = {
     {"jacobian", c_jacobian, 0, 1, {"q"}, 2, {6, N_JOINTS}, NULL},
     {"frames", c_frames, 0, 1, {"q"}, 3, {N_JOINTS, 4, 4}, NULL},
     {"energy", c_energy, 0, 2, {"q", "qd"}, 1, {2}, NULL},
+    {"jacobian_dot_qd", c_jacobian_dot_qd, 0, 2, {"q", "qd"}, 1, {6}, NULL},
 };
 
 /* The inputs as C arrays of n doubles per state; the batch size in *batch (-1: one state).
@@ -228,6 +234,7 @@ BINDING(6, tool)
 BINDING(7, jacobian)
 BINDING(8, frames)
 BINDING(9, energy)
+BINDING(10, jacobian_dot_qd)
 
 /* ---- this thread's run-time parameters ------------------------------------------------- */
 
