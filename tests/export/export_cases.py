@@ -140,6 +140,15 @@ class Oracle:
         frame = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
         return pin.getFrameJacobian(self.model, self.data, self.tool_id, frame)
 
+    def jacobian_dot_qd(self, q, qd):
+        """The tool point's classical acceleration and the last link's angular one in O_0
+        at q̈ = 0 (Pinocchio's forward kinematics has no gravity)."""
+        pin.forwardKinematics(self.model, self.data, q, qd, np.zeros_like(qd))
+        pin.updateFramePlacements(self.model, self.data)
+        frame = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        a = pin.getFrameClassicalAcceleration(self.model, self.data, self.tool_id, frame)
+        return np.concatenate([a.linear, a.angular])
+
 
 @cache
 def oracle(key: str) -> Oracle:
@@ -171,6 +180,7 @@ def arguments(name: str, state: tuple[np.ndarray, ...]) -> tuple[np.ndarray, ...
         "tool_frame": (q,),
         "tool_point": (q,),
         "jacobian": (q,),
+        "jacobian_dot_qd": (q, qd),
         "link_frames": (q,),
         "potential_energy": (q,),
     }[name]
@@ -194,6 +204,7 @@ def expected(key: str, state: tuple[np.ndarray, ...]) -> dict[str, np.ndarray]:
         "tool_frame": frame_placements(m, q)["tool"],
         "tool_point": m.tool(q),
         "jacobian": m.jacobian(q),
+        "jacobian_dot_qd": m.jacobian_dot_qd(q, qd),
         "link_frames": m.frames(q),
         "potential_energy": np.asarray(m.energy(q, np.zeros_like(q))[1]),
     }
@@ -212,6 +223,7 @@ def pinocchio_expected(key: str, state: tuple[np.ndarray, ...]) -> dict[str, np.
         "forward_dynamics": o.forward_dynamics(q, qd, x),
         "tool_point": o.tool_point(q),
         "jacobian": o.jacobian(q),
+        "jacobian_dot_qd": o.jacobian_dot_qd(q, qd),
     }
 
 

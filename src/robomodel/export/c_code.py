@@ -200,6 +200,7 @@ def _wrappers(model: ExportModel) -> str:
         "tool_frame": "    k_tool_frame(q, T);",
         "tool_point": "    k_tool(q, p);",
         "jacobian": "    k_jacobian(q, J);",
+        "jacobian_dot_qd": "    k_jacobian_dot_qd(q, qd, Jdqd);",
         "link_frames": "    k_frames(q, A);",
         "potential_energy": "    double P;\n    k_potential(q, &P);\n    return P;",
     }

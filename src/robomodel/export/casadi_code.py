@@ -262,6 +262,7 @@ def _kernels(model: ExportModel) -> list[str]:
     parts += [
         kernel("_k_tool", ("q",), plan.tool, "The tool point."),
         kernel("_k_jacobian", ("q",), plan.jacobian, "J(q), row-major."),
+        kernel("_k_jacobian_dot_qd", ("q", "qd"), plan.jacobian_dot_qd, "Jdot(q, qd) qd."),
         kernel("_k_frames", ("q",), plan.frames, "A_01 ... A_0n, each row-major."),
         kernel("_k_potential", ("q",), plan.potential, "P(q)."),
         kernel("_k_tool_frame", ("q",), plan.tool_frame, "The tool frame, row-major."),
@@ -281,6 +282,7 @@ _OUTPUTS = {
     "tool_frame": "_matrix(_k_tool_frame(q), 4, 4)",
     "tool_point": "_k_tool(q)",
     "jacobian": "_matrix(_k_jacobian(q), 6, DOF)",
+    "jacobian_dot_qd": "_k_jacobian_dot_qd(q, qd)",
     "link_frames": "_matrix(_k_frames(q), 4 * DOF, 4)",
     "potential_energy": "_k_potential(q)",
 }
@@ -414,7 +416,8 @@ def casadi_functions(robot: Robot | ExportModel, *, name: str | None = None) -> 
         ``gravity(q)``, ``friction(qd)``, ``bias(q, qd)``, ``inverse_dynamics(q, qd, qdd)``
         (n × 1, N·m | N), ``forward_dynamics(q, qd, tau)`` (n × 1, rad/s² | m/s²),
         ``tool_frame(q)`` (4 × 4), ``tool_point(q)`` (3 × 1, m), ``jacobian(q)`` (6 × n),
-        ``link_frames(q)`` (4n × 4) and ``potential_energy(q)`` (1 × 1, J).
+        ``jacobian_dot_qd(q, qd)`` (6 × 1, m/s² then rad/s²), ``link_frames(q)`` (4n × 4)
+        and ``potential_energy(q)`` (1 × 1, J).
 
     Raises
     ------

@@ -216,6 +216,15 @@ FUNCTIONS: tuple[Function, ...] = (
         "the geometric Jacobian of the tool point in O_0: rows 0-2 its linear velocity "
         "(m/s), rows 3-5 the last link's angular velocity (rad/s), per unit joint velocity",
     ),
+    Function(
+        "jacobian_dot_qd",
+        ("q", "qd"),
+        "Jdqd",
+        ("6",),
+        "Jdot(q, qd) qd, the acceleration at qdd = 0 without gravity in the Jacobian's rows: "
+        "rows 0-2 the tool point's (m/s²), rows 3-5 the last link's angular acceleration "
+        "(rad/s²), in O_0, so that the tool's acceleration is J qdd + Jdot qd",
+    ),
     Function("link_frames", ("q",), "A", ("n", "4", "4"), "the link frames A_01 ... A_0n in O_0"),
     Function("potential_energy", ("q",), "P", ("1",), "P(q), the potential energy, J"),
 )

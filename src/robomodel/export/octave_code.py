@@ -324,7 +324,8 @@ def _velocity_product_kernels(
 
 
 def _kinematic_kernels(plan: KernelPlan, n: int, names: dict) -> dict[str, tuple[str, set[str]]]:
-    """``k_tool_frame``, ``k_tool``, ``k_jacobian``, ``k_frames`` and ``k_potential``."""
+    """``k_tool_frame``, ``k_tool``, ``k_jacobian``, ``k_jacobian_dot_qd``, ``k_frames`` and
+    ``k_potential``."""
     out: dict[str, tuple[str, set[str]]] = {}
     if plan.tool_frame is None:
         raise ValueError("the plan has no tool frame kernel (plan_kernels(..., tool_frame=True))")
@@ -340,6 +341,11 @@ def _kinematic_kernels(plan: KernelPlan, n: int, names: dict) -> dict[str, tuple
     prelude = [f"out = zeros(6, {n});"]
     text = _straight(names, "out = k_jacobian(q)", plan.jacobian, prelude, _row_major(6, n), "J(q)")
     out["k_jacobian"] = (text, set())
+    kernel = plan.jacobian_dot_qd
+    text = _straight(
+        names, "out = k_jacobian_dot_qd(q, qd)", kernel, ["out = zeros(6, 1);"], _vector, "Jdot qd"
+    )
+    out["k_jacobian_dot_qd"] = (text, set())
     prelude = [f"out = zeros(4, 4, {n});"]
     text = _straight(names, "out = k_frames(q)", plan.frames, prelude, _frames, "A_01 ... A_0n")
     out["k_frames"] = (text, set())
@@ -422,6 +428,7 @@ def _main(model: ExportModel, f: Function) -> list[str]:
         "tool_frame": "T = k_tool_frame(q);",
         "tool_point": "p = k_tool(q);",
         "jacobian": "J = k_jacobian(q);",
+        "jacobian_dot_qd": "Jdqd = k_jacobian_dot_qd(q, qd);",
         "link_frames": "A = k_frames(q);",
         "potential_energy": "P = k_potential(q);",
     }

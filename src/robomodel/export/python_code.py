@@ -352,6 +352,7 @@ def _kernels(model: ExportModel) -> list[str]:
     parts += [
         kernel("_k_tool", ("q",), plan.tool, "The tool point."),
         kernel("_k_jacobian", ("q",), plan.jacobian, "J(q), row-major."),
+        kernel("_k_jacobian_dot_qd", ("q", "qd"), plan.jacobian_dot_qd, "Jdot(q, qd) qd."),
         kernel("_k_frames", ("q",), plan.frames, "A_01 ... A_0n, row-major."),
         kernel("_k_potential", ("q",), plan.potential, "P(q)."),
         kernel("_k_tool_frame", ("q",), plan.tool_frame, "The tool frame, row-major."),
@@ -396,6 +397,7 @@ def _public(model: ExportModel, f: Function) -> str:
         "tool_frame": "_k_tool_frame(q)",
         "tool_point": "_k_tool(q)",
         "jacobian": "_k_jacobian(q)",
+        "jacobian_dot_qd": "_k_jacobian_dot_qd(q, qd)",
         "link_frames": "_k_frames(q)",
     }
     if f.name == "potential_energy":
