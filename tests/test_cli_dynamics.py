@@ -68,6 +68,28 @@ def test_friction_is_its_own_term_and_off_gives_pinocchios_rigid_bodies(peer):
     np.testing.assert_allclose(json.loads(out)["qdd"], QDD, rtol=0, atol=1e-9)
 
 
+def test_with_qd_it_gives_the_tools_acceleration_at_rest_joints_as_pinocchio(peer):
+    """``jacobian_dot_qd``: Pinocchio's classical acceleration of the tool frame at q̈ = 0
+    (LOCAL_WORLD_ALIGNED, linear then angular), 1e-10 relative; without --qd, no key."""
+    _, model, data = peer
+    got = _dynamics()["jacobian_dot_qd"]
+    tool = model.getFrameId("tool")
+    pin.forwardKinematics(model, data, Q, QD, np.zeros(6))
+    pin.updateFramePlacements(model, data)
+    a = pin.getFrameClassicalAcceleration(model, data, tool, pin.LOCAL_WORLD_ALIGNED)
+    want = np.concatenate([a.linear, a.angular])
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-10 * max(1.0, np.max(np.abs(want))))
+    code, out, err = run_cli("dynamics", PUMA, "--q", _vec(Q), "--json")
+    assert code == 0, err
+    assert "jacobian_dot_qd" not in json.loads(out)
+    code, out, err = run_cli("dynamics", PUMA, "--q", _vec(Q), "--qd", _vec(QD))
+    assert code == 0, err
+    assert any(
+        line.startswith("jacobian_dot_qd = [") and "(m/s²)" in line and "(rad/s²)" in line
+        for line in out.splitlines()
+    )
+
+
 def test_the_text_prints_matrices_as_aligned_rows_with_units():
     code, out, err = run_cli("dynamics", PUMA, "--q", _vec(Q), "--qd", _vec(QD))
     assert code == 0, err

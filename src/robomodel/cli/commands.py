@@ -182,6 +182,8 @@ def _cmd_dynamics(args: argparse.Namespace) -> None:
     if on and robot.has_friction:
         result["F"] = f.tolist()
     result["h"] = (model.bias(q, qd) - removed).tolist()
+    if args.qd is not None:  # the tool's acceleration at qdd = 0 (operational-space control)
+        result["jacobian_dot_qd"] = model.jacobian_dot_qd(q, qd).tolist()
     finite_or_refused(result, "dynamics")  # M before its Cholesky factor, and each one after
     if tau is not None:
         if not _positive_definite(m):  # no accelerations at q: say so, not as a bug
@@ -208,12 +210,14 @@ def _print_dynamics(robot, result: dict) -> None:
         "g": f"g(q), gravity ({units})",
         "F": f"F(qd), friction ({units})",
         "h": f"h = C qd + g{' + F' if 'F' in result else ''} ({units})",
+        "jacobian_dot_qd": "Jdot qd, the tool point's (m/s²) and last link's angular "
+        "(rad/s²) acceleration at qdd = 0, in O0",
         "qdd": "qdd (rad/s² | m/s²)",
         "tau": f"tau ({units})",
         **derivatives.titles(robot),
     }
     print(f"{result['robot']}: q = {_row(result['q'])}, qd = {_row(result['qd'])}")
-    for key in ("M", "C", "g", "F", "h", "qdd", "tau", *derivatives.KEYS):
+    for key in ("M", "C", "g", "F", "h", "jacobian_dot_qd", "qdd", "tau", *derivatives.KEYS):
         if key not in result:
             continue
         value = np.asarray(result[key], dtype=float)

@@ -196,7 +196,8 @@ MODEL_VERBS: dict[str, Verb] = {
     "dynamics": Verb(
         "M, C, g, h and forward/inverse dynamics at one state",
         "The mass matrix M (kg·m² | kg), Coriolis matrix C, gravity g and bias h = C qd + g + F "
-        "(N·m | N) at one state; with --tau the accelerations, with --qdd the forces.",
+        "(N·m | N) at one state; with --tau the accelerations, with --qdd the forces; with --qd "
+        "also jacobian_dot_qd, the tool's acceleration J̇ q̇ at qdd = 0 (m/s², then rad/s²).",
         _dynamics,
     ),
     "regressor": Verb(
