@@ -136,3 +136,22 @@ def test_the_kernel_stays_short(key, limit):
     pass (Panda: 533, about its Jacobian's 361 plus a half)."""
     plan = plan_kernels(SymbolicModel(robot(key)))
     assert plan.jacobian_dot_qd.operations <= limit
+
+
+def test_the_docs_example_runs_and_its_comments_hold():
+    import re
+
+    from repo_paths import REPO
+
+    text = (REPO / "docs" / "derivatives.md").read_text(encoding="utf-8")
+    (block,) = [
+        b for b in re.findall(r"^```python\n(.*?)^```", text, re.M | re.S) if "jacobian_dot_qd" in b
+    ]
+    ns: dict = {}
+    exec(compile(block, "docs/derivatives.md", "exec"), ns)  # noqa: S102 - the repository's doc
+    model, q = ns["model"], ns["q"]
+    radius = model.tool(q)[:2]  # the column is the z axis of O_0
+    assert abs(np.linalg.norm(radius) - 0.38) < 0.005
+    _close(ns["a"], [*(-radius), 0, 0, 0, 0], 1e-14, "the example's J̇ q̇")
+    assert ns["dp_dq"].shape == (3, 5)
+    _close(ns["dp_dq"] @ ns["qdd"] + ns["a"][:3], ns["xdd"], 1e-12, "the tool's acceleration")
