@@ -35,6 +35,7 @@ import sympy as sp
 from sympy.simplify.cse_main import tree_cse
 
 from robomodel.symbolic import articulated_body, composite_bodies, newton_euler
+from robomodel.symbolic.expression_set import ExpressionSet
 from robomodel.symbolic.lagrange import SymbolicModel
 from robomodel.symbolic.tool_bias import tool_bias_acceleration
 
@@ -43,6 +44,7 @@ __all__ = [
     "KernelPlan",
     "Target",
     "composite_mass_kernel",
+    "jacobian_dot_qd_kernel",
     "operation_count",
     "plan_kernels",
     "variables",
@@ -213,7 +215,7 @@ class KernelPlan:
         (n × 4 × 4) and P.
     tool_frame : Kernel or None
         ``A_0n`` times the tool's transform (4 × 4, row-major), where asked for.
-    jacobian_dot_qd : Kernel or None
+    jacobian_dot_qd : Kernel
         ``J̇(q, q̇) q̇`` (6, the Jacobian's rows: the tool point's acceleration, m/s², then
         the last link's angular acceleration, rad/s², in ``O_0``, at ``q̈ = 0`` without
         gravity): the recursive forward pass
@@ -355,7 +357,7 @@ def plan_kernels(
     )
 
 
-def jacobian_dot_qd_kernel(model: SymbolicModel, exprs) -> Kernel:
+def jacobian_dot_qd_kernel(model: SymbolicModel, exprs: ExpressionSet) -> Kernel:
     """``J̇ q̇`` (``out[0..5]``) by the fewer operations of two exact formulations: the
     recursive forward pass rotated into ``O_0`` by the last frame of the expression set
     ``exprs`` (:func:`~robomodel.symbolic.tool_bias.tool_bias_acceleration`), or,
