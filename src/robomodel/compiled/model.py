@@ -1,5 +1,5 @@
 """The compiled numeric model: C kernels for M, C, g, h, forward and inverse dynamics, the
-gripper point, Jacobian, frames and energy, for one state or a batch of states.
+gripper point, Jacobian, J̇ q̇, frames and energy, for one state or a batch of states.
 
 :func:`compile_model` derives the symbolic model, generates C
 (:mod:`robomodel.compiled.codegen`), compiles it and caches the build on disk
