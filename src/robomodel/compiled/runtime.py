@@ -134,19 +134,29 @@ def runtime_module(progress: Callable[[str], None] | None = None) -> ModuleType:
     robomodel.compiled.kernel_cache.BuildError
         No C compiler works, or the cache cannot be written (a later call tries again).
     """
-    global _building
-    start_build(progress)
-    building = _building
-    if building is not None:
-        building.join()
-        with _lock:
-            _building = None
+    started = start_build(progress)
+    _wait()
+    if _loaded is None and not started:
+        # A build another call started (with its compiler and its cache folder) failed:
+        # this call's own try decides, not that one's stale failure.
+        start_build(progress)
+        _wait()
     if _loaded is None:
         failure = _failure
         if isinstance(failure, Exception):
             raise failure
         raise build.BuildError(f"the runtime was not built: {failure!r}")
     return _loaded
+
+
+def _wait() -> None:
+    """Wait for a build in progress, if any."""
+    global _building
+    building = _building
+    if building is not None:
+        building.join()
+        with _lock:
+            _building = None
 
 
 def reachability(
