@@ -76,8 +76,9 @@ def test_compiled_dynamics_match_pinocchio(key):
 
 @pytest.mark.parametrize("key", ROBOTS, ids=str)
 def test_coriolis_matrix_is_the_christoffel_one(key):
-    # mp5 (canonical form) compiles C from its Christoffel symbols; the skew arms take it from
-    # their velocity terms by polarization. Both must be the Christoffel C, which is also the
+    # mp5 (canonical form) compiles C from its Christoffel symbols; the skew arms take it as
+    # ½ ∂h/∂q̇ by composite bodies (spatial_derivatives.coriolis_matrix). Both must be the
+    # Christoffel C, which is also the
     # one Pinocchio computes (so that Ṁ − 2C is skew), to a relative 1e-9 at any speed: C is
     # linear in q̇, so its size, not 1, is the scale. At rest it is exactly zero.
     m = _model(key)

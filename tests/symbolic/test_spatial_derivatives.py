@@ -95,3 +95,29 @@ def test_fewer_operations_than_forward_mode(key):
     ours = _operations(spatial_derivatives.inverse_dynamics_derivatives(r))
     forward = _operations(derivatives.inverse_dynamics_derivatives(r))
     assert ours < 0.65 * forward, (ours, forward)
+
+
+def test_coriolis_is_half_the_velocity_derivative_and_the_plan_takes_it():
+    """C = ½ ∂h/∂q̇ (h the velocity terms) is the Christoffel C of the Lagrange model (mp5's
+    symbolic C, exactly the same numbers up to round-off), and the kernel plan takes it for
+    a general arm: far fewer operations than polarizing h (2n Newton–Euler passes)."""
+    from robomodel.compiled.kernel_plan import plan_kernels
+    from robomodel.numeric.lambdified_model import NumericModel
+    from robomodel.symbolic.lagrange import SymbolicModel
+
+    r = robot("mp5-drives")
+    code = spatial_derivatives.coriolis_matrix(r)
+    lagrange = NumericModel(SymbolicModel(r))
+    for q, qd, qdd in states(r.dof, count=2, seed=9):
+        c = evaluate_code(r, code, q, qd, qdd)["qd"]
+        assert relative_error(c, lagrange.coriolis_matrix(q, qd)) < 1e-12
+    general = SymbolicModel(robot("puma560"), simplify="none")
+    plan = plan_kernels(general)
+    n = plan.n
+    ours = spatial_derivatives.coriolis_matrix(general.robot)
+    outputs = [(("out", i * n + j), e) for i, row in enumerate(ours.jacobians["qd"])
+               for j, e in enumerate(row)]  # fmt: skip
+    assert plan.coriolis.operations == Kernel(outputs, ours.definitions, regroup=False).operations
+    assert plan.coriolis.operations * 3 < 2 * n * plan.velocity.operations
+    lagrange_plan = plan_kernels(SymbolicModel(robot("mp5")))  # its folded C is shorter
+    assert lagrange_plan.coriolis.operations < 60

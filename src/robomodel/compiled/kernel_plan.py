@@ -34,7 +34,12 @@ from functools import cached_property
 import sympy as sp
 from sympy.simplify.cse_main import tree_cse
 
-from robomodel.symbolic import articulated_body, composite_bodies, newton_euler
+from robomodel.symbolic import (
+    articulated_body,
+    composite_bodies,
+    newton_euler,
+    spatial_derivatives,
+)
 from robomodel.symbolic.expression_set import ExpressionSet
 from robomodel.symbolic.lagrange import SymbolicModel
 from robomodel.symbolic.tool_bias import tool_bias_acceleration
@@ -202,7 +207,9 @@ class KernelPlan:
         The velocity terms ``C(q, q̇) q̇`` alone, a quadratic form in q̇ (``C`` is polarized
         from it where ``coriolis`` is ``None``).
     coriolis : Kernel or None
-        C(q, q̇) row-major from the Christoffel symbols.
+        C(q, q̇) row-major: from the Christoffel symbols of the Lagrange model, or
+        ``½ ∂h/∂q̇`` by composite bodies (the same matrix, see
+        :func:`~robomodel.symbolic.spatial_derivatives.coriolis_matrix`).
     friction : Kernel or None
         F(q̇), where a joint has friction.
     inverse : Kernel or None
@@ -330,6 +337,8 @@ def plan_kernels(
     coriolis = None
     if exprs.coriolis is not None:
         coriolis = Kernel(_vector(exprs.coriolis), defs)
+    if recursive is not False:
+        coriolis = _choose_coriolis(model, coriolis, dynamics, recursive)
     tool = None
     if tool_frame:
         tool = Kernel(_vector(exprs.frames[-1] * model.robot.tool_matrix()), defs)
@@ -462,6 +471,34 @@ def _choose_recursive(
     if recursive or candidate.operations < mass_operations + bias_operations + 2 * n * n:
         dynamics["inverse"] = candidate
     return bias_operations
+
+
+def _choose_coriolis(
+    model: SymbolicModel, lagrange: Kernel | None, dynamics: dict, recursive: bool | None
+) -> Kernel | None:
+    """C(q, q̇) by composite bodies (``½ ∂h/∂q̇``,
+    :func:`robomodel.symbolic.spatial_derivatives.coriolis_matrix`) where forced or fewer
+    operations than the Lagrange C or, for a general arm, its polarization from the
+    velocity terms (2n passes); ``lagrange`` otherwise. Not over the exact Lagrange C of a
+    robot with numbers below the recursive passes' snapping threshold (see
+    :func:`_choose_mass`)."""
+    if lagrange is not None and not recursive and not composite_bodies.folds_exactly(model.robot):
+        return lagrange
+    n = model.n
+    code = spatial_derivatives.coriolis_matrix(model.robot, prefix="_k")
+    outputs = [
+        (("out", i * n + j), e)
+        for i, row in enumerate(code.jacobians["qd"])
+        for j, e in enumerate(row)
+    ]
+    candidate = Kernel(outputs, code.definitions, regroup=False)
+    if lagrange is not None:
+        current = lagrange.operations
+    else:
+        current = 2 * n * dynamics["velocity"].operations + 3 * n * n
+    if recursive or candidate.operations < current:
+        return candidate
+    return lagrange
 
 
 def _articulated_body_kernel(

@@ -69,7 +69,7 @@ from robomodel.symbolic.recursive_code import (
     unit,
 )
 
-__all__ = ["inverse_dynamics_derivatives"]
+__all__ = ["coriolis_matrix", "inverse_dynamics_derivatives"]
 
 Spatial = tuple[Vector, Vector]  # (angular, linear): (ω, v) of a motion, (n, f) of a force
 
@@ -147,6 +147,7 @@ def inverse_dynamics_derivatives(
     qdd: Sequence[sp.Expr] | None = None,
     gravity: bool = True,
     friction: bool = True,
+    wrt: Sequence[str] = ("q", "qd"),
     prefix: str = "_s",
 ) -> DerivativeCode:
     """``∂τ/∂q`` and ``∂τ/∂q̇`` (``jacobians["q"]``, ``["qd"]``) of ``τ = ID(q, q̇, q̈)`` by the
@@ -161,15 +162,25 @@ def inverse_dynamics_derivatives(
         ``∂g/∂q``); default the robot's symbols.
     gravity, friction
         As in :func:`robomodel.symbolic.newton_euler.inverse_dynamics`.
+    wrt
+        ``"q"``, ``"qd"`` or both: the Jacobians to make.
     prefix
         The intermediates are named ``{prefix}0, {prefix}1, ...``.
 
     Returns
     -------
     DerivativeCode
-        The two n × n Jacobians over named intermediates (N·m/rad, N·m·s/rad ... by the
+        The n × n Jacobians ``wrt`` over named intermediates (N·m/rad, N·m·s/rad ... by the
         joints' kinds).
+
+    Raises
+    ------
+    ValueError
+        ``wrt`` names something else.
     """
+    unknown = [w for w in wrt if w not in ("q", "qd")]
+    if unknown:
+        raise ValueError(f"wrt: {unknown[0]!r} is neither 'q' nor 'qd'")
     r = robot.resolved()
     n = r.dof
     q = list(r.q)
@@ -206,16 +217,19 @@ def inverse_dynamics_derivatives(
         ui = _motion_cross(s, v)  # a permutation of v's components: nothing to name
         parent_v = _named(b, _sum(v, _scaled(-qd[i], s)))
         parent_a = _named(b, _sum(a, _scaled(-qdd[i], s), _scaled(qd[i], ui)))
-        wi = _named(b, _sum(_motion_cross(s, parent_a), _scaled(-1, _motion_cross(ui, parent_v))))
+        if "q" in wrt:
+            turn = _motion_cross(s, parent_a)
+            wi = _named(b, _sum(turn, _scaled(-1, _motion_cross(ui, parent_v))))
         sigma = _named(b, _times(rates[i], s))
         turned = _force_cross(s, momenta[i])
         rho.append(_named(b, _times(bodies[i], s)))
         beta.append(_named(b, _sum(sigma, _scaled(-1, turned))))
         u.append(ui)
-        w.append(wi)
-        moved = [_force_cross(s, forces[i]), _times(bodies[i], wi), _times(rates[i], ui)]
-        moved.append(_force_cross(ui, momenta[i]))
-        phi.append(_sum(moved[0], *(_scaled(-1, x) for x in moved[1:])))
+        if "q" in wrt:
+            w.append(wi)
+            moved = [_force_cross(s, forces[i]), _times(bodies[i], wi), _times(rates[i], ui)]
+            moved.append(_force_cross(ui, momenta[i]))
+            phi.append(_sum(moved[0], *(_scaled(-1, x) for x in moved[1:])))
         psi.append(_sum(sigma, turned, _scaled(-2, _times(bodies[i], ui))))
     dq = [[sp.Integer(0)] * n for _ in range(n)]
     dqd = [[sp.Integer(0)] * n for _ in range(n)]
@@ -225,18 +239,53 @@ def inverse_dynamics_derivatives(
             if j < i:
                 r_i = _named(b, chain.to_parent(j + 1, b, r_i, "force"))
                 b_i = _named(b, chain.to_parent(j + 1, b, b_i, "force"))
-            dq[i][j] = -(_dot(r_i, w[j]) + _dot(b_i, u[j]))
+            if "q" in wrt:
+                dq[i][j] = -(_dot(r_i, w[j]) + _dot(b_i, u[j]))
             dqd[i][j] = _pick(*joints[j], b_i) - 2 * _dot(r_i, u[j])
     for j in range(1, n):  # i < j: φ_j and ψ_j moved down to F_i
-        p_j, s_j = _named(b, phi[j]), _named(b, psi[j])
+        s_j = _named(b, psi[j])
+        p_j = _named(b, phi[j]) if "q" in wrt else None
         for i in range(j - 1, -1, -1):
-            p_j = _named(b, chain.to_parent(i + 1, b, p_j, "force"))
             s_j = _named(b, chain.to_parent(i + 1, b, s_j, "force"))
-            dq[i][j] = _pick(*joints[i], p_j)
             dqd[i][j] = _pick(*joints[i], s_j)
+            if p_j is not None:
+                p_j = _named(b, chain.to_parent(i + 1, b, p_j, "force"))
+                dq[i][j] = _pick(*joints[i], p_j)
     if friction:
         for i, d in enumerate(drives(r)):
             if d.viscous != 0:
                 dqd[i][i] = dqd[i][i] + d.viscous
     rows = {"q": tuple(map(tuple, dq)), "qd": tuple(map(tuple, dqd))}
-    return DerivativeCode(tuple(b.definitions), rows)
+    return DerivativeCode(tuple(b.definitions), {w: rows[w] for w in wrt})
+
+
+def coriolis_matrix(robot: Robot, *, prefix: str = "_k") -> DerivativeCode:
+    """The Coriolis matrix of the Christoffel symbols, ``C(q, q̇) = ½ ∂h/∂q̇`` with ``h`` the
+    velocity terms alone (no gravity, no friction), held as ``jacobians["qd"]`` (row i,
+    column j: ``C_ij``, N·m·s/rad ...).
+
+    ``h = Σ_jk c_ijk q̇_j q̇_k`` with the Christoffel symbols ``c_ijk`` symmetric in ``j, k``,
+    so ``∂h_i/∂q̇_j = 2 Σ_k c_ijk q̇_k = 2 C_ij``: the ``C`` with ``Ṁ − 2C`` skew-symmetric
+    (Featherstone's and Pinocchio's ``computeCoriolisMatrix``), the velocity half of the
+    derivatives above, where the Lagrange model's is O(n³) and polarizing ``h`` takes 2n
+    Newton–Euler passes.
+
+    Examples
+    --------
+    >>> from robomodel.description.robot_file import load_robot
+    >>> robot = load_robot("pendulum2")
+    >>> c = coriolis_matrix(robot).expressions("qd")
+    >>> values = dict(zip((*robot.q, *robot.qd), (0.3, -1.1, 0.7, 2.0)))
+    >>> h = c * sp.Matrix(robot.qd)  # C q̇ is the velocity terms
+    >>> from robomodel.symbolic import newton_euler
+    >>> ref = newton_euler.inverse_dynamics(
+    ...     robot, qdd=[0, 0], gravity=False, friction=False).expressions()
+    >>> max(abs(float((h[i] - ref[i]).subs(values))) for i in range(2)) < 1e-12
+    True
+    """
+    zero = [0] * robot.dof
+    half = inverse_dynamics_derivatives(
+        robot, qdd=zero, gravity=False, friction=False, wrt=("qd",), prefix=prefix
+    )
+    rows = tuple(tuple(e / 2 for e in row) for row in half.jacobians["qd"])
+    return DerivativeCode(half.definitions, {"qd": rows})
