@@ -3,7 +3,8 @@
 For mp5 and the 7-axis Franka Panda (example-robot-data's URDF, to ``panda_hand``), the
 standalone C of ``robomodel export --lang c`` (:func:`robomodel.export.export_files`) is
 built with the flags of its own Makefile and timed in a C loop: forward dynamics
-(``NAME_forward_dynamics``), inverse dynamics and M(q), each cycling over the same 1024
+(``NAME_forward_dynamics``), inverse dynamics, M(q) and C(q, qd) (``NAME_coriolis``, the
+Coriolis matrix of the Christoffel symbols), each cycling over the same 1024
 pseudo-random states (prepared before timing; positions in [-pi, pi) rad | m, velocities in
 [-2, 2), torques and accelerations in [-5, 5)), the best of 7 runs of >= 0.2 s timed with
 ``clock_gettime(CLOCK_MONOTONIC)``, a checksum of the outputs printed so that no call is
@@ -12,7 +13,8 @@ optimized away. Beside it, in ns per call:
 * the same C through ``ctypes`` (one state per call, pointers prepared beforehand);
 * robomodel's own compiled model (``compile_model``) from Python, one state per call, and
   per state in a batch of 10 000;
-* Pinocchio 4 from Python (``pin.aba``, ``pin.rnea``, ``pin.crba`` on the model of
+* Pinocchio 4 from Python (``pin.aba``, ``pin.rnea``, ``pin.crba``,
+  ``pin.computeCoriolisMatrix`` on the model of
   ``tests/pinocchio_builder.py``), and, the fair peer, Pinocchio's C++ in a C++ loop over the
   same states (``g++ -std=c++17 -O3 -DNDEBUG``, header-only templates; the model read from a
   URDF of the same robot by ``pinocchio::urdf::buildModel``, joints robomodel does not model
@@ -90,7 +92,7 @@ CXX_DEFINES = [
     "-DPINOCCHIO_WITH_URDFDOM", "-DPINOCCHIO_URDFDOM_HEADERS_MAJOR_VERSION=3",
     "-DPINOCCHIO_URDFDOM_HEADERS_MINOR_VERSION=0", "-DPINOCCHIO_URDFDOM_HEADERS_PATCH_VERSION=0",
 ]  # fmt: skip
-FUNCS = ("FD", "ID", "M")
+FUNCS = ("FD", "ID", "M", "C")  # C: C(q, qd), the Coriolis matrix
 
 
 def say(text: str) -> None:
@@ -126,9 +128,11 @@ static double run(int which, long reps)
                 status |= NAME_forward_dynamics(q[s], qd[s], x[s], out);
             else if (which == 1)
                 NAME_inverse_dynamics(q[s], qd[s], x[s], out);
-            else
+            else if (which == 2)
                 NAME_mass_matrix(q[s], out);
-            sum += out[which == 2 ? N * N - 1 : N - 1];
+            else
+                NAME_coriolis(q[s], qd[s], out);
+            sum += out[which >= 2 ? N * N - 1 : N - 1];
         }
     t0 = now() - t0;
     sink += sum + status;
@@ -138,7 +142,7 @@ static double run(int which, long reps)
 /* argv: states file (q, qd, x), outputs file, runs, least seconds per run */
 int main(int argc, char **argv)
 {
-    static const char *names[3] = {"FD", "ID", "M"};
+    static const char *names[4] = {"FD", "ID", "M", "C"};
     FILE *f = argc == 5 ? fopen(argv[1], "rb") : NULL;
     if (!f || fread(q, sizeof q, 1, f) != 1 || fread(qd, sizeof qd, 1, f) != 1
         || fread(x, sizeof x, 1, f) != 1 || fclose(f) != 0 || !(f = fopen(argv[2], "wb")))
@@ -151,9 +155,11 @@ int main(int argc, char **argv)
         fwrite(out, sizeof(double), N, f);
         NAME_mass_matrix(q[s], out);
         fwrite(out, sizeof(double), N * N, f);
+        NAME_coriolis(q[s], qd[s], out);
+        fwrite(out, sizeof(double), N * N, f);
     }
     fclose(f);
-    for (int which = 0; which < 3; which++) {
+    for (int which = 0; which < 4; which++) {
         long reps = 1;
         while (run(which, reps) * (double)reps * S < atof(argv[4]))
             reps *= 2;
@@ -168,7 +174,7 @@ int main(int argc, char **argv)
 """
 
 # -- Pinocchio's C++ in the same loop ------------------------------------------------------
-CXX_LOOP = r"""// Times Pinocchio's aba, rnea and crba over the states of a file.
+CXX_LOOP = r"""// Times Pinocchio's aba, rnea, crba and computeCoriolisMatrix over a file's states.
 #include <pinocchio/algorithm/aba.hpp>
 #include <pinocchio/algorithm/crba.hpp>
 #include <pinocchio/algorithm/joint-configuration.hpp>
@@ -236,6 +242,7 @@ int main(int argc, char ** argv)
     write(pinocchio::rnea(model, data, q[s], v[s], x[s]).data(), nv);
     data.M.setZero();
     write(pinocchio::crba(model, data, q[s]).data(), nv * nv);
+    write(pinocchio::computeCoriolisMatrix(model, data, q[s], v[s]).data(), nv * nv);
   }
   out.close();
   auto report = [&](const char * name, auto f) {
@@ -247,10 +254,13 @@ int main(int argc, char ** argv)
       std::printf(" %.3f", 1e9 * run(reps, S, f));
     std::printf("\n");
   };
-  using pinocchio::aba, pinocchio::rnea, pinocchio::crba;
+  using pinocchio::aba, pinocchio::rnea, pinocchio::crba, pinocchio::computeCoriolisMatrix;
   report("FD", [&](std::size_t s) { return aba(model, data, q[s], v[s], x[s])[nv - 1]; });
   report("ID", [&](std::size_t s) { return rnea(model, data, q[s], v[s], x[s])[nv - 1]; });
   report("M", [&](std::size_t s) { return crba(model, data, q[s])(0, nv - 1); });
+  report("C", [&](std::size_t s) {
+    return computeCoriolisMatrix(model, data, q[s], v[s])(nv - 1, nv - 1);
+  });
   std::printf("checksum %.17g\n", sink);
   return 0;
 }
@@ -317,7 +327,12 @@ def operations(plan: KernelPlan) -> dict[str, int]:
         bias = sum(k.operations for k in parts if k is not None)
     forward = plan.forward.operations if plan.forward else mass + bias + cholesky_operations(n)
     inverse = plan.inverse.operations if plan.inverse else mass + bias + 2 * n * n
-    return {"FD": forward, "ID": inverse, "M": mass}
+    if plan.coriolis is not None:
+        coriolis = plan.coriolis.operations
+    else:  # polarized from the velocity terms, 2n passes (the kernel plan's count)
+        velocity = plan.velocity.operations if plan.velocity is not None else 0
+        coriolis = 2 * n * velocity + 3 * n * n
+    return {"FD": forward, "ID": inverse, "M": mass, "C": coriolis}
 
 
 class Disagreement(Exception):
@@ -339,8 +354,10 @@ def _check(what: str, got: dict[str, np.ndarray], ref: dict[str, np.ndarray]) ->
 
 
 def _outputs(path: Path, n: int) -> dict[str, np.ndarray]:
-    raw = np.fromfile(path, dtype=np.float64).reshape(STATES, 2 * n + n * n)
-    return {"FD": raw[:, :n], "ID": raw[:, n : 2 * n], "M": raw[:, 2 * n :].reshape(-1, n, n)}
+    raw = np.fromfile(path, dtype=np.float64).reshape(STATES, 2 * n + 2 * n * n)
+    return {"FD": raw[:, :n], "ID": raw[:, n : 2 * n],
+            "M": raw[:, 2 * n : 2 * n + n * n].reshape(-1, n, n),
+            "C": raw[:, 2 * n + n * n :].reshape(-1, n, n)}  # fmt: skip
 
 
 def _parse(stdout: str) -> dict[str, list[float]]:
@@ -443,14 +460,16 @@ def measure(built: dict[str, Any], cxx: Path | None) -> dict[str, Any]:
         "FD": model.forward_dynamics(q, qd, x),
         "ID": model.inverse_dynamics(q, qd, x),
         "M": model.mass_matrix(q),
+        "C": model.coriolis_matrix(q, qd),
     }
     # Pinocchio has no joint friction (the Panda's URDF gives viscous damping): the peer is
-    # checked against the rigid body's answers, M qdd + C qd + g = x.
+    # checked against the rigid body's answers, M qdd + C qd + g = x (C has no friction).
     friction = model.friction(qd)
     rigid = {
         "FD": model.forward_dynamics(q, qd, x + friction),
         "ID": reference["ID"] - friction,
         "M": reference["M"],
+        "C": reference["C"],
     }
     (folder / "states.bin").write_bytes(np.concatenate([q, qd, x]).tobytes())
     say(f"{name}: timing the C loop ...")
@@ -462,15 +481,15 @@ def measure(built: dict[str, Any], cxx: Path | None) -> dict[str, Any]:
     # the same C through ctypes, pointers to each state's rows prepared beforehand
     lib = ctypes.CDLL(str(built["library"]))
     outs = {f: np.zeros(n * n) for f in FUNCS}
-    c_names = ("forward_dynamics", "inverse_dynamics", "mass_matrix")
+    c_names = ("forward_dynamics", "inverse_dynamics", "mass_matrix", "coriolis")
     functions = {f: getattr(lib, f"{name}_{c}") for f, c in zip(FUNCS, c_names, strict=True)}
+    inputs = {"FD": 3, "ID": 3, "M": 1, "C": 2}  # q, qd, x: the first so many
     for f, fn in functions.items():
-        fn.argtypes = [ctypes.c_void_p] * (2 if f == "M" else 4)
+        fn.argtypes = [ctypes.c_void_p] * (inputs[f] + 1)
         fn.restype = ctypes.c_int if f == "FD" else None
     rows = [tuple(a.ctypes.data + s * n * 8 for a in (q, qd, x)) for s in range(STATES)]
-    ctypes_args = {f: [(*(r if f != "M" else r[:1]), outs[f].ctypes.data) for r in rows]
-                   for f in FUNCS}  # fmt: skip
-    got = {f: np.zeros((STATES, n * n if f == "M" else n)) for f in FUNCS}
+    ctypes_args = {f: [(*r[: inputs[f]], outs[f].ctypes.data) for r in rows] for f in FUNCS}
+    got = {f: np.zeros((STATES, n * n if f in ("M", "C") else n)) for f in FUNCS}
     for s in range(STATES):
         for f in FUNCS:
             functions[f](*ctypes_args[f][s])
@@ -486,21 +505,19 @@ def measure(built: dict[str, Any], cxx: Path | None) -> dict[str, Any]:
         "FD": np.array([pin.aba(pmodel, pdata, *s) for s in one]),
         "ID": np.array([pin.rnea(pmodel, pdata, *s) for s in one]),
         "M": np.array([pin.crba(pmodel, pdata, s).copy() for s in q]),
+        "C": np.array([pin.computeCoriolisMatrix(pmodel, pdata, *s[:2]).copy() for s in one]),
     }
     agreement["Pinocchio (Python)"] = _check("Pinocchio from Python", peer, rigid)
 
     say(f"{name}: timing from Python ...")
-    model_args = {"FD": one, "ID": one, "M": [(s,) for s in q]}
+    model_args = {"FD": one, "ID": one, "M": [(s,) for s in q], "C": [s[:2] for s in one]}
     model_fn = {"FD": model.forward_dynamics, "ID": model.inverse_dynamics,
-                "M": model.mass_matrix}  # fmt: skip
-    pin_fn = {"FD": pin.aba, "ID": pin.rnea, "M": pin.crba}
-    pin_args = {
-        "FD": [(pmodel, pdata, *s) for s in one],
-        "ID": [(pmodel, pdata, *s) for s in one],
-        "M": [(pmodel, pdata, s) for s in q],
-    }
+                "M": model.mass_matrix, "C": model.coriolis_matrix}  # fmt: skip
+    pin_fn = {"FD": pin.aba, "ID": pin.rnea, "M": pin.crba, "C": pin.computeCoriolisMatrix}
+    pin_args = {f: [(pmodel, pdata, *s) for s in model_args[f]] for f in FUNCS}
     big = [np.resize(a, (BATCH, n)) for a in (q, qd, x)]
-    batch_args = {"FD": [tuple(big)], "ID": [tuple(big)], "M": [(big[0],)]}
+    batch_args = {"FD": [tuple(big)], "ID": [tuple(big)], "M": [(big[0],)],
+                  "C": [tuple(big[:2])]}  # fmt: skip
     times["ctypes"], times["model"], times["batch"], times["pin_python"] = {}, {}, {}, {}
     for f in FUNCS:
         times["ctypes"][f] = best(functions[f], ctypes_args[f])
@@ -528,8 +545,10 @@ def measure(built: dict[str, Any], cxx: Path | None) -> dict[str, Any]:
             # Pinocchio's matrices are column-major and crba fills the upper triangle
             m_full = np.triu(raw["M"].transpose(0, 2, 1))
             m_full = m_full + np.triu(m_full, 1).transpose(0, 2, 1)
+            c_full = raw["C"].transpose(0, 2, 1)  # computeCoriolisMatrix fills all of C
             cxx_out = {"FD": raw["FD"][:, order], "ID": raw["ID"][:, order],
-                       "M": m_full[:, order][:, :, order]}  # fmt: skip
+                       "M": m_full[:, order][:, :, order],
+                       "C": c_full[:, order][:, :, order]}  # fmt: skip
             agreement["Pinocchio (C++)"] = _check("Pinocchio's C++", cxx_out, rigid)
             times["pin_cxx"] = _parse(out)
         except (RuntimeError, Disagreement, OSError) as error:

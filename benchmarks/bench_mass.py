@@ -1,4 +1,5 @@
-"""M(q) by the composite-rigid-body kernel beside Pinocchio's C++ ``crba``, in one run (issue 30).
+"""M(q) and C(q, qd) by composite bodies beside Pinocchio's C++ ``crba`` and
+``computeCoriolisMatrix``, in one run (issue 30).
 
 For the KUKA iiwa 14 (MuJoCo Menagerie's MJCF, ``tests/data/menagerie``; Pinocchio reads the
 URDF robomodel writes of its chain), the Franka Panda (example-robot-data's URDF, to
@@ -7,13 +8,17 @@ URDF robomodel writes of its chain), the Franka Panda (example-robot-data's URDF
 the same 1024 states, with the machinery of :mod:`bench_export` (the same loops, checks,
 flags and runs): every side is checked on all states first, and the report gives ns per
 call of M(q), forward and inverse dynamics (for reference), and the operations of M before
-(n Newton–Euler passes, one per column: the kernel plan's fallback) and now.
+(n Newton–Euler passes, one per column: the kernel plan's fallback) and now; then C(q, qd)
+(``NAME_coriolis``, the Christoffel C) beside Pinocchio's ``computeCoriolisMatrix``, with
+its operations.
 
-Target (issue 30): M(q) in the C loop ≤ 0.5× Pinocchio's C++ ``crba`` on each arm.
+Targets (issue 30), on each arm: M(q) in the C loop ≤ 0.5× Pinocchio's C++ ``crba``; C(q, qd)
+in the C loop ≤ 1.0× Pinocchio's C++ ``computeCoriolisMatrix``.
 
 Pinocchio's C++ loop needs Eigen's and urdfdom's headers (``pip install -e ".[bench]"``);
 without them the report says so and gives the Python peer only (``pin.crba`` per call,
-beside the compiled model's ``mass_matrix`` per call and per state in a batch).
+and ``pin.computeCoriolisMatrix`` per call, beside the compiled model's ``mass_matrix`` and
+``coriolis_matrix`` per call and per state in a batch).
 
 Run::
 
@@ -50,6 +55,7 @@ from robomodel.description.urdf_export import urdf_names, urdf_text  # noqa: E40
 from robomodel.symbolic.newton_euler import inverse_dynamics  # noqa: E402
 
 TARGET = 0.5  # M in the exported C's loop over Pinocchio's C++ crba
+TARGET_C = 1.0  # C in the exported C's loop over Pinocchio's C++ computeCoriolisMatrix
 IIWA = bench.ROOT / "tests/data/menagerie/kuka_iiwa_14/iiwa14.xml"
 
 
@@ -78,6 +84,30 @@ def column_operations(robot) -> int:
     code = inverse_dynamics(robot, qd=[0] * n, gravity=False, prefix="_m")
     outputs = [(("out", k), e) for k, e in enumerate(code.tau)]
     return n * Kernel(outputs, code.definitions, regroup=False).operations
+
+
+def coriolis_table(rows: list[dict[str, Any]]) -> dict[str, dict[str, Any]]:
+    """Print C(q, qd)'s table (ns per call) and return each arm's verdict on TARGET_C."""
+    head = (f"{'arm':<7} {'ops':>5} {'C loop':>7} {'pin C++':>8} {'ratio':>6} {'model':>6} "
+            f"{'batch':>6} {'pin py':>7}")  # fmt: skip
+    print("\nC(q, qd), ns per call (best of 7 runs); ratio: exported C / Pinocchio's C++ "
+          "computeCoriolisMatrix")  # fmt: skip
+    print(head)
+    print("-" * len(head))
+    verdicts = {}
+    for row in rows:
+        ns = row["ns"]
+        c, cxx_ns = ns["c_loop"]["C"], ns.get("pin_cxx", {}).get("C")
+        ratio = None if cxx_ns is None else c / cxx_ns
+        peer = "—" if cxx_ns is None else f"{cxx_ns:.0f}"
+        shown = "—" if ratio is None else f"{ratio:.2f}"
+        print(f"{row['robot']:<7} {row['operations']['C']:>5} {c:>7.0f} {peer:>8} {shown:>6} "
+              f"{ns['model']['C']:>6.0f} {ns['batch']['C']:>6.0f} "
+              f"{ns['pin_python']['C']:>7.0f}")  # fmt: skip
+        if ratio is not None:
+            verdict = "met" if ratio <= TARGET_C else "MISSED"
+            verdicts[row["robot"]] = {"ratio": ratio, "target": TARGET_C, "verdict": verdict}
+    return verdicts
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -151,15 +181,20 @@ def main(argv: list[str] | None = None) -> int:
         if ratio is not None:
             verdict = "met" if ratio <= TARGET else "MISSED"
             verdicts[row["robot"]] = {"ratio": ratio, "target": TARGET, "verdict": verdict}
+    coriolis = coriolis_table(rows)
     for robot, v in verdicts.items():
         print(f"target {robot} M <= {TARGET}x Pinocchio's C++ crba: {v['ratio']:.2f}: "
               f"{v['verdict']}")  # fmt: skip
+    for robot, v in coriolis.items():
+        print(f"target {robot} C <= {TARGET_C}x Pinocchio's C++ computeCoriolisMatrix: "
+              f"{v['ratio']:.2f}: {v['verdict']}")  # fmt: skip
     for row in rows:
         if row["cxx_note"]:
             print(f"{row['robot']}: Pinocchio's C++ loop: {row['cxx_note']}")
     if args.json:
         figures = {"machine": {**info, "load_before": before, "load_after": after},
-                   "rows": rows, "targets": verdicts, "cxx_note": cxx_why}  # fmt: skip
+                   "rows": rows, "targets": verdicts, "targets_coriolis": coriolis,
+                   "cxx_note": cxx_why}  # fmt: skip
         atomic_write_text(args.json, to_json(figures))
     return status
 
