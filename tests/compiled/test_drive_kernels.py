@@ -173,7 +173,7 @@ def test_mdot_minus_2c_stays_skew_with_rotors(compiled, key):
 @pytest.mark.parametrize("key", ["mp5", "random"])
 def test_batches_with_friction_are_the_single_states_bit_for_bit(compiled, key):
     """The batch path of forward dynamics (two states per instruction where the
-    articulated-body kernel is used: ``pair_sign`` for Coulomb friction) and of h."""
+    articulated-body kernel is used: ``lanes_sign`` for Coulomb friction) and of h."""
     model, robot = compiled(key, "c"), _robot(key)
     rng = np.random.default_rng(5)
     q, qd, tau = rng.uniform(-2, 2, size=(3, 9, robot.dof))

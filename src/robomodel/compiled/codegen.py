@@ -25,10 +25,13 @@ the Cholesky route (112 against 202), although there the articulated-body kernel
 71 against 86 ns: the solve is a chain of divisions and square roots (93 ns alone for
 n = 5) that its plain count does not weigh. A zero or negative pivot ``D_i`` (M not
 positive definite) is reported like a failed Cholesky factorization. With the
-articulated-body kernel comes ``k_forward_pair``, the same code on two states at once for
-batches (``pair_t``: two doubles in one SSE2 register, lane by lane, so results are
-identical): the scalar kernel is limited by the number of arithmetic instructions, and
-pairs halve it, ~1.6x faster per state on the 7-link arm.
+articulated-body kernel comes ``k_forward_lanes``, the same code on four states at once for
+batches (``lanes_t``: four doubles, one AVX2 register where the CPU has it and two SSE2 ones
+where not, lane by lane, so results are identical): the scalar kernel is limited by the
+number of arithmetic instructions, and lanes divide it. It is compiled for the baseline and,
+on x86-64, for AVX2 (``k_forward_lanes_avx2``), and ``forward_batch`` in the template picks
+one at run time (``__builtin_cpu_supports``): no build fails on an older CPU, and none runs
+an instruction its CPU lacks.
 
 The kernels are pasted into the template ``csrc/kernels.c``, which adds the Cholesky solve
 where forward dynamics needs it and publishes them as one table (``csrc/kernel_table.h``).
@@ -136,30 +139,36 @@ class _Printer(C99CodePrinter):
         return super()._print_Pow(expr)
 
 
-class _PairPrinter(_Printer):
-    """C for ``pair_t``, two doubles that the compiler keeps in one SSE2 (or NEON)
-    register: each operation then does two states at once, lane by lane with IEEE
-    results identical to the scalar code. Numbers are printed as doubles (a scalar operand
-    is applied to both lanes); ``cos`` and ``sin`` go lane by lane (``pair_cos`` in
-    ``csrc/kernels.c``). ``vector`` names another such type and its functions: ``lanes``
-    for ``lanes_t`` and ``lanes_cos`` (``csrc/derivatives.c``)."""
+class _LanesPrinter(_Printer):
+    """C for ``lanes_t``, four doubles that the compiler keeps in one AVX2 register (two
+    SSE2 or NEON ones on a CPU without it): each operation then does four states at once,
+    lane by lane with IEEE results identical to the scalar code. Numbers are printed as
+    doubles (a scalar operand is applied to every lane); ``cos``, ``sin`` and ``sign`` go
+    lane by lane (``lanes_cos`` ... in ``csrc/lanes.h``), a sine and cosine of one input
+    from the kernel's ``lanes_sincos`` locals (``trig``), and a function of the symbols in
+    ``uniform`` (the same in every lane: run-time parameters) on its double."""
 
-    def __init__(self, names: dict[sp.Symbol, str], vector: str = "pair") -> None:
+    def __init__(self, names: dict[sp.Symbol, str], uniform: set[sp.Symbol]) -> None:
         super().__init__(names)
-        self._vector = vector
+        self.uniform = uniform
+        self.trig: dict[sp.Expr, str] = {}
 
     def _print_Integer(self, expr: sp.Integer) -> str:
         value = int(expr)
         return f"{value}.0" if abs(value) < 2**53 else _exact(value)
 
     def _print_lanewise(self, expr: sp.Expr) -> str:
-        return f"{self._vector}_{type(expr).__name__}({self._print(expr.args[0])})"
+        if expr in self.trig:
+            return self.trig[expr]
+        if expr.free_symbols <= self.uniform:
+            return super()._print_Function(expr)
+        return f"lanes_{type(expr).__name__}({self._print(expr.args[0])})"
 
     _print_cos = _print_sin = _print_sign = _print_lanewise
 
     def _print_Function(self, expr: sp.Expr) -> str:
         if isinstance(expr, sp.Function):  # (powers come here too, and print as usual)
-            raise NotImplementedError(f"no {self._vector} version of {type(expr).__name__}()")
+            raise NotImplementedError(f"no lanes version of {type(expr).__name__}()")
         return super()._print_Function(expr)
 
 
@@ -183,36 +192,49 @@ def c_statements(
     kernel: Kernel,
     names: dict[sp.Symbol, str],
     *,
-    pair: bool = False,
-    vector: str = "pair",
+    lanes: bool = False,
     scalars: Collection[sp.Symbol] = (),
 ) -> list[str]:
     """C statements computing every output of ``kernel`` (``const double t_0 = ...;``, then
-    ``out[3] = ...;``); with ``pair``, on ``pair_t`` values (two states at once, see
-    :class:`_PairPrinter`), or on ``{vector}_t`` values (``vector="lanes"``: as many states
-    as that GNU vector type holds). ``scalars`` are inputs that are one number for every
-    state (the run-time parameters): a local computed from them alone stays a ``double``,
-    and an output of them alone is spread over the lanes."""
+    ``out[3] = ...;``); with ``lanes``, on ``lanes_t`` values (four states at once, see
+    :class:`_LanesPrinter`). ``scalars`` are inputs that are one number for every state
+    (the run-time parameters): in lanes, a local computed from them alone stays a
+    ``double``, and an output of them alone is spread over the lanes."""
     local_names = dict(names)
-    kind = f"{vector}_t" if pair else "double"
-    printer = _PairPrinter(local_names, vector) if pair else _Printer(local_names)
     uniform = set(scalars)  # the symbols whose value is the same in every lane
+    printer = _LanesPrinter(local_names, uniform) if lanes else _Printer(local_names)
     lines = []
+    if lanes:  # sin and cos of an input in one call per lane (as the scalar code compiles)
+        lines += _lanes_trig(kernel, printer, set(names) - uniform)
     for s, value in kernel.assignments:
         local = Kernel.local_name(s)
-        same = pair and value.free_symbols <= uniform
+        same = lanes and value.free_symbols <= uniform
         if same:
             uniform.add(s)
-        lines.append(f"const {'double' if same else kind} {local} = {printer.doprint(value)};")
+        kind = "lanes_t" if lanes and not same else "double"
+        lines.append(f"const {kind} {local} = {printer.doprint(value)};")
         local_names[s] = local
     for (array, index), e in zip(kernel.targets, kernel.outputs, strict=True):
         text = printer.doprint(e)
-        if pair and sp.sympify(e).free_symbols <= uniform:  # a vector is not made from a scalar
-            if vector == "pair":
-                text = f"(pair_t){{{text}, {text}}}"
-            else:  # x - 0 is x for every x, -0.0 too: the number in each lane
-                text = f"({text} - ({kind}){{0}})"
+        if lanes and sp.sympify(e).free_symbols <= uniform:
+            # a vector is not made from a scalar; x - 0 is x for every x, -0.0 too
+            text = f"({text} - (lanes_t){{0}})"
         lines.append(f"{array}[{index}] = {text};")
+    return lines
+
+
+def _lanes_trig(kernel: Kernel, printer: _LanesPrinter, inputs: set[sp.Symbol]) -> list[str]:
+    """The ``lanes_sincos`` locals of a lanes kernel: one per argument of a sine or cosine
+    that is an expression of the lane inputs alone (the joint positions), named in
+    ``printer.trig``."""
+    found: set[sp.Expr] = set()
+    for e in [*(v for _, v in kernel.assignments), *kernel.outputs]:
+        found |= {f.args[0] for f in sp.sympify(e).atoms(sp.sin, sp.cos)}
+    lines = []
+    for k, x in enumerate(sorted((x for x in found if x.free_symbols <= inputs), key=str)):
+        lines.append(f"lanes_t sin_{k}, cos_{k};")
+        lines.append(f"lanes_sincos({printer.doprint(x)}, &sin_{k}, &cos_{k});")
+        printer.trig[sp.sin(x)], printer.trig[sp.cos(x)] = f"sin_{k}", f"cos_{k}"
     return lines
 
 
@@ -240,12 +262,13 @@ NOINLINE_MACRO = """#if defined(__GNUC__) || defined(__clang__)
 
 
 def _forward_functions(
-    kernel: Kernel | None, names: dict[sp.Symbol, str], *, pair: bool = True
+    kernel: Kernel | None, names: dict[sp.Symbol, str], *, lanes: bool = True
 ) -> list[str]:
     """``k_forward`` (q̈ by the articulated-body algorithm; 1 where a pivot is not positive),
-    with ``pair`` ``k_forward_pair`` (the same for two states at once, for batches: bit 0
-    or 1 set where the first or the second fails) and the macro that makes the template use
-    them; or nothing, where forward dynamics stays with M, h and a Cholesky solve."""
+    with ``lanes`` ``k_forward_lanes`` and ``k_forward_lanes_avx2`` (the same for four
+    states at once, for batches: bit k set where lane k fails) and the macro that makes the
+    template use them; or nothing, where forward dynamics stays with M, h and a Cholesky
+    solve."""
     if kernel is None:
         return []
     lines = ["double pivot[NDOF];", *c_statements(kernel, names)]
@@ -259,36 +282,25 @@ def _forward_functions(
     ]
     signature = "k_forward(const double *q, const double *qd, const double *tau, double *qdd)"
     parts = ["#define ROBOMODEL_ABA 1", _function(signature, lines, epilogue, returns="int")]
-    if not pair:
+    if not lanes:
         return parts
     # The kernel is bound by the number of arithmetic instructions, not by their latency:
-    # two states per instruction make a batch ~1.5x faster, with identical results.
-    pair_lines = [
-        "pair_t q[NDOF], qd[NDOF], tau[NDOF], qdd[NDOF], pivot[NDOF];",
-        "for (int i = 0; i < NDOF; i++) {",
-        "    q[i] = (pair_t){qa[i], qb[i]};",
-        "    qd[i] = (pair_t){qda[i], qdb[i]};",
-        "    tau[i] = (pair_t){taua[i], taub[i]};",
-        "}",
-        *c_statements(kernel, names, pair=True),
-    ]
-    pair_epilogue = [
+    # four states per instruction make a batch faster, with identical results.
+    lane_lines = ["lanes_t pivot[NDOF];", *c_statements(kernel, names, lanes=True)]
+    lane_epilogue = [
         "int bad = 0;",
-        "for (int i = 0; i < NDOF; i++) {",
-        "    qdda[i] = qdd[i][0];",
-        "    qddb[i] = qdd[i][1];",
-        "    if (!(pivot[i][0] > 0.0))",
-        "        bad |= 1;",
-        "    if (!(pivot[i][1] > 0.0))",
-        "        bad |= 2;",
-        "}",
+        "for (int i = 0; i < NDOF; i++)",
+        "    for (int k = 0; k < LANES; k++)",
+        "        if (!(pivot[i][k] > 0.0))",
+        "            bad |= 1 << k;",
         "return bad;",
     ]
-    pair_signature = (
-        "k_forward_pair(const double *qa, const double *qda, const double *taua, double *qdda,"
-        " const double *qb, const double *qdb, const double *taub, double *qddb)"
-    )
-    return [*parts, _function(pair_signature, pair_lines, pair_epilogue, returns="int")]
+    arguments = "(const lanes_t *q, const lanes_t *qd, const lanes_t *tau, lanes_t *qdd)"
+    parts.append(_function(f"k_forward_lanes{arguments}", lane_lines, lane_epilogue, "int"))
+    avx2 = _function(f"k_forward_lanes_avx2{arguments}", lane_lines, lane_epilogue, "int")
+    avx2 = avx2.replace(_STATIC + "int", _STATIC + "ROBOMODEL_AVX2 int")
+    parts.append(avx2)  # (where the target has no AVX2, ROBOMODEL_AVX2 is empty: a copy)
+    return parts
 
 
 # M(q) of a general arm, column by column from Newton–Euler without velocities and gravity
@@ -365,14 +377,14 @@ _INVERSE_FROM_PARTS = [
 ]
 
 
-def plan_source(plan: KernelPlan, names: dict[sp.Symbol, str], *, pair: bool = True) -> str:
-    """The C functions of a kernel plan (see :func:`kernel_source`); ``pair=False`` leaves
-    out ``k_forward_pair`` and its GNU vector type, for portable C99."""
-    return "\n".join(plan_functions(plan, names, pair=pair))
+def plan_source(plan: KernelPlan, names: dict[sp.Symbol, str], *, lanes: bool = True) -> str:
+    """The C functions of a kernel plan (see :func:`kernel_source`); ``lanes=False`` leaves
+    out ``k_forward_lanes`` and its GNU vector type, for portable C99."""
+    return "\n".join(plan_functions(plan, names, lanes=lanes))
 
 
 def plan_functions(
-    plan: KernelPlan, names: dict[sp.Symbol, str], *, pair: bool = True
+    plan: KernelPlan, names: dict[sp.Symbol, str], *, lanes: bool = True
 ) -> list[str]:
     """:func:`plan_source`'s parts: each C function, and the ``#define`` lines that say
     which the plan has (``ROBOMODEL_FRICTION``, ``ROBOMODEL_ABA``), in the order they are
@@ -424,7 +436,7 @@ def plan_functions(
         bias_function,
         coriolis,
         inverse,
-        *_forward_functions(plan.forward, names, pair=pair),
+        *_forward_functions(plan.forward, names, lanes=lanes),
         kernel("k_tool(const double *q, double *out)", plan.tool),
         kernel("k_jacobian(const double *q, double *out)", plan.jacobian),
         kernel(
@@ -448,7 +460,7 @@ def kernel_source(
     """The C kernels ``k_mass``, ``k_coriolis``, ``k_gravity``, ``k_bias``, ``k_inverse``,
     ``k_tool``, ``k_jacobian``, ``k_jacobian_dot_qd`` (``J̇ q̇``, 6), ``k_frames`` and
     ``k_potential`` of a numeric model,
-    ``k_forward`` and ``k_forward_pair`` where forward dynamics goes by the articulated-body
+    ``k_forward`` and ``k_forward_lanes`` where forward dynamics goes by the articulated-body
     algorithm (with ``#define ROBOMODEL_ABA 1`` for the template), and ``k_friction``
     (``F(q̇)``, with ``#define ROBOMODEL_FRICTION 1``) where a joint has friction.
 
@@ -521,6 +533,7 @@ def module_source(
     return (
         template("kernels.c")
         .replace("@KERNEL_TABLE@", template("kernel_table.h"))
+        .replace("@LANES@", template("lanes.h"))
         .replace("@PARTS@", "2" if split else "1")
         .replace("@NDOF@", str(model.n))
         .replace("@NPARAM@", str(len(parameters)))

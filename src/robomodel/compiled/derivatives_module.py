@@ -134,7 +134,7 @@ def _lanes_function(
     lines = [f"(void){a};" for a in ins]
     lines += [f"memset({a}, 0, sizeof(lanes_t) * {size.get(a, 'NDOF')});" for a in outs]
     scalars = [sp.Symbol(p, real=True) for p in parameters]  # one value for every lane
-    lines += c_statements(kernel, names, pair=True, vector="lanes", scalars=scalars)
+    lines += c_statements(kernel, names, lanes=True, scalars=scalars)
     body = "\n".join(f"    {line}" for line in lines)
     return (
         f"static ROBOMODEL_NOINLINE ROBOMODEL_LANES_TARGETS void {name}_lanes"
@@ -154,6 +154,7 @@ def _source(robot: Robot, name: str, plan: dict[str, Kernel], parameters: Sequen
     solve = template("derivatives_solve.c")
     return (
         template("derivatives.c")
+        .replace("@LANES@", template("lanes.h"))
         .replace("@NDOF@", str(robot.dof))
         .replace("@NPARAM@", str(len(parameters)))
         .replace("@KERNELS@", "\n\n".join(functions))

@@ -288,7 +288,7 @@ def _derivatives(model: ExportModel) -> list[str]:
 
 def _source(model: ExportModel) -> str:
     plan = model.plan
-    kernels = plan_source(plan, c_names(model.symbolic), pair=False)
+    kernels = plan_source(plan, c_names(model.symbolic), lanes=False)
     parts = [
         _comment(
             [

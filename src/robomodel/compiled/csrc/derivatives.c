@@ -19,38 +19,15 @@
 static __thread double param[NPARAM];
 #endif
 
-/* A batch goes LANES states at a time through the kernels' `_lanes` versions: every
- * operation on a lanes_t of LANES doubles, lane by lane, so each state's results are the
- * scalar kernel's bit for bit (no reassociation, and no fused multiply-add: the AVX2 clone
- * is compiled without FMA). On x86-64 the `_lanes` kernels are compiled twice, for AVX2 and
- * for the baseline (two SSE2 halves), and the loader picks the one the CPU runs
- * (target_clones: no build fails on an older CPU, and none runs code it lacks). */
-#define LANES 4
-typedef double lanes_t __attribute__((vector_size(LANES * sizeof(double))));
-#if defined(__x86_64__) && defined(__ELF__) && defined(__GNUC__) && !defined(ROBOMODEL_NO_CLONES)
+@LANES@
+
+/* The `_lanes` kernels are compiled for AVX2 and for the baseline, and the loader picks the
+ * one the CPU runs (target_clones, on x86-64 with GCC or clang). */
+#if ROBOMODEL_HAS_AVX2 && defined(__ELF__) && !defined(ROBOMODEL_NO_CLONES)
 #define ROBOMODEL_LANES_TARGETS __attribute__((target_clones("avx2", "default")))
 #else
 #define ROBOMODEL_LANES_TARGETS
 #endif
-#define ROBOMODEL_LANEWISE static inline __attribute__((always_inline)) lanes_t
-ROBOMODEL_LANEWISE lanes_cos(lanes_t x)
-{
-    for (int k = 0; k < LANES; k++)
-        x[k] = cos(x[k]);
-    return x;
-}
-ROBOMODEL_LANEWISE lanes_sin(lanes_t x)
-{
-    for (int k = 0; k < LANES; k++)
-        x[k] = sin(x[k]);
-    return x;
-}
-ROBOMODEL_LANEWISE lanes_sign(lanes_t x)
-{
-    for (int k = 0; k < LANES; k++)
-        x[k] = (double)((x[k] > 0.0) - (x[k] < 0.0));
-    return x;
-}
 
 /* The number-type helpers of derivatives_solve.c. */
 static inline int not_positive(double d) { return !(d > 0.0); }
@@ -75,22 +52,6 @@ ROBOMODEL_LANEWISE root_lanes(lanes_t d)
 
 @SOLVE_LANES@
 
-/* LANES consecutive states of a batch (n doubles each) as n lanes_t, and back. */
-static inline __attribute__((always_inline)) void gather(const double *states, int n,
-                                                         lanes_t *out)
-{
-    for (int k = 0; k < LANES; k++)
-        for (int i = 0; i < n; i++)
-            out[i][k] = states[k * n + i];
-}
-static inline __attribute__((always_inline)) void scatter(const lanes_t *in, int n,
-                                                          double *states)
-{
-    for (int k = 0; k < LANES; k++)
-        for (int i = 0; i < n; i++)
-            states[k * n + i] = in[i][k];
-}
-
 /* dtau/dq and dtau/dqd at (q, qd, qdd). */
 static void id_derivatives(const double *q, const double *qd, const double *qdd, double *dq,
                            double *dqd)
@@ -106,12 +67,12 @@ static ROBOMODEL_LANES_TARGETS void id_derivatives_lanes(const double *q, const 
                                                          double *dqd)
 {
     lanes_t x[NDOF], xd[NDOF], xdd[NDOF], tq[NN], tqd[NN];
-    gather(q, NDOF, x);
-    gather(qd, NDOF, xd);
-    gather(qdd, NDOF, xdd);
+    lanes_gather(q, NDOF, x);
+    lanes_gather(qd, NDOF, xd);
+    lanes_gather(qdd, NDOF, xdd);
     k_id_derivatives_lanes(x, xd, xdd, tq, tqd);
-    scatter(tq, NN, dq);
-    scatter(tqd, NN, dqd);
+    lanes_scatter(tq, NN, dq);
+    lanes_scatter(tqd, NN, dqd);
 }
 
 /* dqdd/dq, dqdd/dqd and M^-1 at qdd = M^-1 (tau - h); 1 where M is not positive definite. */
@@ -138,9 +99,9 @@ static ROBOMODEL_LANES_TARGETS int fd_derivatives_lanes(const double *q, const d
 {
     lanes_t x[NDOF], xd[NDOF], f[NDOF], M[NN], h[NDOF], xdd[NDOF], tq[NN], tqd[NN];
     lanes_t dx[NN], dxd[NN], inverse[NN];
-    gather(q, NDOF, x);
-    gather(qd, NDOF, xd);
-    gather(tau, NDOF, f);
+    lanes_gather(q, NDOF, x);
+    lanes_gather(qd, NDOF, xd);
+    lanes_gather(tau, NDOF, f);
     k_mass_lanes(x, M);
     k_bias_lanes(x, xd, h);
     int bad = accelerations_lanes(M, h, f, xdd);
@@ -148,9 +109,9 @@ static ROBOMODEL_LANES_TARGETS int fd_derivatives_lanes(const double *q, const d
         return bad;
     k_id_derivatives_lanes(x, xd, xdd, tq, tqd);
     divided_lanes(M, tq, tqd, dx, dxd, inverse);
-    scatter(dx, NN, dq);
-    scatter(dxd, NN, dqd);
-    scatter(inverse, NN, minv);
+    lanes_scatter(dx, NN, dq);
+    lanes_scatter(dxd, NN, dqd);
+    lanes_scatter(inverse, NN, minv);
     return 0;
 }
 
@@ -163,9 +124,9 @@ static void gravity_derivative(const double *q, double *dq)
 static ROBOMODEL_LANES_TARGETS void gravity_derivative_lanes(const double *q, double *dq)
 {
     lanes_t x[NDOF], d[NN];
-    gather(q, NDOF, x);
+    lanes_gather(q, NDOF, x);
     k_gravity_derivative_lanes(x, d);
-    scatter(d, NN, dq);
+    lanes_scatter(d, NN, dq);
 }
 
 /* The inputs as C arrays of NDOF doubles per state; the batch size in *batch (-1: one state).

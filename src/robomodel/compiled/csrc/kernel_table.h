@@ -6,12 +6,12 @@
  * integrator and batches. Both paste this header in, so the two sides read one layout;
  * `abi` is checked before the table is used. Arrays are row-major doubles in SI units.
  */
-#define ROBOMODEL_KERNEL_TABLE_ABI 2
+#define ROBOMODEL_KERNEL_TABLE_ABI 3
 
-/* The table's flags: `friction` is set (the integrator carries its work W_f); `forward_pair`
- * is set (batches go two states at a time). */
+/* The table's flags: `friction` is set (the integrator carries its work W_f); `forward_batch`
+ * is set (a batch's forward dynamics goes four states at a time). */
 #define KERNELS_HAVE_FRICTION 1
-#define KERNELS_HAVE_PAIR 2
+#define KERNELS_HAVE_BATCH 2
 
 typedef struct {
     int abi;    /* ROBOMODEL_KERNEL_TABLE_ABI */
@@ -24,9 +24,10 @@ typedef struct {
     void (*bias)(const double *q, const double *qd, double *h);     /* h = C q' + g + F, n */
     /* q'' = M^-1 (tau - h); 1 where M is not positive definite. */
     int (*forward)(const double *q, const double *qd, const double *tau, double *qdd);
-    /* The same for two states at once (bit 0 or 1 set where the first or second fails). */
-    int (*forward_pair)(const double *qa, const double *qda, const double *taua, double *qdda,
-                        const double *qb, const double *qdb, const double *taub, double *qddb);
+    /* The same for `count` consecutive states (n doubles each): the first state where M is
+     * not positive definite, or -1. */
+    long (*forward_batch)(const double *q, const double *qd, const double *tau, double *qdd,
+                          long count);
     void (*inverse)(const double *q, const double *qd, const double *qdd, double *tau); /* n */
     void (*tool)(const double *q, double *p);     /* the gripper point in O_0, 3, m */
     void (*jacobian)(const double *q, double *J); /* 6 x n */

@@ -29,16 +29,7 @@
 
 #define NDOF @NDOF@
 
-/* Two doubles in one vector register (SSE2 on x86-64, NEON on arm64): the batch kernel
- * k_forward_pair computes two states per instruction, lane by lane, so that its results are
- * the scalar kernel's exactly. Trigonometric functions go lane by lane. */
-typedef double pair_t __attribute__((vector_size(2 * sizeof(double))));
-static inline pair_t pair_cos(pair_t x) { return (pair_t){cos(x[0]), cos(x[1])}; }
-static inline pair_t pair_sin(pair_t x) { return (pair_t){sin(x[0]), sin(x[1])}; }
-static inline pair_t pair_sign(pair_t x)
-{
-    return (pair_t){(double)((x[0] > 0.0) - (x[0] < 0.0)), (double)((x[1] > 0.0) - (x[1] < 0.0))};
-}
+@LANES@
 
 /* ---- run-time parameters ------------------------------------------------------------ */
 /* A model compiled with some of its robot's parameters left symbolic reads them here (the
@@ -82,8 +73,32 @@ static void get_parameters(double *values) { (void)values; }
 #ifdef ROBOMODEL_ABA
 /* The articulated-body algorithm, generated where it is fewer operations. */
 #define FORWARD k_forward
-#define FORWARD_PAIR k_forward_pair
-#define PAIR_FLAG KERNELS_HAVE_PAIR
+
+/* q'' of `count` consecutive states, LANES at a time through k_forward_lanes (its AVX2 build
+ * where the CPU runs it), the rest one by one; the first state where a pivot is not
+ * positive (M not positive definite), or -1. */
+static long forward_batch(const double *q, const double *qd, const double *tau, double *qdd,
+                          long count)
+{
+    const int avx2 = robomodel_avx2();
+    long bad = -1, i = 0;
+    for (; i + LANES <= count; i += LANES) {
+        lanes_t x[NDOF], xd[NDOF], f[NDOF], a[NDOF];
+        lanes_gather(q + i * NDOF, NDOF, x);
+        lanes_gather(qd + i * NDOF, NDOF, xd);
+        lanes_gather(tau + i * NDOF, NDOF, f);
+        int failed = avx2 ? k_forward_lanes_avx2(x, xd, f, a) : k_forward_lanes(x, xd, f, a);
+        lanes_scatter(a, NDOF, qdd + i * NDOF);
+        if (failed && bad < 0)
+            bad = i + __builtin_ctz((unsigned)failed);
+    }
+    for (; i < count; i++)
+        if (k_forward(q + i * NDOF, qd + i * NDOF, tau + i * NDOF, qdd + i * NDOF) && bad < 0)
+            bad = i;
+    return bad;
+}
+#define FORWARD_BATCH forward_batch
+#define BATCH_FLAG KERNELS_HAVE_BATCH
 #else
 @CHOLESKY@
 
@@ -100,8 +115,8 @@ static int forward_by_cholesky(const double *q, const double *qd, const double *
     return cholesky_solve(M, qdd, NDOF);
 }
 #define FORWARD forward_by_cholesky
-#define FORWARD_PAIR NULL
-#define PAIR_FLAG 0
+#define FORWARD_BATCH NULL
+#define BATCH_FLAG 0
 #endif
 
 #ifdef ROBOMODEL_FRICTION
@@ -114,8 +129,8 @@ static int forward_by_cholesky(const double *q, const double *qd, const double *
 
 /* ---- the table ----------------------------------------------------------------------- */
 static const robomodel_kernels TABLE = {
-    ROBOMODEL_KERNEL_TABLE_ABI, NDOF, NPARAM, FRICTION_FLAG | PAIR_FLAG,
-    k_mass, k_coriolis, k_gravity, k_bias, FORWARD, FORWARD_PAIR, k_inverse, k_tool,
+    ROBOMODEL_KERNEL_TABLE_ABI, NDOF, NPARAM, FRICTION_FLAG | BATCH_FLAG,
+    k_mass, k_coriolis, k_gravity, k_bias, FORWARD, FORWARD_BATCH, k_inverse, k_tool,
     k_jacobian, k_jacobian_dot_qd, k_frames, k_potential, FRICTION, set_parameters, get_parameters,
 };
 

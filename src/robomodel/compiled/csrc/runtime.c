@@ -81,7 +81,7 @@ static PyObject *kernels_new(PyTypeObject *type, PyObject *args, PyObject *kwarg
     int friction = (k->flags & KERNELS_HAVE_FRICTION) != 0;
     if (k->abi != ROBOMODEL_KERNEL_TABLE_ABI || k->ndof < 1 || k->nparam < 0 ||
         k->nparam > MAX_PARAMETERS || friction != (k->friction != NULL) ||
-        ((k->flags & KERNELS_HAVE_PAIR) != 0) != (k->forward_pair != NULL)) {
+        ((k->flags & KERNELS_HAVE_BATCH) != 0) != (k->forward_batch != NULL)) {
         PyErr_Format(PyExc_ValueError,
                      "the kernels' table (ABI %d, %d joints, %d parameters) is not one this "
                      "runtime reads (ABI %d)",

@@ -75,7 +75,7 @@ static int c_energy(const robomodel_kernels *k, const double *const *in, double 
 typedef struct {
     const char *name;
     kernel_call fn;
-    int pair; /* batches go by the table's forward_pair, where it has one */
+    int batch; /* batches go by the table's forward_batch, where it has one */
     int nin;
     const char *args[3];
     int out_nd;
@@ -152,15 +152,8 @@ static npy_intp kernel_loop(const kernel_spec *s, const robomodel_kernels *k,
 {
     const int n = k->ndof;
     npy_intp bad = -1, i = 0;
-    if (s->pair && k->forward_pair != NULL) {
-        for (; i + 1 < count; i += 2) {
-            const npy_intp a = i * n, b = (i + 1) * n;
-            int failed = k->forward_pair(ptr[0] + a, ptr[1] + a, ptr[2] + a, o + i * size,
-                                         ptr[0] + b, ptr[1] + b, ptr[2] + b, o + (i + 1) * size);
-            if (failed && bad < 0)
-                bad = failed & 1 ? i : i + 1;
-        }
-    }
+    if (s->batch && k->forward_batch != NULL && size == n)
+        return (npy_intp)k->forward_batch(ptr[0], ptr[1], ptr[2], o, (long)count);
     for (; i < count; i++) {
         const double *in[3] = {ptr[0] + i * n, s->nin > 1 ? ptr[1] + i * n : NULL,
                                s->nin > 2 ? ptr[2] + i * n : NULL};
