@@ -13,7 +13,9 @@ reported, garbage collection off while timing):
    ``pin.aba(model, data, q, v, tau)``; target ours/peer <= 1;
 2. inverse dynamics, one state: ``m.inverse_dynamics(q, v, a)`` beside ``pin.rnea``;
    target ours/peer <= 1;
-3. forward dynamics of a batch of 100 000 states: ours on (N, n) arrays beside
+3. forward dynamics of a batch of 100 000 states: ours on (N, n) arrays beside a Python loop
+   over ``pin.aba`` (timed on 10 000 of the states and scaled; target peer/ours >= 30, issue
+   30) and beside
    ``pin.abaInParallel(1, pin.ModelPool(model), q, v, tau, a)`` on (n, N) column-major
    arrays and ONE thread (Pinocchio writes into a preallocated ``a``; ours allocates its
    result); target peer/ours >= 10;
@@ -64,6 +66,7 @@ from robomodel.core.formatting import to_json  # noqa: E402
 from robomodel.description.robot_file import load_robot  # noqa: E402
 from robomodel.studies.simulation import simulate  # noqa: E402
 
+LOOP_STATES = 10_000  # states of the Python loop over pin.aba (scaled to the batch)
 RTOL = 1e-9  # ours against Pinocchio, relative to max(1, |Pinocchio's value|)
 SIM_AGREEMENT = 1e-8  # final states of the two simulations, absolute
 SIM_END = 10.0  # s
@@ -283,6 +286,23 @@ def bench_robot(label, make, forces, args, rng) -> dict[str, Any]:
             {"states": N, "max_relative_difference": batch_diff},
         )
     )
+    # 3b: the same batch beside a Python loop over pin.aba (issue 30: >= 30x), the loop run
+    # over LOOP_STATES of the states and scaled to N (it is the same call N times).
+    k = min(N, LOOP_STATES)
+    rows = [(pmodel, pdata, Q[i], V[i], T[i]) for i in range(k)]
+
+    def python_loop():
+        for r in rows:
+            pin.aba(*r)
+
+    looped = interleaved(
+        {"ours": (m.forward_dynamics, (Q, V, T)), "peer": (python_loop, ())}, rounds, budget
+    )
+    looped["peer"] = [t * N / k for t in looped["peer"]]
+    cases.append(
+        _case(f"forward dynamics, {N} states, vs a Python loop over pin.aba", looped,
+              "peer/ours", 30.0, {"states": N, "loop_states": k})
+    )  # fmt: skip
     # Where our batch time goes: M(q) and h(q, q̇) batches beside the whole (diagnostic).
     split = interleaved(
         {

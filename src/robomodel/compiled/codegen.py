@@ -51,7 +51,7 @@ from __future__ import annotations
 
 import math
 import re
-from collections.abc import Collection, Sequence
+from collections.abc import Collection, Mapping, Sequence
 from importlib import resources
 
 import sympy as sp
@@ -194,17 +194,21 @@ def c_statements(
     *,
     lanes: bool = False,
     scalars: Collection[sp.Symbol] = (),
+    trig: Mapping[sp.Expr, str] | None = None,
 ) -> list[str]:
     """C statements computing every output of ``kernel`` (``const double t_0 = ...;``, then
     ``out[3] = ...;``); with ``lanes``, on ``lanes_t`` values (four states at once, see
     :class:`_LanesPrinter`). ``scalars`` are inputs that are one number for every state
     (the run-time parameters): in lanes, a local computed from them alone stays a
-    ``double``, and an output of them alone is spread over the lanes."""
+    ``double``, and an output of them alone is spread over the lanes. ``trig`` names C
+    values the caller computed for some sines and cosines (``{sin(q_1): "sq[0]"}``): in
+    lanes, those are read, not computed again."""
     local_names = dict(names)
     uniform = set(scalars)  # the symbols whose value is the same in every lane
     printer = _LanesPrinter(local_names, uniform) if lanes else _Printer(local_names)
     lines = []
     if lanes:  # sin and cos of an input in one call per lane (as the scalar code compiles)
+        printer.trig.update(trig or {})
         lines += _lanes_trig(kernel, printer, set(names) - uniform)
     for s, value in kernel.assignments:
         local = Kernel.local_name(s)
@@ -231,7 +235,9 @@ def _lanes_trig(kernel: Kernel, printer: _LanesPrinter, inputs: set[sp.Symbol]) 
     for e in [*(v for _, v in kernel.assignments), *kernel.outputs]:
         found |= {f.args[0] for f in sp.sympify(e).atoms(sp.sin, sp.cos)}
     lines = []
-    for k, x in enumerate(sorted((x for x in found if x.free_symbols <= inputs), key=str)):
+    given = {f.args[0] for f in printer.trig}
+    ours = (x for x in found if x.free_symbols <= inputs and x not in given)
+    for k, x in enumerate(sorted(ours, key=str)):
         lines.append(f"lanes_t sin_{k}, cos_{k};")
         lines.append(f"lanes_sincos({printer.doprint(x)}, &sin_{k}, &cos_{k});")
         printer.trig[sp.sin(x)], printer.trig[sp.cos(x)] = f"sin_{k}", f"cos_{k}"

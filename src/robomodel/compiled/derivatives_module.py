@@ -122,19 +122,27 @@ def _c_function(name: str, kernel: Kernel, names: dict[sp.Symbol, str]) -> str:
 
 
 def _lanes_function(
-    name: str, kernel: Kernel, names: dict[sp.Symbol, str], parameters: Sequence[str]
+    name: str,
+    kernel: Kernel,
+    names: dict[sp.Symbol, str],
+    parameters: Sequence[str],
+    q: Sequence[sp.Symbol],
 ) -> str:
     """``{name}_lanes``: the kernel on LANES states at once, every array one ``lanes_t`` per
     entry (one AVX2 register where the CPU has it: see ``ROBOMODEL_LANES_TARGETS`` in
     ``csrc/derivatives.c``), lane by lane, so that each state's results are the scalar
-    kernel's bit for bit."""
+    kernel's bit for bit. The sines and cosines of the joint positions come from the
+    caller (``sq``, ``cq``): forward dynamics' derivatives call three kernels at one q."""
     ins, outs = _SIGNATURES[name]
     size = {**_SIZES, **_SIZES_OF.get(name, {})}
-    params = [f"const lanes_t *{a}" for a in ins] + [f"lanes_t *{a}" for a in outs]
-    lines = [f"(void){a};" for a in ins]
+    params = [f"const lanes_t *{a}" for a in ins] + ["const lanes_t *sq", "const lanes_t *cq"]
+    params += [f"lanes_t *{a}" for a in outs]
+    lines = [f"(void){a};" for a in (*ins, "sq", "cq")]
     lines += [f"memset({a}, 0, sizeof(lanes_t) * {size.get(a, 'NDOF')});" for a in outs]
     scalars = [sp.Symbol(p, real=True) for p in parameters]  # one value for every lane
-    lines += c_statements(kernel, names, lanes=True, scalars=scalars)
+    trig = {sp.sin(x): f"sq[{i}]" for i, x in enumerate(q)}
+    trig.update({sp.cos(x): f"cq[{i}]" for i, x in enumerate(q)})
+    lines += c_statements(kernel, names, lanes=True, scalars=scalars, trig=trig)
     body = "\n".join(f"    {line}" for line in lines)
     return (
         f"static ROBOMODEL_NOINLINE ROBOMODEL_LANES_TARGETS void {name}_lanes"
@@ -150,7 +158,7 @@ def _typed(text: str, kind: str, suffix: str, targets: str) -> str:
 def _source(robot: Robot, name: str, plan: dict[str, Kernel], parameters: Sequence[str]) -> str:
     names = _names(robot, parameters)
     functions = [_c_function(k, plan[k], names) for k in _SIGNATURES]
-    functions += [_lanes_function(k, plan[k], names, parameters) for k in _SIGNATURES]
+    functions += [_lanes_function(k, plan[k], names, parameters, robot.q) for k in _SIGNATURES]
     solve = template("derivatives_solve.c")
     return (
         template("derivatives.c")

@@ -52,6 +52,13 @@ ROBOMODEL_LANEWISE root_lanes(lanes_t d)
 
 @SOLVE_LANES@
 
+/* The sines and cosines of the joint positions, each lane's pair in one call. */
+static inline __attribute__((always_inline)) void trig(const lanes_t *x, lanes_t *sq, lanes_t *cq)
+{
+    for (int i = 0; i < NDOF; i++)
+        lanes_sincos(x[i], &sq[i], &cq[i]);
+}
+
 /* dtau/dq and dtau/dqd at (q, qd, qdd). */
 static void id_derivatives(const double *q, const double *qd, const double *qdd, double *dq,
                            double *dqd)
@@ -66,11 +73,12 @@ static ROBOMODEL_LANES_TARGETS void id_derivatives_lanes(const double *q, const 
                                                          const double *qdd, double *dq,
                                                          double *dqd)
 {
-    lanes_t x[NDOF], xd[NDOF], xdd[NDOF], tq[NN], tqd[NN];
+    lanes_t x[NDOF], xd[NDOF], xdd[NDOF], sq[NDOF], cq[NDOF], tq[NN], tqd[NN];
     lanes_gather(q, NDOF, x);
     lanes_gather(qd, NDOF, xd);
     lanes_gather(qdd, NDOF, xdd);
-    k_id_derivatives_lanes(x, xd, xdd, tq, tqd);
+    trig(x, sq, cq);
+    k_id_derivatives_lanes(x, xd, xdd, sq, cq, tq, tqd);
     lanes_scatter(tq, NN, dq);
     lanes_scatter(tqd, NN, dqd);
 }
@@ -98,16 +106,17 @@ static ROBOMODEL_LANES_TARGETS int fd_derivatives_lanes(const double *q, const d
                                                         double *dqd, double *minv)
 {
     lanes_t x[NDOF], xd[NDOF], f[NDOF], M[NN], h[NDOF], xdd[NDOF], tq[NN], tqd[NN];
-    lanes_t dx[NN], dxd[NN], inverse[NN];
+    lanes_t dx[NN], dxd[NN], inverse[NN], sq[NDOF], cq[NDOF];
     lanes_gather(q, NDOF, x);
     lanes_gather(qd, NDOF, xd);
     lanes_gather(tau, NDOF, f);
-    k_mass_lanes(x, M);
-    k_bias_lanes(x, xd, h);
+    trig(x, sq, cq); /* once for the three kernels */
+    k_mass_lanes(x, sq, cq, M);
+    k_bias_lanes(x, xd, sq, cq, h);
     int bad = accelerations_lanes(M, h, f, xdd);
     if (bad)
         return bad;
-    k_id_derivatives_lanes(x, xd, xdd, tq, tqd);
+    k_id_derivatives_lanes(x, xd, xdd, sq, cq, tq, tqd);
     divided_lanes(M, tq, tqd, dx, dxd, inverse);
     lanes_scatter(dx, NN, dq);
     lanes_scatter(dxd, NN, dqd);
@@ -123,9 +132,10 @@ static void gravity_derivative(const double *q, double *dq)
 
 static ROBOMODEL_LANES_TARGETS void gravity_derivative_lanes(const double *q, double *dq)
 {
-    lanes_t x[NDOF], d[NN];
+    lanes_t x[NDOF], sq[NDOF], cq[NDOF], d[NN];
     lanes_gather(q, NDOF, x);
-    k_gravity_derivative_lanes(x, d);
+    trig(x, sq, cq);
+    k_gravity_derivative_lanes(x, sq, cq, d);
     lanes_scatter(d, NN, dq);
 }
 

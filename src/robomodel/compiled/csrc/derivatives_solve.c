@@ -28,21 +28,29 @@ static @TARGETS@ int factor@S@(@T@ *M)
     return 0;
 }
 
-/* x = M^-1 x with the factor L in M's lower triangle. */
-static @TARGETS@ void resolve@S@(const @T@ *L, @T@ *x)
+/* x = M^-1 x with the factor L in M's lower triangle and the reciprocals r of its diagonal
+ * (a product where a division would be a chain of slow ones). */
+static @TARGETS@ void resolve@S@(const @T@ *L, const @T@ *r, @T@ *x)
 {
     for (int i = 0; i < NDOF; i++) {
         @T@ s = x[i];
         for (int k = 0; k < i; k++)
             s -= L[i * NDOF + k] * x[k];
-        x[i] = s / L[i * NDOF + i];
+        x[i] = s * r[i];
     }
     for (int i = NDOF - 1; i >= 0; i--) {
         @T@ s = x[i];
         for (int k = i + 1; k < NDOF; k++)
             s -= L[k * NDOF + i] * x[k];
-        x[i] = s / L[i * NDOF + i];
+        x[i] = s * r[i];
     }
+}
+
+/* The reciprocals of the factor's diagonal. */
+static @TARGETS@ void reciprocals@S@(const @T@ *L, @T@ *r)
+{
+    for (int i = 0; i < NDOF; i++)
+        r[i] = 1.0 / L[i * NDOF + i];
 }
 
 /* q'' = M^-1 (tau - h) into x, M's factor left in its lower triangle; as factor@S@. */
@@ -51,9 +59,11 @@ static @TARGETS@ int accelerations@S@(@T@ *M, const @T@ *h, const @T@ *tau, @T@ 
     int bad = factor@S@(M);
     if (bad)
         return bad;
+    @T@ r[NDOF];
+    reciprocals@S@(M, r);
     for (int i = 0; i < NDOF; i++)
         x[i] = tau[i] - h[i];
-    resolve@S@(M, x);
+    resolve@S@(M, r, x);
     return 0;
 }
 
@@ -62,11 +72,12 @@ static @TARGETS@ int accelerations@S@(@T@ *M, const @T@ *h, const @T@ *tau, @T@ 
 static @TARGETS@ void divided@S@(const @T@ *L, const @T@ *tq, const @T@ *tqd, @T@ *dq, @T@ *dqd,
                        @T@ *minv)
 {
-    @T@ col[NDOF];
+    @T@ col[NDOF], r[NDOF];
+    reciprocals@S@(L, r);
     for (int j = 0; j < NDOF; j++) {
         for (int i = 0; i < NDOF; i++)
             col[i] = (@T@){0} + (i == j ? 1.0 : 0.0);
-        resolve@S@(L, col);
+        resolve@S@(L, r, col);
         for (int i = 0; i < NDOF; i++)
             minv[i * NDOF + j] = col[i];
     }
