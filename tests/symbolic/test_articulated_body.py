@@ -149,7 +149,8 @@ def _forward_kernels(code: str) -> str:
 
 
 def test_code_generation_takes_aba_where_it_is_shorter():
-    # mp5's M, h and a 5x5 Cholesky solve are ~110 operations, its ABA ~200: Cholesky stays.
+    # mp5's M, h and a 5x5 Cholesky solve are ~110 operations, its ABA ~200: Cholesky stays
+    # (the canonical form counts the solve's divisions as one operation each).
     mp5 = kernels("mp5")
     assert "ROBOMODEL_ABA" not in mp5 and "k_forward" not in mp5
     skew = kernels((8, 3))

@@ -19,11 +19,12 @@ Forward dynamics ``q̈ = M⁻¹ (τ - h)`` (the integrator's right-hand side and
 the same rule: either ``k_mass`` and ``k_bias`` with a Cholesky solve in the template, or
 ``k_forward``, the articulated-body algorithm of :mod:`robomodel.symbolic.articulated_body`
 (O(n): no n² entries of M, no factorization, one division per joint), whichever is fewer
-operations, counting ~n³/3 + 2 n² for the solve. For the skew 7-link test arm that is 1 270
-against 2 550 operations, and 0.23 against 0.43 µs per state measured in a batch. mp5 keeps
-the Cholesky route (112 against 202), although there the articulated-body kernel measures
-71 against 86 ns: the solve is a chain of divisions and square roots (93 ns alone for
-n = 5) that its plain count does not weigh. A zero or negative pivot ``D_i`` (M not
+operations, counting ~n³/3 + 2 n² for the solve and, for a general arm, each of its
+divisions and square roots as ten (:data:`~robomodel.compiled.kernel_plan.DIVISION_WEIGHT`:
+the solve is a chain of them, 93 ns alone for n = 5). For the skew 7-link test arm that is
+1 270 against 2 550 operations, and 0.23 against 0.43 µs per state measured in a batch. mp5
+(canonical form, plain count) keeps the Cholesky route (112 against 202), although there the
+articulated-body kernel measures 71 against 86 ns. A zero or negative pivot ``D_i`` (M not
 positive definite) is reported like a failed Cholesky factorization. With the
 articulated-body kernel comes ``k_forward_lanes``, the same code on four states at once for
 batches (``lanes_t``: four doubles, one AVX2 register where the CPU has it and two SSE2 ones

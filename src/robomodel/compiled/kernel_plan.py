@@ -177,12 +177,23 @@ def variables(
     return out
 
 
-def cholesky_operations(n: int) -> int:
+# What a division or square root of the Cholesky solve weighs against an addition, for a
+# general arm: the solve is a chain of them, each waiting on the last (13-20 cycles of
+# latency against 3-4), and it has no four-state batch version where the articulated-body
+# kernel has one. Counted as one, a 7-link arm's M by composite bodies, h and the solve came
+# to 2 308 operations against the articulated-body kernel's 2 368, and its batches lost the
+# four lanes. The canonical form keeps the plain count: its few-term M and h are what it is
+# built for, and mp5's numbers (its tests' step counts) stay as they were.
+DIVISION_WEIGHT = 10
+
+
+def cholesky_operations(n: int, *, weighted: bool = False) -> int:
     """Operations of a Cholesky solve for n joints: the factorization (n³/6 multiply-adds,
-    n square roots, n²/2 divisions) and two triangular solves (n² each), about
-    ``n³/3 + 2 n²``, each division and square root counted as one (which makes the solve
-    look cheaper than it runs: see :mod:`robomodel.compiled.codegen`)."""
-    return n**3 // 3 + 2 * n * n
+    n square roots, n (n − 1)/2 divisions) and two triangular solves (n² multiply-adds and n
+    divisions each), about ``n³/3 + 2 n²``; with ``weighted``, each division and square
+    root weighs :data:`DIVISION_WEIGHT` operations."""
+    slow = n + n * (n - 1) // 2 + 2 * n
+    return n**3 // 3 + 2 * n * n + ((DIVISION_WEIGHT - 1) * slow if weighted else 0)
 
 
 @dataclass(frozen=True)
@@ -332,7 +343,8 @@ def plan_kernels(
         bias_operations = dynamics["bias"].operations
     forward = None
     if recursive is not False and not parameters:
-        composite = mass_operations + bias_operations + cholesky_operations(n)
+        solve = cholesky_operations(n, weighted=not lagrange)
+        composite = mass_operations + bias_operations + solve
         forward = _articulated_body_kernel(model, recursive, composite)
     coriolis = None
     if exprs.coriolis is not None:
