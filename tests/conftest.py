@@ -84,6 +84,7 @@ _SHARED_IN_MODULE = (
     "symbolic/test_composite_bodies.py",
     "symbolic/test_drive_terms.py",
     "symbolic/test_lagrange.py",
+    "symbolic/test_latex_document.py",
     "symbolic/test_pinocchio_oracle.py",
     "symbolic/test_printing_sections.py",
     "test_cli_derivatives.py",

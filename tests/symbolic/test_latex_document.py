@@ -19,6 +19,7 @@ import re
 import shutil
 import subprocess
 import warnings
+from functools import cache
 from pathlib import Path
 
 import pytest
@@ -48,6 +49,10 @@ CASES = {
 }
 
 
+# Derived and rendered once per case (most of a test's time: mp5 with every parameter a
+# symbol takes seconds), for the tests that compile the text and those that read it; the
+# module is one xdist group (tests/conftest.py) so that this happens on one worker.
+@cache
 def _latex(case: str) -> tuple[SymbolicModel, str]:
     source, options, forces = CASES[case]
     with warnings.catch_warnings():  # puma560's published inertias break the triangle rule
