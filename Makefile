@@ -89,9 +89,10 @@ lint: $(TEST_STAMP)
 	$(BIN)/ruff check src tests benchmarks conftest.py
 	$(BIN)/ruff format --check src tests benchmarks conftest.py
 
-# -n auto: one pytest worker per CPU (pytest-xdist); the suite takes about 5 minutes on 2 cores
-# instead of 10 in one process. Tests share nothing but the kernel cache, which is safe for
-# concurrent builds (each entry is written whole and renamed into place).
+# -n auto: one pytest worker per CPU (pytest-xdist). The workers share one kernel cache folder
+# (conftest.py), which is safe for concurrent builds (each entry is written whole and renamed
+# into place); pyproject.toml's --dist loadgroup keeps the tests of a module that share an
+# expensive fixture on one worker (the groups: tests/conftest.py).
 test: setup lint
 	$(BIN)/python -m pytest -q -n auto
 
