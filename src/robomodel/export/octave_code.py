@@ -25,7 +25,7 @@ Examples
 >>> from robomodel.export.interface import export_model
 >>> files = octave_files(export_model(load_robot("mp5")))
 >>> len(files), sorted(files)[:2]      # a file per function and derivative, mp5_example.m
-(15, ['mp5_bias.m', 'mp5_coriolis.m'])
+(16, ['mp5_bias.m', 'mp5_coriolis.m'])
 >>> print(files["mp5_mass_matrix.m"].splitlines()[0])
 function M = mp5_mass_matrix(q)
 >>> "error('mp5_mass_matrix: q must have 5 entries')" in files["mp5_mass_matrix.m"]
