@@ -158,7 +158,8 @@ def test_code_generation_takes_aba_where_it_is_shorter():
     forward = _forward_kernels(skew)
     assert re.search(r"const double f\d+ = ", forward)
     assert re.search(r"lanes_sincos\(q\[\d\], &sin_\d+, &cos_\d+\);", forward)  # four at once
-    assert re.search(r"const lanes_t \w+ = ", forward) and "k_forward_lanes_avx2(" in forward
+    assert re.search(r"const lanes_t \w+ = ", forward)
+    assert "ROBOMODEL_LANES_TARGET int k_forward_lanes(" in forward  # AVX2 on x86-64
     assert "tau[2]" in forward and "pivot[2] = " in forward
     assert "#define ROBOMODEL_ABA 1" in kernels((5, 2))
     assert "k_forward" not in kernels((5, 2), recursive=False)

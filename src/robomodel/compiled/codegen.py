@@ -27,12 +27,11 @@ the solve is a chain of them, 93 ns alone for n = 5). For the skew 7-link test a
 articulated-body kernel measures 71 against 86 ns. A zero or negative pivot ``D_i`` (M not
 positive definite) is reported like a failed Cholesky factorization. With the
 articulated-body kernel comes ``k_forward_lanes``, the same code on four states at once for
-batches (``lanes_t``: four doubles, one AVX2 register where the CPU has it and two SSE2 ones
-where not, lane by lane, so results are identical): the scalar kernel is limited by the
-number of arithmetic instructions, and lanes divide it. It is compiled for the baseline and,
-on x86-64, for AVX2 (``k_forward_lanes_avx2``), and ``forward_batch`` in the template picks
-one at run time (``__builtin_cpu_supports``): no build fails on an older CPU, and none runs
-an instruction its CPU lacks.
+batches (``lanes_t``: four doubles, lane by lane, so results are identical): the scalar
+kernel is limited by the number of arithmetic instructions, and lanes divide it. On x86-64
+it is compiled for AVX2 alone, and ``forward_batch`` in the template takes it where the CPU
+runs AVX2 (``__builtin_cpu_supports``) and the scalar kernel state by state where not: no
+build fails on an older CPU, and none runs an instruction its CPU lacks.
 
 The kernels are pasted into the template ``csrc/kernels.c``, which adds the Cholesky solve
 where forward dynamics needs it and publishes them as one table (``csrc/kernel_table.h``).
@@ -272,8 +271,8 @@ def _forward_functions(
     kernel: Kernel | None, names: dict[sp.Symbol, str], *, lanes: bool = True
 ) -> list[str]:
     """``k_forward`` (q̈ by the articulated-body algorithm; 1 where a pivot is not positive),
-    with ``lanes`` ``k_forward_lanes`` and ``k_forward_lanes_avx2`` (the same for four
-    states at once, for batches: bit k set where lane k fails) and the macro that makes the
+    with ``lanes`` ``k_forward_lanes`` (the same for four states at once, for batches, compiled
+    for AVX2 on x86-64: bit k set where lane k fails) and the macro that makes the
     template use them; or nothing, where forward dynamics stays with M, h and a Cholesky
     solve."""
     if kernel is None:
@@ -303,10 +302,8 @@ def _forward_functions(
         "return bad;",
     ]
     arguments = "(const lanes_t *q, const lanes_t *qd, const lanes_t *tau, lanes_t *qdd)"
-    parts.append(_function(f"k_forward_lanes{arguments}", lane_lines, lane_epilogue, "int"))
-    avx2 = _function(f"k_forward_lanes_avx2{arguments}", lane_lines, lane_epilogue, "int")
-    avx2 = avx2.replace(_STATIC + "int", _STATIC + "ROBOMODEL_AVX2 int")
-    parts.append(avx2)  # (where the target has no AVX2, ROBOMODEL_AVX2 is empty: a copy)
+    lanes_kernel = _function(f"k_forward_lanes{arguments}", lane_lines, lane_epilogue, "int")
+    parts.append(lanes_kernel.replace(_STATIC + "int", _STATIC + "ROBOMODEL_LANES_TARGET int"))
     return parts
 
 

@@ -21,13 +21,9 @@ static __thread double param[NPARAM];
 
 @LANES@
 
-/* The `_lanes` kernels are compiled for AVX2 and for the baseline, and the loader picks the
- * one the CPU runs (target_clones, on x86-64 with GCC or clang). */
-#if ROBOMODEL_HAS_AVX2 && defined(__ELF__) && !defined(ROBOMODEL_NO_CLONES)
-#define ROBOMODEL_LANES_TARGETS __attribute__((target_clones("avx2", "default")))
-#else
-#define ROBOMODEL_LANES_TARGETS
-#endif
+/* The `_lanes` functions are compiled for AVX2 on x86-64 (see lanes.h): a batch takes them
+ * where the CPU runs it, the scalar ones state by state where not. */
+#define ROBOMODEL_LANES_TARGETS ROBOMODEL_LANES_TARGET
 
 /* The number-type helpers of derivatives_solve.c. */
 static inline int not_positive(double d) { return !(d > 0.0); }
@@ -218,7 +214,7 @@ static PyObject *py_id(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
     npy_intp count = batch < 0 ? 1 : batch;
     Py_BEGIN_ALLOW_THREADS;
     npy_intp i = 0;
-    for (; i + LANES <= count; i += LANES)
+    for (; robomodel_lanes() && i + LANES <= count; i += LANES)
         id_derivatives_lanes(q + i * NDOF, qd + i * NDOF, qdd + i * NDOF, o[0] + i * NN,
                              o[1] + i * NN);
     for (; i < count; i++)
@@ -241,7 +237,7 @@ static PyObject *py_fd(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
     npy_intp count = batch < 0 ? 1 : batch;
     Py_BEGIN_ALLOW_THREADS;
     npy_intp i = 0;
-    for (; i + LANES <= count; i += LANES) {
+    for (; robomodel_lanes() && i + LANES <= count; i += LANES) {
         int failed = fd_derivatives_lanes(q + i * NDOF, qd + i * NDOF, tau + i * NDOF,
                                           o[0] + i * NN, o[1] + i * NN, o[2] + i * NN);
         if (failed && bad < 0)
@@ -281,7 +277,7 @@ static PyObject *py_g(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
     npy_intp count = batch < 0 ? 1 : batch;
     Py_BEGIN_ALLOW_THREADS;
     npy_intp i = 0;
-    for (; i + LANES <= count; i += LANES)
+    for (; robomodel_lanes() && i + LANES <= count; i += LANES)
         gravity_derivative_lanes(q + i * NDOF, o[0] + i * NN);
     for (; i < count; i++)
         gravity_derivative(q + i * NDOF, o[0] + i * NN);

@@ -3,7 +3,7 @@
  * robomodel.compiled.derivatives_module pastes into derivatives.c once per type, with
  * `@T@` the type and `@S@` the suffix of the names (`` or `_lanes`): the same operations in
  * the same order for both, so a batch's results are the one-state results bit for bit;
- * `@TARGETS@` compiles the lanes' functions for each CPU the kernels are (target_clones). */
+ * `@TARGETS@` compiles the lanes' functions for the CPU the lanes kernels are (lanes.h). */
 
 /* M's Cholesky factor L in place (lower triangle); 0, or 1 + the first lane where M is not
  * positive definite. */

@@ -74,24 +74,24 @@ static void get_parameters(double *values) { (void)values; }
 /* The articulated-body algorithm, generated where it is fewer operations. */
 #define FORWARD k_forward
 
-/* q'' of `count` consecutive states, LANES at a time through k_forward_lanes (its AVX2 build
- * where the CPU runs it), the rest one by one; the first state where a pivot is not
- * positive (M not positive definite), or -1. */
+/* q'' of `count` consecutive states, LANES at a time through k_forward_lanes where the CPU
+ * runs it (see lanes.h), the rest one by one; the first state where a pivot is not positive
+ * (M not positive definite), or -1. */
 static long forward_batch(const double *q, const double *qd, const double *tau, double *qdd,
                           long count)
 {
-    const int avx2 = robomodel_avx2();
     long bad = -1, i = 0;
-    for (; i + LANES <= count; i += LANES) {
-        lanes_t x[NDOF], xd[NDOF], f[NDOF], a[NDOF];
-        lanes_gather(q + i * NDOF, NDOF, x);
-        lanes_gather(qd + i * NDOF, NDOF, xd);
-        lanes_gather(tau + i * NDOF, NDOF, f);
-        int failed = avx2 ? k_forward_lanes_avx2(x, xd, f, a) : k_forward_lanes(x, xd, f, a);
-        lanes_scatter(a, NDOF, qdd + i * NDOF);
-        if (failed && bad < 0)
-            bad = i + __builtin_ctz((unsigned)failed);
-    }
+    if (robomodel_lanes())
+        for (; i + LANES <= count; i += LANES) {
+            lanes_t x[NDOF], xd[NDOF], f[NDOF], a[NDOF];
+            lanes_gather(q + i * NDOF, NDOF, x);
+            lanes_gather(qd + i * NDOF, NDOF, xd);
+            lanes_gather(tau + i * NDOF, NDOF, f);
+            int failed = k_forward_lanes(x, xd, f, a);
+            lanes_scatter(a, NDOF, qdd + i * NDOF);
+            if (failed && bad < 0)
+                bad = i + __builtin_ctz((unsigned)failed);
+        }
     for (; i < count; i++)
         if (k_forward(q + i * NDOF, qd + i * NDOF, tau + i * NDOF, qdd + i * NDOF) && bad < 0)
             bad = i;

@@ -2,18 +2,19 @@
  * printed on lanes_t (robomodel.compiled.codegen, `lanes=True`): every operation on a GNU
  * vector of LANES doubles, lane by lane, so each state's results are the scalar kernel's
  * bit for bit (no reassociation, and no fused multiply-add: the AVX2 versions are compiled
- * without FMA). One AVX2 register where the CPU has it, two SSE2 (or NEON) ones where not.
+ * without FMA). One AVX2 register on x86-64, two NEON ones on arm64.
  * Pasted into csrc/kernels.c and csrc/derivatives.c by their generators. */
 #define LANES 4
 typedef double lanes_t __attribute__((vector_size(LANES * sizeof(double))));
 
-/* x86-64 with GCC or clang: a kernel is also compiled for AVX2 (ROBOMODEL_AVX2), and the
- * caller picks that one where the CPU runs it (robomodel_avx2()); elsewhere the baseline
- * only. */
+/* x86-64 with GCC or clang: the lanes kernels are compiled for AVX2 alone
+ * (ROBOMODEL_LANES_TARGET), and a batch takes them where the CPU runs AVX2
+ * (robomodel_lanes()), the scalar kernels state by state where it does not: one copy of
+ * each kernel more, not two (the compile is most of a robot's first build). Elsewhere (arm64:
+ * NEON) the lanes kernels are the baseline's, always taken. */
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
-#define ROBOMODEL_HAS_AVX2 1
-#define ROBOMODEL_AVX2 __attribute__((target("avx2")))
-__attribute__((unused)) static int robomodel_avx2(void)
+#define ROBOMODEL_LANES_TARGET __attribute__((target("avx2")))
+__attribute__((unused)) static int robomodel_lanes(void)
 {
     static int known = -1;
     if (known < 0) {
@@ -23,9 +24,8 @@ __attribute__((unused)) static int robomodel_avx2(void)
     return known;
 }
 #else
-#define ROBOMODEL_HAS_AVX2 0
-#define ROBOMODEL_AVX2
-__attribute__((unused)) static int robomodel_avx2(void) { return 0; }
+#define ROBOMODEL_LANES_TARGET
+__attribute__((unused)) static int robomodel_lanes(void) { return 1; }
 #endif
 
 #define ROBOMODEL_LANEWISE static inline __attribute__((always_inline)) lanes_t
