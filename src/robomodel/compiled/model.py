@@ -41,7 +41,7 @@ from robomodel.compiled.build_progress import BuildProgress, rough_seconds
 from robomodel.compiled.codegen import module_parts, module_source
 from robomodel.compiled.fingerprint import NOT_IN_KERNELS, robot_fingerprint
 from robomodel.compiled.python_kernels import PythonKernels
-from robomodel.description.robot import DescriptionError, Robot
+from robomodel.description.robot import Robot
 from robomodel.symbolic.lagrange import SymbolicModel, choose_simplify
 
 __all__ = ["NOT_IN_KERNELS", "CompiledModel", "compile_model", "robot_fingerprint"]
@@ -581,22 +581,11 @@ def _python_fallback(
 
 
 def _runtime_template(robot: Robot, names: tuple[str, ...]) -> tuple[Robot, np.ndarray]:
-    """``robot`` with the run-time parameters ``names`` made symbolic, and their values."""
+    """``robot`` with the run-time parameters ``names`` made symbolic, and their values
+    (:meth:`~robomodel.description.robot.Robot.runtime_parameters`)."""
     if not names:
         return robot, np.zeros(0)
-    repeated = sorted({k for k in names if names.count(k) > 1})
-    if repeated:
-        raise ValueError(f"run-time parameter '{repeated[0]}' is named twice")
-    template = robot.with_parameters(symbolic=names)  # names an unknown one (DescriptionError)
-    known = robot.parameter_values()
-    values = []
-    for k in names:
-        value = sp.sympify(known.get(sp.Symbol(k, real=True), sp.nan))
-        if value.free_symbols or not value.is_finite:
-            raise DescriptionError(
-                f"run-time parameter '{k}' needs a numeric value in the robot file"
-            )
-        values.append(float(value))
+    template, values = robot.runtime_parameters(names)
     return template, np.array(values)
 
 
