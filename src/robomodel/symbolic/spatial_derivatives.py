@@ -215,9 +215,9 @@ def inverse_dynamics_derivatives(
     for i, (m, s) in enumerate(zip(motions, axes, strict=True)):
         v, a = (m.w, m.v), (m.dw, m.a)
         ui = _motion_cross(s, v)  # a permutation of v's components: nothing to name
-        parent_v = _named(b, _sum(v, _scaled(-qd[i], s)))
-        parent_a = _named(b, _sum(a, _scaled(-qdd[i], s), _scaled(qd[i], ui)))
-        if "q" in wrt:
+        if "q" in wrt:  # the parent's motion in F_i, turned about the axis
+            parent_v = _named(b, _sum(v, _scaled(-qd[i], s)))
+            parent_a = _named(b, _sum(a, _scaled(-qdd[i], s), _scaled(qd[i], ui)))
             turn = _motion_cross(s, parent_a)
             wi = _named(b, _sum(turn, _scaled(-1, _motion_cross(ui, parent_v))))
         sigma = _named(b, _times(rates[i], s))
@@ -256,7 +256,7 @@ def inverse_dynamics_derivatives(
             if d.viscous != 0:
                 dqd[i][i] = dqd[i][i] + d.viscous
     rows = {"q": tuple(map(tuple, dq)), "qd": tuple(map(tuple, dqd))}
-    return DerivativeCode(tuple(b.definitions), {w: rows[w] for w in wrt})
+    return DerivativeCode(tuple(b.definitions), {k: rows[k] for k in wrt})
 
 
 def coriolis_matrix(robot: Robot, *, prefix: str = "_k") -> DerivativeCode:
