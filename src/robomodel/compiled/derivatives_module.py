@@ -41,9 +41,9 @@ from robomodel.compiled import kernel_cache
 from robomodel.compiled.build_progress import BuildProgress
 from robomodel.compiled.codegen import c_statements, template
 from robomodel.compiled.kernel_plan import Kernel
-from robomodel.compiled.model import robot_fingerprint
+from robomodel.compiled.model import parameters_at, robot_fingerprint
 from robomodel.core.errors import Error
-from robomodel.description.robot import DescriptionError, Robot
+from robomodel.description.robot import Robot
 from robomodel.symbolic import composite_bodies, newton_euler, spatial_derivatives
 
 __all__ = ["CompiledDerivatives", "SingularMassMatrix", "compile_derivatives", "derivatives_of"]
@@ -346,24 +346,7 @@ class CompiledDerivatives:
             A name that is no run-time parameter, the wrong number of values, or a value
             that is not a finite number.
         """
-        names = self.parameter_names
-        if isinstance(values, Mapping):
-            unknown = [k for k in values if k not in names]
-            if unknown:
-                known = ", ".join(names) or "none"
-                raise DescriptionError(
-                    f"no run-time parameter '{unknown[0]}' (this build has: {known})"
-                )
-            current = zip(names, self.parameter_values, strict=True)
-            out = np.array([float(values.get(k, v)) for k, v in current])
-        else:
-            out = np.asarray(values, dtype=float).reshape(-1)
-            if out.size != len(names):
-                raise DescriptionError(
-                    f"expected {len(names)} values ({', '.join(names)}), got {out.size}"
-                )
-        if not np.all(np.isfinite(out)):
-            raise DescriptionError(f"run-time parameters must be finite, got {out.tolist()}")
+        out = parameters_at(self.parameter_names, self.parameter_values, values)
         return CompiledDerivatives(self.parametric_robot, self._module, self.parameter_names, out)
 
     def _ready(self) -> Any:

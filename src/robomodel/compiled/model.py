@@ -41,7 +41,7 @@ from robomodel.compiled.build_progress import BuildProgress, rough_seconds
 from robomodel.compiled.codegen import module_parts, module_source
 from robomodel.compiled.fingerprint import NOT_IN_KERNELS, robot_fingerprint
 from robomodel.compiled.python_kernels import PythonKernels
-from robomodel.description.robot import Robot
+from robomodel.description.robot import DescriptionError, Robot
 from robomodel.symbolic.lagrange import SymbolicModel, choose_simplify
 
 __all__ = ["NOT_IN_KERNELS", "CompiledModel", "compile_model", "robot_fingerprint"]
@@ -258,8 +258,9 @@ class CompiledModel:
 
         Raises
         ------
-        ValueError
-            An unknown name, a wrong number of values or a value that is not finite.
+        DescriptionError
+            An unknown name, a wrong number of values or a value that is not finite (a
+            ``ValueError`` too).
 
         Examples
         --------
@@ -271,22 +272,7 @@ class CompiledModel:
         98.1
         """
         names = self.parameter_names
-        if isinstance(values, Mapping):
-            unknown = [k for k in values if k not in names]
-            if unknown:
-                known = ", ".join(names) or "none"
-                raise ValueError(f"no run-time parameter '{unknown[0]}' (this build has: {known})")
-            new = np.array(
-                [float(values.get(k, v)) for k, v in zip(names, self.parameter_values, strict=True)]
-            )
-        else:
-            new = np.asarray(values, dtype=float).reshape(-1)
-            if new.size != len(names):
-                raise ValueError(
-                    f"expected {len(names)} values ({', '.join(names)}), got {new.size}"
-                )
-        if not np.all(np.isfinite(new)):
-            raise ValueError(f"run-time parameters must be finite, got {new.tolist()}")
+        new = parameters_at(names, self.parameter_values, values)
         if self._module is None:  # the Python kernels derive the model at the values
             return CompiledModel(
                 self._template, None, self.info, parameter_names=names, parameter_values=new
@@ -578,6 +564,38 @@ def _python_fallback(
         _warned = True
     info = dataclasses.replace(info, reason=str(error))
     return CompiledModel(template, None, info, symbolic, **bound)
+
+
+def parameters_at(
+    names: Sequence[str],
+    current: np.ndarray,
+    values: Mapping[str, float] | Sequence[float] | np.ndarray,
+) -> np.ndarray:
+    """The run-time parameters ``names`` at ``values``: ``{name: value}`` (names not given
+    keep ``current``) or one value per name, each finite (the robot file's units).
+
+    Raises
+    ------
+    DescriptionError
+        An unknown name, a wrong number of values or a value that is not finite.
+    """
+    if isinstance(values, Mapping):
+        unknown = [k for k in values if k not in names]
+        if unknown:
+            known = ", ".join(names) or "none"
+            raise DescriptionError(
+                f"no run-time parameter '{unknown[0]}' (this build has: {known})"
+            )
+        new = np.array([float(values.get(k, v)) for k, v in zip(names, current, strict=True)])
+    else:
+        new = np.asarray(values, dtype=float).reshape(-1)
+        if new.size != len(names):
+            raise DescriptionError(
+                f"expected {len(names)} values ({', '.join(names)}), got {new.size}"
+            )
+    if not np.all(np.isfinite(new)):
+        raise DescriptionError(f"run-time parameters must be finite, got {new.tolist()}")
+    return new
 
 
 def _runtime_template(robot: Robot, names: tuple[str, ...]) -> tuple[Robot, np.ndarray]:
